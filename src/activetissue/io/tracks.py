@@ -1,0 +1,801 @@
+"""Experimental cell tracks: trackpy tables (CSV, Parquet) and TrackMate exports (CSV, XML).
+
+Every reader returns a :class:`Tracks`: a dense array ``positions[n_tracks, n_frames, dim]``
+(float64, NaN where a track has no detection in a frame) on a regular grid of frame times.
+Simulation trajectories convert to the same representation with
+:func:`tracks_from_trajectory`, so every analysis takes one kind of input.
+
+Accepted tables
+---------------
+* trackpy (CSV or Parquet): columns ``particle``, ``frame``, ``x``, ``y`` and optionally
+  ``z`` (2D data has no ``z``). Positions in the unit the user names (``length_unit``), frames
+  are integers; the frame interval must be given (``frame_interval="2min"``).
+* TrackMate spot table (CSV): columns ``TRACK_ID``, ``FRAME``, ``POSITION_X/Y/Z`` and
+  ``POSITION_T``. Recent TrackMate versions write three more header rows under the column
+  names (long names, short names, units); they are recognised and the units row is read.
+  Spots without a ``TRACK_ID`` (not linked into a track) are ignored and counted.
+* TrackMate XML: spots, tracks (as edges between spots), units (``<Model spatialunits
+  timeunits>``) and the frame interval (``<Settings><ImageData timeinterval>``). A track
+  that splits or merges is cut into its unbranched segments, each a track.
+
+Checks and repairs (never a silent wrong answer)
+------------------------------------------------
+* a missing column, a non-numeric or non-finite value, a non-integer frame: UserError naming
+  the column and line (row, for Parquet);
+* a missing position (NaN): UserError, or with ``drop_nan=True`` the row is dropped (reported);
+* two rows for the same track and frame: UserError, or with ``duplicates="first"`` /
+  ``"mean"`` the first row / the mean position is kept (reported);
+* rows not sorted by track and frame: sorted (reported);
+* a ``z`` column with one value throughout (TrackMate writes z = 0 for 2D images): the data
+  are treated as 2D (reported), because the non-Gaussian parameter depends on the dimension;
+* tracks with fewer than ``min_track_length`` detections (default
+  :data:`DEFAULT_MIN_TRACK_LENGTH` = 10) are dropped and counted; missing frames inside a
+  track (gaps) are kept as NaN. A track's length is its number of detected frames.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from activetissue.analysis.units import conversion_factor, normalize_unit, parse_quantity
+from activetissue.errors import UserError
+
+if TYPE_CHECKING:
+    from activetissue.io.trajectory import Trajectory
+
+DEFAULT_MIN_TRACK_LENGTH = 10
+"""Default minimum number of detected frames for a track to be kept."""
+
+TRACKPY_COLUMNS = ("particle", "frame", "x", "y", "z")
+TRACKMATE_COLUMNS = ("TRACK_ID", "FRAME", "POSITION_X", "POSITION_Y", "POSITION_Z", "POSITION_T")
+DUPLICATE_POLICIES = ("error", "first", "mean")
+
+
+@dataclass(frozen=True)
+class Tracks:
+    """Cell tracks on a regular grid of frames.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (n_tracks, n_frames, dim), float64
+        Positions in ``length_unit``; NaN where the track has no detection.
+    times : ndarray, shape (n_frames,)
+        Time of each frame in ``time_unit`` (frame number × frame interval).
+    frames : ndarray, shape (n_frames,), int
+        Frame numbers as in the source.
+    track_ids : ndarray, shape (n_tracks,)
+        Track labels as in the source.
+    frame_interval : float
+        Time between frames in ``time_unit``.
+    time_unit, length_unit : str
+        Canonical unit names (see :mod:`activetissue.analysis.units`).
+    notes : tuple of str
+        Repairs and removals applied while reading, one line each.
+    n_dropped : int
+        Tracks removed (too short, or empty after skipping frames).
+    source : str
+        Where the tracks came from.
+    """
+
+    positions: np.ndarray
+    times: np.ndarray
+    frames: np.ndarray
+    track_ids: np.ndarray
+    frame_interval: float
+    time_unit: str
+    length_unit: str
+    notes: tuple[str, ...] = ()
+    n_dropped: int = 0
+    source: str = ""
+
+    @property
+    def n_tracks(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def dim(self) -> int:
+        return int(self.positions.shape[2])
+
+    @property
+    def present(self) -> np.ndarray:
+        """Boolean (n_tracks, n_frames): the track has a detection in the frame."""
+        return np.isfinite(self.positions[..., 0])
+
+    def track_lengths(self) -> np.ndarray:
+        """Number of detected frames of each track."""
+        return self.present.sum(axis=1)
+
+    def with_note(self, note: str) -> Tracks:
+        return replace(self, notes=(*self.notes, note))
+
+    def skip(self, duration: float) -> Tracks:
+        """Discard the frames before ``times[0] + duration`` (``duration`` in ``time_unit``).
+
+        Tracks left without any detection are removed and counted in ``n_dropped``.
+        """
+        if duration <= 0:
+            return self
+        keep = self.times >= self.times[0] + duration - 1e-9 * max(self.frame_interval, 1.0)
+        if not keep.any():
+            raise UserError(
+                f"{self.source}: skipping {duration:g} {self.time_unit} leaves no frames "
+                f"(the data span {self.times[-1] - self.times[0]:g} {self.time_unit})"
+            )
+        out = replace(
+            self,
+            positions=self.positions[:, keep],
+            times=self.times[keep],
+            frames=self.frames[keep],
+        )
+        return out.drop_short(1, reason="empty after skipping the first frames")
+
+    def drop_short(self, min_length: int, reason: str | None = None) -> Tracks:
+        """Remove tracks with fewer than ``min_length`` detected frames (noted and counted)."""
+        lengths = self.track_lengths()
+        keep = lengths >= min_length
+        n_drop = int((~keep).sum())
+        if n_drop == 0:
+            return self
+        if not keep.any():
+            raise UserError(
+                f"{self.source}: no track has at least {min_length} detected frames "
+                f"(longest: {int(lengths.max(initial=0))})"
+            )
+        why = reason or f"shorter than {min_length} frames"
+        return replace(
+            self,
+            positions=self.positions[keep],
+            track_ids=self.track_ids[keep],
+            n_dropped=self.n_dropped + n_drop,
+            notes=(*self.notes, f"dropped {n_drop} of {len(keep)} tracks ({why})"),
+        )
+
+
+# --------------------------------------------------------------------------- simulations
+
+
+def tracks_from_trajectory(trajectory: Trajectory, source: str = "") -> Tracks:
+    """The cell centres of a simulation trajectory as :class:`Tracks` (units R and τ).
+
+    Raises
+    ------
+    UserError
+        If the frame times are not evenly spaced.
+    """
+    times = np.asarray(trajectory.times, dtype=np.float64)
+    n = len(times)
+    interval = float((times[-1] - times[0]) / (n - 1)) if n > 1 else 1.0
+    if n > 1:
+        if interval <= 0:
+            raise UserError(f"{source}: frame times do not increase")
+        dev = np.abs(np.diff(times) - interval)
+        bad = np.flatnonzero(dev > 1e-6 * interval + 1e-9)
+        if bad.size:
+            raise UserError(
+                f"{source}: frame times are not evenly spaced (frame {int(bad[0]) + 1} at "
+                f"t = {times[bad[0] + 1]:g}, expected every {interval:g} tau)"
+            )
+    positions = np.ascontiguousarray(np.transpose(trajectory.positions, (1, 0, 2)), np.float64)
+    return Tracks(
+        positions=positions,
+        times=times,
+        frames=np.arange(n),
+        track_ids=np.arange(positions.shape[0]),
+        frame_interval=interval,
+        time_unit="tau",
+        length_unit="R",
+        source=source,
+    )
+
+
+# --------------------------------------------------------------------------- entry point
+
+
+def read_tracks(
+    path: str | os.PathLike[str],
+    *,
+    frame_interval: str | float | None = None,
+    length_unit: str | None = None,
+    min_track_length: int = DEFAULT_MIN_TRACK_LENGTH,
+    duplicates: str = "error",
+    drop_nan: bool = False,
+) -> Tracks:
+    """Read a track table (``.csv``, ``.parquet``, ``.xml``) into :class:`Tracks`.
+
+    Parameters
+    ----------
+    path : path-like
+        trackpy CSV/Parquet, TrackMate spot CSV or TrackMate XML (see the module notes).
+    frame_interval : str or float, optional
+        Time between frames, e.g. ``"2min"``. Required for trackpy tables; for TrackMate
+        files it is read from the file and, if also given, must agree with it. A bare
+        number is taken in the file's time unit.
+    length_unit : str, optional
+        Unit of the positions (e.g. ``"um"``). For trackpy tables it defaults to ``px``
+        (reported); for TrackMate files it is read from the file and, if also given, the
+        positions are converted to it.
+    min_track_length : int
+        Tracks with fewer detected frames are dropped (reported).
+    duplicates : {"error", "first", "mean"}
+        What to do with two rows for the same track and frame.
+    drop_nan : bool
+        Drop rows with a missing position instead of raising.
+
+    Returns
+    -------
+    Tracks
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise UserError(f"{p}: no such file")
+    if duplicates not in DUPLICATE_POLICIES:
+        raise UserError(f"duplicates={duplicates!r}: expected one of {DUPLICATE_POLICIES}")
+    if int(min_track_length) < 1:
+        raise UserError(f"min_track_length={min_track_length}: must be at least 1")
+    suffix = p.suffix.lower()
+    opts: dict[str, Any] = dict(
+        frame_interval=frame_interval,
+        length_unit=length_unit,
+        min_track_length=int(min_track_length),
+        duplicates=duplicates,
+        drop_nan=drop_nan,
+    )
+    if suffix == ".xml":
+        return _read_trackmate_xml(p, **opts)
+    if suffix == ".parquet":
+        try:
+            table = pd.read_parquet(p)
+        except Exception as exc:  # pyarrow raises several types for a bad file
+            raise UserError(f"{p}: not a readable Parquet file ({exc})") from None
+        return _from_table(table, p, row_label="row", first_row=1, **opts)
+    if suffix == ".csv":
+        try:
+            table = pd.read_csv(p, low_memory=False)
+        except Exception as exc:  # pandas raises several types for a bad file
+            raise UserError(f"{p}: not a readable CSV file ({exc})") from None
+        # Line numbers: line 1 is the header, data rows start on line 2.
+        return _from_table(table, p, row_label="line", first_row=2, **opts)
+    raise UserError(f"{p}: unknown track file type {suffix!r} (expected .csv, .parquet or .xml)")
+
+
+# --------------------------------------------------------------------------- tables
+
+
+def _from_table(
+    table: pd.DataFrame, path: Path, *, row_label: str, first_row: int, **opts: Any
+) -> Tracks:
+    cols = set(map(str, table.columns))
+    if {"TRACK_ID", "POSITION_X"} <= cols:
+        return _trackmate_table(table, path, row_label=row_label, first_row=first_row, **opts)
+    missing = [c for c in ("particle", "frame", "x", "y") if c not in cols]
+    if missing:
+        raise UserError(
+            f"{path}: missing column {missing[0]!r} (a trackpy table needs particle, frame, x, "
+            f"y[, z]; a TrackMate table TRACK_ID, FRAME, POSITION_X/Y/Z); found: "
+            f"{', '.join(map(str, table.columns[:12]))}"
+        )
+    pos_cols = ["x", "y", "z"] if "z" in cols else ["x", "y"]
+    notes: list[str] = []
+    time_unit, interval = _user_interval(opts["frame_interval"], None, None, path)
+    if length_unit := opts["length_unit"]:
+        unit = normalize_unit(length_unit)
+    else:
+        unit = "px"
+        notes.append("length unit not given: positions taken as px")
+    if opts["frame_interval"] is None:
+        notes.append("frame interval not given: time measured in frames")
+    return _build(
+        table,
+        path,
+        track_col="particle",
+        frame_col="frame",
+        pos_cols=pos_cols,
+        frame_interval=interval,
+        time_unit=time_unit,
+        length_unit=unit,
+        length_factor=1.0,
+        notes=notes,
+        row_label=row_label,
+        first_row=first_row,
+        min_track_length=opts["min_track_length"],
+        duplicates=opts["duplicates"],
+        drop_nan=opts["drop_nan"],
+    )
+
+
+def _trackmate_table(
+    table: pd.DataFrame, path: Path, *, row_label: str, first_row: int, **opts: Any
+) -> Tracks:
+    for col in ("TRACK_ID", "FRAME", "POSITION_X", "POSITION_Y"):
+        if col not in table.columns:
+            raise UserError(f"{path}: missing column {col!r} (TrackMate spot table)")
+    # Recent TrackMate versions write three rows under the header: long names, short names
+    # and units ("(micron)", "(sec)"). They are the rows whose FRAME is not a number.
+    n_header = 0
+    units_row: pd.Series | None = None
+    for i in range(min(3, len(table))):
+        value = table["FRAME"].iloc[i]
+        if _is_number(value):
+            break
+        n_header = i + 1
+        row = table.iloc[i]
+        if any(str(v).strip().startswith("(") for v in row.to_numpy()):
+            units_row = row
+    if n_header:
+        table = table.iloc[n_header:].reset_index(drop=True)
+        first_row += n_header
+    notes: list[str] = []
+    file_length = file_time = None
+    if units_row is not None:
+        file_length = _try_unit(units_row.get("POSITION_X"))
+        file_time = _try_unit(units_row.get("POSITION_T"))
+
+    # Spots with no TRACK_ID were detected but never linked: not part of any track.
+    track_raw = table["TRACK_ID"]
+    blank = track_raw.isna() | track_raw.astype(str).str.strip().isin(["", "None", "nan"])
+    if blank.any():
+        notes.append(f"ignored {int(blank.sum())} spots that belong to no track")
+        keep_index = np.flatnonzero(~blank.to_numpy())
+        table = table.iloc[keep_index]
+        lines = keep_index + first_row
+    else:
+        lines = np.arange(len(table)) + first_row
+
+    pos_cols = [c for c in ("POSITION_X", "POSITION_Y", "POSITION_Z") if c in table.columns]
+    interval_from_file = None
+    if "POSITION_T" in table.columns and len(table) > 1:
+        t = _numeric(table["POSITION_T"], "POSITION_T", path, row_label, lines)
+        f = _numeric(table["FRAME"], "FRAME", path, row_label, lines)
+        interval_from_file = _interval_from_times(f, t)
+    time_unit, interval = _user_interval(opts["frame_interval"], interval_from_file, file_time, path)
+    unit, factor = _user_length(opts["length_unit"], file_length, path)
+    if unit == "px" and file_length is None and opts["length_unit"] is None:
+        notes.append("length unit not in the file and not given: positions taken as px")
+    if opts["frame_interval"] is None and interval_from_file is None:
+        notes.append("frame interval not in the file and not given: time measured in frames")
+    return _build(
+        table,
+        path,
+        track_col="TRACK_ID",
+        frame_col="FRAME",
+        pos_cols=pos_cols,
+        frame_interval=interval,
+        time_unit=time_unit,
+        length_unit=unit,
+        length_factor=factor,
+        notes=notes,
+        row_label=row_label,
+        first_row=first_row,
+        lines=lines,
+        min_track_length=opts["min_track_length"],
+        duplicates=opts["duplicates"],
+        drop_nan=opts["drop_nan"],
+    )
+
+
+def _build(
+    table: pd.DataFrame,
+    path: Path,
+    *,
+    track_col: str,
+    frame_col: str,
+    pos_cols: list[str],
+    frame_interval: float,
+    time_unit: str,
+    length_unit: str,
+    length_factor: float,
+    notes: list[str],
+    row_label: str,
+    first_row: int,
+    min_track_length: int,
+    duplicates: str,
+    drop_nan: bool,
+    lines: np.ndarray | None = None,
+) -> Tracks:
+    """Validate a table and scatter it into the dense representation."""
+    if len(table) == 0:
+        raise UserError(f"{path}: the table has no rows")
+    if lines is None:
+        lines = np.arange(len(table)) + first_row
+    track_raw = table[track_col]
+    frame = _numeric(table[frame_col], frame_col, path, row_label, lines, allow_nan=False)
+    bad = np.flatnonzero(frame != np.round(frame))
+    if bad.size:
+        raise UserError(
+            f"{path}: {row_label} {lines[bad[0]]}: column {frame_col!r}: frame "
+            f"{frame[bad[0]]:g} is not an integer"
+        )
+    xyz = np.column_stack(
+        [_numeric(table[c], c, path, row_label, lines, allow_nan=True) for c in pos_cols]
+    )
+    if track_raw.isna().any():
+        i = int(np.flatnonzero(track_raw.isna().to_numpy())[0])
+        raise UserError(f"{path}: {row_label} {lines[i]}: column {track_col!r}: missing track id")
+    nan_rows = np.isnan(xyz).any(axis=1)
+    if nan_rows.any():
+        i = int(np.flatnonzero(nan_rows)[0])
+        col = pos_cols[int(np.flatnonzero(np.isnan(xyz[i]))[0])]
+        if not drop_nan:
+            raise UserError(
+                f"{path}: {row_label} {lines[i]}: column {col!r}: missing position (NaN); "
+                "pass drop_nan=True to drop such rows"
+            )
+        notes.append(f"dropped {int(nan_rows.sum())} rows with a missing position (drop_nan)")
+        keep = ~nan_rows
+        xyz, frame, lines = xyz[keep], frame[keep], lines[keep]
+        track_raw = track_raw[keep]
+    frame = frame.astype(np.int64)
+    ids = _track_ids(track_raw)
+    codes, uniques = pd.factorize(ids, sort=True)
+    codes = np.asarray(codes, np.int64)
+    uniques = np.asarray(uniques)
+
+    # Sorted by (track, frame), or by (frame, track) as trackpy writes: both fine as they are;
+    # anything else is sorted (the dense array does not depend on row order anyway).
+    key = codes * (frame.max() - frame.min() + 1) + (frame - frame.min())
+    if len(key) > 1 and not _is_sorted(key) and not _is_sorted(frame):
+        notes.append("rows were not sorted by track and frame: sorted")
+    order = np.argsort(key, kind="stable")
+    key, codes, frame, xyz, lines = key[order], codes[order], frame[order], xyz[order], lines[order]
+    dup = np.flatnonzero(key[1:] == key[:-1])
+    if dup.size:
+        i = int(dup[0])
+        if duplicates == "error":
+            raise UserError(
+                f"{path}: {row_label}s {lines[i]} and {lines[i + 1]}: two rows for track "
+                f"{uniques[codes[i]]} in frame {frame[i]}; pass duplicates='first' or 'mean'"
+            )
+        uk, start = np.unique(key, return_index=True)
+        if duplicates == "mean":
+            counts = np.diff(np.append(start, len(key)))
+            xyz = np.add.reduceat(xyz, start, axis=0) / counts[:, None]
+        else:
+            xyz = xyz[start]
+        codes, frame = codes[start], frame[start]
+        notes.append(
+            f"{len(key) - len(uk)} duplicate track/frame rows merged (duplicates={duplicates!r})"
+        )
+
+    if xyz.shape[1] == 3 and np.ptp(xyz[:, 2]) == 0:
+        xyz = xyz[:, :2]
+        notes.append(f"column {pos_cols[2]!r} is constant: data treated as 2D")
+    xyz = xyz * length_factor
+
+    lengths = np.bincount(codes, minlength=len(uniques))
+    keep_track = lengths >= min_track_length
+    n_drop = int((~keep_track).sum())
+    if not keep_track.any():
+        raise UserError(
+            f"{path}: no track has at least {min_track_length} detected frames "
+            f"(longest: {int(lengths.max())}); lower min_track_length"
+        )
+    if n_drop:
+        notes.append(
+            f"dropped {n_drop} of {len(uniques)} tracks shorter than {min_track_length} frames"
+        )
+    new_code = np.cumsum(keep_track) - 1
+    rows = keep_track[codes]
+    codes, frame, xyz = new_code[codes[rows]], frame[rows], xyz[rows]
+    f0, f1 = int(frame.min()), int(frame.max())
+    positions = np.full((int(keep_track.sum()), f1 - f0 + 1, xyz.shape[1]), np.nan)
+    positions[codes, frame - f0] = xyz
+    frames = np.arange(f0, f1 + 1)
+    return Tracks(
+        positions=positions,
+        times=frames * frame_interval,
+        frames=frames,
+        track_ids=uniques[keep_track],
+        frame_interval=frame_interval,
+        time_unit=time_unit,
+        length_unit=length_unit,
+        notes=tuple(notes),
+        n_dropped=n_drop,
+        source=str(path),
+    )
+
+
+def _numeric(
+    series: pd.Series,
+    column: str,
+    path: Path,
+    row_label: str,
+    lines: np.ndarray,
+    allow_nan: bool = True,
+) -> np.ndarray:
+    """A column as float64; UserError naming the first non-numeric or non-finite value."""
+    if pd.api.types.is_numeric_dtype(series.dtype) and not pd.api.types.is_bool_dtype(
+        series.dtype
+    ):
+        values = series.to_numpy(dtype=np.float64, na_value=np.nan)
+    else:
+        coerced = pd.to_numeric(series, errors="coerce")
+        bad = coerced.isna().to_numpy() & series.notna().to_numpy()
+        bad &= series.astype(str).str.strip().str.lower().ne("nan").to_numpy()
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise UserError(
+                f"{path}: {row_label} {lines[i]}: column {column!r}: non-numeric value "
+                f"{series.iloc[i]!r}"
+            )
+        values = coerced.to_numpy(dtype=np.float64, na_value=np.nan)
+    inf = np.isinf(values)
+    if inf.any():
+        i = int(np.flatnonzero(inf)[0])
+        raise UserError(f"{path}: {row_label} {lines[i]}: column {column!r}: infinite value")
+    if not allow_nan and np.isnan(values).any():
+        i = int(np.flatnonzero(np.isnan(values))[0])
+        raise UserError(f"{path}: {row_label} {lines[i]}: column {column!r}: missing value")
+    return values
+
+
+def _track_ids(series: pd.Series) -> np.ndarray:
+    """Track ids as int64 when they are whole numbers, else as strings."""
+    numeric = pd.to_numeric(series, errors="coerce")
+    if numeric.notna().all():
+        values = numeric.to_numpy(dtype=np.float64)
+        if np.all(values == np.round(values)):
+            return values.astype(np.int64)
+    return series.astype(str).str.strip().to_numpy(dtype=str)
+
+
+def _is_sorted(a: np.ndarray) -> bool:
+    return bool(np.all(a[1:] >= a[:-1]))
+
+
+def _is_number(value: object) -> bool:
+    try:
+        return math.isfinite(float(value))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+
+
+def _try_unit(text: object) -> str | None:
+    if text is None or (isinstance(text, float) and math.isnan(text)):
+        return None
+    try:
+        return normalize_unit(str(text))
+    except UserError:
+        return None
+
+
+def _interval_from_times(frames: np.ndarray, times: np.ndarray) -> float | None:
+    """Frame interval implied by spot times and frame numbers (None if it cannot be told)."""
+    ok = np.isfinite(frames) & np.isfinite(times)
+    f, t = frames[ok], times[ok]
+    if len(np.unique(f)) < 2:
+        return None
+    slope = np.polyfit(f, t, 1)[0]
+    if not np.isfinite(slope) or slope <= 0:
+        return None
+    return float(slope)
+
+
+def _user_interval(
+    given: str | float | None, from_file: float | None, file_unit: str | None, path: Path
+) -> tuple[str, float]:
+    """The (time unit, frame interval) to use, checking the user's value against the file's."""
+    if file_unit is None:
+        from_file = None  # a time without a unit can be neither used nor checked
+    if given is None:
+        if from_file is None or file_unit is None:
+            return "frame", 1.0
+        return file_unit, from_file
+    if file_unit is None and not _has_unit(given):
+        raise UserError(
+            f"{path}: frame_interval={given!r} has no unit and the file gives none; "
+            "write it with a unit, e.g. '2min'"
+        )
+    q = parse_quantity(given, file_unit or "frame", kind="time", what="frame_interval")
+    if q.value <= 0:
+        raise UserError(f"frame_interval={given!r}: must be positive")
+    if from_file is not None and file_unit is not None:
+        in_user_unit = from_file * conversion_factor(file_unit, q.unit)
+        if abs(in_user_unit - q.value) > 1e-3 * q.value:
+            raise UserError(
+                f"{path}: frame_interval={given!r} disagrees with the file "
+                f"({from_file:g} {file_unit})"
+            )
+    return q.unit, q.value
+
+
+def _has_unit(text: object) -> bool:
+    return isinstance(text, str) and re.search(r"[A-Za-zµμτ]", text.replace("e", "")) is not None
+
+
+def _user_length(given: str | None, file_unit: str | None, path: Path) -> tuple[str, float]:
+    """The length unit to use and the factor from the file's positions to it."""
+    if given is None:
+        return (file_unit or "px"), 1.0
+    unit = normalize_unit(given)
+    if file_unit is None or file_unit == unit:
+        return unit, 1.0
+    try:
+        return unit, conversion_factor(file_unit, unit)
+    except UserError:
+        raise UserError(
+            f"{path}: the file gives positions in {file_unit}; length_unit={given!r} does not "
+            "match it"
+        ) from None
+
+
+# --------------------------------------------------------------------------- TrackMate XML
+
+
+def _read_trackmate_xml(path: Path, **opts: Any) -> Tracks:
+    spots: dict[int, tuple[int, float, float, float, float]] = {}
+    tracks: dict[str, list[tuple[int, int]]] = {}
+    filtered: set[str] | None = None
+    model_attrs: dict[str, str] = {}
+    image_attrs: dict[str, str] = {}
+    current: str | None = None
+    try:
+        for event, elem in ET.iterparse(path, events=("start", "end")):
+            tag = elem.tag
+            if event == "start":
+                if tag == "Model":
+                    model_attrs = dict(elem.attrib)
+                elif tag == "Track":
+                    current = elem.get("TRACK_ID") or elem.get("name") or str(len(tracks))
+                    tracks[current] = []
+                elif tag == "FilteredTracks":
+                    filtered = set()
+                continue
+            if tag == "Spot":
+                spots[_xml_int(elem, "ID", path)] = (
+                    _xml_int(elem, "FRAME", path),
+                    _xml_float(elem, "POSITION_X", path),
+                    _xml_float(elem, "POSITION_Y", path),
+                    _xml_float(elem, "POSITION_Z", path, default=0.0),
+                    _xml_float(elem, "POSITION_T", path, default=math.nan),
+                )
+                elem.clear()
+            elif tag == "Edge" and current is not None:
+                tracks[current].append(
+                    (_xml_int(elem, "SPOT_SOURCE_ID", path), _xml_int(elem, "SPOT_TARGET_ID", path))
+                )
+                elem.clear()
+            elif tag == "Track":
+                current = None
+            elif tag == "TrackID" and filtered is not None:
+                filtered.add(str(elem.get("TRACK_ID")))
+            elif tag == "ImageData":
+                image_attrs = dict(elem.attrib)
+    except ET.ParseError as exc:
+        raise UserError(f"{path}: not a readable XML file ({exc})") from None
+    if not model_attrs:
+        raise UserError(f"{path}: no <Model> element (not a TrackMate XML export)")
+    if not tracks:
+        raise UserError(f"{path}: no <Track> in <AllTracks>")
+
+    notes: list[str] = []
+    linked = {s for edges in tracks.values() for edge in edges for s in edge}
+    if len(linked) < len(spots):
+        notes.append(f"ignored {len(spots) - len(linked)} spots that belong to no track")
+    if filtered is not None and len(filtered) < len(tracks):
+        notes.append(f"kept the {len(filtered)} filtered tracks of {len(tracks)}")
+        tracks = {k: v for k, v in tracks.items() if k in filtered}
+    rows: list[tuple[str, int]] = []
+    n_branched = 0
+    for track_id, edges in tracks.items():
+        segments = _linear_segments(edges, spots, path, track_id)
+        if len(segments) > 1:
+            n_branched += 1
+        for k, seg in enumerate(segments):
+            label = track_id if len(segments) == 1 else f"{track_id}.{k}"
+            rows.extend((label, s) for s in seg)
+    if n_branched:
+        notes.append(f"cut {n_branched} tracks that split or merge into unbranched segments")
+    spot_ids = np.array([s for _, s in rows], dtype=np.int64)
+    data = np.array([spots[s] for s in spot_ids], dtype=np.float64).reshape(-1, 5)
+    table = pd.DataFrame(
+        {
+            "TRACK_ID": [label for label, _ in rows],
+            "FRAME": data[:, 0],
+            "POSITION_X": data[:, 1],
+            "POSITION_Y": data[:, 2],
+            "POSITION_Z": data[:, 3],
+        }
+    )
+    file_length = _try_unit(model_attrs.get("spatialunits"))
+    file_time = _try_unit(model_attrs.get("timeunits"))
+    interval = None
+    if "timeinterval" in image_attrs:
+        try:
+            interval = float(image_attrs["timeinterval"])
+        except ValueError:
+            raise UserError(f"{path}: <ImageData timeinterval> is not a number") from None
+        interval = interval if interval > 0 else None
+    if interval is None:
+        interval = _interval_from_times(data[:, 0], data[:, 4])
+    time_unit, interval = _user_interval(opts["frame_interval"], interval, file_time, path)
+    unit, factor = _user_length(opts["length_unit"], file_length, path)
+    if opts["frame_interval"] is None and interval == 1.0 and time_unit == "frame":
+        notes.append("frame interval not in the file and not given: time measured in frames")
+    return _build(
+        table,
+        path,
+        track_col="TRACK_ID",
+        frame_col="FRAME",
+        pos_cols=["POSITION_X", "POSITION_Y", "POSITION_Z"],
+        frame_interval=interval,
+        time_unit=time_unit,
+        length_unit=unit,
+        length_factor=factor,
+        notes=notes,
+        row_label="spot",
+        first_row=0,
+        lines=spot_ids,
+        min_track_length=opts["min_track_length"],
+        duplicates=opts["duplicates"],
+        drop_nan=opts["drop_nan"],
+    )
+
+
+def _linear_segments(
+    edges: list[tuple[int, int]], spots: dict[int, tuple], path: Path, track_id: str
+) -> list[list[int]]:
+    """Cut a track's graph of spots into unbranched chains ordered in time."""
+    nxt: dict[int, list[int]] = {}
+    prv: dict[int, list[int]] = {}
+    nodes: set[int] = set()
+    for a, b in edges:
+        if a not in spots or b not in spots:
+            missing = a if a not in spots else b
+            raise UserError(f"{path}: track {track_id}: edge to unknown spot {missing}")
+        fa, fb = spots[a][0], spots[b][0]
+        if fa == fb:
+            raise UserError(f"{path}: track {track_id}: edge between two spots in frame {fa}")
+        if fa > fb:  # orient every edge forward in time
+            a, b = b, a
+        nxt.setdefault(a, []).append(b)
+        prv.setdefault(b, []).append(a)
+        nodes.update((a, b))
+
+    def linear(a: int, b: int) -> bool:
+        return len(nxt.get(a, ())) == 1 and len(prv.get(b, ())) == 1
+
+    segments = []
+    for s in sorted(nodes, key=lambda k: spots[k][0]):
+        p = prv.get(s, [])
+        if len(p) == 1 and linear(p[0], s):
+            continue  # s continues a chain started earlier
+        chain = [s]
+        while len(nxt.get(chain[-1], ())) == 1 and linear(chain[-1], nxt[chain[-1]][0]):
+            chain.append(nxt[chain[-1]][0])
+        segments.append(chain)
+    return segments
+
+
+def _xml_int(elem: ET.Element, key: str, path: Path) -> int:
+    value = elem.get(key)
+    try:
+        return int(float(value))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise UserError(
+            f"{path}: <{elem.tag} ID={elem.get('ID')}>: attribute {key}={value!r} is not an integer"
+        ) from None
+
+
+def _xml_float(elem: ET.Element, key: str, path: Path, default: float | None = None) -> float:
+    value = elem.get(key)
+    if value is None and default is not None:
+        return default
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise UserError(
+            f"{path}: <{elem.tag} ID={elem.get('ID')}>: attribute {key}={value!r} is not a number"
+        ) from None

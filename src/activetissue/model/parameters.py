@@ -1,0 +1,204 @@
+"""Model parameters in the paper's natural units, and their validation.
+
+Units: length R (mean cell radius), force K·R (K: cortical spring constant), time
+τ = b/K (b: drag coefficient). In these units the model has three dimensionless
+parameters: ``adhesion`` Γ, ``active_force`` σ and ``persistence_time`` p_t.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from activetissue.errors import UserError
+
+ACTIVE_SCOPES = ("per_pair", "per_cell")
+XI_NORMALIZATIONS = ("unit_variance", "chi", "unit_mean")
+RENEWAL_RULES = ("deterministic", "poisson")
+BOUNDARIES = ("free", "periodic")
+WIDTH_READINGS = ("full", "half")
+
+# Moments of the chi distribution with k = 3 (the norm of a 3-vector of unit normals).
+CHI3_MEAN = 2.0 * math.sqrt(2.0 / math.pi)  # ≈ 1.5958
+CHI3_SD = math.sqrt(3.0 - CHI3_MEAN**2)  # ≈ 0.6734
+
+
+def xi_scale(normalization: str) -> float:
+    """Factor that turns a χ₃ draw into ξ for the given normalisation.
+
+    ``unit_variance`` (default, the paper's "unit variance"): ξ = χ₃/sd(χ₃), mean ≈ 2.370;
+    ``chi``: ξ = χ₃, mean ≈ 1.596; ``unit_mean``: ξ = χ₃/mean(χ₃).
+    """
+    if normalization == "unit_variance":
+        return 1.0 / CHI3_SD
+    if normalization == "chi":
+        return 1.0
+    if normalization == "unit_mean":
+        return 1.0 / CHI3_MEAN
+    raise UserError(
+        f"model.xi_normalization: {normalization!r} is not one of {', '.join(XI_NORMALIZATIONS)}"
+    )
+
+
+@dataclass(frozen=True)
+class ModelParameters:
+    """Parameters of the active adhesive sphere model (natural units).
+
+    Parameters
+    ----------
+    adhesion : float
+        Γ, adhesion relative to cortical tension (length R). Contacts attract while
+        0 < δ < Γ. Paper best fit 0.04.
+    active_force : float
+        σ, magnitude of the active contractile force (force K·R). Paper best fit 0.88.
+    persistence_time : float
+        p_t, time (τ) a contact keeps its active force before renewing. Paper best fit
+        0.07 (ectoderm), 0.08 (mesendoderm). Must be >= dt.
+    active_scope : {"per_pair", "per_cell"}
+        ``per_pair`` (default): every overlapping pair carries one active force, its
+        puller drawn at each renewal. ``per_cell``: every cell pulls on one contact,
+        chosen at random at each renewal.
+    xi_normalization : {"unit_variance", "chi", "unit_mean"}
+        Normalisation of the chi-distributed (k = 3) magnitude ξ.
+    renewal : {"deterministic", "poisson"}
+        ``deterministic`` (default): renewal every round(p_t/dt) steps, with a random
+        phase for contacts present at step 0. ``poisson``: renewal with probability
+        dt/p_t per step (geometric window lengths, drawn once per window).
+    boundary : {"free", "periodic"}
+        Free droplet (default) or periodic cube of side ``box_length``.
+    box_length : float or None
+        Side of the periodic cube (R); required when ``boundary = "periodic"``.
+    max_overlap : float or None
+        If set, a pair with overlap δ_ij > max_overlap (R) stops the run as unstable.
+        Default None (no bound): under the default reading, strongly contracted pairs
+        routinely reach δ ≈ 2 R (centres nearly coincide), which the model allows.
+        Exactly coincident centres always stop the run (their normal is undefined).
+    max_step_displacement : float
+        A cell moving more than this (R) in one step stops the run as unstable
+        (default 1 R: a force above 100 K·R at dt = 0.01 means the run has blown up).
+    skin : float
+        Verlet-list skin (R); a performance knob, results do not depend on it.
+    """
+
+    adhesion: float = 0.04
+    active_force: float = 0.88
+    persistence_time: float = 0.07
+    active_scope: str = "per_pair"
+    xi_normalization: str = "unit_variance"
+    renewal: str = "deterministic"
+    boundary: str = "free"
+    box_length: float | None = None
+    max_overlap: float | None = None
+    max_step_displacement: float = 1.0
+    skin: float = 0.3
+
+    def validate(self, dt: float) -> None:
+        """Refuse out-of-range values with a one-line :class:`UserError`."""
+        check_dt(dt)
+        _finite("model.adhesion", self.adhesion, minimum=0.0)
+        _finite("model.active_force", self.active_force, minimum=0.0)
+        _finite("model.persistence_time", self.persistence_time, minimum=0.0)
+        if self.persistence_time < dt:
+            raise UserError(
+                f"model.persistence_time: {self.persistence_time} is shorter than dt = {dt}"
+            )
+        _choice("model.active_scope", self.active_scope, ACTIVE_SCOPES)
+        _choice("model.xi_normalization", self.xi_normalization, XI_NORMALIZATIONS)
+        _choice("model.renewal", self.renewal, RENEWAL_RULES)
+        _choice("model.boundary", self.boundary, BOUNDARIES)
+        if self.boundary == "periodic":
+            if self.box_length is None:
+                raise UserError("model.box_length: required for a periodic boundary")
+            _finite("model.box_length", self.box_length, minimum=0.0, strict=True)
+        if self.max_overlap is not None:
+            _finite("model.max_overlap", self.max_overlap, minimum=0.0, strict=True)
+        _finite("model.max_step_displacement", self.max_step_displacement, 0.0, strict=True)
+        _finite("model.skin", self.skin, minimum=0.0, strict=True)
+
+    def renewal_steps(self, dt: float) -> int:
+        """Steps per persistence window for the deterministic rule, round(p_t/dt) >= 1."""
+        return max(1, round(self.persistence_time / dt))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ModelParameters:
+        """Build from a mapping (e.g. the ``[model]`` table of a TOML file)."""
+        known = {f.name: f for f in fields(cls)}
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            if key not in known:
+                raise UserError(f"model.{key}: unknown key (known: {', '.join(sorted(known))})")
+            default = getattr(cls(), key)
+            kwargs[key] = _coerce(f"model.{key}", value, default, key)
+        return cls(**kwargs)
+
+
+def _coerce(name: str, value: Any, default: Any, key: str) -> Any:
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise UserError(f"{name}: expected a string, got {value!r}")
+        return value
+    if key in ("box_length", "max_overlap") and value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise UserError(f"{name}: expected a number, got {value!r}")
+    return float(value)
+
+
+def check_dt(dt: float) -> None:
+    _finite("dt", dt, minimum=0.0, strict=True)
+
+
+def _finite(name: str, value: float, minimum: float, strict: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise UserError(f"{name}: expected a finite number, got {value!r}")
+    if value < minimum or (strict and value == minimum):
+        op = ">" if strict else ">="
+        raise UserError(f"{name}: {value} out of range (must be {op} {minimum})")
+
+
+def _choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise UserError(f"{name}: {value!r} is not one of {', '.join(allowed)}")
+
+
+def sample_radii(
+    n_cells: int,
+    rng: np.random.Generator,
+    width: float = 0.1,
+    reading: str = "full",
+) -> np.ndarray:
+    """Draw cell radii from the paper's symmetric triangular distribution, mean 1.
+
+    Parameters
+    ----------
+    n_cells : int
+        Number of cells, >= 2.
+    rng : numpy.random.Generator
+        Source of randomness (seeded by the caller).
+    width : float
+        The paper's "width 0.1". With ``reading="full"`` (default) it is the full width
+        of the support, [1 - width/2, 1 + width/2]; with ``"half"`` the half-width,
+        [1 - width, 1 + width]. Must leave radii positive.
+    reading : {"full", "half"}
+
+    Returns
+    -------
+    ndarray (n_cells,)
+        Radii in units of R.
+    """
+    if isinstance(n_cells, bool) or not isinstance(n_cells, int | np.integer) or n_cells < 2:
+        raise UserError(f"cells: need an integer >= 2, got {n_cells!r}")
+    _choice("radius_width_reading", reading, WIDTH_READINGS)
+    _finite("radius_width", width, minimum=0.0)
+    if width >= 1.0:
+        raise UserError(f"radius_width: {width} out of range (must be < 1)")
+    half = width / 2.0 if reading == "full" else width
+    if half == 0.0:
+        return np.ones(n_cells)
+    return rng.triangular(1.0 - half, 1.0, 1.0 + half, size=n_cells)

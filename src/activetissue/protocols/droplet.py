@@ -1,0 +1,202 @@
+"""Preparing a droplet (the paper's "Simulation initialization").
+
+1. N centres uniformly at random in a periodic cube whose volume equals the sum of the
+   cell volumes (packing fraction 1).
+2. FIRE minimisation of the repulsive energy Σ ½δ² (Γ = 0, no activity).
+3. Periodicity removed (centres wrapped into the cube, cross-boundary contacts cut),
+   then evolved freely with σ = 1, p_t = 0.1, Γ = 0.04 until the cube has rounded up:
+   shape and volume stationary.
+4. The droplet is saved (GSD) with its cells sorted spatially, so that neighbours are
+   near in memory; later runs start from it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters, sample_radii
+from activetissue.model.state import Tissue
+
+
+@dataclass(frozen=True)
+class FireResult:
+    """Outcome of a FIRE minimisation."""
+
+    energy_initial: float
+    energy_final: float
+    max_force: float
+    iterations: int
+    converged: bool
+
+
+def minimize_fire(
+    sim: Simulation,
+    force_tolerance: float = 1e-6,
+    max_iterations: int = 50_000,
+    dt_initial: float = 0.02,
+    dt_max: float = 0.2,
+) -> FireResult:
+    """Minimise the contact energy of ``sim`` with FIRE (Bitzek et al. 2006).
+
+    The simulation must have no active force. Standard FIRE constants (N_min 5,
+    f_inc 1.1, f_dec 0.5, α_start 0.1, f_α 0.99), unit masses.
+
+    Parameters
+    ----------
+    force_tolerance : float
+        Stop when the largest force on any cell is below this (K·R).
+    """
+    if sim.parameters.active_force != 0.0:
+        raise ValueError("minimize_fire needs a simulation without active forces")
+    e0 = sim.contact_energy()
+    v = np.zeros_like(sim.positions)
+    dt, alpha, since_negative = dt_initial, 0.1, 0
+    f = sim.compute_forces()
+    fmax = float(np.sqrt((f * f).sum(axis=1)).max())
+    it = 0
+    while it < max_iterations and fmax > force_tolerance:
+        power = float(np.vdot(f, v))
+        if power > 0.0:
+            fnorm = np.sqrt(np.vdot(f, f))
+            vnorm = np.sqrt(np.vdot(v, v))
+            v = (1.0 - alpha) * v + alpha * vnorm * f / max(fnorm, 1e-300)
+            since_negative += 1
+            if since_negative > 5:
+                dt = min(dt * 1.1, dt_max)
+                alpha *= 0.99
+        else:
+            v[:] = 0.0
+            dt *= 0.5
+            alpha = 0.1
+            since_negative = 0
+        v += dt * f  # semi-implicit Euler, unit mass
+        sim.move(dt * v)
+        f = sim.compute_forces()
+        fmax = float(np.sqrt((f * f).sum(axis=1)).max())
+        it += 1
+    return FireResult(e0, sim.contact_energy(), fmax, it, fmax <= force_tolerance)
+
+
+def hull_shape(positions: np.ndarray) -> tuple[float, float]:
+    """Volume (R³) and sphericity of the convex hull of the centres.
+
+    Sphericity π^(1/3) (6V)^(2/3) / A is 1 for a sphere and 0.806 for a cube; the
+    protocol reports 1 − sphericity as its asphericity.
+    """
+    hull = ConvexHull(positions)
+    return float(hull.volume), float(np.pi ** (1 / 3) * (6 * hull.volume) ** (2 / 3) / hull.area)
+
+
+@dataclass
+class DropletReport:
+    """What happened while preparing a droplet (recorded in the droplet file)."""
+
+    cells: int
+    seed: int
+    box_length: float
+    minimisation: dict = field(default_factory=dict)
+    rounding_time: float = 0.0
+    rounded: bool = False
+    asphericity_initial: float = 0.0
+    asphericity_final: float = 0.0
+    hull_volume_final: float = 0.0
+    history: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def random_cube(
+    n_cells: int, seed: int, radius_width: float = 0.1, radius_width_reading: str = "full"
+) -> tuple[Tissue, float]:
+    """N random centres in a cube of volume Σ V_i (packing fraction 1); returns (tissue, L)."""
+    rng = np.random.default_rng([seed, 0xD5])
+    radii = sample_radii(n_cells, rng, radius_width, radius_width_reading)
+    box = float((4.0 / 3.0 * np.pi * np.sum(radii**3)) ** (1.0 / 3.0))
+    return Tissue(rng.uniform(0.0, box, size=(n_cells, 3)), radii), box
+
+
+def spatial_order(positions: np.ndarray, bin_size: float = 2.0) -> np.ndarray:
+    """Permutation that sorts cells by the bins of a coarse grid (memory locality)."""
+    b = np.floor((positions - positions.min(axis=0)) / bin_size).astype(np.int64)
+    return np.lexsort((b[:, 2], b[:, 1], b[:, 0]))
+
+
+def prepare_droplet(
+    n_cells: int = 1000,
+    seed: int = 0,
+    *,
+    radius_width: float = 0.1,
+    radius_width_reading: str = "full",
+    rounding: ModelParameters | None = None,
+    dt: float = 0.01,
+    min_rounding_time: float = 10.0,
+    max_rounding_time: float = 50.0,
+    check_every: float = 1.0,
+    tolerance: float = 0.01,
+    progress: Callable[[float, float], None] | None = None,
+) -> tuple[Tissue, DropletReport]:
+    """Prepare a rounded droplet of ``n_cells`` cells.
+
+    Parameters
+    ----------
+    n_cells, seed : int
+    radius_width, radius_width_reading
+        Radius distribution, see :func:`activetissue.model.parameters.sample_radii`.
+    rounding : ModelParameters or None
+        Parameters of the rounding stage; default Γ = 0.04, σ = 1, p_t = 0.1.
+    dt : float
+        Time step (τ) of the rounding stage.
+    min_rounding_time, max_rounding_time : float
+        Bounds on the rounding stage (τ).
+    check_every : float
+        Interval (τ) of the stationarity check.
+    tolerance : float
+        Rounded when, over the last 5 τ, the hull volume changed by less than this
+        fraction and the hull asphericity by less than this amount.
+    progress : callable(t, t_max) or None
+
+    Returns
+    -------
+    (Tissue, DropletReport)
+        Centres recentred on the centre of mass and sorted spatially.
+    """
+    cube, box = random_cube(n_cells, seed, radius_width, radius_width_reading)
+    passive = ModelParameters(
+        adhesion=0.0, active_force=0.0, persistence_time=1.0, boundary="periodic", box_length=box
+    )
+    sim = Simulation(cube, passive, dt=dt, seed=seed)
+    fire = minimize_fire(sim)
+    report = DropletReport(n_cells, seed, box, minimisation=asdict(fire))
+    # Remove periodicity: wrap into the cube so it is one piece, then free boundaries.
+    wrapped = np.mod(sim.positions, box)
+    params = rounding or ModelParameters(adhesion=0.04, active_force=1.0, persistence_time=0.1)
+    free = Simulation(Tissue(wrapped, cube.radii), params, dt=dt, seed=seed)
+    vol0, sph0 = hull_shape(free.positions)
+    report.asphericity_initial = 1.0 - sph0
+    history = [(0.0, vol0, 1.0 - sph0)]
+    chunk = max(1, round(check_every / dt))
+    window = max(1, round(5.0 / check_every))
+    while free.time < max_rounding_time - 1e-9:
+        free.advance(chunk)
+        vol, sph = hull_shape(free.positions)
+        history.append((free.time, vol, 1.0 - sph))
+        if progress is not None:
+            progress(free.time, max_rounding_time)
+        if free.time >= min_rounding_time - 1e-9 and len(history) > window:
+            _, v_old, a_old = history[-1 - window]
+            if abs(vol - v_old) <= tolerance * v_old and abs((1.0 - sph) - a_old) <= tolerance:
+                report.rounded = True
+                break
+    report.rounding_time = free.time
+    report.asphericity_final = history[-1][2]
+    report.hull_volume_final = history[-1][1]
+    report.history = [list(h) for h in history]
+    pos = free.positions - free.positions.mean(axis=0)
+    order = spatial_order(pos)
+    return Tissue(pos[order], free.radii[order]), report
