@@ -149,6 +149,7 @@ class Simulation:
     # -- neighbour list ---------------------------------------------------------------
     def _rebuild(self) -> None:
         p = self.parameters
+        self._inv_r = 1.0 / self.radii
         offsets, neighbors, mirror = build_neighbor_list(
             self.positions, self.radii, p.skin, p.boundary == "periodic", self._fp[K.FP_BOX]
         )
@@ -184,8 +185,8 @@ class Simulation:
                 self._rebuild()
             view = log[done:] if self.walls is not None else log
             k, code, cell = K.run_steps(
-                self.positions, self._ref, self.radii, self._offsets, self._neighbors,
-                self._mirror, self._pstate, self._pfstate, self._fslot, self._cstate,
+                self.positions, self._ref, self.radii, self._inv_r, self._offsets,
+                self._neighbors, self._mirror, self._pstate, self._pfstate, self._fslot, self._cstate,
                 self._cfstate, self.force, self._disp2, self._status, self._wall_fz,
                 self.step, nsteps - done, self._ip, self._fp, view,
             )  # fmt: skip
@@ -213,7 +214,8 @@ class Simulation:
         step would make), so calling this does not change the trajectory.
         """
         K.compute_forces(
-            self.positions, self._ref, self.radii, self._offsets, self._neighbors, self._mirror,
+            self.positions, self._ref, self.radii, self._inv_r, self._offsets, self._neighbors,
+            self._mirror,
             self._pstate, self._pfstate, self._fslot, self._cstate, self._cfstate, self.force,
             self._disp2, self._status, self._wall_fz, self.step, self._ip, self._fp, 0.0,
         )  # fmt: skip

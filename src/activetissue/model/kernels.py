@@ -95,7 +95,7 @@ def window_steps(key, step, ip, fp):
 
 
 @nb.njit(cache=True, inline="always")
-def ring_direction(nx, ny, nz, d, r_lo, r_hi, c, s, from_lo):
+def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo):
     """Unit vector from a centre to a point of the pair's contact ring.
 
     The ring centre lies at a = (d² + R_lo² − R_hi²)/(2d) from r_lo along n, its radius is
@@ -103,29 +103,25 @@ def ring_direction(nx, ny, nz, d, r_lo, r_hi, c, s, from_lo):
     that follows n (Duff et al. 2017, continuous except where n_z changes sign). From lo
     the vector is (a n + ρ e)/R_lo, from hi ((a − d) n + ρ e)/R_hi.
     """
-    a = (d * d + r_lo * r_lo - r_hi * r_hi) / (2.0 * d)
+    a = (d * d + r_lo * r_lo - r_hi * r_hi) * (0.5 * inv_d)
     rho2 = r_lo * r_lo - a * a
     rho = math.sqrt(rho2) if rho2 > 0.0 else 0.0
     sgn = 1.0 if nz >= 0.0 else -1.0
     aa = -1.0 / (sgn + nz)
     bb = nx * ny * aa
-    e1x = 1.0 + sgn * nx * nx * aa
-    e1y = sgn * bb
-    e1z = -sgn * nx
-    e2x = bb
-    e2y = sgn + ny * ny * aa
-    e2z = -ny
-    qx = rho * (c * e1x + s * e2x)
-    qy = rho * (c * e1y + s * e2y)
-    qz = rho * (c * e1z + s * e2z)
+    # q = ρ (c e1 + s e2) with e1 = (1 + sgn nx² aa, sgn bb, −sgn nx), e2 = (bb, sgn + ny² aa, −ny)
+    rc = rho * c
+    rs = rho * s
+    qx = rc * (1.0 + sgn * nx * nx * aa) + rs * bb
+    qy = rc * (sgn * bb) + rs * (sgn + ny * ny * aa)
+    qz = -(rc * sgn * nx + rs * ny)
     if from_lo:
         along = a
-        norm = r_lo if rho2 > 0.0 else abs(a)
+        inv_norm = inv_r_lo if rho2 > 0.0 else 1.0 / max(abs(a), 1e-300)
     else:
         along = a - d
-        norm = r_hi if rho2 > 0.0 else abs(a - d)
-    norm = max(norm, 1e-300)
-    return (along * nx + qx) / norm, (along * ny + qy) / norm, (along * nz + qz) / norm
+        inv_norm = inv_r_hi if rho2 > 0.0 else 1.0 / max(abs(a - d), 1e-300)
+    return (along * nx + qx) * inv_norm, (along * ny + qy) * inv_norm, (along * nz + qz) * inv_norm
 
 
 @nb.njit(cache=True, inline="always")
@@ -186,7 +182,7 @@ def cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp):
 
 
 @nb.njit(cache=True, parallel=True)
-def pair_pass(pos, radii, offsets, neighbors, pstate, pfstate, fslot, cstate, cfstate, status,
+def pair_pass(pos, radii, inv_r, offsets, neighbors, pstate, pfstate, fslot, cstate, cfstate, status,
               step, ip, fp):  # fmt: skip
     """Force on i from each pair slot (i, j > i); renew the pair's active draw.
 
@@ -223,12 +219,13 @@ def pair_pass(pos, radii, offsets, neighbors, pstate, pfstate, fslot, cstate, cf
                 d2 = 1e-300
                 dx = 1e-150
             d = math.sqrt(d2)
+            inv_d = 1.0 / d
             delta = rs - d
             if delta > max_overlap:
                 status[i] = OVERLAP
-            nx = dx / d
-            ny = dy / d
-            nz = dz / d
+            nx = dx * inv_d
+            ny = dy * inv_d
+            nz = dz * inv_d
             # Harmonic DMT contact: F on i = −(δ − Γ) n.
             fc = adhesion - delta
             fx = fc * nx
@@ -252,13 +249,13 @@ def pair_pass(pos, radii, offsets, neighbors, pstate, pfstate, fslot, cstate, cf
                     pfstate[k, 2] = s
                 amp = pfstate[k, 0]
                 if amp > 0.0:  # i (lo) pulls: +σξ â_i on i
-                    ax, ay, az = ring_direction(nx, ny, nz, d, ri, rj, pfstate[k, 1],
+                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], pfstate[k, 1],
                                                 pfstate[k, 2], True)  # fmt: skip
                     fx += amp * ax
                     fy += amp * ay
                     fz += amp * az
                 elif amp < 0.0:  # j (hi) pulls: +σξ â_j on j, its negative on i
-                    ax, ay, az = ring_direction(nx, ny, nz, d, ri, rj, pfstate[k, 1],
+                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], pfstate[k, 1],
                                                 pfstate[k, 2], False)  # fmt: skip
                     fx += amp * ax
                     fy += amp * ay
@@ -266,14 +263,14 @@ def pair_pass(pos, radii, offsets, neighbors, pstate, pfstate, fslot, cstate, cf
             elif scope == 2:
                 if cstate[i, 0] == j:
                     amp = cfstate[i, 0]
-                    ax, ay, az = ring_direction(nx, ny, nz, d, ri, rj, cfstate[i, 1],
+                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], cfstate[i, 1],
                                                 cfstate[i, 2], True)  # fmt: skip
                     fx += amp * ax
                     fy += amp * ay
                     fz += amp * az
                 if cstate[j, 0] == i:
                     amp = cfstate[j, 0]
-                    ax, ay, az = ring_direction(nx, ny, nz, d, ri, rj, cfstate[j, 1],
+                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], cfstate[j, 1],
                                                 cfstate[j, 2], False)  # fmt: skip
                     fx -= amp * ax
                     fy -= amp * ay
@@ -341,19 +338,19 @@ def gather_pass(pos, ref_pos, radii, offsets, neighbors, mirror, fslot, force, d
 
 
 @nb.njit(cache=True)
-def compute_forces(pos, ref_pos, radii, offsets, neighbors, mirror, pstate, pfstate, fslot,
+def compute_forces(pos, ref_pos, radii, inv_r, offsets, neighbors, mirror, pstate, pfstate, fslot,
                    cstate, cfstate, force, disp2, status, wall_fz, step, ip, fp, dt):  # fmt: skip
     """One step's passes: forces into ``force``; positions advanced by dt·F."""
     if ip[IP_SCOPE] == 2:
         cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp)
-    pair_pass(pos, radii, offsets, neighbors, pstate, pfstate, fslot, cstate, cfstate, status,
+    pair_pass(pos, radii, inv_r, offsets, neighbors, pstate, pfstate, fslot, cstate, cfstate, status,
               step, ip, fp)  # fmt: skip
     gather_pass(pos, ref_pos, radii, offsets, neighbors, mirror, fslot, force, disp2, status,
                 wall_fz, ip, fp, dt)  # fmt: skip
 
 
 @nb.njit(cache=True)
-def run_steps(pos, ref_pos, radii, offsets, neighbors, mirror, pstate, pfstate, fslot, cstate,
+def run_steps(pos, ref_pos, radii, inv_r, offsets, neighbors, mirror, pstate, pfstate, fslot, cstate,
               cfstate, force, disp2, status, wall_fz, step0, nsteps, ip, fp, wall_log):  # fmt: skip
     """Advance up to ``nsteps`` steps; stop early when the neighbour list must be rebuilt.
 
@@ -366,7 +363,7 @@ def run_steps(pos, ref_pos, radii, offsets, neighbors, mirror, pstate, pfstate, 
     half_skin2 = 0.25 * fp[FP_SKIN] * fp[FP_SKIN]
     walls = ip[IP_WALLS] == 1
     for t in range(nsteps):
-        compute_forces(pos, ref_pos, radii, offsets, neighbors, mirror, pstate, pfstate, fslot,
+        compute_forces(pos, ref_pos, radii, inv_r, offsets, neighbors, mirror, pstate, pfstate, fslot,
                        cstate, cfstate, force, disp2, status, wall_fz, step0 + t, ip, fp, dt)  # fmt: skip
         worst = 0.0
         for i in range(n):

@@ -67,12 +67,50 @@ def _within(pos, radii, i, j, skin, periodic, box):
     return dx * dx + dy * dy + dz * dz < rc * rc
 
 
+@nb.njit(cache=True, inline="always")
+def _insertion_sort(a, lo, hi):
+    """Sort a[lo:hi] in place (rows are short and nearly sorted by bin)."""
+    for k in range(lo + 1, hi):
+        v = a[k]
+        m = k - 1
+        while m >= lo and a[m] > v:
+            a[m + 1] = a[m]
+            m -= 1
+        a[m + 1] = v
+
+
+@nb.njit(cache=True, inline="always")
+def _find(a, lo, hi, v):
+    """Index of v in the sorted a[lo:hi] (binary search; v must be present)."""
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if a[mid] < v:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@nb.njit(cache=True, inline="always")
+def _bin_range(key, dense, bin_start, skeys):
+    """Slots [lo, hi) of the sorted cells whose bin keys lie in [key, key + span)."""
+    if dense:
+        return bin_start[key]
+    return np.searchsorted(skeys, key, side="left")
+
+
 @nb.njit(cache=True, parallel=True)
-def _scan_bins(pos, radii, skin, periodic, box, coords, dims, skeys, order, offsets, out):
-    """Count (out is None-sized) or fill neighbours of every cell from the 27 bins."""
+def _scan_bins(pos, radii, skin, periodic, box, coords, dims, skeys, order, bin_start, dense,
+               offsets, out):  # fmt: skip
+    """Count (``out`` empty) or fill the neighbours of every cell from its 27 bins.
+
+    Bins adjacent along z have consecutive keys, so without periodic wrapping in z the
+    three of them are one contiguous range of the sorted cells (9 look-ups, not 27).
+    """
     n = pos.shape[0]
     fill = out.shape[0] > 0
     counts = np.zeros(n, dtype=np.int64)
+    wrap_z = periodic
     for i in nb.prange(n):
         c = 0
         base = offsets[i] if fill else 0
@@ -88,15 +126,17 @@ def _scan_bins(pos, radii, skin, periodic, box, coords, dims, skeys, order, offs
                     cy %= dims[1]
                 elif cy < 0 or cy >= dims[1]:
                     continue
-                for dz in range(-1, 2):
-                    cz = coords[i, 2] + dz
-                    if periodic:
-                        cz %= dims[2]
-                    elif cz < 0 or cz >= dims[2]:
-                        continue
-                    key = (cx * dims[1] + cy) * dims[2] + cz
-                    lo = np.searchsorted(skeys, key, side="left")
-                    hi = np.searchsorted(skeys, key, side="right")
+                row = (cx * dims[1] + cy) * dims[2]
+                for part in range(3 if wrap_z else 1):
+                    if wrap_z:
+                        cz = (coords[i, 2] + part - 1) % dims[2]
+                        k_lo = row + cz
+                        k_hi = k_lo + 1
+                    else:
+                        k_lo = row + max(coords[i, 2] - 1, 0)
+                        k_hi = row + min(coords[i, 2] + 1, dims[2] - 1) + 1
+                    lo = _bin_range(k_lo, dense, bin_start, skeys)
+                    hi = _bin_range(k_hi, dense, bin_start, skeys)
                     for s in range(lo, hi):
                         j = order[s]
                         if j != i and _within(pos, radii, i, j, skin, periodic, box):
@@ -105,7 +145,7 @@ def _scan_bins(pos, radii, skin, periodic, box, coords, dims, skeys, order, offs
                             c += 1
         counts[i] = c
         if fill:
-            out[base : base + c] = np.sort(out[base : base + c])
+            _insertion_sort(out, base, base + c)
     return counts
 
 
@@ -134,8 +174,7 @@ def _mirrors(offsets, neighbors):
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbors[k]
             if j < i:
-                row = neighbors[offsets[j] : offsets[j + 1]]
-                mirror[k] = offsets[j] + np.searchsorted(row, i)
+                mirror[k] = _find(neighbors, offsets[j], offsets[j + 1], i)
     return mirror
 
 
@@ -167,10 +206,17 @@ def build_neighbor_list(
         coords, dims, keys = _bin_keys(pos, cutoff, periodic, box)
         order = np.argsort(keys, kind="mergesort")
         skeys = keys[order]
-        counts = _scan_bins(pos, radii, skin, periodic, box, coords, dims, skeys, order, offsets, empty)
+        n_bins = int(dims[0] * dims[1] * dims[2])
+        dense = n_bins <= 8 * n + 4096
+        if dense:  # start of every bin in the sorted order; else binary searches
+            bin_start = np.searchsorted(skeys, np.arange(n_bins + 1))
+        else:
+            bin_start = empty
+        args = (pos, radii, skin, periodic, box, coords, dims, skeys, order, bin_start, dense)
+        counts = _scan_bins(*args, offsets, empty)
         np.cumsum(counts, out=offsets[1:])
         neighbors = np.empty(offsets[-1], dtype=np.int64)
-        _scan_bins(pos, radii, skin, periodic, box, coords, dims, skeys, order, offsets, neighbors)
+        _scan_bins(*args, offsets, neighbors)
     else:
         counts = _scan_all(pos, radii, skin, periodic, box, offsets, empty)
         np.cumsum(counts, out=offsets[1:])

@@ -12,8 +12,10 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -200,3 +202,15 @@ def prepare_droplet(
     pos = free.positions - free.positions.mean(axis=0)
     order = spatial_order(pos)
     return Tissue(pos[order], free.radii[order]), report
+
+
+def save_droplet(path: str | Path, tissue: Tissue, report: DropletReport) -> None:
+    """Write a droplet as a one-frame GSD file (atomic), its preparation in the log."""
+    from activetissue.io.trajectory import TrajectoryWriter, make_frame
+
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    info = {"protocol": "droplet", **{k: v for k, v in report.to_dict().items() if k != "history"}}
+    with TrajectoryWriter(tmp) as writer:
+        writer.append(make_frame(tissue.positions, tissue.radii, step=0, time=0.0, parameters=info))
+    os.replace(tmp, p)

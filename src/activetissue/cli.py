@@ -1,0 +1,198 @@
+"""The ``activetissue`` command line: a thin layer over the package.
+
+Every command states its units in ``--help``. A user mistake prints one line
+(``activetissue: error: ...``) and exits with status 2; a run that becomes numerically
+unstable exits with status 3 after keeping what it wrote.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from activetissue.errors import SimulationUnstable, UserError
+
+UNITS = (
+    "Units: length R (mean cell radius), time τ = b/K, force K·R; "
+    "adhesion Γ, active_force σ and persistence_time p_t are dimensionless."
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line, no usage dump
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _progress_bar(total: int, quiet: bool, desc: str, unit: str = "step") -> Any:
+    from tqdm import tqdm
+
+    # delay: nothing is drawn for runs shorter than a couple of seconds
+    return tqdm(total=total, desc=desc, unit=unit, disable=quiet, delay=2.0, dynamic_ncols=True,
+                unit_scale=True, leave=False)  # fmt: skip
+
+
+def _progress(total: int, quiet: bool, desc: str) -> tuple[Callable[[int, int], None], Any]:
+    bar = _progress_bar(total, quiet, desc)
+    state = {"done": 0}
+
+    def update(done: int, _total: int) -> None:
+        bar.update(done - state["done"])
+        state["done"] = done
+
+    return update, bar
+
+
+# -- droplet --------------------------------------------------------------------------
+def _cmd_droplet(args: argparse.Namespace) -> int:
+    from activetissue.protocols.droplet import prepare_droplet, save_droplet
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    bar = _progress_bar(int(args.max_rounding_time), args.quiet, "rounding", unit="τ")
+    last = {"t": 0.0}
+
+    def progress(t: float, _t_max: float) -> None:
+        bar.update(int(t) - int(last["t"]))
+        last["t"] = t
+
+    with bar:
+        tissue, report = prepare_droplet(
+            args.cells, args.seed, radius_width=args.radius_width,
+            radius_width_reading=args.radius_width_reading,
+            max_rounding_time=args.max_rounding_time, progress=progress,
+        )  # fmt: skip
+    path = out / "droplet.gsd"
+    save_droplet(path, tissue, report)
+    if not args.quiet:
+        state = "rounded" if report.rounded else "not stationary yet"
+        print(
+            f"droplet: {args.cells} cells, seed {args.seed}, rounded for "
+            f"{report.rounding_time:g} τ ({state}); hull asphericity "
+            f"{report.asphericity_initial:.3f} -> {report.asphericity_final:.3f}; wrote {path}"
+        )
+    return 0
+
+
+# -- run ------------------------------------------------------------------------------
+def _cmd_run(args: argparse.Namespace) -> int:
+    from activetissue.io.config import load_run_config
+    from activetissue.protocols.run import run_simulation
+
+    config = load_run_config(args.config, args.set, args.seed)
+    update, bar = _progress(config.steps, args.quiet, "run")
+    with bar:
+        record = run_simulation(config, args.out, resume=args.resume, progress=update)
+    if not args.quiet:
+        _print_run(record, Path(args.out))
+    return 0
+
+
+def _print_run(record: dict[str, Any], out: Path) -> None:
+    print(
+        f"run: {record['cells']} cells, {record['steps_done']} steps ({record['time']:g} τ), "
+        f"seed {record['seed']}, {record['wall_time_s']:.1f} s "
+        f"({record['particle_steps_per_s'] or 0:.3g} particle-steps/s); "
+        f"wrote {out / 'trajectory.gsd'}"
+    )
+
+
+# -- demo -----------------------------------------------------------------------------
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from activetissue.io.config import RunConfig
+    from activetissue.model.parameters import ModelParameters
+    from activetissue.protocols.droplet import prepare_droplet, save_droplet
+    from activetissue.protocols.run import run_simulation
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.quiet:
+        print(f"demo: preparing a droplet of {args.cells} cells (seed {args.seed})")
+    tissue, report = prepare_droplet(args.cells, args.seed)
+    save_droplet(out / "droplet.gsd", tissue, report)
+    steps = round(args.time / 0.01)
+    config = RunConfig(
+        initial=str(out / "droplet.gsd"), steps=steps, dt=0.01, output_every=100,
+        checkpoint_every=steps, seed=args.seed,
+        model=ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07),
+    )  # fmt: skip
+    if not args.quiet:
+        print(f"demo: running {args.time:g} τ at the ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07)")
+    update, bar = _progress(config.steps, args.quiet, "run")
+    with bar:
+        record = run_simulation(config, out / "run", tissue=tissue, progress=update)
+    _print_run(record, out / "run")
+    return 0
+
+
+# -- parser ---------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="activetissue",
+        description="Active adhesive sphere model of 3D embryonic tissue. " + UNITS,
+    )
+    from activetissue import __version__
+
+    parser.add_argument("--version", action="version", version=f"activetissue {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("droplet", help="prepare a rounded droplet (DIR/droplet.gsd)",
+                       description="Random cube at packing fraction 1, FIRE minimisation, "
+                       "rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary). " + UNITS)  # fmt: skip
+    p.add_argument("--cells", type=int, default=1000, help="number of cells N (default 1000)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--radius-width", type=float, default=0.1,
+                   help="width of the triangular radius distribution, in R (default 0.1)")  # fmt: skip
+    p.add_argument("--radius-width-reading", choices=["full", "half"], default="full",
+                   help="width as full width (support 1±0.05, default) or half-width")  # fmt: skip
+    p.add_argument("--max-rounding-time", type=float, default=50.0,
+                   help="longest rounding stage, in τ (default 50)")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_droplet)
+
+    p = sub.add_parser("run", help="run the model from a TOML configuration",
+                       description="Run the model (explicit Euler, dt in τ) from the last frame "
+                       "of the configuration's initial GSD file; writes DIR/trajectory.gsd, "
+                       "DIR/checkpoint.npz and DIR/run.json. " + UNITS)  # fmt: skip
+    p.add_argument("config", help="run configuration (TOML)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=None, help="override the configuration's seed")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key, e.g. model.active_force=0.5 (repeatable)")  # fmt: skip
+    p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("demo", help="prepare a small droplet and run it at the best fit",
+                       description="Prepare a droplet and run it at the paper's ectoderm best "
+                       "fit (Γ = 0.04, σ = 0.88, p_t = 0.07), then summarise. " + UNITS)  # fmt: skip
+    p.add_argument("--out", default="demo", help="output folder (default ./demo)")
+    p.add_argument("--cells", type=int, default=400, help="number of cells (default 400)")
+    p.add_argument("--time", type=float, default=200.0, help="run length in τ (default 200)")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except UserError as exc:
+        print(f"activetissue: error: {exc}", file=sys.stderr)
+        return 2
+    except SimulationUnstable as exc:
+        print(f"activetissue: {exc} (frames written so far are kept)", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("activetissue: interrupted (a run continues with --resume)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

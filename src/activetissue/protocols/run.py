@@ -1,0 +1,168 @@
+"""Running the model from an initial GSD frame, with trajectory, checkpoints and record.
+
+Outputs in the run's folder:
+
+- ``trajectory.gsd``: a frame at step 0 and every ``output_every`` steps (flushed);
+- ``checkpoint.npz``: the full state every ``checkpoint_every`` steps and at the end;
+- ``run.json``: parameters, seed, version, steps, wall time, particle-steps per second
+  and the run's status (``finished``, ``running``, ``unstable`` with step and reason).
+
+``resume=True`` continues from the checkpoint bit-identically: frames written after the
+checkpoint are dropped and written again.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numba
+
+from activetissue import __version__
+from activetissue.errors import SimulationUnstable, UserError
+from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
+from activetissue.io.config import RunConfig
+from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame, truncate_after_step
+from activetissue.model.integrator import Simulation
+from activetissue.model.state import Tissue
+
+TRAJECTORY = "trajectory.gsd"
+CHECKPOINT = "checkpoint.npz"
+RECORD = "run.json"
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write JSON atomically (temporary file, then rename)."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as fh:
+        json.dump(data, fh, indent=2, sort_keys=True, default=_json_default)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+def _json_default(obj: Any) -> Any:
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    if hasattr(obj, "item"):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def _record(config: RunConfig, sim: Simulation, status: str, wall: float, steps_run: int,
+            extra: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
+    rec = {
+        "package": "activetissue",
+        "version": __version__,
+        "status": status,
+        "seed": config.seed,
+        "parameters": config.to_dict(),
+        "cells": sim.n_cells,
+        "steps_done": sim.step,
+        "time": sim.time,
+        "wall_time_s": wall,
+        "particle_steps_per_s": (steps_run * sim.n_cells / wall) if wall > 0 else None,
+        "threads": numba.get_num_threads(),
+        "python": platform.python_version(),
+        "numba": numba.__version__,
+    }
+    if extra:
+        rec.update(extra)
+    return rec
+
+
+def run_simulation(
+    config: RunConfig,
+    out_dir: str | os.PathLike[str],
+    *,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    tissue: Tissue | None = None,
+) -> dict[str, Any]:
+    """Run ``config`` writing into ``out_dir``; returns the run record (``run.json``).
+
+    Parameters
+    ----------
+    config : RunConfig
+        Validated configuration; ``config.initial`` is read unless ``tissue`` is given.
+    out_dir : path-like
+        Output folder (created).
+    resume : bool
+        Continue from ``out_dir/checkpoint.npz`` (its parameters must match).
+    progress : callable(step_done, steps_total) or None
+        Called after every output chunk.
+    tissue : Tissue or None
+        Start from this tissue instead of reading ``config.initial``.
+
+    Raises
+    ------
+    SimulationUnstable
+        After recording the failure in ``run.json``; the trajectory keeps every frame
+        written before it.
+    """
+    if tissue is None:
+        config.validate()
+    else:
+        config.model.validate(config.dt)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = config.to_dict()
+    meta.pop("steps")  # a resumed run may be asked to go further
+    params_record = {**config.to_dict(), "version": __version__}
+    if tissue is None:
+        positions, radii, _ = read_frame(config.initial)
+        tissue = Tissue(positions, radii)
+    sim = Simulation(tissue, config.model, dt=config.dt, seed=config.seed)
+    traj_path = out / TRAJECTORY
+    ckpt_path = out / CHECKPOINT
+    if resume:
+        state, saved = load_checkpoint(ckpt_path)
+        saved.pop("steps", None)
+        if saved != meta:
+            diff = sorted(k for k in set(saved) | set(meta) if saved.get(k) != meta.get(k))
+            raise UserError(f"--resume: checkpoint was written with other settings ({diff})")
+        sim.set_state(state)
+        truncate_after_step(traj_path, sim.step)
+        writer = TrajectoryWriter(traj_path, mode="a")
+    else:
+        writer = TrajectoryWriter(traj_path, mode="w")
+        writer.append(_frame(sim, params_record))
+    start_step = sim.step
+    t0 = time.perf_counter()
+    write_json(out / RECORD, _record(config, sim, "running", 0.0, 0))
+    try:
+        with writer:
+            while sim.step < config.steps:
+                chunk = min(config.output_every - sim.step % config.output_every,
+                            config.steps - sim.step)  # fmt: skip
+                try:
+                    sim.advance(chunk)
+                except SimulationUnstable as exc:
+                    wall = time.perf_counter() - t0
+                    rec = _record(config, sim, "unstable", wall, sim.step - start_step,
+                                  {"unstable_step": exc.step, "reason": exc.reason})  # fmt: skip
+                    write_json(out / RECORD, rec)
+                    raise
+                if sim.step % config.output_every == 0 or sim.step == config.steps:
+                    writer.append(_frame(sim, params_record))
+                if config.checkpoint_every and sim.step % config.checkpoint_every == 0:
+                    save_checkpoint(ckpt_path, sim.get_state(), config.to_dict())
+                if progress is not None:
+                    progress(sim.step, config.steps)
+    except KeyboardInterrupt:
+        wall = time.perf_counter() - t0
+        write_json(out / RECORD, _record(config, sim, "interrupted", wall, sim.step - start_step))
+        raise
+    save_checkpoint(ckpt_path, sim.get_state(), config.to_dict())
+    wall = time.perf_counter() - t0
+    rec = _record(config, sim, "finished", wall, sim.step - start_step)
+    write_json(out / RECORD, rec)
+    return rec
+
+
+def _frame(sim: Simulation, params: dict[str, Any]):
+    return make_frame(sim.positions, sim.radii, step=sim.step, time=sim.time, parameters=params)
