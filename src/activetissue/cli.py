@@ -30,8 +30,16 @@ def _progress_bar(total: int, quiet: bool, desc: str, unit: str = "step") -> Any
     from tqdm import tqdm
 
     # delay: nothing is drawn for runs shorter than a couple of seconds
-    return tqdm(total=total, desc=desc, unit=unit, disable=quiet, delay=2.0, dynamic_ncols=True,
-                unit_scale=True, leave=False)  # fmt: skip
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        disable=quiet,
+        delay=2.0,
+        dynamic_ncols=True,
+        unit_scale=True,
+        leave=False,
+    )
 
 
 def _progress(total: int, quiet: bool, desc: str) -> tuple[Callable[[int, int], None], Any]:
@@ -60,10 +68,13 @@ def _cmd_droplet(args: argparse.Namespace) -> int:
 
     with bar:
         tissue, report = prepare_droplet(
-            args.cells, args.seed, radius_width=args.radius_width,
+            args.cells,
+            args.seed,
+            radius_width=args.radius_width,
             radius_width_reading=args.radius_width_reading,
-            max_rounding_time=args.max_rounding_time, progress=progress,
-        )  # fmt: skip
+            max_rounding_time=args.max_rounding_time,
+            progress=progress,
+        )
     path = out / "droplet.gsd"
     save_droplet(path, tissue, report)
     if not args.quiet:
@@ -114,10 +125,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     save_droplet(out / "droplet.gsd", tissue, report)
     steps = round(args.time / 0.01)
     config = RunConfig(
-        initial=str(out / "droplet.gsd"), steps=steps, dt=0.01, output_every=100,
-        checkpoint_every=steps, seed=args.seed,
+        initial=str(out / "droplet.gsd"),
+        steps=steps,
+        dt=0.01,
+        output_every=100,
+        checkpoint_every=steps,
+        seed=args.seed,
         model=ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07),
-    )  # fmt: skip
+    )
     if not args.quiet:
         print(f"demo: running {args.time:g} τ at the ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07)")
     update, bar = _progress(config.steps, args.quiet, "run")
@@ -138,37 +153,63 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"activetissue {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("droplet", help="prepare a rounded droplet (DIR/droplet.gsd)",
-                       description="Random cube at packing fraction 1, FIRE minimisation, "
-                       "rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary). " + UNITS)  # fmt: skip
+    p = sub.add_parser(
+        "droplet",
+        help="prepare a rounded droplet (DIR/droplet.gsd)",
+        description="Random cube at packing fraction 1, FIRE minimisation, "
+        "rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary). " + UNITS,
+    )
     p.add_argument("--cells", type=int, default=1000, help="number of cells N (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--radius-width", type=float, default=0.1,
-                   help="width of the triangular radius distribution, in R (default 0.1)")  # fmt: skip
-    p.add_argument("--radius-width-reading", choices=["full", "half"], default="full",
-                   help="width as full width (support 1±0.05, default) or half-width")  # fmt: skip
-    p.add_argument("--max-rounding-time", type=float, default=50.0,
-                   help="longest rounding stage, in τ (default 50)")  # fmt: skip
+    p.add_argument(
+        "--radius-width",
+        type=float,
+        default=0.1,
+        help="width of the triangular radius distribution, in R (default 0.1)",
+    )
+    p.add_argument(
+        "--radius-width-reading",
+        choices=["full", "half"],
+        default="full",
+        help="width as full width (support 1±0.05, default) or half-width",
+    )
+    p.add_argument(
+        "--max-rounding-time",
+        type=float,
+        default=50.0,
+        help="longest rounding stage, in τ (default 50)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_droplet)
 
-    p = sub.add_parser("run", help="run the model from a TOML configuration",
-                       description="Run the model (explicit Euler, dt in τ) from the last frame "
-                       "of the configuration's initial GSD file; writes DIR/trajectory.gsd, "
-                       "DIR/checkpoint.npz and DIR/run.json. " + UNITS)  # fmt: skip
+    p = sub.add_parser(
+        "run",
+        help="run the model from a TOML configuration",
+        description="Run the model (explicit Euler, dt in τ) from the last frame "
+        "of the configuration's initial GSD file; writes DIR/trajectory.gsd, "
+        "DIR/checkpoint.npz and DIR/run.json. " + UNITS,
+    )
     p.add_argument("config", help="run configuration (TOML)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--seed", type=int, default=None, help="override the configuration's seed")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a key, e.g. model.active_force=0.5 (repeatable)")  # fmt: skip
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a key, e.g. model.active_force=0.5 (repeatable)",
+    )
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("demo", help="prepare a small droplet and run it at the best fit",
-                       description="Prepare a droplet and run it at the paper's ectoderm best "
-                       "fit (Γ = 0.04, σ = 0.88, p_t = 0.07), then summarise. " + UNITS)  # fmt: skip
+    p = sub.add_parser(
+        "demo",
+        help="prepare a small droplet and run it at the best fit",
+        description="Prepare a droplet and run it at the paper's ectoderm best "
+        "fit (Γ = 0.04, σ = 0.88, p_t = 0.07), then summarise. " + UNITS,
+    )
     p.add_argument("--out", default="demo", help="output folder (default ./demo)")
     p.add_argument("--cells", type=int, default=400, help="number of cells (default 400)")
     p.add_argument("--time", type=float, default=200.0, help="run length in τ (default 200)")
@@ -180,7 +221,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help, --version or a one-line usage error
+        return int(exc.code or 0)
     try:
         return int(args.func(args))
     except UserError as exc:

@@ -128,9 +128,7 @@ def read_frame(
         mask = _cell_mask(frame)
         pos = np.asarray(frame.particles.position, dtype=np.float64)[mask]
         diam = frame.particles.diameter
-        radii = (
-            np.ones(len(pos)) if diam is None else 0.5 * np.asarray(diam, np.float64)[mask]
-        )
+        radii = np.ones(len(pos)) if diam is None else 0.5 * np.asarray(diam, np.float64)[mask]
         if len(pos) == 0:
             raise UserError(f"{path}: frame {index} has no cells")
         return pos, radii, _frame_parameters(frame)

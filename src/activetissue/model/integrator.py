@@ -61,8 +61,10 @@ class Simulation:
         wall_target: float | None = None,
     ) -> None:
         parameters.validate(dt)
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not (
-            0 <= seed < 2**63
+        if (
+            isinstance(seed, bool)
+            or not isinstance(seed, int | np.integer)
+            or not (0 <= seed < 2**63)
         ):
             raise UserError(f"seed: expected an integer in [0, 2**63), got {seed!r}")
         self.parameters = parameters
@@ -185,11 +187,28 @@ class Simulation:
                 self._rebuild()
             view = log[done:] if self.walls is not None else log
             k, code, cell = K.run_steps(
-                self.positions, self._ref, self.radii, self._inv_r, self._offsets,
-                self._neighbors, self._mirror, self._pstate, self._pfstate, self._fslot, self._cstate,
-                self._cfstate, self.force, self._disp2, self._status, self._wall_fz,
-                self.step, nsteps - done, self._ip, self._fp, view,
-            )  # fmt: skip
+                self.positions,
+                self._ref,
+                self.radii,
+                self._inv_r,
+                self._offsets,
+                self._neighbors,
+                self._mirror,
+                self._pstate,
+                self._pfstate,
+                self._fslot,
+                self._cstate,
+                self._cfstate,
+                self.force,
+                self._disp2,
+                self._status,
+                self._wall_fz,
+                self.step,
+                nsteps - done,
+                self._ip,
+                self._fp,
+                view,
+            )
             self.step += int(k)
             done += int(k)
             if code != K.OK:
@@ -214,11 +233,27 @@ class Simulation:
         step would make), so calling this does not change the trajectory.
         """
         K.compute_forces(
-            self.positions, self._ref, self.radii, self._inv_r, self._offsets, self._neighbors,
+            self.positions,
+            self._ref,
+            self.radii,
+            self._inv_r,
+            self._offsets,
+            self._neighbors,
             self._mirror,
-            self._pstate, self._pfstate, self._fslot, self._cstate, self._cfstate, self.force,
-            self._disp2, self._status, self._wall_fz, self.step, self._ip, self._fp, 0.0,
-        )  # fmt: skip
+            self._pstate,
+            self._pfstate,
+            self._fslot,
+            self._cstate,
+            self._cfstate,
+            self.force,
+            self._disp2,
+            self._status,
+            self._wall_fz,
+            self.step,
+            self._ip,
+            self._fp,
+            0.0,
+        )
         self._status[:] = 0
         return self.force.copy()
 
@@ -227,10 +262,15 @@ class Simulation:
         p = self.parameters
         return float(
             K.contact_energy(
-                self.positions, self.radii, self._offsets, self._neighbors,
-                p.adhesion, p.boundary == "periodic", self._fp[K.FP_BOX],
+                self.positions,
+                self.radii,
+                self._offsets,
+                self._neighbors,
+                p.adhesion,
+                p.boundary == "periodic",
+                self._fp[K.FP_BOX],
             )
-        )  # fmt: skip
+        )
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """Index pairs (i < j) of overlapping cells at the current positions."""
@@ -244,6 +284,37 @@ class Simulation:
             d -= box * np.rint(d / box)
         inside = np.einsum("ij,ij->i", d, d) < (self.radii[i] + self.radii[j]) ** 2
         return i[inside], j[inside]
+
+    def active_draws(self) -> dict[str, np.ndarray]:
+        """The current active-force draws, for inspection and tests.
+
+        ``per_pair``: arrays ``i``, ``j`` (i < j, pairs in contact), ``amplitude`` (σξ,
+        positive when i pulls, negative when j pulls), ``cos``, ``sin`` (ring angle),
+        ``birth``, ``epoch``, ``next_renewal``. ``per_cell``: ``partner`` (-1 for none),
+        ``amplitude``, ``cos``, ``sin``, ``epoch``, ``next_renewal`` per cell.
+        """
+        if self.parameters.active_scope == "per_cell":
+            return {
+                "partner": self._cstate[:, 0].copy(),
+                "epoch": self._cstate[:, 1].copy(),
+                "next_renewal": self._cstate[:, 2].copy(),
+                "amplitude": self._cfstate[:, 0].copy(),
+                "cos": self._cfstate[:, 1].copy(),
+                "sin": self._cfstate[:, 2].copy(),
+            }
+        i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
+        j = self._neighbors
+        live = (j > i) & (self._pstate[:, 0] >= 0)
+        return {
+            "i": i[live],
+            "j": j[live],
+            "birth": self._pstate[live, 0].copy(),
+            "epoch": self._pstate[live, 1].copy(),
+            "next_renewal": self._pstate[live, 2].copy(),
+            "amplitude": self._pfstate[live, 0].copy(),
+            "cos": self._pfstate[live, 1].copy(),
+            "sin": self._pfstate[live, 2].copy(),
+        }
 
     # -- checkpoint state -------------------------------------------------------------
     def get_state(self) -> dict[str, Any]:
@@ -271,9 +342,7 @@ class Simulation:
         """Restore a state saved by :meth:`get_state` (same parameters and seed)."""
         positions = np.asarray(state["positions"], dtype=np.float64)
         if positions.shape != self.positions.shape:
-            raise UserError(
-                f"checkpoint: {positions.shape[0]} cells, simulation {self.n_cells}"
-            )
+            raise UserError(f"checkpoint: {positions.shape[0]} cells, simulation {self.n_cells}")
         self.positions = positions.copy()
         self.radii = np.asarray(state["radii"], dtype=np.float64).copy()
         self.step = int(state["step"])
@@ -290,6 +359,10 @@ class Simulation:
         pj = np.asarray(state["pair_j"], dtype=np.int64)
         saved_offsets = np.searchsorted(pi, np.arange(self.n_cells + 1))
         self._pstate, self._pfstate = carry_pair_state(
-            saved_offsets, pj, np.asarray(state["pair_state"], dtype=np.int64),
-            np.asarray(state["pair_draw"], dtype=np.float64), self._offsets, self._neighbors,
-        )  # fmt: skip
+            saved_offsets,
+            pj,
+            np.asarray(state["pair_state"], dtype=np.int64),
+            np.asarray(state["pair_draw"], dtype=np.float64),
+            self._offsets,
+            self._neighbors,
+        )

@@ -182,8 +182,22 @@ def cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp):
 
 
 @nb.njit(cache=True, parallel=True)
-def pair_pass(pos, radii, inv_r, offsets, neighbors, pstate, pfstate, fslot, cstate, cfstate, status,
-              step, ip, fp):  # fmt: skip
+def pair_pass(
+    pos,
+    radii,
+    inv_r,
+    offsets,
+    neighbors,
+    pstate,
+    pfstate,
+    fslot,
+    cstate,
+    cfstate,
+    status,
+    step,
+    ip,
+    fp,
+):
     """Force on i from each pair slot (i, j > i); renew the pair's active draw.
 
     pstate[k] = (birth step or -1, epoch, next renewal step); pfstate[k] = (±σξ, cos, sin).
@@ -249,29 +263,77 @@ def pair_pass(pos, radii, inv_r, offsets, neighbors, pstate, pfstate, fslot, cst
                     pfstate[k, 2] = s
                 amp = pfstate[k, 0]
                 if amp > 0.0:  # i (lo) pulls: +σξ â_i on i
-                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], pfstate[k, 1],
-                                                pfstate[k, 2], True)  # fmt: skip
+                    ax, ay, az = ring_direction(
+                        nx,
+                        ny,
+                        nz,
+                        d,
+                        inv_d,
+                        ri,
+                        rj,
+                        inv_r[i],
+                        inv_r[j],
+                        pfstate[k, 1],
+                        pfstate[k, 2],
+                        True,
+                    )
                     fx += amp * ax
                     fy += amp * ay
                     fz += amp * az
                 elif amp < 0.0:  # j (hi) pulls: +σξ â_j on j, its negative on i
-                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], pfstate[k, 1],
-                                                pfstate[k, 2], False)  # fmt: skip
+                    ax, ay, az = ring_direction(
+                        nx,
+                        ny,
+                        nz,
+                        d,
+                        inv_d,
+                        ri,
+                        rj,
+                        inv_r[i],
+                        inv_r[j],
+                        pfstate[k, 1],
+                        pfstate[k, 2],
+                        False,
+                    )
                     fx += amp * ax
                     fy += amp * ay
                     fz += amp * az
             elif scope == 2:
                 if cstate[i, 0] == j:
                     amp = cfstate[i, 0]
-                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], cfstate[i, 1],
-                                                cfstate[i, 2], True)  # fmt: skip
+                    ax, ay, az = ring_direction(
+                        nx,
+                        ny,
+                        nz,
+                        d,
+                        inv_d,
+                        ri,
+                        rj,
+                        inv_r[i],
+                        inv_r[j],
+                        cfstate[i, 1],
+                        cfstate[i, 2],
+                        True,
+                    )
                     fx += amp * ax
                     fy += amp * ay
                     fz += amp * az
                 if cstate[j, 0] == i:
                     amp = cfstate[j, 0]
-                    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], cfstate[j, 1],
-                                                cfstate[j, 2], False)  # fmt: skip
+                    ax, ay, az = ring_direction(
+                        nx,
+                        ny,
+                        nz,
+                        d,
+                        inv_d,
+                        ri,
+                        rj,
+                        inv_r[i],
+                        inv_r[j],
+                        cfstate[j, 1],
+                        cfstate[j, 2],
+                        False,
+                    )
                     fx -= amp * ax
                     fy -= amp * ay
                     fz -= amp * az
@@ -281,8 +343,22 @@ def pair_pass(pos, radii, inv_r, offsets, neighbors, pstate, pfstate, fslot, cst
 
 
 @nb.njit(cache=True, parallel=True)
-def gather_pass(pos, ref_pos, radii, offsets, neighbors, mirror, fslot, force, disp2, status,
-                wall_fz, ip, fp, dt):  # fmt: skip
+def gather_pass(
+    pos,
+    ref_pos,
+    radii,
+    offsets,
+    neighbors,
+    mirror,
+    fslot,
+    force,
+    disp2,
+    status,
+    wall_fz,
+    ip,
+    fp,
+    dt,
+):
     """Sum slot forces per cell in row order, add walls, and move by dt·F (dt may be 0)."""
     n = pos.shape[0]
     walls = ip[IP_WALLS] == 1
@@ -306,12 +382,28 @@ def gather_pass(pos, ref_pos, radii, offsets, neighbors, mirror, fslot, force, d
             x = pos[i, 0]
             y = pos[i, 1]
             z = pos[i, 2]
-            bx, by, bz = wall_force_on_cell(x, y, z, radii[i], fp[FP_WALL_BOTTOM],
-                                            fp[FP_WALL_RADIUS], fp[FP_WALL_SPACING],
-                                            fp[FP_WALL_STIFFNESS], law)  # fmt: skip
-            tx, ty, tz = wall_force_on_cell(x, y, z, radii[i], fp[FP_WALL_TOP],
-                                            fp[FP_WALL_RADIUS], fp[FP_WALL_SPACING],
-                                            fp[FP_WALL_STIFFNESS], law)  # fmt: skip
+            bx, by, bz = wall_force_on_cell(
+                x,
+                y,
+                z,
+                radii[i],
+                fp[FP_WALL_BOTTOM],
+                fp[FP_WALL_RADIUS],
+                fp[FP_WALL_SPACING],
+                fp[FP_WALL_STIFFNESS],
+                law,
+            )
+            tx, ty, tz = wall_force_on_cell(
+                x,
+                y,
+                z,
+                radii[i],
+                fp[FP_WALL_TOP],
+                fp[FP_WALL_RADIUS],
+                fp[FP_WALL_SPACING],
+                fp[FP_WALL_STIFFNESS],
+                law,
+            )
             fx += bx + tx
             fy += by + ty
             fz += bz + tz
@@ -338,20 +430,89 @@ def gather_pass(pos, ref_pos, radii, offsets, neighbors, mirror, fslot, force, d
 
 
 @nb.njit(cache=True)
-def compute_forces(pos, ref_pos, radii, inv_r, offsets, neighbors, mirror, pstate, pfstate, fslot,
-                   cstate, cfstate, force, disp2, status, wall_fz, step, ip, fp, dt):  # fmt: skip
+def compute_forces(
+    pos,
+    ref_pos,
+    radii,
+    inv_r,
+    offsets,
+    neighbors,
+    mirror,
+    pstate,
+    pfstate,
+    fslot,
+    cstate,
+    cfstate,
+    force,
+    disp2,
+    status,
+    wall_fz,
+    step,
+    ip,
+    fp,
+    dt,
+):
     """One step's passes: forces into ``force``; positions advanced by dt·F."""
     if ip[IP_SCOPE] == 2:
         cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp)
-    pair_pass(pos, radii, inv_r, offsets, neighbors, pstate, pfstate, fslot, cstate, cfstate, status,
-              step, ip, fp)  # fmt: skip
-    gather_pass(pos, ref_pos, radii, offsets, neighbors, mirror, fslot, force, disp2, status,
-                wall_fz, ip, fp, dt)  # fmt: skip
+    pair_pass(
+        pos,
+        radii,
+        inv_r,
+        offsets,
+        neighbors,
+        pstate,
+        pfstate,
+        fslot,
+        cstate,
+        cfstate,
+        status,
+        step,
+        ip,
+        fp,
+    )
+    gather_pass(
+        pos,
+        ref_pos,
+        radii,
+        offsets,
+        neighbors,
+        mirror,
+        fslot,
+        force,
+        disp2,
+        status,
+        wall_fz,
+        ip,
+        fp,
+        dt,
+    )
 
 
 @nb.njit(cache=True)
-def run_steps(pos, ref_pos, radii, inv_r, offsets, neighbors, mirror, pstate, pfstate, fslot, cstate,
-              cfstate, force, disp2, status, wall_fz, step0, nsteps, ip, fp, wall_log):  # fmt: skip
+def run_steps(
+    pos,
+    ref_pos,
+    radii,
+    inv_r,
+    offsets,
+    neighbors,
+    mirror,
+    pstate,
+    pfstate,
+    fslot,
+    cstate,
+    cfstate,
+    force,
+    disp2,
+    status,
+    wall_fz,
+    step0,
+    nsteps,
+    ip,
+    fp,
+    wall_log,
+):
     """Advance up to ``nsteps`` steps; stop early when the neighbour list must be rebuilt.
 
     Returns (steps done, status code, index of the offending cell or -1). With walls,
@@ -363,8 +524,28 @@ def run_steps(pos, ref_pos, radii, inv_r, offsets, neighbors, mirror, pstate, pf
     half_skin2 = 0.25 * fp[FP_SKIN] * fp[FP_SKIN]
     walls = ip[IP_WALLS] == 1
     for t in range(nsteps):
-        compute_forces(pos, ref_pos, radii, inv_r, offsets, neighbors, mirror, pstate, pfstate, fslot,
-                       cstate, cfstate, force, disp2, status, wall_fz, step0 + t, ip, fp, dt)  # fmt: skip
+        compute_forces(
+            pos,
+            ref_pos,
+            radii,
+            inv_r,
+            offsets,
+            neighbors,
+            mirror,
+            pstate,
+            pfstate,
+            fslot,
+            cstate,
+            cfstate,
+            force,
+            disp2,
+            status,
+            wall_fz,
+            step0 + t,
+            ip,
+            fp,
+            dt,
+        )
         worst = 0.0
         for i in range(n):
             if status[i] != OK:

@@ -100,8 +100,9 @@ def _bin_range(key, dense, bin_start, skeys):
 
 
 @nb.njit(cache=True, parallel=True)
-def _scan_bins(pos, radii, skin, periodic, box, coords, dims, skeys, order, bin_start, dense,
-               offsets, out):  # fmt: skip
+def _scan_bins(
+    pos, radii, skin, periodic, box, coords, dims, skeys, order, bin_start, dense, offsets, out
+):
     """Count (``out`` empty) or fill the neighbours of every cell from its 27 bins.
 
     Bins adjacent along z have consecutive keys, so without periodic wrapping in z the

@@ -53,8 +53,14 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
-def _record(config: RunConfig, sim: Simulation, status: str, wall: float, steps_run: int,
-            extra: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
+def _record(
+    config: RunConfig,
+    sim: Simulation,
+    status: str,
+    wall: float,
+    steps_run: int,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     rec = {
         "package": "activetissue",
         "version": __version__,
@@ -137,14 +143,21 @@ def run_simulation(
     try:
         with writer:
             while sim.step < config.steps:
-                chunk = min(config.output_every - sim.step % config.output_every,
-                            config.steps - sim.step)  # fmt: skip
+                chunk = min(
+                    config.output_every - sim.step % config.output_every, config.steps - sim.step
+                )
                 try:
                     sim.advance(chunk)
                 except SimulationUnstable as exc:
                     wall = time.perf_counter() - t0
-                    rec = _record(config, sim, "unstable", wall, sim.step - start_step,
-                                  {"unstable_step": exc.step, "reason": exc.reason})  # fmt: skip
+                    rec = _record(
+                        config,
+                        sim,
+                        "unstable",
+                        wall,
+                        sim.step - start_step,
+                        {"unstable_step": exc.step, "reason": exc.reason},
+                    )
                     write_json(out / RECORD, rec)
                     raise
                 if sim.step % config.output_every == 0 or sim.step == config.steps:

@@ -1,0 +1,66 @@
+"""Droplet preparation: minimisation and rounding."""
+
+import numpy as np
+
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters, sample_radii
+from activetissue.protocols.droplet import (
+    hull_shape,
+    minimize_fire,
+    prepare_droplet,
+    random_cube,
+)
+
+
+def test_random_cube_has_packing_fraction_one():
+    tissue, box = random_cube(300, seed=1)
+    assert box**3 == np.sum(tissue.volumes).round(9) or np.isclose(box**3, tissue.volumes.sum())
+    assert tissue.positions.min() >= 0 and tissue.positions.max() <= box
+
+
+def test_radii_triangular_readings():
+    rng = np.random.default_rng(0)
+    full = sample_radii(100_000, rng, 0.1, "full")
+    half = sample_radii(100_000, rng, 0.1, "half")
+    assert 0.95 <= full.min() and full.max() <= 1.05
+    assert 0.9 <= half.min() and half.max() <= 1.1 and half.min() < 0.93
+    # symmetric triangular on [1-h, 1+h]: mean 1, variance h²/6
+    assert abs(full.mean() - 1) < 1e-3 and np.isclose(full.var(), 0.05**2 / 6, rtol=0.03)
+
+
+def test_fire_lowers_energy_and_leaves_small_overlaps():
+    tissue, box = random_cube(200, seed=2)
+    params = ModelParameters(
+        adhesion=0.0, active_force=0.0, persistence_time=1.0, boundary="periodic", box_length=box
+    )
+    sim = Simulation(tissue, params)
+    result = minimize_fire(sim)
+    assert result.converged and result.max_force < 1e-6
+    assert result.energy_final < 0.3 * result.energy_initial
+    i, j = sim.contacts()
+    d = sim.positions[j] - sim.positions[i]
+    d -= box * np.rint(d / box)
+    overlap = sim.radii[i] + sim.radii[j] - np.linalg.norm(d, axis=1)
+    # soft spheres at φ = 1: typical overlaps are a fraction of a radius (~15 %)
+    assert 0.05 < overlap.mean() < 0.3
+    assert overlap.max() < 0.8
+
+
+def test_rounding_lowers_asphericity_and_centres_droplet():
+    tissue, report = prepare_droplet(300, seed=4, max_rounding_time=20.0)
+    assert report.minimisation["converged"]
+    assert report.asphericity_final < report.asphericity_initial
+    np.testing.assert_allclose(tissue.positions.mean(axis=0), 0.0, atol=1e-9)
+    _, sphericity = hull_shape(tissue.positions)
+    assert 1.0 - sphericity == report.asphericity_final
+
+
+def test_hull_shape_of_cube_and_sphere():
+    rng = np.random.default_rng(0)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    cube = np.vstack([corners, rng.uniform(-1, 1, size=(500, 3))])
+    v, s = hull_shape(cube)
+    assert np.isclose(v, 8.0) and np.isclose(s, (np.pi / 6) ** (1 / 3))  # cube: 0.806
+    ball = rng.normal(size=(20_000, 3))
+    ball /= np.linalg.norm(ball, axis=1)[:, None]
+    assert np.isclose(hull_shape(ball)[1], 1.0, atol=0.01)

@@ -1,0 +1,120 @@
+"""Command line: one-line errors for user mistakes, and a working run."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from activetissue.cli import main
+
+CONFIG = """
+initial = "{initial}"
+steps = 100
+output_every = 50
+seed = 2
+[model]
+adhesion = 0.04
+active_force = 0.88
+persistence_time = 0.07
+"""
+
+
+@pytest.fixture
+def config_file(tmp_path, small_droplet_file):
+    path = tmp_path / "run.toml"
+    path.write_text(CONFIG.format(initial=small_droplet_file))
+    return path
+
+
+def one_line_error(capsys, argv, code=2):
+    assert main(argv) == code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_run_and_override(tmp_path, config_file, capsys):
+    out = tmp_path / "out"
+    assert (
+        main(
+            [
+                "run",
+                str(config_file),
+                "--out",
+                str(out),
+                "--quiet",
+                "--set",
+                "model.active_force=0.5",
+                "--seed",
+                "9",
+            ]
+        )
+        == 0
+    )
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["parameters"]["model"]["active_force"] == 0.5 and rec["seed"] == 9
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (["--set", "model.bogus=1"], "model.bogus"),
+        (["--set", "model.active_force=-1"], "model.active_force"),
+        (["--set", "model.active_force='big'"], "model.active_force"),
+        (["--set", "steps=1.5"], "steps"),
+        (["--set", "dt=0"], "dt"),
+        (["--set", "model.persistence_time=0.001"], "persistence_time"),
+        (["--set", "nonsense"], "key=value"),
+        (["--set", "model.active_scope='everyone'"], "active_scope"),
+    ],
+)
+def test_bad_values_give_one_line(tmp_path, config_file, capsys, extra, needle):
+    line = one_line_error(capsys, ["run", str(config_file), "--out", str(tmp_path / "o"), *extra])
+    assert needle in line and line.startswith("activetissue: error:")
+
+
+def test_missing_and_malformed_files(tmp_path, capsys):
+    line = one_line_error(capsys, ["run", str(tmp_path / "none.toml"), "--out", str(tmp_path)])
+    assert "none.toml" in line
+    bad = tmp_path / "bad.toml"
+    bad.write_text("steps = = 3\n")
+    assert "malformed TOML" in one_line_error(capsys, ["run", str(bad), "--out", str(tmp_path)])
+    nogsd = tmp_path / "nogsd.toml"
+    nogsd.write_text(CONFIG.format(initial=tmp_path / "missing.gsd"))
+    assert "missing.gsd" in one_line_error(capsys, ["run", str(nogsd), "--out", str(tmp_path)])
+    junk = tmp_path / "junk.gsd"
+    junk.write_bytes(b"not a gsd file")
+    cfg = tmp_path / "junk.toml"
+    cfg.write_text(CONFIG.format(initial=junk))
+    assert "junk.gsd" in one_line_error(capsys, ["run", str(cfg), "--out", str(tmp_path)])
+
+
+def test_bad_droplet_arguments(tmp_path, capsys):
+    assert "cells" in one_line_error(capsys, ["droplet", "--cells", "1", "--out", str(tmp_path)])
+    line = one_line_error(
+        capsys, ["droplet", "--cells", "5", "--radius-width", "1.5", "--out", str(tmp_path)]
+    )
+    assert "radius_width" in line
+    assert "invalid int" in one_line_error(capsys, ["droplet", "--cells", "many", "--out", "x"])
+
+
+def test_resume_without_checkpoint(tmp_path, config_file, capsys):
+    line = one_line_error(
+        capsys, ["run", str(config_file), "--out", str(tmp_path / "n"), "--resume"]
+    )
+    assert "checkpoint" in line
+
+
+def test_console_script_exits_nonzero_without_traceback(tmp_path):
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "activetissue.cli", "run", str(tmp_path / "x.toml"), "--out", "o"],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
