@@ -152,16 +152,31 @@ class Simulation:
     def _rebuild(self) -> None:
         p = self.parameters
         self._inv_r = 1.0 / self.radii
-        offsets, neighbors, mirror = build_neighbor_list(
-            self.positions, self.radii, p.skin, p.boundary == "periodic", self._fp[K.FP_BOX]
+        longest = int(np.diff(self._offsets).max()) if self._neighbors.size else 32
+        nlist = build_neighbor_list(
+            self.positions,
+            self.radii,
+            p.skin,
+            p.boundary == "periodic",
+            self._fp[K.FP_BOX],
+            capacity=longest + 16,
         )
+        offsets, neighbors = nlist[0], nlist[1]
         self._pstate, self._pfstate = carry_pair_state(
             self._offsets, self._neighbors, self._pstate, self._pfstate, offsets, neighbors
         )
-        self._offsets, self._neighbors, self._mirror = offsets, neighbors, mirror
-        self._fslot = np.zeros((neighbors.shape[0], 3))
+        self._nlist = nlist
+        self._offsets, self._neighbors = offsets, neighbors
+        self._fslot = np.zeros((neighbors.shape[0], 3), dtype=np.int64)
         self._ref = self.positions.copy()
         self._disp2 = np.zeros(self.n_cells)
+
+    def _list_expired(self) -> bool:
+        """True once two cells may have closed in by more than the skin since the build."""
+        if self._disp2.size < 2:
+            return bool(self._disp2.size and np.sqrt(self._disp2.max()) > self.parameters.skin)
+        top2 = np.partition(self._disp2, -2)[-2:]
+        return bool(np.sqrt(top2).sum() > self.parameters.skin)
 
     # -- stepping ---------------------------------------------------------------------
     def advance(self, nsteps: int) -> np.ndarray | None:
@@ -181,9 +196,8 @@ class Simulation:
         """
         log = np.zeros((max(nsteps, 0), 3)) if self.walls is not None else np.zeros((1, 3))
         done = 0
-        half_skin2 = 0.25 * self.parameters.skin**2
         while done < nsteps:
-            if self._disp2.max() > half_skin2:
+            if self._list_expired():
                 self._rebuild()
             view = log[done:] if self.walls is not None else log
             k, code, cell = K.run_steps(
@@ -191,9 +205,7 @@ class Simulation:
                 self._ref,
                 self.radii,
                 self._inv_r,
-                self._offsets,
-                self._neighbors,
-                self._mirror,
+                self._nlist,
                 self._pstate,
                 self._pfstate,
                 self._fslot,
@@ -223,7 +235,7 @@ class Simulation:
         if not np.all(np.isfinite(d2)):
             raise SimulationUnstable(self.step, "non-finite cell position")
         self._disp2 = d2
-        if d2.max() > 0.25 * self.parameters.skin**2:
+        if self._list_expired():
             self._rebuild()
 
     def compute_forces(self) -> np.ndarray:
@@ -237,9 +249,7 @@ class Simulation:
             self._ref,
             self.radii,
             self._inv_r,
-            self._offsets,
-            self._neighbors,
-            self._mirror,
+            self._nlist,
             self._pstate,
             self._pfstate,
             self._fslot,
@@ -276,8 +286,6 @@ class Simulation:
         """Index pairs (i < j) of overlapping cells at the current positions."""
         i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
         j = self._neighbors
-        keep = j > i
-        i, j = i[keep], j[keep]
         d = self.positions[j] - self.positions[i]
         if self.parameters.boundary == "periodic":
             box = self._fp[K.FP_BOX]
@@ -304,7 +312,7 @@ class Simulation:
             }
         i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
         j = self._neighbors
-        live = (j > i) & (self._pstate[:, 0] >= 0)
+        live = self._pstate[:, 0] >= 0
         return {
             "i": i[live],
             "j": j[live],
@@ -324,7 +332,7 @@ class Simulation:
         """
         i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
         j = self._neighbors
-        live = (j > i) & (self._pstate[:, 0] >= 0)
+        live = self._pstate[:, 0] >= 0
         return {
             "step": np.int64(self.step),
             "positions": self.positions.copy(),

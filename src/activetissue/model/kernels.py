@@ -4,19 +4,19 @@ One step of the overdamped equation of motion (explicit Euler, dt in τ)
 
     dr_i/dt = Σ_j F^int_ij + Σ_j F^act_ij,
 
-runs as three compiled passes over cells, each cell writing only its own entries, so the
-result is bit-identical whatever the number of threads:
+runs as three compiled passes over cells, each cell writing only its own entries:
 
 1. ``cell_pass`` (``per_cell`` scope only): renew each cell's pull and its partner.
-2. ``pair_pass``: for every pair slot (i, j) with j > i, the contact and active force on
-   i (the force on j is its exact negative: momentum is conserved to round-off), and
-   the pair's renewal state.
-3. ``gather_pass``: sum each cell's slot forces in the order of its sorted row (a
-   canonical order: no dependence on when the neighbour list was built), add wall
-   forces, move the cell.
+2. ``pair_pass``: for every pair slot (i, j > i) of the half neighbour list, the contact
+   and active force on i, and the pair's renewal state. The force on j is its exact
+   negative, so momentum is conserved exactly.
+3. ``gather_pass``: each cell sums the forces of its pairs (its own slots, and minus
+   the slots where it is j), adds wall forces and moves.
 
-Geometry of a pair is always computed from the lower index ``lo`` to the higher ``hi``
-(n = (r_hi − r_lo)/d), so both cells see the same bits.
+Pair forces are summed in 64-bit fixed point (resolution 2⁻⁴⁴ ≈ 5.7e-14 K·R): integer
+sums are exact, so a cell's total force does not depend on the order of its pairs, and
+a run is bit-identical whatever the number of threads, the neighbour-list layout or
+when the list is rebuilt; the total force on the tissue is exactly zero.
 """
 
 from __future__ import annotations
@@ -66,6 +66,11 @@ FP_WALL_TARGET = 13  # the top wall stops here
 FP_WALL_SPEED = 14  # R/τ, downwards
 N_FP = 15
 
+# Fixed point of the pair-force sums.
+FIXED_SCALE = float(2**44)
+FIXED_INV = 1.0 / FIXED_SCALE
+FIXED_LIMIT = 1.0e4  # |pair force| beyond this (K·R) is a blow-up, far from int64 overflow
+
 # Status codes
 OK = 0
 NON_FINITE = 1
@@ -94,7 +99,7 @@ def window_steps(key, step, ip, fp):
     return w
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", fastmath={"contract", "arcp"})
 def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo):
     """Unit vector from a centre to a point of the pair's contact ring.
 
@@ -143,13 +148,24 @@ def _in_contact(pos, radii, i, j, periodic, box):
     return dx * dx + dy * dy + dz * dz < rs * rs
 
 
+@nb.njit(cache=True, inline="always")
+def _choose_partner(pos, radii, i, j, e, seed, periodic, box, best, best_h):
+    if _in_contact(pos, radii, i, j, periodic, box):
+        h = hash_key(seed, i, j, e, -2)
+        if best < 0 or h < best_h:
+            return j, h
+    return best, best_h
+
+
 @nb.njit(cache=True, parallel=True)
-def cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp):
+def cell_pass(
+    pos, radii, offsets, neighbors, t_offsets, t_slots, owner, cstate, cfstate, step, ip, fp
+):
     """``per_cell`` scope: renew pulls; drop a pull whose contact has broken.
 
     cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, cos, sin).
     At a renewal the partner is the current contact j with the smallest hash of
-    (seed, i, j, epoch): uniform over contacts and independent of the row order.
+    (seed, i, j, epoch): uniform over contacts and independent of the list's order.
     """
     n = pos.shape[0]
     seed = ip[IP_SEED]
@@ -162,14 +178,15 @@ def cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp):
             cstate[i, 1] = e
             cstate[i, 2] = step + window_steps(key, step, ip, fp)
             best = -1
-            best_h = np.uint64(0xFFFFFFFFFFFFFFFF)
+            best_h = np.uint64(0)
             for k in range(offsets[i], offsets[i + 1]):
-                j = neighbors[k]
-                if _in_contact(pos, radii, i, j, periodic, box):
-                    h = hash_key(seed, i, j, e, -2)
-                    if best < 0 or h < best_h:
-                        best = j
-                        best_h = h
+                best, best_h = _choose_partner(
+                    pos, radii, i, neighbors[k], e, seed, periodic, box, best, best_h
+                )
+            for t in range(t_offsets[i], t_offsets[i + 1]):
+                best, best_h = _choose_partner(
+                    pos, radii, i, owner[t_slots[t]], e, seed, periodic, box, best, best_h
+                )
             cstate[i, 0] = best
             amp, c, s = _draw(key, fp[FP_AMPLITUDE], False)
             cfstate[i, 0] = amp
@@ -181,7 +198,7 @@ def cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp):
                 cstate[i, 0] = -1
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, fastmath={"contract", "arcp"})
 def pair_pass(
     pos,
     radii,
@@ -198,7 +215,7 @@ def pair_pass(
     ip,
     fp,
 ):
-    """Force on i from each pair slot (i, j > i); renew the pair's active draw.
+    """Force on i from each pair slot (i, j > i), in fixed point; renew the active draw.
 
     pstate[k] = (birth step or -1, epoch, next renewal step); pfstate[k] = (±σξ, cos, sin).
     """
@@ -213,8 +230,6 @@ def pair_pass(
     for i in nb.prange(n):
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbors[k]
-            if j < i:
-                continue
             dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
             dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
             dz = min_image(pos[j, 2] - pos[i, 2], periodic, box)
@@ -224,9 +239,9 @@ def pair_pass(
             rs = ri + rj
             if d2 >= rs * rs:
                 pstate[k, 0] = -1
-                fslot[k, 0] = 0.0
-                fslot[k, 1] = 0.0
-                fslot[k, 2] = 0.0
+                fslot[k, 0] = 0
+                fslot[k, 1] = 0
+                fslot[k, 2] = 0
                 continue
             if d2 == 0.0:
                 status[i] = OVERLAP
@@ -337,9 +352,14 @@ def pair_pass(
                     fx -= amp * ax
                     fy -= amp * ay
                     fz -= amp * az
-            fslot[k, 0] = fx
-            fslot[k, 1] = fy
-            fslot[k, 2] = fz
+            if not (abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT):
+                status[i] = NON_FINITE
+                fx = 0.0
+                fy = 0.0
+                fz = 0.0
+            fslot[k, 0] = np.int64(fx * FIXED_SCALE)
+            fslot[k, 1] = np.int64(fy * FIXED_SCALE)
+            fslot[k, 2] = np.int64(fz * FIXED_SCALE)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -348,8 +368,8 @@ def gather_pass(
     ref_pos,
     radii,
     offsets,
-    neighbors,
-    mirror,
+    t_offsets,
+    t_slots,
     fslot,
     force,
     disp2,
@@ -359,25 +379,27 @@ def gather_pass(
     fp,
     dt,
 ):
-    """Sum slot forces per cell in row order, add walls, and move by dt·F (dt may be 0)."""
+    """Sum each cell's pair forces, add walls, and move by dt·F (dt may be 0)."""
     n = pos.shape[0]
     walls = ip[IP_WALLS] == 1
     law = ip[IP_WALL_LAW]
     max_disp2 = fp[FP_MAX_DISP] * fp[FP_MAX_DISP]
     for i in nb.prange(n):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
+        sx = np.int64(0)
+        sy = np.int64(0)
+        sz = np.int64(0)
         for k in range(offsets[i], offsets[i + 1]):
-            if neighbors[k] > i:
-                fx += fslot[k, 0]
-                fy += fslot[k, 1]
-                fz += fslot[k, 2]
-            else:
-                m = mirror[k]
-                fx -= fslot[m, 0]
-                fy -= fslot[m, 1]
-                fz -= fslot[m, 2]
+            sx += fslot[k, 0]
+            sy += fslot[k, 1]
+            sz += fslot[k, 2]
+        for t in range(t_offsets[i], t_offsets[i + 1]):
+            k = t_slots[t]
+            sx -= fslot[k, 0]
+            sy -= fslot[k, 1]
+            sz -= fslot[k, 2]
+        fx = sx * FIXED_INV
+        fy = sy * FIXED_INV
+        fz = sz * FIXED_INV
         if walls:
             x = pos[i, 0]
             y = pos[i, 1]
@@ -435,9 +457,7 @@ def compute_forces(
     ref_pos,
     radii,
     inv_r,
-    offsets,
-    neighbors,
-    mirror,
+    nlist,
     pstate,
     pfstate,
     fslot,
@@ -452,9 +472,15 @@ def compute_forces(
     fp,
     dt,
 ):
-    """One step's passes: forces into ``force``; positions advanced by dt·F."""
+    """One step's passes: forces into ``force``; positions advanced by dt·F.
+
+    ``nlist`` is the half list (offsets, neighbors, t_offsets, t_slots, owner).
+    """
+    offsets, neighbors, t_offsets, t_slots, owner = nlist
     if ip[IP_SCOPE] == 2:
-        cell_pass(pos, radii, offsets, neighbors, cstate, cfstate, step, ip, fp)
+        cell_pass(
+            pos, radii, offsets, neighbors, t_offsets, t_slots, owner, cstate, cfstate, step, ip, fp
+        )
     pair_pass(
         pos,
         radii,
@@ -476,8 +502,8 @@ def compute_forces(
         ref_pos,
         radii,
         offsets,
-        neighbors,
-        mirror,
+        t_offsets,
+        t_slots,
         fslot,
         force,
         disp2,
@@ -495,9 +521,7 @@ def run_steps(
     ref_pos,
     radii,
     inv_r,
-    offsets,
-    neighbors,
-    mirror,
+    nlist,
     pstate,
     pfstate,
     fslot,
@@ -521,7 +545,7 @@ def run_steps(
     """
     n = pos.shape[0]
     dt = fp[FP_DT]
-    half_skin2 = 0.25 * fp[FP_SKIN] * fp[FP_SKIN]
+    skin = fp[FP_SKIN]
     walls = ip[IP_WALLS] == 1
     for t in range(nsteps):
         compute_forces(
@@ -529,9 +553,7 @@ def run_steps(
             ref_pos,
             radii,
             inv_r,
-            offsets,
-            neighbors,
-            mirror,
+            nlist,
             pstate,
             pfstate,
             fslot,
@@ -546,12 +568,19 @@ def run_steps(
             fp,
             dt,
         )
-        worst = 0.0
+        # The list stays valid while no pair can have closed by more than the skin:
+        # |Δr_i − Δr_j| <= (largest + second largest displacement since the build).
+        first = 0.0
+        second = 0.0
         for i in range(n):
             if status[i] != OK:
                 return t, status[i], i
-            if disp2[i] > worst:
-                worst = disp2[i]
+            if disp2[i] > second:
+                if disp2[i] > first:
+                    second = first
+                    first = disp2[i]
+                else:
+                    second = disp2[i]
         if walls:
             f_bottom = 0.0
             f_top = 0.0
@@ -563,7 +592,7 @@ def run_steps(
             wall_log[t, 2] = f_bottom
             z_new = fp[FP_WALL_TOP] - fp[FP_WALL_SPEED] * dt
             fp[FP_WALL_TOP] = max(z_new, fp[FP_WALL_TARGET])
-        if worst > half_skin2:
+        if math.sqrt(first) + math.sqrt(second) > skin:
             return t + 1, OK, -1
     return nsteps, OK, -1
 
@@ -576,8 +605,6 @@ def contact_energy(pos, radii, offsets, neighbors, adhesion, periodic, box):
     for i in range(n):
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbors[k]
-            if j < i:
-                continue
             dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
             dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
             dz = min_image(pos[j, 2] - pos[i, 2], periodic, box)

@@ -93,7 +93,7 @@ class ModelParameters:
     box_length: float | None = None
     max_overlap: float | None = None
     max_step_displacement: float = 1.0
-    skin: float = 0.3
+    skin: float = 0.8
 
     def validate(self, dt: float) -> None:
         """Refuse out-of-range values with a one-line :class:`UserError`."""

@@ -1,0 +1,108 @@
+"""Engine throughput: particle-steps per second at N = 1,000, 8,000 and 64,000 cells.
+
+Workload: a prepared droplet run at the ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07,
+active forces on, default reading), on 1 and 2 threads, beside the plain numpy + cKDTree
+baseline of ``bench/numpy_baseline.py`` on the same droplet.
+
+    python bench/engine.py [--sizes 1000 8000 64000] [--steps 500]
+
+Droplets are cached in ``bench/.cache`` (prepared once; large ones take minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from numpy_baseline import step as numpy_step  # noqa: E402
+
+from activetissue.io.trajectory import read_frame  # noqa: E402
+from activetissue.model.integrator import Simulation  # noqa: E402
+from activetissue.model.parameters import ModelParameters  # noqa: E402
+from activetissue.model.state import Tissue  # noqa: E402
+from activetissue.protocols.droplet import prepare_droplet, save_droplet  # noqa: E402
+
+CACHE = Path(__file__).parent / ".cache"
+BEST_FIT = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
+
+
+def droplet(n: int) -> Tissue:
+    CACHE.mkdir(exist_ok=True)
+    path = CACHE / f"droplet_{n}.gsd"
+    if not path.exists():
+        t0 = time.perf_counter()
+        tissue, report = prepare_droplet(n, seed=1, max_rounding_time=10.0)
+        save_droplet(path, tissue, report)
+        print(f"  prepared droplet of {n} cells in {time.perf_counter() - t0:.0f} s")
+    pos, radii, _ = read_frame(path)
+    return Tissue(pos, radii)
+
+
+def engine_rate(tissue: Tissue, steps: int, threads: int, params=BEST_FIT) -> tuple[float, dict]:
+    numba.set_num_threads(threads)
+    sim = Simulation(tissue, params, seed=2)
+    sim.advance(50)  # compile, settle the list capacity
+    rebuilds = [0]
+    build = sim._rebuild
+
+    def counted() -> None:
+        rebuilds[0] += 1
+        build()
+
+    sim._rebuild = counted  # type: ignore[method-assign]
+    t0 = time.perf_counter()
+    sim.advance(steps)
+    wall = time.perf_counter() - t0
+    i, _ = sim.contacts()
+    info = {
+        "contacts_per_cell": 2 * len(i) / sim.n_cells,
+        "steps_per_rebuild": steps / max(1, rebuilds[0]),
+    }
+    return steps * sim.n_cells / wall, info
+
+
+def numpy_rate(tissue: Tissue, steps: int) -> float:
+    pos = tissue.positions.copy()
+    numpy_step(pos, tissue.radii, 0)
+    t0 = time.perf_counter()
+    for s in range(steps):
+        numpy_step(pos, tissue.radii, s + 1)
+    return steps * len(pos) / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 8000, 64000])
+    parser.add_argument("--steps", type=int, default=500)
+    parser.add_argument("--numpy-steps", type=int, default=20)
+    args = parser.parse_args()
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {numba.config.NUMBA_NUM_THREADS} "
+        f"threads available, numba {numba.__version__}, numpy {np.__version__}"
+    )
+    print(
+        f"{'N':>7} {'1 thread':>12} {'2 threads':>12} {'numpy+cKDTree':>14} {'x (1 thr)':>10}"
+        f" {'contacts/cell':>14} {'steps/rebuild':>14}"
+    )
+    for n in args.sizes:
+        tissue = droplet(n)
+        steps = max(20, args.steps * 1000 // n) if n > 1000 else args.steps
+        one, info = engine_rate(tissue, steps, 1)
+        two, _ = engine_rate(tissue, steps, min(2, numba.config.NUMBA_NUM_THREADS))
+        base = numpy_rate(tissue, max(3, args.numpy_steps * 1000 // n))
+        print(
+            f"{n:>7} {one:>12.3g} {two:>12.3g} {base:>14.3g} {one / base:>10.1f}"
+            f" {info['contacts_per_cell']:>14.1f} {info['steps_per_rebuild']:>14.2f}"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,70 @@
+"""The model in plain numpy + scipy cKDTree: the baseline the compiled engine is timed against.
+
+Same workload as the engine (harmonic DMT contacts with adhesion, one contractile
+contact-ring active force per overlapping pair with χ₃ magnitudes renewed every
+round(p_t/dt) steps, explicit Euler), written the way a user would write it in a script:
+a k-d tree rebuilt every step, vectorised pair arithmetic, counter-based draws recomputed
+for every pair at every step, forces accumulated with ``np.bincount``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_G = np.uint64(0x9E3779B97F4A7C15)
+SD_CHI3 = np.sqrt(3.0 - 8.0 / np.pi)
+
+
+def _mix(z: np.ndarray) -> np.ndarray:
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+def _uniform(key: np.ndarray, stream: int) -> np.ndarray:
+    z = _mix(key ^ (np.uint64(stream) * _G))
+    return ((z >> np.uint64(11)).astype(np.float64) + 0.5) / 2.0**53
+
+
+def step(pos, radii, step_index, seed=1, adhesion=0.04, sigma=0.88, p_t=0.07, dt=0.01):
+    """Advance ``pos`` (N, 3) by one Euler step in place."""
+    n = len(pos)
+    pairs = cKDTree(pos).query_pairs(2.0 * radii.max(), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = pos[j] - pos[i]
+    dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+    delta = radii[i] + radii[j] - dist
+    keep = delta > 0
+    i, j, d, dist, delta = i[keep], j[keep], d[keep], dist[keep], delta[keep]
+    nrm = d / dist[:, None]
+    f = (adhesion - delta)[:, None] * nrm  # on i
+    # persistent draws: epoch from a per-pair phase, values from (seed, i, j, epoch)
+    window = max(1, round(p_t / dt))
+    base = _mix(_mix(np.uint64(seed) + _G) ^ (i.astype(np.uint64) + _G))
+    base = _mix(base ^ (j.astype(np.uint64) + _G))
+    phase = (_uniform(base, 7) * window).astype(np.int64)
+    key = _mix(base ^ (((step_index + phase) // window).astype(np.uint64) + _G))
+    u1, u2, u3, u4, u5 = (_uniform(key, s) for s in (1, 2, 3, 4, 5))
+    g = np.sqrt(-2 * np.log(u2)) * np.cos(2 * np.pi * u3)
+    amp = sigma / SD_CHI3 * np.sqrt(-2 * np.log(u1) + g * g)
+    theta = 2 * np.pi * u4
+    ri, rj = radii[i], radii[j]
+    a = (dist**2 + ri**2 - rj**2) / (2 * dist)
+    rho = np.sqrt(np.clip(ri**2 - a**2, 0, None))
+    helper = np.where(np.abs(nrm[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+    e1 = np.cross(nrm, helper)
+    e1 /= np.linalg.norm(e1, axis=1)[:, None]
+    e2 = np.cross(nrm, e1)
+    q = rho[:, None] * (np.cos(theta)[:, None] * e1 + np.sin(theta)[:, None] * e2)
+    lo_pulls = u5 < 0.5
+    vec = np.where(lo_pulls[:, None], a[:, None] * nrm + q, (a - dist)[:, None] * nrm + q)
+    vec /= np.linalg.norm(vec, axis=1)[:, None]
+    f += np.where(lo_pulls, amp, -amp)[:, None] * vec
+    total = np.empty((n, 3))
+    for c in range(3):
+        total[:, c] = np.bincount(i, f[:, c], n) - np.bincount(j, f[:, c], n)
+    pos += dt * total
+    return pos
