@@ -22,13 +22,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from numpy_baseline import step as numpy_step  # noqa: E402
-
-from activetissue.io.trajectory import read_frame  # noqa: E402
-from activetissue.model.integrator import Simulation  # noqa: E402
-from activetissue.model.parameters import ModelParameters  # noqa: E402
-from activetissue.model.state import Tissue  # noqa: E402
-from activetissue.protocols.droplet import prepare_droplet, save_droplet  # noqa: E402
+from activetissue.io.trajectory import read_frame
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
+from activetissue.protocols.droplet import prepare_droplet, save_droplet
+from numpy_baseline import step as numpy_step
 
 CACHE = Path(__file__).parent / ".cache"
 BEST_FIT = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)

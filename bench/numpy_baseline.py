@@ -19,13 +19,15 @@ SD_CHI3 = np.sqrt(3.0 - 8.0 / np.pi)
 
 
 def _mix(z: np.ndarray) -> np.ndarray:
-    z = (z ^ (z >> np.uint64(30))) * _M1
-    z = (z ^ (z >> np.uint64(27))) * _M2
+    with np.errstate(over="ignore"):  # wrap-around multiplication is the point
+        z = (z ^ (z >> np.uint64(30))) * _M1
+        z = (z ^ (z >> np.uint64(27))) * _M2
     return z ^ (z >> np.uint64(31))
 
 
 def _uniform(key: np.ndarray, stream: int) -> np.ndarray:
-    z = _mix(key ^ (np.uint64(stream) * _G))
+    with np.errstate(over="ignore"):
+        z = _mix(key ^ (np.uint64(stream) * _G))
     return ((z >> np.uint64(11)).astype(np.float64) + 0.5) / 2.0**53
 
 
