@@ -26,7 +26,12 @@ from activetissue.io.trajectory import read_frame
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.protocols.droplet import prepare_droplet, save_droplet
+from activetissue.protocols.droplet import (
+    minimize_fire,
+    prepare_droplet,
+    random_cube,
+    save_droplet,
+)
 from numpy_baseline import step as numpy_step
 
 CACHE = Path(__file__).parent / ".cache"
@@ -43,6 +48,26 @@ def droplet(n: int) -> Tissue:
         print(f"  prepared droplet of {n} cells in {time.perf_counter() - t0:.0f} s")
     pos, radii, _ = read_frame(path)
     return Tissue(pos, radii)
+
+
+def passive_packing(n: int) -> tuple[Tissue, float]:
+    """The FIRE-minimised random cube at packing fraction 1 (periodic), ~12 contacts/cell."""
+    CACHE.mkdir(exist_ok=True)
+    path = CACHE / f"packing_{n}.npz"
+    if not path.exists():
+        cube, box = random_cube(n, seed=1)
+        params = ModelParameters(
+            adhesion=0.0,
+            active_force=0.0,
+            persistence_time=1.0,
+            boundary="periodic",
+            box_length=box,
+        )
+        sim = Simulation(cube, params)
+        minimize_fire(sim)
+        np.savez(path, positions=sim.positions, radii=sim.radii, box=box)
+    data = np.load(path)
+    return Tissue(data["positions"], data["radii"]), float(data["box"])
 
 
 def engine_rate(tissue: Tissue, steps: int, threads: int, params=BEST_FIT) -> tuple[float, dict]:
@@ -82,6 +107,11 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 8000, 64000])
     parser.add_argument("--steps", type=int, default=500)
     parser.add_argument("--numpy-steps", type=int, default=20)
+    parser.add_argument(
+        "--passive",
+        action="store_true",
+        help="also time the passive force pass on a FIRE-minimised packing",
+    )
     args = parser.parse_args()
     print(
         f"machine: {platform.processor() or platform.machine()}, {numba.config.NUMBA_NUM_THREADS} "

@@ -110,6 +110,33 @@ def _print_run(record: dict[str, Any], out: Path) -> None:
     )
 
 
+# -- analyze --------------------------------------------------------------------------
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from activetissue.analysis.pipeline import analyze_path, format_summary
+
+    out = Path(args.out) if args.out else Path(args.path).with_suffix("").parent / "analysis"
+    summary = analyze_path(
+        args.path,
+        out,
+        frame_interval=args.frame_interval,
+        length_unit=args.length_unit,
+        radius=args.radius,
+        skip=args.skip,
+        min_track_length=args.min_track_length,
+        min_lag=args.min_lag,
+        formats=args.format,
+        remove_rotation=args.remove_rotation,
+        remove_drift=not args.keep_drift,
+        duplicates=args.duplicates,
+        drop_nan=args.drop_nan,
+        seed=args.seed,
+    )
+    if not args.quiet:
+        print(format_summary(summary))
+        print(f"wrote {out / 'summary.json'}, {out / 'msd.csv'} and figures")
+    return 0
+
+
 # -- demo -----------------------------------------------------------------------------
 def _cmd_demo(args: argparse.Namespace) -> int:
     from activetissue.io.config import RunConfig
@@ -139,6 +166,11 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     with bar:
         record = run_simulation(config, out / "run", tissue=tissue, progress=update)
     _print_run(record, out / "run")
+    from activetissue.analysis.pipeline import analyze_path, format_summary
+
+    summary = analyze_path(out / "run" / "trajectory.gsd", out / "analysis", skip=20.0)
+    print(format_summary(summary))
+    print(f"demo: analysis in {out / 'analysis'} (summary.json, msd.csv, figures)")
     return 0
 
 
