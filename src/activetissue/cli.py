@@ -137,6 +137,54 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- reproduce ------------------------------------------------------------------------
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from activetissue.io.trajectory import read_frame
+    from activetissue.model.state import Tissue
+    from activetissue.protocols.droplet import prepare_droplet, save_droplet
+    from activetissue.protocols.reproduction import READINGS, format_table, run_readings
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.droplet:
+        pos, radii, _ = read_frame(args.droplet)
+        droplet = Tissue(pos, radii)
+    else:
+        droplet, report = prepare_droplet(args.cells, args.seed)
+        save_droplet(out / "droplet.gsd", droplet, report)
+    readings = READINGS
+    if args.readings:
+        readings = tuple(tuple(r.split(":", 1)) for r in args.readings.split(","))  # type: ignore[misc]
+        for r in readings:
+            if len(r) != 2:
+                raise UserError(f"--readings: {':'.join(r)!r} is not SCOPE:XI")
+    steps = round(args.time / 0.01)
+    bar = _progress_bar(steps * len(readings), args.quiet, "readings")
+    done = {"base": 0, "last": 0, "name": None}
+
+    def progress(name: str, step: int, _total: int) -> None:
+        if name != done["name"]:
+            done["name"], done["base"] = name, done["base"] + done["last"]
+        done["last"] = step
+        bar.n = done["base"] + step
+        bar.refresh()
+
+    with bar:
+        rows = run_readings(
+            droplet,
+            out,
+            readings=readings,
+            duration=args.time,
+            skip=args.skip,
+            seed=args.seed,
+            renewal=args.renewal,
+            progress=progress,
+        )
+    print(format_table(rows), end="")
+    print(f"wrote {out / 'readings.md'} and {out / 'readings.json'}")
+    return 0
+
+
 # -- demo -----------------------------------------------------------------------------
 def _cmd_demo(args: argparse.Namespace) -> int:
     from activetissue.io.config import RunConfig
