@@ -13,8 +13,8 @@ def test_readings_table(tmp_path, small_droplet):
         small_droplet,
         tmp_path,
         readings=[("per_pair", "unit_variance"), ("per_cell", "chi")],
-        duration=6.0,
-        skip=1.0,
+        duration=15.0,
+        skip=2.0,
     )
     assert [r["reading"] for r in rows] == [
         "per_pair-unit_variance-deterministic",
