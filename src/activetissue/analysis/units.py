@@ -93,7 +93,9 @@ def normalize_unit(unit: str) -> str:
         key = key[1:-1].strip()
     canonical = _ALIASES.get(key) or _ALIASES.get(key.lower())
     if canonical is None:
-        raise UserError(f"unknown unit {unit!r} (known: {', '.join(sorted(set(_ALIASES.values())))})")
+        raise UserError(
+            f"unknown unit {unit!r} (known: {', '.join(sorted(set(_ALIASES.values())))})"
+        )
     return canonical
 
 
@@ -106,7 +108,11 @@ def unit_kind(unit: str) -> str:
 
 
 def parse_quantity(
-    text: str | float | int | Quantity, default_unit: str, *, kind: str | None = None, what: str = "value"
+    text: str | float | int | Quantity,
+    default_unit: str,
+    *,
+    kind: str | None = None,
+    what: str = "value",
 ) -> Quantity:
     """Read a quantity written as text ("2min", "8 um", "0.5") or given as a number.
 
@@ -166,9 +172,7 @@ def convert(value: float, from_unit: str, to_unit: str) -> float:
     return float(value) * conversion_factor(from_unit, to_unit)
 
 
-def to_unit(
-    text: str | float | int | Quantity, unit: str, *, what: str = "value"
-) -> float:
+def to_unit(text: str | float | int | Quantity, unit: str, *, what: str = "value") -> float:
     """Parse ``text`` (a bare number is taken in ``unit``) and return its value in ``unit``."""
     q = parse_quantity(text, unit, kind=unit_kind(unit), what=what)
     try:

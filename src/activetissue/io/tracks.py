@@ -155,9 +155,15 @@ class Tracks:
                 f"(longest: {int(lengths.max(initial=0))})"
             )
         why = reason or f"shorter than {min_length} frames"
+        positions = self.positions[keep]
+        # Frames at either end with no detection left are cut off.
+        seen = np.flatnonzero(np.isfinite(positions[..., 0]).any(axis=0))
+        span = slice(int(seen[0]), int(seen[-1]) + 1)
         return replace(
             self,
-            positions=self.positions[keep],
+            positions=positions[:, span],
+            times=self.times[span],
+            frames=self.frames[span],
             track_ids=self.track_ids[keep],
             n_dropped=self.n_dropped + n_drop,
             notes=(*self.notes, f"dropped {n_drop} of {len(keep)} tracks ({why})"),
@@ -297,23 +303,9 @@ def _from_table(
         notes.append("length unit not given: positions taken as px")
     if opts["frame_interval"] is None:
         notes.append("frame interval not given: time measured in frames")
-    return _build(
-        table,
-        path,
-        track_col="particle",
-        frame_col="frame",
-        pos_cols=pos_cols,
-        frame_interval=interval,
-        time_unit=time_unit,
-        length_unit=unit,
-        length_factor=1.0,
-        notes=notes,
-        row_label=row_label,
-        first_row=first_row,
-        min_track_length=opts["min_track_length"],
-        duplicates=opts["duplicates"],
-        drop_nan=opts["drop_nan"],
-    )
+    lines = np.arange(len(table)) + first_row
+    spec = _Spec(path, "particle", "frame", pos_cols, interval, time_unit, unit, row_label, lines)
+    return _build(table, spec, notes, **opts)
 
 
 def _trackmate_table(
@@ -360,56 +352,49 @@ def _trackmate_table(
         t = _numeric(table["POSITION_T"], "POSITION_T", path, row_label, lines)
         f = _numeric(table["FRAME"], "FRAME", path, row_label, lines)
         interval_from_file = _interval_from_times(f, t)
-    time_unit, interval = _user_interval(opts["frame_interval"], interval_from_file, file_time, path)
+    time_unit, interval = _user_interval(
+        opts["frame_interval"], interval_from_file, file_time, path
+    )
     unit, factor = _user_length(opts["length_unit"], file_length, path)
     if unit == "px" and file_length is None and opts["length_unit"] is None:
         notes.append("length unit not in the file and not given: positions taken as px")
     if opts["frame_interval"] is None and interval_from_file is None:
         notes.append("frame interval not in the file and not given: time measured in frames")
-    return _build(
-        table,
-        path,
-        track_col="TRACK_ID",
-        frame_col="FRAME",
-        pos_cols=pos_cols,
-        frame_interval=interval,
-        time_unit=time_unit,
-        length_unit=unit,
-        length_factor=factor,
-        notes=notes,
-        row_label=row_label,
-        first_row=first_row,
-        lines=lines,
-        min_track_length=opts["min_track_length"],
-        duplicates=opts["duplicates"],
-        drop_nan=opts["drop_nan"],
-    )
+    spec = _Spec(path, "TRACK_ID", "FRAME", pos_cols, interval, time_unit, unit, row_label, lines)
+    return _build(table, replace(spec, factor=factor), notes, **opts)
+
+
+@dataclass(frozen=True)
+class _Spec:
+    """How to read one table: columns, units, and the file line (or row, spot) of each row."""
+
+    path: Path
+    track_col: str
+    frame_col: str
+    pos_cols: list[str]
+    frame_interval: float
+    time_unit: str
+    length_unit: str
+    row_label: str
+    lines: np.ndarray
+    factor: float = 1.0  # from the file's length unit to ``length_unit``
 
 
 def _build(
     table: pd.DataFrame,
-    path: Path,
-    *,
-    track_col: str,
-    frame_col: str,
-    pos_cols: list[str],
-    frame_interval: float,
-    time_unit: str,
-    length_unit: str,
-    length_factor: float,
+    spec: _Spec,
     notes: list[str],
-    row_label: str,
-    first_row: int,
+    *,
     min_track_length: int,
     duplicates: str,
     drop_nan: bool,
-    lines: np.ndarray | None = None,
+    **_: Any,
 ) -> Tracks:
     """Validate a table and scatter it into the dense representation."""
+    path, track_col, frame_col, pos_cols = spec.path, spec.track_col, spec.frame_col, spec.pos_cols
+    row_label, lines = spec.row_label, spec.lines
     if len(table) == 0:
         raise UserError(f"{path}: the table has no rows")
-    if lines is None:
-        lines = np.arange(len(table)) + first_row
     track_raw = table[track_col]
     frame = _numeric(table[frame_col], frame_col, path, row_label, lines, allow_nan=False)
     bad = np.flatnonzero(frame != np.round(frame))
@@ -472,39 +457,24 @@ def _build(
     if xyz.shape[1] == 3 and np.ptp(xyz[:, 2]) == 0:
         xyz = xyz[:, :2]
         notes.append(f"column {pos_cols[2]!r} is constant: data treated as 2D")
-    xyz = xyz * length_factor
+    xyz = xyz * spec.factor
 
-    lengths = np.bincount(codes, minlength=len(uniques))
-    keep_track = lengths >= min_track_length
-    n_drop = int((~keep_track).sum())
-    if not keep_track.any():
-        raise UserError(
-            f"{path}: no track has at least {min_track_length} detected frames "
-            f"(longest: {int(lengths.max())}); lower min_track_length"
-        )
-    if n_drop:
-        notes.append(
-            f"dropped {n_drop} of {len(uniques)} tracks shorter than {min_track_length} frames"
-        )
-    new_code = np.cumsum(keep_track) - 1
-    rows = keep_track[codes]
-    codes, frame, xyz = new_code[codes[rows]], frame[rows], xyz[rows]
     f0, f1 = int(frame.min()), int(frame.max())
-    positions = np.full((int(keep_track.sum()), f1 - f0 + 1, xyz.shape[1]), np.nan)
+    positions = np.full((len(uniques), f1 - f0 + 1, xyz.shape[1]), np.nan)
     positions[codes, frame - f0] = xyz
     frames = np.arange(f0, f1 + 1)
-    return Tracks(
+    tracks = Tracks(
         positions=positions,
-        times=frames * frame_interval,
+        times=frames * spec.frame_interval,
         frames=frames,
-        track_ids=uniques[keep_track],
-        frame_interval=frame_interval,
-        time_unit=time_unit,
-        length_unit=length_unit,
+        track_ids=uniques,
+        frame_interval=spec.frame_interval,
+        time_unit=spec.time_unit,
+        length_unit=spec.length_unit,
         notes=tuple(notes),
-        n_dropped=n_drop,
         source=str(path),
     )
+    return tracks.drop_short(min_track_length)
 
 
 def _numeric(
@@ -516,9 +486,7 @@ def _numeric(
     allow_nan: bool = True,
 ) -> np.ndarray:
     """A column as float64; UserError naming the first non-numeric or non-finite value."""
-    if pd.api.types.is_numeric_dtype(series.dtype) and not pd.api.types.is_bool_dtype(
-        series.dtype
-    ):
+    if pd.api.types.is_numeric_dtype(series.dtype) and not pd.api.types.is_bool_dtype(series.dtype):
         values = series.to_numpy(dtype=np.float64, na_value=np.nan)
     else:
         coerced = pd.to_numeric(series, errors="coerce")
@@ -577,10 +545,11 @@ def _interval_from_times(frames: np.ndarray, times: np.ndarray) -> float | None:
     f, t = frames[ok], times[ok]
     if len(np.unique(f)) < 2:
         return None
-    slope = np.polyfit(f, t, 1)[0]
-    if not np.isfinite(slope) or slope <= 0:
+    lo, hi = np.argmin(f), np.argmax(f)
+    interval = float((t[hi] - t[lo]) / (f[hi] - f[lo]))
+    if not np.isfinite(interval) or interval <= 0:
         return None
-    return float(slope)
+    return interval
 
 
 def _user_interval(
@@ -724,24 +693,9 @@ def _read_trackmate_xml(path: Path, **opts: Any) -> Tracks:
     unit, factor = _user_length(opts["length_unit"], file_length, path)
     if opts["frame_interval"] is None and interval == 1.0 and time_unit == "frame":
         notes.append("frame interval not in the file and not given: time measured in frames")
-    return _build(
-        table,
-        path,
-        track_col="TRACK_ID",
-        frame_col="FRAME",
-        pos_cols=["POSITION_X", "POSITION_Y", "POSITION_Z"],
-        frame_interval=interval,
-        time_unit=time_unit,
-        length_unit=unit,
-        length_factor=factor,
-        notes=notes,
-        row_label="spot",
-        first_row=0,
-        lines=spot_ids,
-        min_track_length=opts["min_track_length"],
-        duplicates=opts["duplicates"],
-        drop_nan=opts["drop_nan"],
-    )
+    cols = ["POSITION_X", "POSITION_Y", "POSITION_Z"]
+    spec = _Spec(path, "TRACK_ID", "FRAME", cols, interval, time_unit, unit, "spot", spot_ids)
+    return _build(table, replace(spec, factor=factor), notes, **opts)
 
 
 def _linear_segments(

@@ -1,0 +1,182 @@
+"""Figures of glassy dynamics and structure: MSD, non-Gaussian parameter, g(r).
+
+Figures are built with the object-oriented matplotlib API (``matplotlib.figure.Figure``),
+so nothing touches pyplot's global state or needs a display. Units are given as the
+canonical names of :mod:`activetissue.analysis.units` and drawn as µm, τ, R, ….
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from activetissue.errors import UserError
+
+FORMATS = ("png", "svg", "pdf")
+
+_PRETTY = {"um": "µm", "tau": "τ", "frame": "frames", "px": "px"}
+
+
+def pretty_unit(unit: str) -> str:
+    """Unit as drawn on an axis (``um`` → ``µm``, ``tau`` → ``τ``)."""
+    return _PRETTY.get(unit, unit)
+
+
+def _figure() -> tuple[Figure, object]:
+    fig = Figure(figsize=(5.0, 3.8), layout="constrained", dpi=110)
+    return fig, fig.add_subplot()
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True in ``mask``."""
+    idx = np.flatnonzero(mask)
+    if len(idx) == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.concatenate([[idx[0]], idx[breaks + 1]])
+    ends = np.concatenate([idx[breaks], [idx[-1]]])
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def plot_msd(
+    lag: np.ndarray,
+    msd: np.ndarray,
+    *,
+    time_unit: str,
+    length_unit: str,
+    window: tuple[float, float] | np.ndarray | None = None,
+    D: float | None = None,
+    dim: int = 3,
+    title: str | None = None,
+) -> Figure:
+    """Log–log MSD(t) with a slope-1 guide and the α/D window shaded.
+
+    Parameters
+    ----------
+    lag, msd : ndarray
+        Lags (``time_unit``) and MSD (``length_unit``²); lag 0 is left out.
+    window : (float, float) or ndarray of bool, optional
+        The fit window: first and last lag, or a mask over ``lag`` (the paper's rank window
+        need not be contiguous when the MSD is noisy; each run of lags is shaded).
+    D : float, optional
+        Diffusion constant (``length_unit``²/``time_unit``); the guide is then 2·dim·D·t,
+        otherwise a slope-1 line through the MSD in the middle of the window (or curve).
+    """
+    fig, ax = _figure()
+    lag = np.asarray(lag, dtype=np.float64)
+    msd = np.asarray(msd, dtype=np.float64)
+    ok = (lag > 0) & np.isfinite(msd) & (msd > 0)
+    t, m = lag[ok], msd[ok]
+    ax.loglog(t, m, color="C0", lw=1.8, label="MSD")
+    spans: list[tuple[float, float]] = []
+    if isinstance(window, np.ndarray) and window.dtype == bool:
+        step = float(np.median(np.diff(lag))) if len(lag) > 1 else 1.0
+        spans = [(lag[a] - step / 2, lag[b] + step / 2) for a, b in _runs(window)]
+    elif window is not None and all(np.isfinite(window)):
+        spans = [(float(window[0]), float(window[1]))]
+    if len(t):
+        lo, hi = m.min(), m.max()
+        if hi / lo < 10:  # show at least a decade, so the guide's slope reads at a glance
+            mid = np.sqrt(lo * hi)
+            lo, hi = mid / np.sqrt(10), mid * np.sqrt(10)
+        if D is not None and np.isfinite(D) and D > 0:
+            guide = 2 * dim * D * t
+            label = f"slope 1 ({2 * dim}Dt)"
+        else:
+            centre = np.sqrt(spans[0][0] * spans[-1][1]) if spans else np.sqrt(t[0] * t[-1])
+            k = min(int(np.searchsorted(t, centre)), len(t) - 1)
+            guide = m[k] * t / t[k]
+            label = "slope 1"
+        ax.loglog(t, guide, color="k", ls="--", lw=1.0, label=label)
+        ax.set_ylim(lo / 1.5, hi * 1.5)
+    for i, (a, b) in enumerate(spans):
+        ax.axvspan(a, b, color="C1", alpha=0.25, lw=0, label="α, D window" if i == 0 else None)
+    tu, lu = pretty_unit(time_unit), pretty_unit(length_unit)
+    ax.set_xlabel(f"lag time t ({tu})")
+    ax.set_ylabel(f"MSD ({lu}²)")
+    ax.legend(frameon=False, loc="upper left")
+    ax.grid(True, which="major", alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+def plot_alpha2(
+    lag: np.ndarray,
+    alpha2: np.ndarray,
+    *,
+    time_unit: str,
+    t_c: float | None = None,
+    min_lag: float | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Non-Gaussian parameter α₂(t) on a log time axis, with t_c marked.
+
+    Lags below ``min_lag`` (excluded from the search for t_c) are shaded grey.
+    """
+    fig, ax = _figure()
+    ok = (np.asarray(lag) > 0) & np.isfinite(alpha2)
+    t, a = np.asarray(lag)[ok], np.asarray(alpha2)[ok]
+    tu = pretty_unit(time_unit)
+    ax.semilogx(t, a, color="C2", lw=1.8, label="α₂")
+    ax.axhline(0.0, color="k", lw=0.8, alpha=0.6)
+    if min_lag is not None and min_lag > 0 and len(t):
+        ax.axvspan(t.min(), min_lag, color="0.6", alpha=0.25, lw=0, label="excluded (< min lag)")
+    if t_c is not None and np.isfinite(t_c):
+        ax.axvline(t_c, color="C3", ls="--", lw=1.2, label=f"t_c = {t_c:.3g} {tu}")
+    ax.set_xlabel(f"lag time t ({tu})")
+    ax.set_ylabel("non-Gaussian parameter α₂")
+    ax.legend(frameon=False, loc="best")
+    ax.grid(True, which="major", alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+def plot_pair_correlation(
+    r: np.ndarray, g: np.ndarray, *, length_unit: str, title: str | None = None
+) -> Figure:
+    """Pair correlation g(r) of the droplet interior, with g = 1 drawn."""
+    fig, ax = _figure()
+    ax.plot(r, g, color="C4", lw=1.5)
+    ax.axhline(1.0, color="k", lw=0.8, ls="--", alpha=0.6)
+    ax.set_xlim(0, float(np.max(r)) if len(r) else 1.0)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel(f"r ({pretty_unit(length_unit)})")
+    ax.set_ylabel("g(r)")
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+def save_figure(
+    fig: Figure, out_dir: str | os.PathLike[str], stem: str, formats: Iterable[str] = ("png",)
+) -> list[Path]:
+    """Save ``fig`` as ``out_dir/stem.<format>`` for each format, atomically.
+
+    Each file is written to a temporary file in ``out_dir`` and moved into place, so a
+    reader never sees a half-written figure.
+    """
+    out = Path(out_dir)
+    written = []
+    for fmt in formats:
+        fmt = fmt.lower().lstrip(".")
+        if fmt not in FORMATS:
+            raise UserError(f"figure format {fmt!r}: expected one of {', '.join(FORMATS)}")
+        target = out / f"{stem}.{fmt}"
+        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{stem}.", suffix=f".{fmt}.tmp")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fig.savefig(fh, format=fmt)
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        written.append(target)
+    return written

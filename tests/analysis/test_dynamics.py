@@ -1,0 +1,127 @@
+"""α(t), the paper's window estimators, D fits, α₂, t_c, τ*, bootstrap; the caged walker."""
+
+import numpy as np
+import pytest
+
+from activetissue.analysis.dynamics import (
+    bootstrap_over_cells,
+    crossover_time,
+    fit_diffusion,
+    local_slope,
+    non_gaussian_parameter,
+    tau_star,
+    window_estimates,
+)
+from activetissue.analysis.msd import mean_squared_displacement
+from activetissue.errors import UserError
+
+from .walkers import caged_alpha2, caged_walkers
+
+
+def test_window_is_the_80_to_90_percent_msd_ranks():
+    lag = np.arange(101.0)
+    msd = 6 * 0.3 * lag
+    est = window_estimates(lag, msd, 3)
+    # 100 lags > 0 ranked by MSD; ranks 80–90 % are lags 81 … 90.
+    assert (est.lag_min, est.lag_max) == (81.0, 90.0)
+    assert est.window.sum() == 10
+    assert est.alpha == pytest.approx(1.0, rel=1e-12)
+    assert est.D == pytest.approx(0.3, rel=1e-12)
+
+
+def test_window_estimates_of_a_power_law():
+    lag = np.linspace(0, 50, 201)
+    msd = 2.0 * lag**0.6
+    est = window_estimates(lag, msd, 2)
+    assert est.alpha == pytest.approx(0.6, rel=1e-3)
+    t = lag[est.window]
+    assert est.D == pytest.approx(np.mean(2.0 * 0.6 * t ** (-0.4)) / 4, rel=1e-3)
+    with pytest.raises(UserError):
+        window_estimates(lag, msd, 3, ranks=(0.9, 0.8))
+
+
+def test_window_ranks_follow_msd_values_not_lag_order():
+    lag = np.arange(11.0)
+    msd = np.array([0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 9.0])  # last two lags swapped in rank
+    est = window_estimates(lag, msd, 3, ranks=(0.8, 0.9))
+    assert np.flatnonzero(est.window).tolist() == [10]
+    est = window_estimates(lag, msd, 3, ranks=(0.9, 1.0))
+    assert np.flatnonzero(est.window).tolist() == [9]
+
+
+def test_fit_diffusion_recovers_slope_and_intercept():
+    lag = np.arange(0, 200.0)
+    D, c, window = fit_diffusion(lag, 6 * 0.02 * lag + 0.5, 3)
+    assert D == pytest.approx(0.02, rel=1e-10)
+    assert c == pytest.approx(0.5, rel=1e-8)
+    D, _, window = fit_diffusion(lag, 4 * 0.1 * lag, 2, lag_range=(10, 20))
+    assert D == pytest.approx(0.1)
+    assert window.sum() == 11
+
+
+@pytest.mark.parametrize(("dim", "factor"), [(1, 3.0), (2, 2.0), (3, 5 / 3)])
+def test_non_gaussian_parameter_normalisation(dim, factor):
+    # Gaussian displacements: ⟨Δr⁴⟩ = (1 + 2/d) ⟨Δr²⟩² gives α₂ = 0.
+    msd = np.array([0.0, 2.0, 3.0])
+    a2 = non_gaussian_parameter(msd, factor * msd**2, dim)
+    assert np.isnan(a2[0])
+    np.testing.assert_allclose(a2[1:], 0.0, atol=1e-14)
+    assert non_gaussian_parameter(np.array([1.0]), np.array([2 * factor]), dim)[0] == pytest.approx(
+        1.0, rel=1e-12
+    )
+
+
+def test_crossover_time_respects_min_lag():
+    lag = np.arange(30.0)
+    a2 = np.exp(-((lag - 20) ** 2) / 20)
+    a2[2] = 5.0  # short-lag artefact
+    assert crossover_time(lag, a2) == 2.0
+    assert crossover_time(lag, a2, min_lag=5.0) == 20.0
+    assert np.isnan(crossover_time(lag, a2, min_lag=100.0))
+    assert tau_star(0.22, 20.0, 8.0) == pytest.approx(0.22 * 20 / 64)
+
+
+def test_local_slope_handles_zero_lag_and_nan():
+    lag = np.arange(6.0)
+    msd = lag**1.5
+    msd[3] = np.nan
+    a = local_slope(lag, msd)
+    assert np.isnan(a[0]) and np.isnan(a[3])
+    assert a[-1] == pytest.approx(1.5, rel=0.05)
+
+
+def test_bootstrap_error_matches_scatter_between_samples():
+    rng = np.random.default_rng(12)
+    estimates, errors = [], []
+    for _ in range(8):
+        steps = rng.normal(0, np.sqrt(2 * 0.5), size=(40, 150, 3))
+        res = mean_squared_displacement(np.cumsum(steps, axis=1), per_track=True)
+        pt = res.per_track
+        reps = bootstrap_over_cells(res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1)
+        estimates.append(window_estimates(res.lag, res.msd, 3).D)
+        errors.append(np.std(reps["D"], ddof=1))
+        again = bootstrap_over_cells(res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1)
+        np.testing.assert_array_equal(again["D"], reps["D"])  # seeded: reproducible
+    scatter = np.std(estimates, ddof=1)
+    assert 0.4 * scatter < np.mean(errors) < 2.5 * scatter
+    assert np.mean(estimates) == pytest.approx(0.5, rel=0.15)
+
+
+def test_caged_walker_plateau_and_alpha2_peak_at_the_crossover():
+    cage, rate, jump = 0.1, 1e-3, 2.0
+    pos, hops = caged_walkers(100, 2000, cage=cage, rate=rate, jump=jump, seed=1)
+    assert len(hops) > 150
+    res = mean_squared_displacement(pos, remove_drift=False)
+    alpha = local_slope(res.lag, res.msd)
+    # Caged: a plateau near 6·cage² with a slope well below 1, diffusive at long lags.
+    assert res.msd[10] == pytest.approx(6 * cage**2 + rate * jump**2 * 10, rel=0.15)
+    assert np.all(alpha[4:9] < 0.5)
+    assert np.mean(alpha[150:300]) > 0.85
+    # α₂ follows the analytic curve and peaks at t = 6 cage² / (rate ℓ²) = 15 frames.
+    theory = caged_alpha2(res.lag, cage=cage, rate=rate, jump=jump)
+    k = slice(8, 100)
+    np.testing.assert_allclose(res.alpha2[k], theory[k], rtol=0.25)
+    t_c = crossover_time(res.lag, res.alpha2, min_lag=2)
+    assert 10 <= t_c <= 25
+    D, _, _ = fit_diffusion(res.lag, res.msd, 3, lag_range=(50, 400))
+    assert D == pytest.approx(rate * jump**2 / 6, rel=0.25)

@@ -1,0 +1,138 @@
+"""The full analysis of a track CSV and of a GSD trajectory: files, units, values."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from activetissue.analysis.pipeline import analyze_path, format_summary
+from activetissue.analysis.structure import packing_fraction
+from activetissue.errors import UserError
+from activetissue.io.trajectory import TrajectoryWriter, make_frame
+
+from .walkers import caged_walkers
+
+
+def strict_json(path):
+    def no_nan(text):
+        raise AssertionError(f"non-JSON constant {text}")
+
+    return json.loads(path.read_text(), parse_constant=no_nan)
+
+
+def check_outputs(out, figures):
+    assert (out / "summary.json").is_file()
+    msd = pd.read_csv(out / "msd.csv")
+    for col in ("lag", "msd", "alpha", "alpha2", "n_pairs"):
+        assert col in msd.columns
+    for name in figures:
+        data = (out / name).read_bytes()
+        assert len(data) > 5000, name
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
+    return strict_json(out / "summary.json"), msd
+
+
+@pytest.fixture
+def track_csv(tmp_path):
+    # Caged cells in µm: R = 8 µm, cages of 0.8 µm, hops of 16 µm, frames every 2 min.
+    pos, _ = caged_walkers(40, 120, cage=0.1, rate=0.01, jump=2.0, seed=3)
+    pos = 8.0 * pos + 100.0
+    n, t, _ = pos.shape
+    df = pd.DataFrame(
+        {
+            "particle": np.repeat(np.arange(n), t),
+            "frame": np.tile(np.arange(t), n),
+            "x": pos[..., 0].ravel(),
+            "y": pos[..., 1].ravel(),
+            "z": pos[..., 2].ravel(),
+        }
+    )
+    df = df.drop(index=df.index[5::37])  # some gaps
+    path = tmp_path / "tracks.csv"
+    df.to_csv(path, index=False)
+    return path
+
+
+def test_track_csv(tmp_path, track_csv):
+    out = tmp_path / "out"
+    summary = analyze_path(
+        track_csv,
+        out,
+        frame_interval="2min",
+        length_unit="um",
+        radius="8um",
+        skip="4min",
+        min_lag="4min",
+        n_bootstrap=50,
+        formats="png,svg",
+    )
+    saved, msd = check_outputs(out, ["msd.png", "alpha2.png", "msd.svg", "alpha2.svg"])
+    assert saved == summary
+    assert summary["n_tracks"] == 40 and summary["n_frames"] == 118  # 2 frames skipped
+    assert summary["input"]["kind"] == "experiment"
+    assert summary["D"]["unit"] == "um^2/min" and summary["t_c"]["unit"] == "min"
+    for key in ("D", "D_fit", "alpha", "t_c", "tau_star"):
+        assert summary[key]["value"] is not None and summary[key]["error"] is not None
+    assert summary["t_c"]["value"] >= 4.0
+    D, t_c = summary["D"]["value"], summary["t_c"]["value"]
+    assert summary["tau_star"]["value"] == pytest.approx(D * t_c / 64.0)
+    # Hops of 16 µm at a rate of 0.01 per 2-min frame: D = rate ℓ² / 6 per frame interval.
+    assert summary["D_fit"]["value"] == pytest.approx(0.01 * 16**2 / 6 / 2.0, rel=0.35)
+    assert summary["phi"] is None
+    assert summary["caging"]["n_events"] > 5
+    assert (out / "events.csv").is_file()
+    assert msd["lag"].iloc[1] == 2.0
+    text = format_summary(summary)
+    assert "um^2/min" in text and "tau*" in text and len(text.splitlines()) >= 5
+
+
+def write_gsd(path, n=300, frames=60, diff=0.005, seed=0):
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(-1, 1, size=(4 * n, 3))
+    pts = pts[np.sum(pts**2, axis=1) < 1][:n] * n ** (1 / 3)
+    radii = rng.triangular(0.95, 1.0, 1.05, size=n)
+    params = {"seed": seed, "dt": 0.01}
+    with TrajectoryWriter(path) as w:
+        for k in range(frames):
+            if k:
+                pts = pts + rng.normal(0, math.sqrt(2 * diff * 1.0), size=pts.shape)
+            w.append(make_frame(pts, radii, step=100 * k, time=1.0 * k, parameters=params))
+    return pts.astype(np.float32).astype(np.float64), radii
+
+
+def test_gsd_trajectory(tmp_path):
+    gsd_path = tmp_path / "run.gsd"
+    last, radii = write_gsd(gsd_path)
+    out = tmp_path / "out"
+    summary = analyze_path(gsd_path, out, n_bootstrap=20, formats=["png"])
+    check_outputs(out, ["msd.png", "alpha2.png", "gofr.png"])
+    assert summary["input"]["kind"] == "simulation"
+    assert summary["simulation_parameters"] == {"seed": 0, "dt": 0.01}
+    assert summary["n_tracks"] == 300 and summary["n_frames"] == 40  # first 20 tau skipped
+    assert summary["D"]["unit"] == "R^2/tau"
+    assert summary["D"]["value"] == pytest.approx(0.005, rel=0.25)
+    assert summary["alpha"]["value"] == pytest.approx(1.0, abs=0.2)
+    assert summary["arrested"] is False
+    expected = packing_fraction(last, radii).phi
+    assert summary["phi"]["value"] == pytest.approx(expected, rel=1e-6)
+    assert summary["phi"]["error"] > 0 and "hull" in summary["phi"]["estimator"]
+    gofr = pd.read_csv(out / "gofr.csv")
+    assert len(gofr) > 10 and np.nanmax(gofr["g"]) > 0
+    assert "phi" in format_summary(summary)
+
+
+def test_pipeline_errors(tmp_path, track_csv):
+    gsd_path = tmp_path / "run.gsd"
+    write_gsd(gsd_path, n=50, frames=30)
+    with pytest.raises(UserError, match="disagrees"):
+        analyze_path(gsd_path, tmp_path / "o", frame_interval="2tau")
+    with pytest.raises(UserError, match="units of R"):
+        analyze_path(gsd_path, tmp_path / "o", length_unit="um")
+    with pytest.raises(UserError, match="unknown file type"):
+        analyze_path(tmp_path / "x.txt", tmp_path / "o")
+    with pytest.raises(UserError, match="leaves no frames"):
+        analyze_path(track_csv, tmp_path / "o", frame_interval="2min", skip="10h")
+    with pytest.raises(UserError, match="format"):
+        analyze_path(track_csv, tmp_path / "o", frame_interval="2min", formats="gif")
