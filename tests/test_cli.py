@@ -118,3 +118,54 @@ def test_console_script_exits_nonzero_without_traceback(tmp_path):
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_analyze_tracks_and_bad_table(tmp_path, capsys):
+    import numpy as np
+    import pandas as pd
+
+    rng = np.random.default_rng(0)
+    steps = rng.normal(scale=0.5, size=(20, 40, 3))
+    pos = np.cumsum(steps, axis=1)
+    rows = [
+        {"particle": p, "frame": f, "x": pos[p, f, 0], "y": pos[p, f, 1], "z": pos[p, f, 2]}
+        for p in range(20)
+        for f in range(40)
+    ]
+    csv = tmp_path / "tracks.csv"
+    pd.DataFrame(rows).to_csv(csv, index=False)
+    out = tmp_path / "an"
+    argv = [
+        "analyze",
+        str(csv),
+        "--out",
+        str(out),
+        "--frame-interval",
+        "2min",
+        "--length-unit",
+        "um",
+        "--radius",
+        "8um",
+        "--skip",
+        "0",
+        "--quiet",
+    ]
+    assert main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["D"]["unit"] and summary["D"]["value"] > 0
+    bad = tmp_path / "bad.csv"
+    pd.DataFrame(rows).drop(columns="frame").to_csv(bad, index=False)
+    line = one_line_error(
+        capsys,
+        [
+            "analyze",
+            str(bad),
+            "--out",
+            str(tmp_path / "b"),
+            "--frame-interval",
+            "2min",
+            "--length-unit",
+            "um",
+        ],
+    )
+    assert "frame" in line

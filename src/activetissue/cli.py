@@ -296,7 +296,89 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_demo)
+
+    _add_analyze(sub)
+    _add_reproduce(sub)
     return parser
+
+
+def _add_analyze(sub: Any) -> None:
+    p = sub.add_parser(
+        "analyze",
+        help="glassy dynamics and structure of a trajectory or of cell tracks",
+        description="MSD, α, D, non-Gaussian parameter α₂, crossover time t_c, "
+        "τ* = D t_c / R², caging events and, for simulations, g(r) and packing "
+        "fraction φ. PATH is a GSD trajectory (units R and τ) or a track table "
+        "(CSV/Parquet with trackpy columns particle, frame, x, y[, z]; TrackMate "
+        "CSV or XML), whose units are given with --frame-interval and "
+        "--length-unit or read from the file. " + UNITS,
+    )
+    p.add_argument("path", help="trajectory.gsd, tracks.csv, tracks.parquet or TrackMate .xml")
+    p.add_argument("--out", default=None, help="output folder (default: PATH's folder/analysis)")
+    p.add_argument(
+        "--frame-interval", default=None, help="time between frames of tracks, e.g. 2min"
+    )
+    p.add_argument("--length-unit", default=None, help="unit of track positions, e.g. um")
+    p.add_argument(
+        "--radius", default=None, help="mean cell radius R for τ*, e.g. 8um (simulations: 1)"
+    )
+    p.add_argument(
+        "--skip",
+        default="20",
+        help="initial time discarded: τ for simulations, else the tracks' time unit (20)",
+    )
+    p.add_argument(
+        "--min-track-length",
+        default="10",
+        help="shortest track kept, in frames (default 10; the number dropped is reported)",
+    )
+    p.add_argument(
+        "--min-lag",
+        default=None,
+        help="smallest lag for the peak of α₂, to skip short-lag artefacts (time unit)",
+    )
+    p.add_argument("--format", default="png", help="figure formats, e.g. png,svg,pdf")
+    p.add_argument(
+        "--remove-rotation",
+        action="store_true",
+        help="remove rigid rotation of the explant (Kabsch fit per frame)",
+    )
+    p.add_argument("--keep-drift", action="store_true", help="do not subtract centre-of-mass drift")
+    p.add_argument(
+        "--duplicates",
+        choices=["error", "first", "mean"],
+        default="error",
+        help="duplicate (particle, frame) rows: error (default), keep the first, or average",
+    )
+    p.add_argument("--drop-nan", action="store_true", help="drop rows with NaN positions")
+    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no summary")
+    p.set_defaults(func=_cmd_analyze)
+
+
+def _add_reproduce(sub: Any) -> None:
+    p = sub.add_parser(
+        "reproduce",
+        help="run the best fit under every reading of the model, beside the paper",
+        description="Run the paper's ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07) "
+        "under each reading (active_scope × xi_normalization) from one droplet, "
+        "analyse each like the paper and tabulate D, α, t_c, τ*, φ and the "
+        "structure beside the paper's values. " + UNITS,
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--droplet", default=None, help="start from this GSD file (default: prepare)")
+    p.add_argument("--cells", type=int, default=1000, help="droplet size if prepared (1000)")
+    p.add_argument("--time", type=float, default=520.0, help="run length in τ (default 520)")
+    p.add_argument("--skip", type=float, default=20.0, help="transient discarded, in τ (20)")
+    p.add_argument(
+        "--readings",
+        default=None,
+        help="comma-separated SCOPE:XI pairs, e.g. per_pair:chi,per_cell:chi (default: all six)",
+    )
+    p.add_argument("--renewal", choices=["deterministic", "poisson"], default="deterministic")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
