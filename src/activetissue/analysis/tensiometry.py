@@ -1,0 +1,641 @@
+"""Tissue surface tensiometry: relaxation fits, Laplace's law, Hertz modulus, units.
+
+Relaxation fit
+--------------
+After the plates stop, the force on the upper plate relaxes as
+
+    F(t) = F_eq + A exp(−(t − t0)/τ_r),     t >= t0,
+
+with t0 the start of the fitted window (the stop), so A is the excess force at the stop.
+The fit is a variable-projection least-squares fit: for a given τ the model is linear in
+(F_eq, A), so τ is first located on a logarithmic grid and then refined together with
+(F_eq, A) by ``scipy.optimize.curve_fit``. Two uncertainties are reported:
+
+- ``covariance``: the square roots of the diagonal of the least-squares covariance (residual
+  variance × (JᵀJ)⁻¹). It assumes independent residuals and so underestimates the error of
+  force curves whose noise is correlated in time (the simulated wall force is);
+- ``bootstrap`` (the one quoted as ``error``): a moving-block bootstrap of the residuals —
+  blocks of consecutive residuals are resampled with replacement, added to the fitted curve
+  and the fit repeated. The block length defaults to max(n^(1/3), 4 τ_int), τ_int the
+  integrated autocorrelation time of the residuals in samples (Sokal's window), so that
+  blocks keep the correlation of the noise. On synthetic curves with AR(1) noise
+  (τ_int ≈ 40 samples of 2,000) the bootstrap error of τ is still about 20 % smaller than
+  the true scatter (2σ covers the truth in ~80 % of curves), while the covariance error is
+  ~7× too small: quote 2–3 bootstrap errors for a conservative interval.
+
+A fit is *not converged* (``converged = False`` with a message; values are kept for
+inspection, never silently reported) when the optimiser fails, when the best τ lies beyond
+``max_tau_factor`` × the window length (the plateau is not reached: F_eq would be an
+extrapolation), when τ is below the sampling interval, when the covariance is not finite,
+when the amplitude is not resolved (|A| < 2 standard errors), or when τ's error
+is as large as τ itself.
+
+Laplace's law (force F on the plate, R1 equatorial radius, R2 radius of curvature of the
+profile at the equator, R3 radius of the contact disc with the plate)
+---------------------------------------------------------------------------------------
+- contact form (used for simulated aggregates): F/(π R3²) = γ (1/R2 + 1/R1): the pressure
+  jump times the contact area;
+- equatorial ("modified") form (experiments): F/(π R1²) = γ (1/R2 − 1/R1): force balance
+  across the equatorial plane, pressure γ(1/R1 + 1/R2) on π R1² minus the tension 2π R1 γ.
+  It needs R2 < R1 (a profile more curved than the equator), else γ is undefined.
+
+Hertz modulus
+-------------
+A sphere of radius R pressed by a distance d onto a rigid plate: F = (4/3) E* √R d^(3/2),
+with the contact modulus E* = E/(1 − ν²) (the plate rigid). Between two parallel plates
+(the tensiometer) both contacts carry the same F, each indented by d/2 of the total plate
+travel d: F = (4/3) E* √R (d/2)^(3/2). ν defaults to 0.5 (incompressible tissue).
+
+Units
+-----
+Simulation units: length R, time τ, force K·R, surface tension K (force/length). The
+paper's ectoderm conversion is R = 8 µm, τ = 4 s, K·R = 3e-4 dyn, so the tension unit is
+3e-4 dyn / 8e-4 cm = 0.375 dyn/cm. :class:`SimulationUnits` holds a conversion.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import OptimizeWarning, curve_fit
+
+from activetissue.analysis.units import quantity_dict
+from activetissue.errors import UserError
+
+# Forces in dyn per unit (1 dyn = 1e-5 N; a balance reading of 1 mg weighs g·1 mg).
+FORCE_UNITS = {"dyn": 1.0, "N": 1e5, "mN": 1e2, "uN": 0.1, "nN": 1e-4, "mg": 0.980665}
+DYN_PER_CM2_TO_PA = 0.1
+HERTZ_GEOMETRIES = ("two_plates", "sphere_on_plate")
+
+
+class FitFailed(UserError):
+    """A fit did not converge; the message says why (one line)."""
+
+
+# -- units ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SimulationUnits:
+    """Conversion from simulation units to physical units.
+
+    Parameters
+    ----------
+    length_um : float
+        The length unit R in µm (paper: 8).
+    time_s : float
+        The time unit τ in s (paper: 4).
+    force_dyn : float
+        The force unit K·R in dyn (paper: 3e-4).
+    """
+
+    length_um: float = 8.0
+    time_s: float = 4.0
+    force_dyn: float = 3e-4
+
+    def __post_init__(self) -> None:
+        for name in ("length_um", "time_s", "force_dyn"):
+            v = getattr(self, name)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not (math.isfinite(v) and v > 0)
+            ):
+                raise UserError(f"units.{name}: expected a finite number > 0, got {v!r}")
+
+    @property
+    def tension_dyn_per_cm(self) -> float:
+        """The surface-tension unit K = (K·R)/R in dyn/cm."""
+        return self.force_dyn / (self.length_um * 1e-4)
+
+    def time_min(self, t_tau: float) -> float:
+        """Time τ → min."""
+        return t_tau * self.time_s / 60.0
+
+    def time_tau(self, t_min: float) -> float:
+        """Time min → τ."""
+        return t_min * 60.0 / self.time_s
+
+    def length_um_of(self, length_R: float) -> float:
+        """Length R → µm."""
+        return length_R * self.length_um
+
+    def length_R_of(self, length_um: float) -> float:
+        """Length µm → R."""
+        return length_um / self.length_um
+
+    def force_dyn_of(self, force_sim: float) -> float:
+        """Force K·R → dyn."""
+        return force_sim * self.force_dyn
+
+    def force_sim_of(self, force_dyn: float) -> float:
+        """Force dyn → K·R."""
+        return force_dyn / self.force_dyn
+
+    def tension_dyn_per_cm_of(self, gamma_sim: float) -> float:
+        """Surface tension K → dyn/cm."""
+        return gamma_sim * self.tension_dyn_per_cm
+
+    def tension_sim_of(self, gamma_dyn_per_cm: float) -> float:
+        """Surface tension dyn/cm → K."""
+        return gamma_dyn_per_cm / self.tension_dyn_per_cm
+
+    def to_dict(self) -> dict[str, float]:
+        return {
+            "length_um": self.length_um,
+            "time_s": self.time_s,
+            "force_dyn": self.force_dyn,
+            "surface_tension_dyn_per_cm": self.tension_dyn_per_cm,
+        }
+
+
+def force_to_dyn(value: np.ndarray | float, unit: str) -> np.ndarray | float:
+    """Convert forces in ``unit`` (dyn, N, mN, uN, nN or mg of balance reading) to dyn."""
+    key = {"µN": "uN", "μN": "uN", "dyne": "dyn"}.get(unit, unit)
+    if key not in FORCE_UNITS:
+        raise UserError(f"force_unit: {unit!r} is not one of {', '.join(FORCE_UNITS)}")
+    out = np.asarray(value, dtype=float) * FORCE_UNITS[key]
+    return float(out) if out.ndim == 0 else out
+
+
+# -- relaxation fit ---------------------------------------------------------------------
+def _model(t: np.ndarray, plateau: float, amplitude: float, tau: float) -> np.ndarray:
+    return plateau + amplitude * np.exp(-t / tau)
+
+
+def _linear_given_tau(t: np.ndarray, y: np.ndarray, tau: float) -> tuple[float, float, float]:
+    """Best (plateau, amplitude) at fixed τ and the residual sum of squares."""
+    e = np.exp(-t / tau)
+    design = np.column_stack([np.ones_like(t), e])
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    r = y - design @ coef
+    return float(coef[0]), float(coef[1]), float(r @ r)
+
+
+def integrated_autocorrelation_time(x: np.ndarray, c: float = 5.0) -> float:
+    """τ_int = 1 + 2 Σ_{k<=M} ρ_k in samples, with Sokal's window: the least M >= c τ_int(M)."""
+    x = np.asarray(x, float) - np.mean(x)
+    n = len(x)
+    if n < 4 or not np.any(x):
+        return 1.0
+    f = np.fft.rfft(x, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n]
+    acf /= acf[0]
+    taus = 1.0 + 2.0 * np.cumsum(acf[1:])
+    ok = np.nonzero(np.arange(1, n) >= c * taus)[0]
+    tau = taus[ok[0]] if len(ok) else taus[-1]
+    return float(max(1.0, tau))
+
+
+@dataclass(frozen=True)
+class RelaxationFit:
+    """Fit of y(t) = plateau + amplitude · exp(−(t − t0)/tau).
+
+    Attributes
+    ----------
+    plateau, amplitude, tau : float
+        Best-fit values (units of y, y, t).
+    plateau_error, amplitude_error, tau_error : float
+        Quoted uncertainties: the block bootstrap's standard deviation when a bootstrap
+        was run, else the covariance errors.
+    covariance_errors : tuple of 3 floats
+        √diag of the least-squares covariance (independent residuals assumed).
+    bootstrap_errors : tuple of 3 floats or None
+    t0 : float
+        Start of the fitted window (t units).
+    window : float
+        Length of the fitted window (t units).
+    n_points, block_length, n_bootstrap : int
+    residual_rms : float
+    converged : bool
+    message : str
+        Why the fit is not converged ("" when it is).
+    """
+
+    plateau: float
+    amplitude: float
+    tau: float
+    plateau_error: float
+    amplitude_error: float
+    tau_error: float
+    covariance_errors: tuple[float, float, float]
+    bootstrap_errors: tuple[float, float, float] | None
+    t0: float
+    window: float
+    n_points: int
+    block_length: int
+    n_bootstrap: int
+    residual_rms: float
+    converged: bool
+    message: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def predict(self, t: np.ndarray) -> np.ndarray:
+        """The fitted curve at times ``t`` (same units as the fitted data)."""
+        return _model(np.asarray(t, float) - self.t0, self.plateau, self.amplitude, self.tau)
+
+    def require(self) -> RelaxationFit:
+        """Return self, or raise :class:`FitFailed` if the fit did not converge."""
+        if not self.converged:
+            raise FitFailed(f"relaxation fit: {self.message}")
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able record of the fit (NaN → None)."""
+
+        def clean(x: float) -> float | None:
+            return float(x) if x is not None and math.isfinite(x) else None
+
+        return {
+            "converged": bool(self.converged),
+            "message": self.message,
+            "plateau": clean(self.plateau),
+            "amplitude": clean(self.amplitude),
+            "tau": clean(self.tau),
+            "errors": [
+                clean(self.plateau_error),
+                clean(self.amplitude_error),
+                clean(self.tau_error),
+            ],
+            "covariance_errors": [clean(x) for x in self.covariance_errors],
+            "bootstrap_errors": None
+            if self.bootstrap_errors is None
+            else [clean(x) for x in self.bootstrap_errors],
+            "t0": clean(self.t0),
+            "window": clean(self.window),
+            "n_points": int(self.n_points),
+            "block_length": int(self.block_length),
+            "n_bootstrap": int(self.n_bootstrap),
+            "residual_rms": clean(self.residual_rms),
+        }
+
+
+def _refine(t: np.ndarray, y: np.ndarray, p0: tuple[float, float, float], tau_max: float):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OptimizeWarning)
+        popt, pcov = curve_fit(
+            _model,
+            t,
+            y,
+            p0=p0,
+            bounds=([-np.inf, -np.inf, 1e-12], [np.inf, np.inf, tau_max]),
+            method="trf",
+            x_scale="jac",
+            maxfev=2000,
+        )
+    return popt, pcov
+
+
+def _grid_tau(t: np.ndarray, y: np.ndarray, tau_lo: float, tau_hi: float) -> float:
+    grid = np.geomspace(tau_lo, tau_hi, 60)
+    rss = [_linear_given_tau(t, y, tau)[2] for tau in grid]
+    return float(grid[int(np.argmin(rss))])
+
+
+def fit_relaxation(
+    t: np.ndarray,
+    y: np.ndarray,
+    *,
+    t0: float | None = None,
+    t_end: float | None = None,
+    bootstrap: int = 200,
+    block_length: int | None = None,
+    seed: int = 0,
+    max_tau_factor: float = 1.0,
+    max_points: int = 5000,
+) -> RelaxationFit:
+    """Fit y(t) = plateau + A exp(−(t − t0)/τ) with covariance and block-bootstrap errors.
+
+    Parameters
+    ----------
+    t, y : array_like (n,)
+        Times (any unit, increasing) and values (any unit), e.g. τ and K·R, or s and dyn.
+    t0 : float, optional
+        Start of the fitted window (default: the first time).
+    t_end : float, optional
+        End of the fitted window (default: the last time).
+    bootstrap : int
+        Number of block-bootstrap refits (0: covariance errors only).
+    block_length : int, optional
+        Bootstrap block length in (fitted) samples; default max(n^(1/3), 4 τ_int).
+    seed : int
+        Seed of the bootstrap resampling.
+    max_tau_factor : float
+        A τ beyond this multiple of the window length is reported as not converged.
+    max_points : int
+        Longer windows are averaged in consecutive bins down to this many points (cost;
+        an exponential is unchanged by bins much shorter than τ).
+
+    Returns
+    -------
+    RelaxationFit
+        Check ``converged`` (or call ``.require()``) before using the values.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.shape != y.shape or t.ndim != 1:
+        raise UserError("fit: time and value arrays must be 1-D of the same length")
+    keep = np.isfinite(t) & np.isfinite(y)
+    start = float(t[keep].min()) if t0 is None and keep.any() else t0
+    if t_end is not None:
+        keep &= t <= t_end
+    if start is not None:
+        keep &= t >= start
+    t, y = t[keep], y[keep]
+    nan3 = (math.nan, math.nan, math.nan)
+
+    def failed(msg: str, p=nan3, n: int = len(t)) -> RelaxationFit:
+        window = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+        return RelaxationFit(
+            *p, *nan3, nan3, None, float(start or 0.0), window, n, 0, 0, math.nan, False, msg
+        )
+
+    if len(t) < 6:
+        return failed(f"only {len(t)} points in the fit window (need >= 6)")
+    order = np.argsort(t, kind="stable")
+    t, y = t[order], y[order]
+    if len(t) > max_points:  # bin-average consecutive samples
+        nb = int(math.ceil(len(t) / max_points))
+        m = len(t) // nb * nb
+        t = t[:m].reshape(-1, nb).mean(axis=1)
+        y = y[:m].reshape(-1, nb).mean(axis=1)
+    x = t - float(start)
+    window = float(x[-1] - x[0])
+    dx = float(np.median(np.diff(x)))
+    if not window > 0 or not dx > 0:
+        return failed("the fit window has zero length")
+    tau_hi = 20.0 * window
+    tau0 = _grid_tau(x, y, dx, tau_hi)
+    c0, a0, _ = _linear_given_tau(x, y, tau0)
+    try:
+        popt, pcov = _refine(x, y, (c0, a0, tau0), tau_hi)
+    except (RuntimeError, ValueError) as exc:
+        return failed(f"optimiser did not converge ({exc})")
+    resid = y - _model(x, *popt)
+    rms = float(np.sqrt(np.mean(resid**2)))
+    cov_err = tuple(float(v) for v in np.sqrt(np.abs(np.diag(pcov))))
+    if not np.all(np.isfinite(pcov)):
+        cov_err = nan3
+    p = tuple(float(v) for v in popt)
+    tau_int = integrated_autocorrelation_time(resid)
+    if block_length is None:
+        block_length = int(math.ceil(max(len(x) ** (1 / 3), 4.0 * tau_int)))
+    block_length = int(max(1, min(block_length, len(x) // 4)))
+    boot = None
+    if bootstrap > 0 and all(math.isfinite(v) for v in cov_err):
+        boot = _block_bootstrap(x, y - resid, resid, p, tau_hi, bootstrap, block_length, seed)
+    errs = boot if boot is not None else cov_err
+    msg = ""
+    if p[2] >= max_tau_factor * window:
+        msg = (
+            f"tau = {p[2]:.4g} exceeds {max_tau_factor:g} x the fit window ({window:.4g}): "
+            "the plateau is not reached; fit a longer record"
+        )
+    elif p[2] <= dx:
+        msg = f"tau = {p[2]:.4g} is below the sampling interval ({dx:.4g})"
+    elif not all(math.isfinite(v) for v in cov_err):
+        msg = "the fit covariance is not finite (parameters not determined)"
+    elif abs(p[1]) < 2.0 * errs[1]:
+        msg = (
+            f"the decay amplitude {p[1]:.3g} is not resolved from the noise "
+            f"(error {errs[1]:.3g}); no relaxation detected"
+        )
+    elif not errs[2] < p[2]:
+        msg = f"tau = {p[2]:.4g} is not determined (error {errs[2]:.3g} >= tau)"
+    return RelaxationFit(
+        p[0],
+        p[1],
+        p[2],
+        *errs,
+        cov_err,
+        boot,
+        float(start),
+        window,
+        len(x),
+        block_length,
+        bootstrap if boot is not None else 0,
+        rms,
+        msg == "",
+        msg,
+        {"tau_int_samples": tau_int},
+    )
+
+
+def _block_bootstrap(x, fitted, resid, p, tau_hi, n_boot, block, seed):
+    """Moving-block bootstrap of residuals; returns the standard deviations of the refits."""
+    rng = np.random.default_rng([seed, 0x7E5])
+    n = len(x)
+    n_blocks = int(math.ceil(n / block))
+    out = []
+    for _ in range(n_boot):
+        starts = rng.integers(0, n - block + 1, size=n_blocks)
+        idx = (starts[:, None] + np.arange(block)[None, :]).ravel()[:n]
+        yb = fitted + resid[idx]
+        try:
+            popt, _ = _refine(x, yb, p, tau_hi)
+        except (RuntimeError, ValueError):
+            continue
+        out.append(popt)
+    if len(out) < max(10, n_boot // 2):
+        return None
+    return tuple(float(v) for v in np.std(np.asarray(out), axis=0, ddof=1))
+
+
+# -- Laplace's law ----------------------------------------------------------------------
+def _check_positive(**values: float) -> None:
+    for name, v in values.items():
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise UserError(f"{name}: expected a finite number > 0, got {v!r}")
+
+
+def surface_tension_contact(F_eq: float, R1: float, R2: float, R3: float) -> float:
+    """γ from F/(π R3²) = γ (1/R2 + 1/R1) (units: F / length)."""
+    _check_positive(R1=R1, R2=R2, R3=R3)
+    return float(F_eq / (math.pi * R3**2 * (1.0 / R2 + 1.0 / R1)))
+
+
+def surface_tension_equatorial(F_eq: float, R1: float, R2: float) -> float:
+    """γ from the modified law F/(π R1²) = γ (1/R2 − 1/R1) (units: F / length).
+
+    Raises
+    ------
+    UserError
+        If R2 >= R1: the equatorial form has no solution (1/R2 − 1/R1 <= 0).
+    """
+    _check_positive(R1=R1, R2=R2)
+    curvature = 1.0 / R2 - 1.0 / R1
+    if curvature <= 0:
+        raise UserError(
+            f"R2: the modified Laplace law needs R2 < R1 (got R1 = {R1:.4g}, R2 = {R2:.4g})"
+        )
+    return float(F_eq / (math.pi * R1**2 * curvature))
+
+
+def propagate_error(
+    f: Callable[..., float], values: dict[str, float], errors: dict[str, float | None]
+) -> float:
+    """Linear propagation of independent errors through ``f(**values)`` (central differences).
+
+    Missing (None/NaN) errors count as zero.
+    """
+    total = 0.0
+    for k, v in values.items():
+        e = errors.get(k)
+        if e is None or not math.isfinite(e) or e == 0:
+            continue
+        h = 1e-6 * max(abs(v), 1e-12)
+        hi = dict(values, **{k: v + h})
+        lo = dict(values, **{k: v - h})
+        total += ((f(**hi) - f(**lo)) / (2 * h) * e) ** 2
+    return math.sqrt(total)
+
+
+# -- Hertz ------------------------------------------------------------------------------
+def hertz_force(
+    d: np.ndarray | float, E_star: float, R: float, geometry: str = "sphere_on_plate"
+) -> np.ndarray | float:
+    """Hertz force F = (4/3) E* √R δ^(3/2), δ = d (sphere on plate) or d/2 (two plates).
+
+    Units: consistent (e.g. E* in dyn/cm², R and d in cm → F in dyn). Negative d gives 0.
+    """
+    if geometry not in HERTZ_GEOMETRIES:
+        raise UserError(f"hertz_geometry: {geometry!r} is not one of {HERTZ_GEOMETRIES}")
+    delta = np.clip(np.asarray(d, float), 0.0, None) * (0.5 if geometry == "two_plates" else 1.0)
+    f = 4.0 / 3.0 * E_star * math.sqrt(R) * delta**1.5
+    return float(f) if np.ndim(f) == 0 else f
+
+
+def young_from_contact_modulus(E_star: float, poisson_ratio: float = 0.5) -> float:
+    """E = E* (1 − ν²) for a sphere on a rigid plate."""
+    if not -1.0 < poisson_ratio <= 0.5:
+        raise UserError(f"poisson_ratio: {poisson_ratio} out of range (-1, 0.5]")
+    return E_star * (1.0 - poisson_ratio**2)
+
+
+@dataclass(frozen=True)
+class HertzFit:
+    """Young's modulus from F = (4/3) E* √R δ^(3/2), δ = (d − d0) or (d − d0)/2."""
+
+    young_modulus: float
+    young_modulus_error: float
+    contact_modulus: float
+    contact_offset: float
+    n_points: int
+    geometry: str
+    poisson_ratio: float
+    converged: bool
+    message: str = ""
+
+
+def fit_hertz(
+    d: np.ndarray,
+    F: np.ndarray,
+    R: float,
+    *,
+    poisson_ratio: float = 0.5,
+    geometry: str = "two_plates",
+    fit_offset: bool = True,
+) -> HertzFit:
+    """Fit the Hertz law to a loading curve (consistent units, e.g. cm and dyn → dyn/cm²).
+
+    Parameters
+    ----------
+    d : array_like
+        Plate travel (length) during loading, increasing.
+    F : array_like
+        Force (positive in compression).
+    R : float
+        Undeformed radius of the aggregate (length).
+    geometry : {"two_plates", "sphere_on_plate"}
+        Two plates (default): each contact takes half the travel.
+    fit_offset : bool
+        Fit the contact point d0 (default) or take d0 = 0.
+
+    Returns
+    -------
+    HertzFit
+        E in force/length² (×0.1 for Pa from dyn/cm²).
+    """
+    _check_positive(aggregate_radius=R)
+    if geometry not in HERTZ_GEOMETRIES:
+        raise UserError(f"hertz_geometry: {geometry!r} is not one of {HERTZ_GEOMETRIES}")
+    d = np.asarray(d, float)
+    F = np.asarray(F, float)
+    ok = np.isfinite(d) & np.isfinite(F)
+    d, F = d[ok], F[ok]
+    share = 0.5 if geometry == "two_plates" else 1.0
+    if len(d) < (4 if fit_offset else 2):
+        return HertzFit(
+            *(math.nan,) * 4,
+            len(d),
+            geometry,
+            poisson_ratio,
+            False,
+            f"only {len(d)} loading points",
+        )
+
+    def model(dd, k, d0):
+        return k * np.clip(dd - d0, 0.0, None) ** 1.5
+
+    k0 = float(
+        np.sum(F * np.clip(d, 0, None) ** 1.5) / max(np.sum(np.clip(d, 0, None) ** 3), 1e-300)
+    )
+    try:
+        if fit_offset:
+            span = float(d.max() - d.min())
+            popt, pcov = curve_fit(
+                model,
+                d,
+                F,
+                p0=(k0, float(d.min())),
+                bounds=([0, d.min() - span], [np.inf, d.max()]),
+            )
+            k, d0, k_err = float(popt[0]), float(popt[1]), float(np.sqrt(pcov[0, 0]))
+        else:
+            x = np.clip(d, 0, None) ** 1.5
+            k = float(x @ F / (x @ x))
+            r = F - k * x
+            k_err = float(np.sqrt((r @ r) / (len(d) - 1) / (x @ x)))
+            d0 = 0.0
+    except (RuntimeError, ValueError) as exc:
+        return HertzFit(
+            *(math.nan,) * 4,
+            len(d),
+            geometry,
+            poisson_ratio,
+            False,
+            f"Hertz fit did not converge ({exc})",
+        )
+    # k = (4/3) E* √R share^(3/2)
+    e_star = 3.0 * k / (4.0 * math.sqrt(R) * share**1.5)
+    factor = young_from_contact_modulus(1.0, poisson_ratio)
+    e_err = 3.0 * k_err / (4.0 * math.sqrt(R) * share**1.5) * factor
+    good = math.isfinite(e_err) and k > 0
+    return HertzFit(
+        e_star * factor,
+        e_err,
+        e_star,
+        d0,
+        len(d),
+        geometry,
+        poisson_ratio,
+        good,
+        "" if good else "Hertz fit undetermined",
+    )
+
+
+def quantity_with_physical(
+    value: float | None,
+    error: float | None,
+    unit: str,
+    factor: float,
+    physical_unit: str,
+    **extra: Any,
+) -> dict[str, Any]:
+    """``{value, error, unit, physical: {value, error, unit}, **extra}``; physical = factor·sim."""
+    pv = None if value is None else value * factor
+    pe = None if error is None else error * factor
+    return quantity_dict(value, error, unit, physical=quantity_dict(pv, pe, physical_unit), **extra)

@@ -1,0 +1,740 @@
+"""Parallel-plate compression: the tissue surface tensiometer (TST), simulated and measured.
+
+Simulated protocol (MODEL.md, "Compression")
+--------------------------------------------
+1. The droplet is centred at the origin. Its initial z-radius r_z is half the distance
+   between the top and bottom of its surface, each measured robustly as the azimuthal
+   average of the highest (lowest) cell surface z_i ± R_i in the central column
+   (:func:`cap_heights`), so that one protruding cell does not set the strain. Two walls
+   (triangular lattices of wall particles, :class:`activetissue.model.walls.Walls`; a cell
+   touches a wall when its centre comes within R_i + R_w of a wall particle) are placed
+   clear of every cell, so neither touches the droplet: the top wall ``initial_gap``
+   (0.5 R) above the highest cell surface, the bottom wall ``bottom_gap`` (0.05 R) below
+   the lowest. The bottom gap is small on purpose: the dynamics is overdamped against a
+   fixed background, so the top wall cannot carry the droplet (drag N) across a gap at
+   1 R/τ — it indents its top, and the droplet reaches the bottom wall only by drifting
+   at F/N. So that the bottom wall meets the droplet's bulk and not a protruding cell, the
+   droplet is first turned onto its flattest bottom (``orient``; the model is isotropic).
+   ``setup.bottom_clearance`` reports how far the bottom surface starts above the wall.
+2. The bottom wall stays fixed; the top wall moves down at ``wall_speed`` (R/τ) until the
+   gap between the wall surfaces (the planes z_w ± R_w) is the initial extent less
+   ``strain`` × r_z, i.e. the droplet is compressed in z by ``strain`` of its initial
+   z-radius; the wall then stays there for ``hold_time`` (τ).
+   Cell–wall force (engine): k_w [(d/(R_i + R_w))⁻³ − 1] for d < R_i + R_w, the paper's
+   "δ⁻³ − 1" read with δ the distance over the contact distance; ``wall_law="harmonic"``
+   gives k_w (R_i + R_w − d).
+3. At every step the net z-force of the cells on the top wall (>= 0, upwards) and on the
+   bottom wall (<= 0) is recorded with the wall height (``force.csv``); frames with the
+   wall particles (type ``wall``) go to ``trajectory.gsd``.
+
+Measurements
+------------
+- F(t) after the stop is fitted with F_eq + A exp(−(t − t_stop)/τ_r)
+  (:func:`activetissue.analysis.tensiometry.fit_relaxation`, block-bootstrap errors);
+  ``fit_delay`` starts the fit later, past the fast transient right after the stop.
+- Over the last ``geometry_window`` fraction of the hold, at every output frame: the
+  azimuthally averaged profile r(z) of the cell centres (or of the cell surfaces, option),
+  and the cells touching the upper wall. A circle fitted to the time-averaged profile
+  between the two contact layers gives R2 (its radius, the radius of curvature at the
+  equator) and R1 = r_c + R2 (the equatorial radius); R3, the radius of the contact disc,
+  is √(2⟨ρ²⟩) of the centres of the cells touching the upper wall (the paper used "which
+  cells are in contact with the upper plate"); the circle's radius at the contact layer
+  is reported as ``R3_circle``. Errors: standard error over 5 blocks of frames.
+- γ by the contact form of Laplace's law F_eq/(π R3²) = (1/R2 + 1/R1) γ (the paper's for
+  simulations) and, for comparison, the modified form F_eq/(π R1²) = (1/R2 − 1/R1) γ.
+- Physical units from R, τ and the force unit (defaults 8 µm, 4 s, 3e-4 dyn).
+
+:func:`analyze_compression_curve` applies the same relaxation fit to an experimental
+tensiometer curve, with the modified Laplace law and a Hertz fit of the loading.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from activetissue.analysis.shape import CompressionGeometry, cap_heights, rest_orientation
+from activetissue.analysis.tensiometry import (
+    SimulationUnits,
+    fit_relaxation,
+    propagate_error,
+    quantity_with_physical,
+    surface_tension_contact,
+    surface_tension_equatorial,
+)
+from activetissue.analysis.units import quantity_dict
+from activetissue.errors import SimulationUnstable, UserError
+from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
+from activetissue.model.walls import WALL_LAWS, Walls
+
+PAPER_COMPRESSION = {
+    "relaxation_time_tau": [98.0, 14.0],
+    "relaxation_time_min": [6.7, 1.0],
+    "F_eq": 1.45,
+    "R1": 8.9,
+    "R2": 10.1,
+    "R3": 5.3,
+    "surface_tension_dyn_per_cm": 0.034,
+}
+Progress = Callable[[float, float, dict[str, float]], None]
+_NOT_OPTIONS = ("droplet_path_or_tissue", "out_dir", "parameters", "dt", "seed", "progress")
+
+
+# -- helpers shared with the fusion protocol -----------------------------------------------
+def load_droplet(source: str | os.PathLike[str] | Tissue) -> tuple[Tissue, str]:
+    """A droplet from a GSD file (last frame, cells only) or a :class:`Tissue`.
+
+    Returns the tissue (a copy) and a description of its source for the summary.
+    """
+    if isinstance(source, Tissue):
+        return source.copy(), "tissue"
+    if not isinstance(source, str | os.PathLike):
+        raise UserError(f"droplet: expected a GSD file or a Tissue, got {type(source).__name__}")
+    pos, radii, _ = read_frame(source)
+    return Tissue(pos, radii), str(source)
+
+
+def _jsonable(x: Any) -> Any:
+    """Plain JSON types: numpy scalars and arrays converted, NaN and inf as null."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple | np.ndarray):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
+    """Write ``data`` as JSON to ``path`` via a temporary file and rename (NaN → null)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+
+
+def write_csv_atomic(path: Path, frame: pd.DataFrame) -> None:
+    """Write a table to CSV via a temporary file and rename."""
+    tmp = path.with_name(path.name + ".tmp")
+    frame.to_csv(tmp, index=False, float_format="%.12g")
+    os.replace(tmp, path)
+
+
+def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise UserError(f"{name}: expected a finite number, got {value!r}")
+    if value < 0 or (value == 0 and not allow_zero):
+        raise UserError(f"{name}: {value} must be {'>=' if allow_zero else '>'} 0")
+    return float(value)
+
+
+# -- wall forces by brute force (reference and contact detection) ---------------------------
+def cell_wall_forces(
+    positions: np.ndarray, radii: np.ndarray, walls: Walls, z_wall: float
+) -> np.ndarray:
+    """Force (N, 3) of the wall at height ``z_wall`` on each cell, summed over explicit sites.
+
+    An independent implementation of the cell–wall law of :mod:`activetissue.model.walls`
+    over the wall particles of :meth:`Walls.sites` (a k-d tree finds the sites in reach).
+    Units: K·R.
+    """
+    pos = np.asarray(positions, float)
+    rad = np.asarray(radii, float)
+    out = np.zeros_like(pos)
+    reach = rad + walls.radius
+    near = np.abs(pos[:, 2] - z_wall) < reach
+    if not near.any():
+        return out
+    extent = float(np.abs(pos[near, :2]).max() + reach.max() + 2 * walls.lattice_spacing)
+    sites = walls.sites(z_wall, extent)
+    tree = cKDTree(sites)
+    for i in np.nonzero(near)[0]:
+        for k in tree.query_ball_point(pos[i], reach[i]):
+            d_vec = pos[i] - sites[k]
+            d = float(np.sqrt(d_vec @ d_vec))
+            if d == 0.0 or d >= reach[i]:
+                continue
+            if walls.law == "inverse_cube":
+                mag = walls.stiffness * ((d / reach[i]) ** -3 - 1.0)
+            else:
+                mag = walls.stiffness * (reach[i] - d)
+            out[i] += mag * d_vec / d
+    return out
+
+
+# -- set-up ------------------------------------------------------------------------------
+def plate_setup(
+    tissue: Tissue, *, strain: float, wall_radius: float, initial_gap: float, bottom_gap: float
+) -> dict[str, float]:
+    """Initial wall heights and the top wall's target (lengths R); see the module notes."""
+    z = tissue.positions[:, 2]
+    z_top_s, z_bot_s = cap_heights(tissue.positions, tissue.radii)
+    r_z = 0.5 * (z_top_s - z_bot_s)
+    z_bottom = float((z - tissue.radii).min()) - wall_radius - bottom_gap
+    z_top = float((z + tissue.radii).max()) + wall_radius + initial_gap
+    target = z_bottom + 2.0 * wall_radius + (2.0 - strain) * r_z
+    return {
+        "initial_z_radius": r_z,
+        "surface_top": z_top_s,
+        "surface_bottom": z_bot_s,
+        "bottom_clearance": z_bot_s - (z_bottom + wall_radius),
+        "z_bottom": z_bottom,
+        "z_top_initial": z_top,
+        "z_top_target": target,
+        "compression": strain * r_z,
+    }
+
+
+def _wall_frame(sim: Simulation, walls: Walls, run_record: dict[str, Any]):
+    extent = float(np.abs(sim.positions[:, :2]).max() + 2.0)
+    sites = np.concatenate([walls.sites(walls.z_bottom, extent), walls.sites(sim.top_wall, extent)])
+    return make_frame(
+        sim.positions,
+        sim.radii,
+        step=sim.step,
+        time=sim.time,
+        parameters=run_record,
+        extra_positions=sites,
+        extra_radii=np.full(len(sites), walls.radius),
+        extra_type="wall",
+    )
+
+
+# -- the simulated compression ---------------------------------------------------------------
+def run_compression(
+    droplet_path_or_tissue: str | os.PathLike[str] | Tissue,
+    out_dir: str | os.PathLike[str],
+    *,
+    parameters: ModelParameters | None = None,
+    dt: float = 0.01,
+    seed: int = 1,
+    wall_speed: float = 1.0,
+    strain: float = 0.10,
+    hold_time: float = 500.0,
+    wall_radius: float = 0.5,
+    wall_stiffness: float = 1.0,
+    wall_law: str = "inverse_cube",
+    wall_spacing: float | None = None,
+    initial_gap: float = 0.5,
+    bottom_gap: float = 0.05,
+    orient: bool = True,
+    record_every: int = 1,
+    output_every: float = 5.0,
+    geometry_window: float = 0.5,
+    fit_delay: float = 0.0,
+    profile_mode: str = "centres",
+    profile_bin: float = 1.0,
+    profile_margin: float = 0.5,
+    sectors: int = 8,
+    bootstrap: int = 200,
+    length_unit_um: float = 8.0,
+    time_unit_s: float = 4.0,
+    force_unit_dyn: float = 3e-4,
+    progress: Progress | None = None,
+    quiet: bool = False,
+) -> dict[str, Any]:
+    """Simulate a tensiometer compression and measure τ_r, F_eq, R1–R3 and γ.
+
+    Parameters
+    ----------
+    droplet_path_or_tissue : path or Tissue
+        The droplet (GSD file from ``prepare_droplet``; its last frame) or a Tissue.
+    out_dir : path
+        Created if needed; receives summary.json, force.csv, trajectory.gsd, force.png.
+    parameters : ModelParameters, optional
+        Model parameters (default: the paper's ectoderm best fit).
+    dt, seed
+        Time step (τ) and random seed.
+    wall_speed : float
+        Speed of the top wall (R/τ).
+    strain : float
+        Compression as a fraction of the initial z-radius (0 < strain < 1).
+    hold_time : float
+        Time the wall is held after it stops (τ).
+    wall_radius, wall_stiffness, wall_law, wall_spacing
+        Wall particles: radius R_w (R), k_w (K·R), ``inverse_cube`` or ``harmonic``, lattice
+        spacing (R; None: area fraction 1).
+    initial_gap : float
+        Clearance (R) between the top wall and the highest cell at the start.
+    bottom_gap : float
+        Clearance (R) between the bottom wall and the lowest cell at the start (kept small,
+        see the module notes).
+    orient : bool
+        Turn the droplet onto its flattest bottom first (:func:`rest_orientation`).
+    record_every : int
+        Steps between rows of force.csv (1: every step).
+    output_every : float
+        Interval (τ) between trajectory frames and geometry samples.
+    geometry_window : float
+        Fraction of the hold, at its end, over which R1–R3 are averaged.
+    fit_delay : float
+        Start the relaxation fit this long (τ) after the stop (default 0, the paper's). A
+        few τ leave out the fast microscopic transient that follows a fast compression,
+        which otherwise dominates a single-exponential fit.
+    profile_mode : {"centres", "envelope"}
+        Profile of the cell centres (paper) or of the cell surfaces.
+    profile_bin, profile_margin : float
+        z-bin width of the profile, and the margin (R) left out next to each contact layer.
+    sectors : int
+        Azimuthal sectors of the profile.
+    bootstrap : int
+        Block-bootstrap refits for the relaxation fit's errors.
+    length_unit_um, time_unit_s, force_unit_dyn : float
+        Physical units of R, τ and K·R.
+    progress : callable(t, t_total, status) or None
+        Called after every output frame; ``status`` has ``force`` (mean over the last
+        interval, K·R) and ``wall_z`` (R).
+    quiet : bool
+        Do not print notes (fit problems) to stderr.
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``.
+    """
+    arguments = dict(locals())  # first: only the call's arguments
+    import sys
+
+    params = parameters if parameters is not None else ModelParameters()
+    _positive("wall_speed", wall_speed)
+    _positive("hold_time", hold_time)
+    _positive("output_every", output_every)
+    _positive("fit_delay", fit_delay, allow_zero=True)
+    _positive("initial_gap", initial_gap, allow_zero=True)
+    _positive("bottom_gap", bottom_gap, allow_zero=True)
+    _positive("profile_bin", profile_bin)
+    _positive("profile_margin", profile_margin, allow_zero=True)
+    if not 0.0 < _positive("strain", strain) < 1.0:
+        raise UserError(f"strain: {strain} must be between 0 and 1")
+    if not 0.0 < _positive("geometry_window", geometry_window) <= 1.0:
+        raise UserError(f"geometry_window: {geometry_window} must be in (0, 1]")
+    if output_every > geometry_window * hold_time:
+        raise UserError(
+            f"output_every: {output_every} leaves no frame in the last {geometry_window:g} of "
+            f"the hold to measure R1-R3 (must be <= {geometry_window * hold_time:g})"
+        )
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+        raise UserError(f"record_every: expected an integer >= 1, got {record_every!r}")
+    if wall_law not in WALL_LAWS:
+        raise UserError(f"wall_law: {wall_law!r} is not one of {', '.join(WALL_LAWS)}")
+    units = SimulationUnits(length_unit_um, time_unit_s, force_unit_dyn)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+
+    tissue, source = load_droplet(droplet_path_or_tissue)
+    centred = tissue.positions - tissue.positions.mean(axis=0)
+    rotation = rest_orientation(tissue.positions, tissue.radii) if orient else np.eye(3)
+    tissue = Tissue(centred @ rotation.T, tissue.radii)
+    setup = plate_setup(
+        tissue,
+        strain=strain,
+        wall_radius=wall_radius,
+        initial_gap=initial_gap,
+        bottom_gap=bottom_gap,
+    )
+    walls = Walls(
+        setup["z_bottom"],
+        setup["z_top_initial"],
+        radius=wall_radius,
+        spacing=wall_spacing,
+        stiffness=wall_stiffness,
+        law=wall_law,
+    )
+    sim = Simulation(
+        tissue,
+        params,
+        dt=dt,
+        seed=seed,
+        walls=walls,
+        wall_speed=wall_speed,
+        wall_target=setup["z_top_target"],
+    )
+    travel = setup["z_top_initial"] - setup["z_top_target"]
+    n_approach = int(math.ceil(travel / (wall_speed * dt) - 1e-9))
+    n_hold = int(round(hold_time / dt))
+    n_total = n_approach + n_hold + 1
+    # Every keyword option, as given (the droplet, paths and callbacks excluded).
+    options = {k: v for k, v in arguments.items() if k not in _NOT_OPTIONS}
+    options["wall_spacing"] = walls.lattice_spacing
+    run_record = {
+        "protocol": "compression",
+        "seed": int(seed),
+        "dt": float(dt),
+        "parameters": params.to_dict(),
+        "options": options,
+    }
+
+    log = np.zeros((n_total, 3))
+    chunk = max(1, int(round(output_every / dt)))
+    geometry_from = n_approach + int(round((1.0 - geometry_window) * n_hold))
+    z_edges = np.arange(setup["z_bottom"], setup["z_top_target"] + profile_bin, profile_bin)
+    sampler = CompressionGeometry(z_edges, mode=profile_mode, sectors=sectors)
+    status = "complete"
+    failure: SimulationUnstable | None = None
+    done = 0
+    with TrajectoryWriter(out / "trajectory.gsd", mode="w") as traj:
+        traj.append(_wall_frame(sim, walls, run_record))
+        try:
+            while done < n_total:
+                k = min(chunk, n_total - done)
+                log[done : done + k] = sim.advance(k)
+                done += k
+                traj.append(_wall_frame(sim, walls, run_record))
+                if done - 1 >= geometry_from:
+                    pos, rad = sim.positions, sim.radii
+                    top = np.any(cell_wall_forces(pos, rad, walls, sim.top_wall) != 0, axis=1)
+                    bot = np.any(cell_wall_forces(pos, rad, walls, walls.z_bottom) != 0, axis=1)
+                    sampler.sample(pos, rad, top, bot)
+                if progress is not None:
+                    progress(
+                        sim.time,
+                        n_total * dt,
+                        {"force": float(log[done - k : done, 1].mean()), "wall_z": sim.top_wall},
+                    )
+        except SimulationUnstable as exc:
+            failure = exc
+            status = f"unstable: {exc}"
+    time = np.arange(done) * dt
+    columns = ["time", "top_wall_z", "force_top", "force_bottom"]
+    table = np.column_stack([time, log[:done]])[::record_every]
+    write_csv_atomic(out / "force.csv", pd.DataFrame(table, columns=columns))
+    reached = np.nonzero(log[:done, 0] <= setup["z_top_target"] + 1e-12)[0]
+    i_stop = int(reached[0]) if len(reached) else None
+    t_stop = None if i_stop is None else float(time[i_stop])
+
+    summary: dict[str, Any] = {
+        "protocol": "compression",
+        "status": status,
+        "seed": int(seed),
+        "dt": float(dt),
+        "parameters": params.to_dict(),
+        "options": options,
+        "droplet": {"source": source, "cells": tissue.n_cells},
+        "units": units.to_dict(),
+        "setup": {**setup, "stop_time": t_stop, "steps": done, "rotation": rotation.tolist()},
+        "paper": PAPER_COMPRESSION,
+        "files": {"force": "force.csv", "trajectory": "trajectory.gsd", "figure": "force.png"},
+    }
+    fit = None
+    if i_stop is not None and status == "complete":
+        fit = fit_relaxation(
+            time[i_stop:], log[i_stop:done, 1], t0=t_stop + fit_delay, bootstrap=bootstrap,
+            seed=seed,
+        )  # fmt: skip
+        summary.update(_measurements(fit, sampler.result(profile_margin), units))
+        if not fit.converged and not quiet:
+            print(f"note: compression fit not converged: {fit.message}", file=sys.stderr)
+    from activetissue.plots.assays import plot_force_curve
+
+    plot_force_curve(
+        time,
+        log[:done, 1],
+        out / "force.png",
+        fit=fit,
+        stop_time=t_stop,
+        wall_z=log[:done, 0],
+        title=f"compression of {tissue.n_cells} cells, strain {strain:g}, seed {seed}",
+    )
+    write_json_atomic(out / "summary.json", summary)
+    if failure is not None:  # the outputs so far are written; the caller learns why
+        raise failure
+    return summary
+
+
+def _measurements(fit, geo: dict[str, Any], units: SimulationUnits) -> dict[str, Any]:
+    """Summary fields from the relaxation fit and the plateau geometry."""
+    ok = fit.converged
+    F = fit.plateau if ok else None
+    F_err = fit.plateau_error if ok else None
+    tau = fit.tau if ok else None
+    tau_err = fit.tau_error if ok else None
+    e = geo["errors"]
+    L = units.length_um
+    res: dict[str, Any] = {
+        "fit": fit.to_dict(),
+        "relaxation_time": quantity_with_physical(tau, tau_err, "tau", units.time_s / 60, "min"),
+        "F_eq": quantity_with_physical(F, F_err, "K*R", units.force_dyn, "dyn"),
+        "R1": quantity_with_physical(geo["R1"], e["R1"], "R", L, "um"),
+        "R2": quantity_with_physical(geo["R2"], e["R2"], "R", L, "um"),
+        "R3": quantity_with_physical(
+            geo["R3"],
+            e["R3"],
+            "R",
+            L,
+            "um",
+            note=(
+                ""
+                if geo["contacts_top_mean"] >= 3
+                else f"only {geo['contacts_top_mean']:.2g} cells touch the upper plate on average; "
+                "R3 (mean over frames with contacts) is poorly determined"
+            ),
+        ),
+        "R3_circle": quantity_with_physical(geo["R3_circle"], None, "R", L, "um"),
+        "geometry": {k: v for k, v in geo.items() if k != "errors"},
+    }
+    if ok:
+        res["relaxation_time"]["covariance_error"] = fit.covariance_errors[2]
+        res["F_eq"]["covariance_error"] = fit.covariance_errors[0]
+    values = {"F_eq": fit.plateau, "R1": geo["R1"], "R2": geo["R2"], "R3": geo["R3"]}
+    errors = {"F_eq": fit.plateau_error, "R1": e["R1"], "R2": e["R2"], "R3": e["R3"]}
+    laws = (
+        ("surface_tension", surface_tension_contact, "F_eq R1 R2 R3",
+         "F_eq/(pi R3^2) = (1/R2 + 1/R1) gamma"),
+        ("surface_tension_equatorial", surface_tension_equatorial, "F_eq R1 R2",
+         "F_eq/(pi R1^2) = (1/R2 - 1/R1) gamma"),
+    )  # fmt: skip
+    for key, law, names, text in laws:
+        args = {k: values[k] for k in names.split()}
+        gamma = gamma_err = None
+        note = "" if ok else f"not computed: {fit.message}"
+        if ok and not all(math.isfinite(v) for v in args.values()):
+            note = "not computed: geometry undetermined"
+        elif ok:
+            try:
+                gamma = law(**args)
+                gamma_err = propagate_error(law, args, errors)
+            except UserError as exc:  # the equatorial form needs R2 < R1
+                note = str(exc)
+        res[key] = quantity_with_physical(
+            gamma, gamma_err, "K", units.tension_dyn_per_cm, "dyn/cm", law=text, note=note
+        )
+    return res
+
+
+# -- experimental tensiometer curves ----------------------------------------------------------
+def _pick_column(
+    table: pd.DataFrame,
+    given: str | None,
+    names: tuple[str, ...],
+    what: str,
+    path: Path,
+    fallback: int | None,
+) -> str | None:
+    if given is not None:
+        if given not in table.columns:
+            raise UserError(f"{path}: no column {given!r} ({what}_column)")
+        return given
+    lower = {str(c).strip().lower(): c for c in table.columns}
+    for n in names:
+        for key, col in lower.items():
+            if (
+                key == n
+                or key.startswith(n + " ")
+                or key.startswith(n + "_")
+                or key.startswith(n + "(")
+            ):
+                return col
+    if fallback is not None and table.shape[1] > fallback:
+        return table.columns[fallback]
+    return None
+
+
+def _length_um(value: str | float, default_unit: str, what: str) -> float:
+    from activetissue.analysis.units import convert, parse_quantity
+
+    q = parse_quantity(value, default_unit, kind="length", what=what)
+    v = convert(q.value, q.unit, "um")
+    if not v > 0:
+        raise UserError(f"{what}: {value!r} must be > 0")
+    return v
+
+
+def analyze_compression_curve(
+    csv_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    *,
+    R1: str | float | None = None,
+    R2: str | float | None = None,
+    length_unit: str = "um",
+    time_unit: str = "s",
+    force_unit: str = "dyn",
+    time_column: str | None = None,
+    force_column: str | None = None,
+    displacement_column: str | None = None,
+    plate_speed: float | None = None,
+    stop_time: float | None = None,
+    fit_delay: float = 0.0,
+    aggregate_radius: str | float | None = None,
+    poisson_ratio: float = 0.5,
+    hertz_geometry: str = "two_plates",
+    bootstrap: int = 200,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Analyse an experimental tensiometer curve: relaxation, γ (modified law), Hertz E.
+
+    Parameters
+    ----------
+    csv_path : path
+        CSV with a time column and a force column (found by name — ``time``/``t`` and
+        ``force``/``f`` — or the first two columns), optionally a plate displacement.
+    out_dir : path
+        Receives summary.json and force.png.
+    R1, R2 : str or float, optional
+        Equatorial radius and radius of curvature at the equator (e.g. "180um"; bare
+        numbers in ``length_unit``); with both, γ = F_eq / (π R1² (1/R2 − 1/R1)).
+    length_unit, time_unit, force_unit : str
+        Units of bare lengths, of the time column and of the force column (dyn, N, mN,
+        uN, nN or mg of balance reading).
+    time_column, force_column, displacement_column : str, optional
+        Column names when not found automatically.
+    plate_speed : float, optional
+        Plate speed (``length_unit`` per ``time_unit``) to build the displacement from the
+        start of the record when there is no displacement column.
+    stop_time : float, optional
+        When the plate stopped (``time_unit``); default the time of the force peak.
+    fit_delay : float
+        Start the relaxation fit this long (``time_unit``) after the stop.
+    aggregate_radius : str or float, optional
+        Undeformed radius for the Hertz fit (default R1).
+    poisson_ratio, hertz_geometry
+        Hertz convention: F = (4/3) E* √R δ^(3/2), E = E*(1 − ν²), δ = d/2 for
+        ``two_plates`` (default) or d for ``sphere_on_plate``; d the plate travel.
+    bootstrap, seed
+        Block bootstrap of the relaxation fit.
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``.
+    """
+    arguments = dict(locals())  # first: only the call's arguments
+    from dataclasses import replace
+
+    from activetissue.analysis.tensiometry import fit_hertz, force_to_dyn
+    from activetissue.analysis.units import conversion_factor
+    from activetissue.plots.assays import plot_force_curve
+
+    path = Path(csv_path)
+    if not path.is_file():
+        raise UserError(f"{path}: no such CSV file")
+    try:
+        table = pd.read_csv(path, sep=None, engine="python")
+    except Exception as exc:  # pandas raises several types for a bad file
+        raise UserError(f"{path}: not a readable CSV ({exc})") from None
+    tcol = _pick_column(table, time_column, ("time", "t"), "time", path, 0)
+    fcol = _pick_column(table, force_column, ("force", "f"), "force", path, 1)
+    dcol = _pick_column(
+        table, displacement_column, ("displacement", "d"), "displacement", path, None
+    )
+    try:
+        t = pd.to_numeric(table[tcol]).to_numpy(float)
+        force = force_to_dyn(pd.to_numeric(table[fcol]).to_numpy(float), force_unit)
+    except (ValueError, TypeError):
+        raise UserError(f"{path}: columns {tcol!r}, {fcol!r} must be numeric") from None
+    if len(t) < 10:
+        raise UserError(f"{path}: only {len(t)} rows (need >= 10)")
+    sec = conversion_factor(time_unit, "s")
+    t_s = t * sec
+    inverted = bool(force[np.nanargmax(np.abs(force))] < 0)  # balances read compression < 0
+    if inverted:
+        force = -force
+    i_stop = (
+        int(np.nanargmax(force))
+        if stop_time is None
+        else int(np.searchsorted(t_s, stop_time * sec))
+    )
+    if not 0 <= i_stop < len(t) - 6:
+        raise UserError(f"stop_time: {stop_time} leaves too few points after it")
+    t0 = float(t_s[i_stop]) + _positive("fit_delay", fit_delay, allow_zero=True) * sec
+    fit = fit_relaxation(t_s, force, t0=t0, bootstrap=bootstrap, seed=seed)
+    ok = fit.converged
+    summary: dict[str, Any] = {
+        "protocol": "compression_curve",
+        "source": str(path),
+        "columns": {"time": str(tcol), "force": str(fcol), "displacement": dcol},
+        "force_inverted": inverted,
+        "stop_time_s": float(t_s[i_stop]),
+        "fit": fit.to_dict(),
+        "relaxation_time": quantity_dict(
+            fit.tau if ok else None,
+            fit.tau_error if ok else None,
+            "s",
+            minutes=fit.tau / 60 if ok else None,
+            note="" if ok else fit.message,
+        ),
+        "F_eq": quantity_dict(
+            fit.plateau if ok else None, fit.plateau_error if ok else None, "dyn"
+        ),
+        "options": {k: v for k, v in arguments.items() if k not in ("csv_path", "out_dir")},
+    }
+    r1 = None if R1 is None else _length_um(R1, length_unit, "R1")
+    r2 = None if R2 is None else _length_um(R2, length_unit, "R2")
+    gamma = {
+        "value": None,
+        "error": None,
+        "unit": "dyn/cm",
+        "law": "F_eq/(pi R1^2) = (1/R2 - 1/R1) gamma",
+        "R1_um": r1,
+        "R2_um": r2,
+    }
+    if r1 is not None and r2 is not None and ok:
+        vals = {"F_eq": fit.plateau, "R1": r1 * 1e-4, "R2": r2 * 1e-4}  # dyn, cm
+        gamma["value"] = surface_tension_equatorial(**vals)
+        gamma["error"] = propagate_error(
+            surface_tension_equatorial, vals, {"F_eq": fit.plateau_error}
+        )
+    else:
+        gamma["note"] = "give R1 and R2" if ok else fit.message
+    summary["surface_tension"] = gamma
+    radius = aggregate_radius if aggregate_radius is not None else R1
+    share = "d/2 (two plates)" if hertz_geometry == "two_plates" else "d (sphere on plate)"
+    convention = f"F = (4/3) E* sqrt(R) delta^(3/2), E = E* (1 - nu^2), delta = {share}"
+    young: dict[str, Any] = {"value": None, "error": None, "unit": "Pa", "convention": convention}
+    disp = None
+    if dcol is not None:
+        disp = pd.to_numeric(table[dcol]).to_numpy(float) * conversion_factor(length_unit, "um")
+    elif plate_speed is not None:
+        speed_um_s = (
+            _positive("plate_speed", plate_speed) * conversion_factor(length_unit, "um") / sec
+        )
+        disp = speed_um_s * (t_s - t_s[0])
+    if disp is not None and radius is not None:
+        load = slice(0, i_stop + 1)
+        r_um = _length_um(radius, length_unit, "aggregate_radius")
+        hz = fit_hertz(
+            np.abs(disp[load] - disp[0]) * 1e-4,
+            force[load],
+            r_um * 1e-4,
+            poisson_ratio=poisson_ratio,
+            geometry=hertz_geometry,
+        )
+        if hz.converged:  # dyn/cm^2 -> Pa
+            young.update(
+                value=hz.young_modulus * 0.1,
+                error=hz.young_modulus_error * 0.1,
+                contact_offset_um=hz.contact_offset * 1e4,
+                points=hz.n_points,
+            )
+        else:
+            young["note"] = hz.message
+    else:
+        young["note"] = "needs a displacement column or plate_speed, and aggregate_radius or R1"
+    summary["young_modulus"] = young
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    scale = 1 / 60 if t_s[-1] > 600 else 1.0  # long records are plotted in minutes
+    tfit = replace(fit, t0=fit.t0 * scale, window=fit.window * scale, tau=fit.tau * scale)
+    plot_force_curve(
+        t_s * scale,
+        force,
+        out / "force.png",
+        fit=tfit,
+        stop_time=float(t_s[i_stop] * scale),
+        time_unit="min" if scale != 1 else "s",
+        force_unit="dyn",
+        title=path.name,
+    )
+    write_json_atomic(out / "summary.json", summary)
+    return summary

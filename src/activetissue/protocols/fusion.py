@@ -1,0 +1,514 @@
+"""Aggregate fusion: two droplets fuse; the aspect ratio of the pair decays.
+
+Simulated protocol (MODEL.md, "Fusion")
+---------------------------------------
+1. Two droplets (files, tissues, or prepared on the fly with different seeds) are centred
+   on the x axis, their centres of mass a distance R_a + R_b − ``overlap`` apart, R the
+   outer radius of each (:func:`activetissue.analysis.structure.outer_radius`: the
+   equivalent-sphere radius of the hull of the centres plus the mean cell radius), so
+   their outer radii overlap by ``overlap`` (0.5 R). Cells 0 … N_a − 1 are droplet A.
+2. The pair evolves freely under the model. Every ``measure_every`` τ the aspect ratio
+   of the 3D convex hull of all centres is measured
+   (:func:`activetissue.analysis.shape.hull_aspect_ratio`), with the 2D version of its
+   projection along ``view_axis`` (z: seen from above, the fusion axis in the image).
+3. AR(t) = AR_∞ + A exp(−t/τ_f) is fitted (block-bootstrap errors). τ_f is rescaled to
+   the experiment by Young's relation dr_a/dt ∝ γ/(η V^(1/3)):
+   τ_exp = τ_f · (R_exp/R_sim) / (γ_exp/γ_sim) (paper: ≈ 2 and ≈ 23), in minutes via τ.
+4. Checkpoints (``checkpoint.npz``: the engine state and the AR series so far) are written
+   every ``checkpoint_every`` τ, at the end, and on Ctrl-C; ``resume=True`` continues a run
+   bit-identically (the trajectory is cut back to the checkpoint), also to a longer
+   ``duration``. With ``plateau_stop`` the run ends once the fit has converged and the run
+   has lasted ``plateau_factor`` × τ_f (AR within e^-3 ≈ 5 % of its plateau by default).
+
+:func:`analyze_fusion_movie` measures the same aspect ratio on an experimental movie.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from activetissue.analysis.shape import (
+    fit_aspect_ratio,
+    hull_aspect_ratio,
+    mask_aspect_ratio,
+    projected_aspect_ratio,
+    segment_aggregate,
+)
+from activetissue.analysis.tensiometry import RelaxationFit, SimulationUnits, quantity_with_physical
+from activetissue.analysis.units import quantity_dict, to_unit
+from activetissue.errors import UserError
+from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
+from activetissue.io.trajectory import TrajectoryWriter, make_frame, truncate_after_step
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
+from activetissue.protocols.compression import (
+    _positive,
+    load_droplet,
+    write_csv_atomic,
+    write_json_atomic,
+)
+
+PAPER_FUSION = {
+    "cells_per_droplet": 1000,
+    "decay_time_tau": 33500.0,
+    "decay_time_min": 2250.0,
+    "rescaled_decay_time_min": 195.0,
+    "experiment_decay_time_min": [207.0, 23.0],
+}
+COLUMNS = ["time", "aspect_ratio", "major", "minor", "aspect_ratio_2d", "major_2d", "minor_2d"]
+Progress = Callable[[float, float, dict[str, float]], None]
+_NOT_OPTIONS = ("droplet_a", "droplet_b", "out_dir", "parameters", "dt", "seed", "progress")
+
+
+def place_droplets(
+    a: Tissue, b: Tissue, overlap: float = 0.5
+) -> tuple[Tissue, np.ndarray, dict[str, float]]:
+    """Put droplets A (at −x) and B (at +x) so their outer radii overlap by ``overlap`` (R).
+
+    Returns the combined tissue (A's cells first), labels (0 for A, 1 for B) and the
+    placement (outer radii and centre separation, R).
+    """
+    from activetissue.analysis.structure import outer_radius
+
+    ra = outer_radius(a.positions, a.radii, method="hull")
+    rb = outer_radius(b.positions, b.radii, method="hull")
+    sep = ra + rb - overlap
+    if sep <= 0:
+        raise UserError(f"overlap: {overlap} is larger than the droplets' radii ({ra + rb:.3g})")
+    pa = a.positions - a.positions.mean(axis=0) + [-0.5 * sep, 0.0, 0.0]
+    pb = b.positions - b.positions.mean(axis=0) + [0.5 * sep, 0.0, 0.0]
+    tissue = Tissue(np.concatenate([pa, pb]), np.concatenate([a.radii, b.radii]))
+    labels = np.repeat([0, 1], [a.n_cells, b.n_cells])
+    return tissue, labels, {"outer_radius_a": ra, "outer_radius_b": rb, "separation": sep}
+
+
+def measure(positions: np.ndarray, time: float, view_axis: int = 2) -> list[float]:
+    """One row of ``aspect_ratio.csv``: time, 3D AR, major, minor, 2D AR, major, minor."""
+    h3 = hull_aspect_ratio(positions)
+    h2 = projected_aspect_ratio(positions, view_axis)
+    return [time, h3.aspect_ratio, h3.major, h3.minor, h2.aspect_ratio, h2.major, h2.minor]
+
+
+def _prepare(source, cells: int, seed: int) -> tuple[Tissue, str]:
+    if source is None:
+        from activetissue.protocols.droplet import prepare_droplet
+
+        tissue, _ = prepare_droplet(cells, seed)
+        return tissue, f"prepared (cells={cells}, seed={seed})"
+    return load_droplet(source)
+
+
+def _fit_summary(
+    fit: RelaxationFit, units: SimulationUnits, radius_ratio: float, tension_ratio: float
+) -> dict[str, Any]:
+    ok = fit.converged
+    tau = fit.tau if ok else None
+    err = fit.tau_error if ok else None
+    scale = radius_ratio / tension_ratio
+    return {
+        "fit": fit.to_dict(),
+        "decay_time": quantity_with_physical(
+            tau, err, "tau", units.time_s / 60, "min", note="" if ok else fit.message
+        ),
+        "AR_inf": quantity_dict(
+            fit.plateau if ok else None, fit.plateau_error if ok else None, "1"
+        ),
+        "rescaled_decay_time": quantity_dict(
+            None if tau is None else units.time_min(tau) * scale,
+            None if err is None else units.time_min(err) * scale,
+            "min",
+            formula="tau_f * (R_exp/R_sim) / (gamma_exp/gamma_sim) * tau_unit",
+            radius_ratio=radius_ratio,
+            tension_ratio=tension_ratio,
+        ),
+    }
+
+
+def run_fusion(
+    droplet_a: str | os.PathLike[str] | Tissue | None,
+    droplet_b: str | os.PathLike[str] | Tissue | None,
+    out_dir: str | os.PathLike[str],
+    *,
+    parameters: ModelParameters | None = None,
+    dt: float = 0.01,
+    seed: int = 1,
+    overlap: float = 0.5,
+    duration: float = 1000.0,
+    measure_every: float = 10.0,
+    output_every: float | None = None,
+    checkpoint_every: float = 500.0,
+    plateau_stop: bool = False,
+    plateau_factor: float = 3.0,
+    resume: bool = False,
+    cells: int = 1000,
+    droplet_seeds: tuple[int, int] = (1, 2),
+    view_axis: int = 2,
+    bootstrap: int = 200,
+    radius_ratio: float = 2.0,
+    tension_ratio: float = 23.0,
+    length_unit_um: float = 8.0,
+    time_unit_s: float = 4.0,
+    force_unit_dyn: float = 3e-4,
+    figures: bool = True,
+    progress: Progress | None = None,
+    quiet: bool = False,
+) -> dict[str, Any]:
+    """Simulate the fusion of two droplets and fit the decay of their aspect ratio.
+
+    Parameters
+    ----------
+    droplet_a, droplet_b : path, Tissue or None
+        The droplets (GSD files: last frame); None prepares one with ``cells`` cells and
+        the matching seed of ``droplet_seeds``.
+    out_dir : path
+        Receives summary.json, aspect_ratio.csv, aspect_ratio.png, start.png, end.png,
+        trajectory.gsd and checkpoint.npz.
+    parameters : ModelParameters, optional
+        Model parameters (default: the paper's ectoderm best fit).
+    dt, seed
+        Time step (τ) and random seed of the dynamics.
+    overlap : float
+        Overlap (R) of the droplets' outer radii at the start.
+    duration : float
+        Total simulated time (τ); a resumed run may be given a longer one.
+    measure_every : float
+        Interval (τ) between aspect-ratio measurements.
+    output_every : float, optional
+        Interval (τ) between trajectory frames (default 10 × ``measure_every``); rounded to
+        a multiple of ``measure_every``, as is ``checkpoint_every``.
+    checkpoint_every : float
+        Interval (τ) between checkpoints.
+    plateau_stop, plateau_factor
+        Stop once the fit has converged and t >= plateau_factor × τ_f.
+    resume : bool
+        Continue from ``out_dir/checkpoint.npz`` (same parameters, seed and set-up).
+    cells, droplet_seeds
+        Size and seeds of droplets prepared on the fly.
+    view_axis : int
+        Axis (0, 1, 2) the 2D projection looks along.
+    bootstrap : int
+        Block-bootstrap refits for the fit errors.
+    radius_ratio, tension_ratio : float
+        R_exp/R_sim and γ_exp/γ_sim for the rescaled time (paper: 2, 23).
+    length_unit_um, time_unit_s, force_unit_dyn : float
+        Physical units of R, τ and K·R.
+    figures : bool
+        Draw start.png, end.png and aspect_ratio.png (about a second each).
+    progress : callable(t, duration, status) or None
+        Called after each measurement; ``status`` has ``aspect_ratio`` and
+        ``aspect_ratio_2d``.
+    quiet : bool
+        Do not print notes to stderr.
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``.
+    """
+    arguments = dict(locals())  # first: only the call's arguments
+    import sys
+
+    params = parameters if parameters is not None else ModelParameters()
+    _positive("duration", duration)
+    _positive("measure_every", measure_every)
+    _positive("checkpoint_every", checkpoint_every)
+    _positive("overlap", overlap, allow_zero=True)
+    _positive("plateau_factor", plateau_factor)
+    if view_axis not in (0, 1, 2):
+        raise UserError(f"view_axis: {view_axis!r} must be 0, 1 or 2")
+    units = SimulationUnits(length_unit_um, time_unit_s, force_unit_dyn)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    m = max(1, int(round(measure_every / dt)))
+    o = m * max(1, int(round((output_every or 10 * measure_every) / (m * dt))))
+    c = m * max(1, int(round(checkpoint_every / (m * dt))))
+    n_total = int(round(duration / dt))
+    ckpt_path, traj_path = out / "checkpoint.npz", out / "trajectory.gsd"
+    run = {
+        "protocol": "fusion",
+        "seed": int(seed),
+        "dt": float(dt),
+        "parameters": params.to_dict(),
+        "overlap": float(overlap),
+        "measure_steps": m,
+        "view_axis": int(view_axis),
+    }
+
+    if resume:
+        state, meta = load_checkpoint(ckpt_path)
+        for key, value in run.items():
+            if meta.get("run", {}).get(key) != value:
+                raise UserError(f"{ckpt_path}: '{key}' differs from this run's; cannot resume")
+        labels = np.asarray(state.pop("labels"))
+        rows = [list(r) for r in np.asarray(state.pop("ar_rows"))]
+        setup = meta["setup"]
+        sim = Simulation(Tissue(state["positions"], state["radii"]), params, dt=dt, seed=seed)
+        sim.set_state(state)
+        truncate_after_step(traj_path, sim.step)
+        mode = "a" if traj_path.exists() else "w"
+    else:
+        a, src_a = _prepare(droplet_a, cells, droplet_seeds[0])
+        b, src_b = _prepare(droplet_b, cells, droplet_seeds[1])
+        tissue, labels, placement = place_droplets(a, b, overlap)
+        setup = {
+            **placement,
+            "droplet_a": src_a,
+            "droplet_b": src_b,
+            "cells_a": a.n_cells,
+            "cells_b": b.n_cells,
+        }
+        sim = Simulation(tissue, params, dt=dt, seed=seed)
+        rows = [measure(sim.positions, 0.0, view_axis)]
+        mode = "w"
+    record = {**run, "setup": setup}
+
+    def checkpoint() -> None:
+        state = sim.get_state()
+        state["labels"] = labels
+        state["ar_rows"] = np.asarray(rows, dtype=float)
+        save_checkpoint(ckpt_path, state, {"run": run, "setup": setup})
+        write_csv_atomic(out / "aspect_ratio.csv", pd.DataFrame(rows, columns=COLUMNS))
+
+    def frame():
+        return make_frame(sim.positions, sim.radii, step=sim.step, time=sim.time,
+                          parameters=record)  # fmt: skip
+
+    def snapshot(name: str) -> None:
+        if figures:
+            from activetissue.plots.assays import plot_hull_snapshot
+
+            plot_hull_snapshot(sim.positions, out / name, hull=hull_aspect_ratio(sim.positions),
+                               labels=labels, title=f"fusion, t = {sim.time:g} τ")  # fmt: skip
+
+    if not resume:
+        snapshot("start.png")
+    stopped = "duration"
+    with TrajectoryWriter(traj_path, mode=mode) as traj:
+        if mode == "w":
+            traj.append(frame())
+        try:
+            while sim.step < n_total:
+                sim.advance(min((sim.step // m + 1) * m, n_total) - sim.step)
+                measured = sim.step % m == 0 or sim.step == n_total
+                if measured:
+                    rows.append(measure(sim.positions, sim.time, view_axis))
+                if sim.step % o == 0:
+                    traj.append(frame())
+                if sim.step % c == 0:
+                    checkpoint()
+                    if plateau_stop and _plateau_reached(rows, plateau_factor):
+                        stopped = "plateau"
+                        break
+                if measured and progress is not None:  # last: an interrupt here loses nothing
+                    status = {"aspect_ratio": rows[-1][1], "aspect_ratio_2d": rows[-1][4]}
+                    progress(sim.time, n_total * dt, status)
+        except KeyboardInterrupt:
+            checkpoint()
+            raise
+    checkpoint()
+
+    data = np.asarray(rows, dtype=float)
+    fit3 = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=bootstrap, seed=seed)
+    fit2 = fit_aspect_ratio(data[:, 0], data[:, 4], t0=0.0, bootstrap=bootstrap, seed=seed)
+    if not fit3.converged and not quiet:
+        print(f"note: fusion fit not converged: {fit3.message}", file=sys.stderr)
+    if figures:
+        from activetissue.plots.assays import plot_aspect_ratio
+
+        title = f"fusion of {setup['cells_a']} + {setup['cells_b']} cells"
+        plot_aspect_ratio(data[:, 0], data[:, 1], out / "aspect_ratio.png", fit=fit3,
+                          aspect_ratio_2d=data[:, 4], fit_2d=fit2, title=title)  # fmt: skip
+    snapshot("end.png")
+    summary: dict[str, Any] = {
+        "protocol": "fusion",
+        "status": "complete",
+        "stopped": stopped,
+        "seed": int(seed),
+        "dt": float(dt),
+        "parameters": params.to_dict(),
+        "options": {k: v for k, v in arguments.items() if k not in _NOT_OPTIONS},
+        "setup": setup,
+        "units": units.to_dict(),
+        "time": sim.time,
+        "steps": sim.step,
+        "aspect_ratio": {
+            "initial": data[0, 1],
+            "final": data[-1, 1],
+            "initial_2d": data[0, 4],
+            "final_2d": data[-1, 4],
+            "measurements": len(data),
+        },
+        **_fit_summary(fit3, units, radius_ratio, tension_ratio),
+        "projected": _fit_summary(fit2, units, radius_ratio, tension_ratio),
+        "paper": PAPER_FUSION,
+        "files": {
+            "aspect_ratio": "aspect_ratio.csv",
+            "figure": "aspect_ratio.png",
+            "start": "start.png",
+            "end": "end.png",
+            "trajectory": "trajectory.gsd",
+            "checkpoint": "checkpoint.npz",
+        },
+    }
+    write_json_atomic(out / "summary.json", summary)
+    return summary
+
+
+def _plateau_reached(rows: list[list[float]], factor: float) -> bool:
+    data = np.asarray(rows, dtype=float)
+    if len(data) < 10:
+        return False
+    fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=0)
+    return fit.converged and data[-1, 0] >= factor * fit.tau
+
+
+# -- experimental movies --------------------------------------------------------------------
+def analyze_fusion_movie(
+    tif_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    *,
+    pixel_size: str | float,
+    frame_interval: str | float,
+    sigma: float = 2.0,
+    polarity: str = "auto",
+    first_frame: int = 0,
+    bootstrap: int = 200,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Aspect ratio of a fusing aggregate pair in a 2D TIFF movie, and its decay fit.
+
+    Parameters
+    ----------
+    tif_path : path
+        A TIFF stack (frames, rows, cols), grey or RGB (averaged to grey).
+    out_dir : path
+        Receives summary.json, aspect_ratio.csv, aspect_ratio.png and overlay.png (hull
+        on the first and last frames).
+    pixel_size : str or float
+        Pixel size, e.g. "0.86um" (a bare number is µm).
+    frame_interval : str or float
+        Time between frames, e.g. "2min" (a bare number is min).
+    sigma, polarity
+        Segmentation (:func:`activetissue.analysis.shape.segment_aggregate`): Gaussian
+        width in pixels; "auto", "bright" (aggregate brighter than background) or "dark".
+    first_frame : int
+        Frames before this one are ignored (t = 0 at this frame).
+    bootstrap, seed
+        Block bootstrap of the fit.
+
+    Returns
+    -------
+    dict
+        The summary written to ``summary.json``; τ_f in min.
+    """
+    import tifffile
+
+    px = to_unit(pixel_size, "um", what="pixel_size")
+    dt_min = to_unit(frame_interval, "min", what="frame_interval")
+    if not px > 0 or not dt_min > 0:
+        raise UserError("pixel_size, frame_interval: must be > 0")
+    path = Path(tif_path)
+    if not path.is_file():
+        raise UserError(f"{path}: no such TIFF file")
+    try:
+        stack = np.asarray(tifffile.imread(path))
+    except Exception as exc:  # tifffile raises several types for a bad file
+        raise UserError(f"{path}: not a readable TIFF ({exc})") from None
+    if stack.ndim == 4 and stack.shape[-1] in (3, 4):
+        stack = stack[..., :3].mean(axis=-1)
+    if stack.ndim == 2:
+        stack = stack[None]
+    if stack.ndim != 3:
+        raise UserError(f"{path}: expected a stack of 2D frames, got shape {stack.shape}")
+    if not 0 <= first_frame < len(stack):
+        raise UserError(f"first_frame: {first_frame} out of range (movie has {len(stack)})")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, hulls = [], []
+    for k in range(first_frame, len(stack)):
+        mask = segment_aggregate(stack[k], sigma=sigma, polarity=polarity)
+        if mask.sum() < 3:
+            raise UserError(f"{path}: frame {k}: nothing segmented (try polarity or sigma)")
+        h = mask_aspect_ratio(mask, px)
+        hulls.append(h)
+        rows.append(
+            [
+                k,
+                (k - first_frame) * dt_min,
+                h.aspect_ratio,
+                h.major,
+                h.minor,
+                float(mask.sum()) * px**2,
+            ]
+        )
+    table = pd.DataFrame(
+        rows, columns=["frame", "time_min", "aspect_ratio", "major_um", "minor_um", "area_um2"]
+    )
+    write_csv_atomic(out / "aspect_ratio.csv", table)
+    fit = fit_aspect_ratio(
+        table["time_min"].to_numpy(),
+        table["aspect_ratio"].to_numpy(),
+        t0=0.0,
+        bootstrap=bootstrap,
+        seed=seed,
+    )
+    from activetissue.plots.assays import plot_aspect_ratio, plot_image_overlay
+
+    plot_aspect_ratio(
+        table["time_min"],
+        table["aspect_ratio"],
+        out / "aspect_ratio.png",
+        fit=fit,
+        time_unit="min",
+        label="2D hull (image)",
+        title=path.name,
+    )
+    plot_image_overlay(
+        [stack[first_frame], stack[-1]],
+        [hulls[0], hulls[-1]],
+        out / "overlay.png",
+        pixel_size=px,
+        titles=[f"frame {first_frame}", f"frame {len(stack) - 1}"],
+    )
+    ok = fit.converged
+    summary = {
+        "protocol": "fusion_movie",
+        "source": str(path),
+        "frames": len(rows),
+        "options": {
+            "pixel_size_um": px,
+            "frame_interval_min": dt_min,
+            "sigma": sigma,
+            "polarity": polarity,
+            "first_frame": first_frame,
+            "bootstrap": bootstrap,
+            "seed": seed,
+        },
+        "segmentation": "Gaussian smoothing, Otsu threshold, largest component, holes filled",
+        "minor_axis": "twice the largest circle about the mask centroid inside the hull",
+        "aspect_ratio": {"initial": rows[0][2], "final": rows[-1][2]},
+        "fit": fit.to_dict(),
+        "decay_time": quantity_dict(
+            fit.tau if ok else None,
+            fit.tau_error if ok else None,
+            "min",
+            note="" if ok else fit.message,
+        ),
+        "AR_inf": quantity_dict(
+            fit.plateau if ok else None, fit.plateau_error if ok else None, "1"
+        ),
+        "files": {
+            "aspect_ratio": "aspect_ratio.csv",
+            "figure": "aspect_ratio.png",
+            "overlay": "overlay.png",
+        },
+    }
+    write_json_atomic(out / "summary.json", summary)
+    return summary

@@ -1,0 +1,267 @@
+"""Tensiometer compression: wall forces by hand and by brute force, the protocol, and the
+analysis of experimental curves."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from activetissue.analysis.tensiometry import hertz_force
+from activetissue.errors import UserError
+from activetissue.io.trajectory import read_frame
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters, sample_radii
+from activetissue.model.state import Tissue
+from activetissue.model.walls import Walls, wall_force_on_cell
+from activetissue.protocols.compression import (
+    analyze_compression_curve,
+    cell_wall_forces,
+    plate_setup,
+    run_compression,
+)
+
+PARAMS = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    # The cores are shared: one numba thread is faster than oversubscribed ones here.
+    import numba
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(old)
+
+
+def ball_droplet(n: int, seed: int, relax: float = 5.0) -> Tissue:
+    """Random centres in a ball at packing fraction 1, relaxed under the model for ``relax`` τ."""
+    rng = np.random.default_rng(seed)
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    pos = u * n ** (1 / 3) * rng.uniform(0, 1, (n, 1)) ** (1 / 3)
+    sim = Simulation(Tissue(pos, sample_radii(n, rng)), PARAMS, seed=seed)
+    sim.advance(int(round(relax / 0.01)))
+    return sim.tissue
+
+
+@pytest.fixture(scope="module")
+def droplet300() -> Tissue:
+    return ball_droplet(300, 11)
+
+
+def test_wall_force_law_by_hand():
+    # One wall particle in reach (spacing 5 >> reach 1.5): a cell of radius 1 at distance
+    # d = 1.45 straight below the site at the origin of a top wall at z = 0.
+    for law, hand in (("inverse_cube", (1.5 / 1.45) ** 3 - 1.0), ("harmonic", 1.5 - 1.45)):
+        w = Walls(-10.0, 0.0, radius=0.5, spacing=5.0, stiffness=2.0, law=law)
+        f = wall_force_on_cell(0.0, 0.0, -1.45, 1.0, 0.0, 0.5, 5.0, 2.0, w.law_code)
+        assert f == pytest.approx((0.0, 0.0, -2.0 * hand), abs=1e-12)
+        brute = cell_wall_forces(np.array([[0.0, 0.0, -1.45]]), np.array([1.0]), w, 0.0)
+        assert brute[0] == pytest.approx([0.0, 0.0, -2.0 * hand], abs=1e-12)
+    # Off axis: along the line from the site to the cell, magnitude k[(d/reach)^-3 - 1].
+    w = Walls(-10.0, 0.0, spacing=5.0)
+    p = np.array([0.3, 0.2, -1.2])
+    d = np.linalg.norm(p)
+    hand = ((d / 1.5) ** -3 - 1.0) * p / d
+    assert wall_force_on_cell(*p, 1.0, 0.0, 0.5, 5.0, 1.0, 0) == pytest.approx(tuple(hand))
+    assert cell_wall_forces(p[None], np.array([1.0]), w, 0.0)[0] == pytest.approx(hand)
+    # Out of reach: nothing.
+    assert wall_force_on_cell(0.0, 0.0, -1.5, 1.0, 0.0, 0.5, 5.0, 1.0, 0) == (0.0, 0.0, 0.0)
+
+
+def test_engine_wall_forces_equal_and_opposite_to_brute_force():
+    # A droplet squeezed between close walls (default lattice, area fraction 1): the engine's
+    # per-cell wall forces (with walls minus without) equal the sum over explicit wall sites,
+    # and the logged force on each wall is minus their z-sum.
+    tissue = ball_droplet(120, 3, relax=2.0)
+    z = tissue.positions[:, 2]
+    walls = Walls(float(z.min()) - 0.3, float(z.max()) + 0.4)
+    with_walls = Simulation(tissue, PARAMS, seed=5, walls=walls)
+    without = Simulation(tissue, PARAMS, seed=5)
+    f_wall = with_walls.compute_forces() - without.compute_forces()
+    top = cell_wall_forces(tissue.positions, tissue.radii, walls, walls.z_top)
+    bottom = cell_wall_forces(tissue.positions, tissue.radii, walls, walls.z_bottom)
+    assert np.abs(top).sum() > 1.0 and np.abs(bottom).sum() > 1.0  # both walls in contact
+    np.testing.assert_allclose(f_wall, top + bottom, atol=1e-10)
+    log = with_walls.advance(1)
+    assert log[0, 0] == walls.z_top
+    assert log[0, 1] == pytest.approx(-top[:, 2].sum(), rel=1e-10)
+    assert log[0, 2] == pytest.approx(-bottom[:, 2].sum(), rel=1e-10)
+    assert log[0, 1] > 0 > log[0, 2]
+
+
+def test_wall_stops_at_target(tmp_path, droplet300):
+    # The droplet comes from a GSD file, as from `activetissue droplet`.
+    from activetissue.io.trajectory import TrajectoryWriter, make_frame
+
+    droplet = tmp_path / "droplet.gsd"
+    with TrajectoryWriter(droplet) as w:
+        w.append(make_frame(droplet300.positions, droplet300.radii, step=0, time=0.0))
+    s = run_compression(droplet, tmp_path, parameters=PARAMS, hold_time=3.0, bootstrap=0,
+                        output_every=1.0, quiet=True)  # fmt: skip
+    assert s["droplet"] == {"source": str(droplet), "cells": 300}
+    setup = s["setup"]
+    # Strain: the gap between the wall surfaces ends at (2 - strain) r_z.
+    gap = setup["z_top_target"] - setup["z_bottom"] - 2 * 0.5
+    assert gap == pytest.approx(1.9 * setup["initial_z_radius"])
+    table = pd.read_csv(tmp_path / "force.csv")
+    z = table["top_wall_z"].to_numpy()
+    assert z[0] == pytest.approx(setup["z_top_initial"])
+    assert np.all(np.diff(z) <= 1e-12)
+    travel = setup["z_top_initial"] - setup["z_top_target"]
+    n_approach = math.ceil(travel / 0.01 - 1e-9)  # 1 R/τ, dt = 0.01
+    assert np.allclose(z[n_approach:], setup["z_top_target"], rtol=0, atol=1e-9)
+    assert z[n_approach - 1] > setup["z_top_target"] + 1e-9
+    assert setup["stop_time"] == pytest.approx(n_approach * 0.01)
+    assert table["time"].iloc[-1] == pytest.approx((n_approach + 300) * 0.01)
+    # Neither wall touches the droplet at the start; walls are in the trajectory.
+    assert table["force_top"].iloc[0] == 0.0 and table["force_bottom"].iloc[0] == 0.0
+    pos, _, params = read_frame(tmp_path / "trajectory.gsd", 0)
+    assert len(pos) == 300 and params["seed"] == 1
+    import gsd.hoomd
+
+    with gsd.hoomd.open(str(tmp_path / "trajectory.gsd")) as traj:
+        f = traj[-1]
+        assert f.particles.types == ["cell", "wall"]
+        wz = f.particles.position[f.particles.typeid == 1, 2].astype(float)
+        levels = np.unique(np.round(wz, 3))
+        assert levels == pytest.approx([setup["z_bottom"], setup["z_top_target"]], abs=1e-3)
+
+
+def test_small_compression_relaxes_to_positive_plateau(tmp_path, droplet300):
+    s = run_compression(droplet300, tmp_path, parameters=PARAMS, hold_time=30.0, bootstrap=50,
+                        output_every=2.0, seed=2, quiet=True)  # fmt: skip
+    table = pd.read_csv(tmp_path / "force.csv")
+    f, t = table["force_top"].to_numpy(), table["time"].to_numpy()
+    assert np.all(f >= 0.0) and np.all(table["force_bottom"] <= 0.0)
+    t_stop = s["setup"]["stop_time"]
+    early = f[(t >= t_stop) & (t < t_stop + 0.5)].mean()
+    late = f[t > t_stop + 20.0].mean()
+    assert early > 3 * late > 0.0  # relaxes, towards a positive plateau
+    # Summary: seed, parameters, every measurement as {value, error, unit} + physical units.
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["seed"] == 2 and on_disk["parameters"] == PARAMS.to_dict()
+    for key in ("relaxation_time", "F_eq", "R1", "R2", "R3", "surface_tension"):
+        q = on_disk[key]
+        assert {"value", "error", "unit", "physical"} <= set(q)
+    if s["fit"]["converged"]:
+        tau = s["relaxation_time"]
+        assert tau["physical"]["value"] == pytest.approx(tau["value"] * 4 / 60)
+        assert tau["physical"]["unit"] == "min"
+        assert s["F_eq"]["value"] > 0
+        assert s["F_eq"]["physical"]["value"] == pytest.approx(s["F_eq"]["value"] * 3e-4)
+    else:
+        assert s["fit"]["message"] and s["relaxation_time"]["value"] is None
+    assert s["R1"]["physical"]["value"] == pytest.approx(s["R1"]["value"] * 8.0)
+    assert s["geometry"]["contacts_top_mean"] > 0
+    assert (tmp_path / "force.png").stat().st_size > 10_000
+
+
+def test_bad_input_is_a_user_error(tmp_path, droplet300):
+    with pytest.raises(UserError, match="strain"):
+        run_compression(droplet300, tmp_path, parameters=PARAMS, strain=1.5)
+    with pytest.raises(UserError, match="wall_law"):
+        run_compression(droplet300, tmp_path, parameters=PARAMS, wall_law="soft")
+    with pytest.raises(UserError, match="record_every"):
+        run_compression(droplet300, tmp_path, parameters=PARAMS, record_every=0)
+    with pytest.raises(UserError, match="no such GSD"):
+        run_compression(tmp_path / "missing.gsd", tmp_path, parameters=PARAMS)
+
+
+def test_plate_setup_ignores_a_protruding_cell(droplet300):
+    pos = droplet300.positions - droplet300.positions.mean(axis=0)
+    base = plate_setup(Tissue(pos, droplet300.radii), strain=0.1, wall_radius=0.5,
+                       initial_gap=0.5, bottom_gap=0.05)  # fmt: skip
+    poke = pos.copy()
+    k = int(np.argmax(pos[:, 2] + droplet300.radii))
+    poke[k, 2] += 2.0  # one cell sticking out by 2 R
+    out = plate_setup(Tissue(poke, droplet300.radii), strain=0.1, wall_radius=0.5,
+                      initial_gap=0.5, bottom_gap=0.05)  # fmt: skip
+    # The robust z-radius moves by at most 1/8 (one sector of 8) of half the protrusion;
+    # the top wall still starts clear of the protruding cell.
+    assert abs(out["initial_z_radius"] - base["initial_z_radius"]) <= 2.0 / 8 / 2 + 1e-9
+    assert out["z_top_initial"] == pytest.approx(base["z_top_initial"] + 2.0, abs=1e-9)
+
+
+def _synthetic_curve(path, *, invert=False, noise=2e-4, seed=0):
+    """A TST record: Hertz loading at 2 um/s for 10 s, then relaxation (tau 270 s)."""
+    rng = np.random.default_rng(seed)
+    R, E = 150e-4, 440.0  # cm, dyn/cm^2 (44 Pa)
+    e_star = E / (1 - 0.25)
+    t_load = np.arange(0.0, 10.0, 0.1)
+    d = 2e-4 * t_load  # cm
+    f_load = hertz_force(d, e_star, R, geometry="two_plates")
+    f_peak = float(f_load[-1])
+    t_hold = np.arange(10.0, 1800.0, 1.0)
+    f_eq = 0.3 * f_peak
+    f_hold = f_eq + (f_peak - f_eq) * np.exp(-(t_hold - 10.0) / 270.0)
+    t = np.concatenate([t_load, t_hold])
+    f = np.concatenate([f_load, f_hold]) + rng.normal(0, noise * f_peak, t.size)
+    sign = -1.0 if invert else 1.0
+    pd.DataFrame({"Time (s)": t, "Force (uN)": sign * f * 10.0}).to_csv(path, index=False)
+    return {"F_eq": f_eq, "tau": 270.0, "E_Pa": 44.0, "t_stop": t_load[-1]}
+
+
+def test_analyze_experimental_curve(tmp_path):
+    csv = tmp_path / "tst.csv"
+    truth = _synthetic_curve(csv, invert=True)
+    s = analyze_compression_curve(csv, tmp_path / "out", R1="150um", R2="120um",
+                                  force_unit="uN", plate_speed=2.0, bootstrap=50)  # fmt: skip
+    assert s["force_inverted"] is True
+    assert s["fit"]["converged"]
+    tau = s["relaxation_time"]
+    assert abs(tau["value"] - truth["tau"]) < 4 * tau["error"]
+    assert tau["minutes"] == pytest.approx(tau["value"] / 60)
+    F = s["F_eq"]
+    assert abs(F["value"] - truth["F_eq"]) < 4 * F["error"]
+    # Modified Laplace law by hand with the fitted F_eq: R1 = 150 um, R2 = 120 um.
+    hand = F["value"] / (math.pi * 0.015**2 * (1 / 0.012 - 1 / 0.015))
+    assert s["surface_tension"]["value"] == pytest.approx(hand, rel=1e-9)
+    assert s["surface_tension"]["unit"] == "dyn/cm"
+    assert s["young_modulus"]["value"] == pytest.approx(truth["E_Pa"], rel=0.05)
+    assert "two plates" in s["young_modulus"]["convention"]
+    assert (tmp_path / "out" / "force.png").exists()
+    # Without radii or displacement, the summary says what is missing.
+    s2 = analyze_compression_curve(csv, tmp_path / "out2", force_unit="uN", bootstrap=0)
+    assert s2["surface_tension"]["value"] is None and s2["surface_tension"]["note"]
+    assert s2["young_modulus"]["value"] is None and "plate_speed" in s2["young_modulus"]["note"]
+
+
+def test_analyze_curve_bad_input(tmp_path):
+    with pytest.raises(UserError, match="no such CSV"):
+        analyze_compression_curve(tmp_path / "none.csv", tmp_path)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,force\na,b\nc,d\n")
+    with pytest.raises(UserError, match="numeric"):
+        analyze_compression_curve(bad, tmp_path)
+    csv = tmp_path / "tst.csv"
+    _synthetic_curve(csv)
+    with pytest.raises(UserError, match="force_column"):
+        analyze_compression_curve(csv, tmp_path, force_column="nope")
+    with pytest.raises(UserError, match="force_unit"):
+        analyze_compression_curve(csv, tmp_path, force_unit="kg")
+
+
+@pytest.mark.slow
+def test_paper_size_compression(tmp_path):
+    # The paper's protocol at full size: a prepared 1,000-cell droplet, 10 % strain at
+    # 1 R/τ, 500 τ hold (~1e3 s on 2 cores). Paper: τ_r = 98 ± 14 τ, F = 1.45,
+    # R1 = 8.9, R2 = 10.1, R3 = 5.3, γ ≈ 0.034 dyn/cm. Checks the physics that must hold
+    # whatever the model reading gives, and prints the measurements for the record.
+    from activetissue.protocols.droplet import prepare_droplet
+
+    tissue, _ = prepare_droplet(1000, seed=1)
+    s = run_compression(tissue, tmp_path, parameters=PARAMS, quiet=True)
+    table = pd.read_csv(tmp_path / "force.csv")
+    f, t = table["force_top"].to_numpy(), table["time"].to_numpy()
+    assert np.all(f >= 0.0)
+    t_stop = s["setup"]["stop_time"]
+    assert f[t > t_stop + 250].mean() > 0.0
+    assert f[(t >= t_stop) & (t < t_stop + 1)].mean() > f[t > t_stop + 250].mean()
+    keys = ("relaxation_time", "F_eq", "R1", "R2", "R3", "surface_tension")
+    print(json.dumps({k: s[k] for k in keys}, indent=1))

@@ -1,0 +1,216 @@
+"""Fusion: placement, a short run end to end, checkpoint + resume, experimental movies."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import tifffile
+from skimage.draw import disk
+
+from activetissue.analysis.structure import outer_radius
+from activetissue.errors import UserError
+from activetissue.io.checkpoint import load_checkpoint
+from activetissue.io.trajectory import read_trajectory
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters, sample_radii
+from activetissue.model.state import Tissue
+from activetissue.protocols.fusion import (
+    _plateau_reached,
+    analyze_fusion_movie,
+    place_droplets,
+    run_fusion,
+)
+
+PARAMS = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
+# Passive adhesive spheres: no activity, so a pair pushed into each other relaxes at once.
+PASSIVE = ModelParameters(adhesion=0.04, active_force=0.0, persistence_time=1.0)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    import numba
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(old)
+
+
+def ball_droplet(n: int, seed: int, relax: float = 5.0) -> Tissue:
+    """Random centres in a ball at packing fraction 1, relaxed under the model for ``relax`` τ."""
+    rng = np.random.default_rng(seed)
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    pos = u * n ** (1 / 3) * rng.uniform(0, 1, (n, 1)) ** (1 / 3)
+    sim = Simulation(Tissue(pos, sample_radii(n, rng)), PARAMS, seed=seed)
+    sim.advance(int(round(relax / 0.01)))
+    return sim.tissue
+
+
+@pytest.fixture(scope="module")
+def pair150() -> tuple[Tissue, Tissue]:
+    return ball_droplet(150, 1), ball_droplet(150, 2)
+
+
+def test_placement_overlaps_outer_radii(pair150):
+    a, b = pair150
+    tissue, labels, info = place_droplets(a, b, overlap=0.5)
+    ra = outer_radius(a.positions, a.radii)
+    rb = outer_radius(b.positions, b.radii)
+    ca = tissue.positions[labels == 0].mean(axis=0)
+    cb = tissue.positions[labels == 1].mean(axis=0)
+    assert cb - ca == pytest.approx([ra + rb - 0.5, 0.0, 0.0], abs=1e-9)
+    assert info["separation"] == pytest.approx(ra + rb - 0.5)
+    assert (labels == 0).sum() == a.n_cells and tissue.n_cells == a.n_cells + b.n_cells
+    with pytest.raises(UserError, match="overlap"):
+        place_droplets(a, b, overlap=100.0)
+
+
+def test_short_fusion_aspect_ratio_decreases(tmp_path, pair150):
+    # Pushed 2 R into each other, passive adhesive droplets must widen their neck: the
+    # aspect ratio falls from about 2 and the exponential fit converges (τ_f of a few τ).
+    a, b = pair150
+    s = run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=20.0,
+                   measure_every=1.0, checkpoint_every=10.0, bootstrap=30, quiet=True)  # fmt: skip
+    table = pd.read_csv(tmp_path / "aspect_ratio.csv")
+    ar = table["aspect_ratio"].to_numpy()
+    assert len(table) == 21 and table["time"].iloc[-1] == pytest.approx(20.0)
+    assert ar[0] > 1.9 and ar[-1] < ar[0] - 0.2
+    assert table["aspect_ratio_2d"].iloc[-1] < table["aspect_ratio_2d"].iloc[0]
+    assert s["fit"]["converged"], s["fit"]["message"]
+    tau = s["decay_time"]
+    assert 0.2 < tau["value"] < 10.0 and tau["unit"] == "tau"
+    assert tau["physical"]["value"] == pytest.approx(tau["value"] * 4 / 60)
+    # Young's rescaling: τ_exp = τ_f (R_exp/R_sim)/(γ_exp/γ_sim) in min.
+    assert s["rescaled_decay_time"]["value"] == pytest.approx(tau["value"] * 4 / 60 * 2 / 23)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["seed"] == 1 and on_disk["parameters"] == PASSIVE.to_dict()
+    for name in ("aspect_ratio.png", "start.png", "end.png", "trajectory.gsd", "checkpoint.npz"):
+        assert (tmp_path / name).stat().st_size > 0
+
+
+def test_fusion_under_the_model_runs(tmp_path):
+    # The default reading, the paper's overlap, droplets prepared on the fly with different
+    # seeds: a short stretch only checks the pipeline (the paper's τ_f is 33,500 τ);
+    # progress reports the aspect ratio.
+    seen = []
+    s = run_fusion(None, None, tmp_path, parameters=PARAMS, cells=80, droplet_seeds=(4, 5),
+                   duration=4.0, measure_every=1.0, bootstrap=0, quiet=True, figures=False,
+                   progress=lambda t, tmax, st: seen.append((t, st["aspect_ratio"])))  # fmt: skip
+    assert [t for t, _ in seen] == pytest.approx([1, 2, 3, 4])
+    # (Prepared droplets under this reading are a few collapsed clumps, so the hull AR can be
+    # far from 2; only its being a finite ratio >= 1 is checked.)
+    assert all(1.0 <= ar < np.inf for _, ar in seen)
+    assert s["aspect_ratio"]["measurements"] == 5
+    assert s["setup"]["cells_a"] == s["setup"]["cells_b"] == 80
+    assert "seed=4" in s["setup"]["droplet_a"] and "seed=5" in s["setup"]["droplet_b"]
+    # A 4 τ record cannot determine τ_f: the summary says so instead of giving numbers.
+    if not s["fit"]["converged"]:
+        assert s["decay_time"]["value"] is None and s["decay_time"]["note"]
+
+
+def test_checkpoint_resume_continues_identically(tmp_path):
+    kw = dict(parameters=PARAMS, duration=3.0, measure_every=0.25, output_every=0.5,
+              checkpoint_every=1.0, bootstrap=0, quiet=True, figures=False)  # fmt: skip
+    a, b = ball_droplet(60, 3), ball_droplet(60, 4)
+    run_fusion(a, b, tmp_path / "straight", **kw)
+
+    def interrupt(t, tmax, status):
+        if t >= 1.7:  # after the checkpoint at 1 τ, between checkpoints
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_fusion(a, b, tmp_path / "cut", progress=interrupt, **kw)
+    state, _ = load_checkpoint(tmp_path / "cut" / "checkpoint.npz")
+    assert int(state["step"]) == 175  # saved on Ctrl-C
+    # Resuming ignores the droplet arguments and continues from the checkpoint.
+    run_fusion(None, None, tmp_path / "cut", resume=True, **kw)
+    s1, _ = load_checkpoint(tmp_path / "straight" / "checkpoint.npz")
+    s2, _ = load_checkpoint(tmp_path / "cut" / "checkpoint.npz")
+    assert int(s1["step"]) == int(s2["step"]) == 300
+    np.testing.assert_array_equal(s1["positions"], s2["positions"])
+    np.testing.assert_array_equal(s1["ar_rows"], s2["ar_rows"])
+    t1 = pd.read_csv(tmp_path / "straight" / "aspect_ratio.csv")
+    t2 = pd.read_csv(tmp_path / "cut" / "aspect_ratio.csv")
+    pd.testing.assert_frame_equal(t1, t2)
+    r1 = read_trajectory(tmp_path / "straight" / "trajectory.gsd")
+    r2 = read_trajectory(tmp_path / "cut" / "trajectory.gsd")
+    np.testing.assert_array_equal(r1.steps, r2.steps)
+    np.testing.assert_array_equal(r1.positions, r2.positions)
+    # A longer duration continues the same run; a changed seed refuses to resume.
+    s = run_fusion(None, None, tmp_path / "cut", resume=True, **{**kw, "duration": 3.5})
+    assert s["steps"] == 350 and s["aspect_ratio"]["measurements"] == 15
+    with pytest.raises(UserError, match="seed"):
+        run_fusion(None, None, tmp_path / "cut", resume=True, seed=9, **kw)
+    with pytest.raises(UserError, match="no checkpoint"):
+        run_fusion(None, None, tmp_path / "empty", resume=True, **kw)
+
+
+def test_plateau_criterion():
+    t = np.arange(0.0, 1000.0, 10.0)
+    rows = [[x, 1.2 + 0.8 * np.exp(-x / 100.0)] + [0.0] * 5 for x in t]
+    assert _plateau_reached(rows, 3.0)  # 1000 τ >= 3 τ_f
+    assert not _plateau_reached(rows[:25], 3.0)  # 240 τ < 300 τ
+    flat = [[x, 2.0 + 1e-3 * np.sin(x)] + [0.0] * 5 for x in t]
+    assert not _plateau_reached(flat, 3.0)
+
+
+def test_plateau_stop_ends_the_run(tmp_path, pair150):
+    s = run_fusion(*pair150, tmp_path, parameters=PASSIVE, overlap=2.0, duration=200.0,
+                   measure_every=0.5, checkpoint_every=5.0, plateau_stop=True, bootstrap=0,
+                   quiet=True, figures=False)  # fmt: skip
+    assert s["stopped"] == "plateau"
+    assert s["time"] < 50.0
+
+
+def _movie(path, taus=300.0, n=40, dt_min=2.0):
+    """Two touching disks of radius 40 px whose centres approach as s(t) = 70 exp(-t/τ) px."""
+    frames = []
+    for k in range(n):
+        img = np.full((200, 400), 200, np.uint8)  # bright background, dark aggregates
+        s = 70.0 * np.exp(-k * dt_min / taus)
+        for c in (200 - s / 2, 200 + s / 2):
+            img[disk((100, c), 40, shape=img.shape)] = 60
+        frames.append(img)
+    tifffile.imwrite(path, np.stack(frames))
+    return 1.0 + 70.0 / 80.0 * np.exp(-np.arange(n) * dt_min / taus)
+
+
+def test_analyze_fusion_movie(tmp_path):
+    tif = tmp_path / "fusion.tif"
+    truth = _movie(tif, taus=30.0)
+    s = analyze_fusion_movie(tif, tmp_path / "out", pixel_size="0.5um",
+                             frame_interval="2min", bootstrap=50)  # fmt: skip
+    table = pd.read_csv(tmp_path / "out" / "aspect_ratio.csv")
+    # AR of the stadium: (s + 2r)/(2r), within a pixel.
+    np.testing.assert_allclose(table["aspect_ratio"], truth, rtol=0.03)
+    assert table["major_um"].iloc[0] == pytest.approx(0.5 * 150, rel=0.02)
+    assert s["fit"]["converged"]
+    tau = s["decay_time"]
+    assert tau["unit"] == "min" and tau["value"] == pytest.approx(30.0, rel=0.1)
+    assert (tmp_path / "out" / "overlay.png").stat().st_size > 10_000
+    with pytest.raises(UserError, match="no such TIFF"):
+        analyze_fusion_movie(tmp_path / "none.tif", tmp_path, pixel_size=1, frame_interval=1)
+    with pytest.raises(UserError, match="pixel_size"):
+        analyze_fusion_movie(tif, tmp_path, pixel_size="2s", frame_interval=1)
+
+
+@pytest.mark.slow
+def test_long_fusion_under_the_model(tmp_path):
+    # Two prepared 300-cell droplets, 1,000 τ under the default reading, with checkpoints
+    # and the plateau stop armed. Checks that the run completes, the series is complete,
+    # and the summary either fits τ_f or says why not; prints the AR trend.
+    from activetissue.protocols.droplet import prepare_droplet
+
+    a, _ = prepare_droplet(300, seed=1)
+    b, _ = prepare_droplet(300, seed=2)
+    s = run_fusion(a, b, tmp_path, parameters=PARAMS, duration=1000.0, measure_every=10.0,
+                   checkpoint_every=100.0, plateau_stop=True, quiet=True)  # fmt: skip
+    table = pd.read_csv(tmp_path / "aspect_ratio.csv")
+    assert len(table) == s["aspect_ratio"]["measurements"]
+    assert s["fit"]["converged"] or s["decay_time"]["note"]
+    print(table.iloc[::10].to_string())
+    print(json.dumps(s["decay_time"]))
