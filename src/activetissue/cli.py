@@ -185,6 +185,222 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- compression and fusion ------------------------------------------------------------
+def _protocol_kwargs(func: Callable[..., Any], sets: list[str]) -> dict[str, Any]:
+    """``--set`` overrides: ``model.KEY=...`` for the model, ``KEY=...`` for ``func``'s options."""
+    import inspect
+
+    from activetissue.io.config import parse_override
+    from activetissue.model.parameters import ModelParameters
+
+    allowed = {
+        name
+        for name, prm in inspect.signature(func).parameters.items()
+        if prm.kind is inspect.Parameter.KEYWORD_ONLY
+        and name not in ("progress", "parameters", "quiet", "resume")
+    }
+    model: dict[str, Any] = {}
+    kwargs: dict[str, Any] = {}
+    for text in sets:
+        key, value = parse_override(text)
+        if key.startswith("model."):
+            model[key[len("model.") :]] = value
+        elif key in allowed:
+            kwargs[key] = value
+        else:
+            raise UserError(
+                f"--set {key}: unknown key (model.* or one of {', '.join(sorted(allowed))})"
+            )
+    kwargs["parameters"] = ModelParameters.from_dict(model)
+    return kwargs
+
+
+def _status_bar(total: float, quiet: bool, desc: str, key: str, label: str) -> tuple[Any, Any]:
+    bar = _progress_bar(round(total), quiet, desc, unit="τ")
+
+    def progress(t: float, _total: float, status: dict[str, Any]) -> None:
+        bar.n = round(t)
+        value = status.get(key)
+        if value is not None:
+            bar.set_postfix_str(f"{label} {value:.3g}", refresh=False)
+        bar.refresh()
+
+    return progress, bar
+
+
+def _print_summary(summary: dict[str, Any], keys: Sequence[str]) -> None:
+    for key in keys:
+        q = summary.get(key)
+        if isinstance(q, dict) and "value" in q:
+            err = q.get("error")
+            err_s = f" ± {err:.2g}" if isinstance(err, int | float) else ""
+            val = q["value"]
+            val_s = f"{val:.4g}" if isinstance(val, int | float) else str(val)
+            print(f"  {key}: {val_s}{err_s} {q.get('unit', '')}".rstrip())
+
+
+def _cmd_compress(args: argparse.Namespace) -> int:
+    from activetissue.protocols.compression import run_compression
+
+    kwargs = _protocol_kwargs(run_compression, args.set)
+    kwargs.setdefault("seed", args.seed)
+    hold = float(kwargs.get("hold_time", 500.0))
+    progress, bar = _status_bar(hold + 20.0, args.quiet, "compress", "force", "F")
+    with bar:
+        summary = run_compression(
+            args.droplet, args.out, progress=progress, quiet=args.quiet, **kwargs
+        )
+    if not args.quiet:
+        print(f"compression: wrote {Path(args.out) / 'summary.json'}, force.csv, force.png")
+        _print_summary(summary, ("relaxation_time", "F_eq", "R1", "R2", "R3", "surface_tension"))
+    return 0
+
+
+def _cmd_fuse(args: argparse.Namespace) -> int:
+    from activetissue.protocols.fusion import run_fusion
+
+    kwargs = _protocol_kwargs(run_fusion, args.set)
+    kwargs.setdefault("seed", args.seed)
+    droplets = list(args.droplets or [])
+    if len(droplets) not in (0, 2):
+        raise UserError(f"--droplets: give two GSD files (or none), got {len(droplets)}")
+    a, b = droplets if droplets else (None, None)
+    duration = float(kwargs.get("duration", 1000.0))
+    progress, bar = _status_bar(duration, args.quiet, "fuse", "aspect_ratio", "AR")
+    with bar:
+        summary = run_fusion(
+            a, b, args.out, resume=args.resume, progress=progress, quiet=args.quiet, **kwargs
+        )
+    if not args.quiet:
+        print(f"fusion: wrote {Path(args.out) / 'summary.json'}, aspect_ratio.csv and figures")
+        _print_summary(summary, ("decay_time", "aspect_ratio_final", "rescaled_decay_time"))
+    return 0
+
+
+def _cmd_analyze_compression(args: argparse.Namespace) -> int:
+    from activetissue.protocols.compression import analyze_compression_curve
+
+    summary = analyze_compression_curve(
+        args.csv,
+        args.out,
+        R1=args.R1,
+        R2=args.R2,
+        length_unit=args.length_unit,
+        time_unit=args.time_unit,
+        force_unit=args.force_unit,
+        aggregate_radius=args.aggregate_radius,
+        poisson_ratio=args.poisson_ratio,
+    )
+    print(f"tensiometer curve: wrote {Path(args.out) / 'summary.json'}")
+    _print_summary(summary, ("relaxation_time", "F_eq", "surface_tension", "young_modulus"))
+    return 0
+
+
+def _cmd_analyze_fusion(args: argparse.Namespace) -> int:
+    from activetissue.protocols.fusion import analyze_fusion_movie
+
+    summary = analyze_fusion_movie(
+        args.movie,
+        args.out,
+        pixel_size=args.pixel_size,
+        frame_interval=args.frame_interval,
+        sigma=args.sigma,
+        polarity=args.polarity,
+    )
+    print(f"fusion movie: wrote {Path(args.out) / 'summary.json'}, aspect_ratio.csv, figures")
+    _print_summary(summary, ("decay_time", "aspect_ratio_final"))
+    return 0
+
+
+# -- sweeps ---------------------------------------------------------------------------
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from activetissue.sweep import run_sweep
+
+    store = run_sweep(
+        args.sweep,
+        args.out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        resume=args.resume,
+        progress=not args.quiet,
+        resolution=args.resolution,
+    )
+    if not args.quiet:
+        print(f"sweep: results in {store}")
+    return 0
+
+
+def _cmd_phase_diagram(args: argparse.Namespace) -> int:
+    from activetissue.sweep import phase_diagram
+
+    paths = phase_diagram(
+        args.dir,
+        x=args.x,
+        y=args.y,
+        color=args.color,
+        out=args.out,
+        formats=tuple(args.format.split(",")),
+    )
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from activetissue.sweep import calibrate
+
+    calibrate(
+        tracks=args.tracks,
+        frame_interval=args.frame_interval,
+        length_unit=args.length_unit,
+        radius=args.radius,
+        D=args.D,
+        D_error=args.D_error,
+        t_c=args.t_c,
+        phi=args.phi,
+        t_c_min_lag=args.min_lag,
+        skip=args.skip,
+        tissue=args.tissue,
+        sweep_dir=args.sweep,
+        out_dir=args.out,
+        refine=not args.no_refine,
+        seeds=args.seeds,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=not args.quiet,
+    )
+    print(f"calibration: wrote {Path(args.out) / 'calibration.json'}, .txt and .png")
+    return 0
+
+
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from activetissue.io.config import parse_override
+    from activetissue.sweep import sensitivity
+
+    at: dict[str, float] = {}
+    for item in filter(None, (args.at or "").split(",")):
+        key, value = parse_override(item)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise UserError(f"--at {key}: expected a number, got {value!r}")
+        at[key] = float(value)
+    run = {}
+    if args.cells:
+        run["cells"] = args.cells
+    if args.duration:
+        run["duration"] = args.duration
+    sensitivity(
+        at or None,
+        seeds=args.seeds,
+        step=args.step,
+        out_dir=args.out,
+        run=run or None,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=not args.quiet,
+    )
+    return 0
+
+
 # -- demo -----------------------------------------------------------------------------
 def _cmd_demo(args: argparse.Namespace) -> int:
     from activetissue.io.config import RunConfig
@@ -299,7 +515,184 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_analyze(sub)
     _add_reproduce(sub)
+    _add_assays(sub)
+    _add_sweeps(sub)
     return parser
+
+
+def _add_cluster_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="dask scheduler: tcp://host:8786, 'slurm', 'serial' (default: a local "
+        "cluster on 127.0.0.1, one worker per core)",
+    )
+    p.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
+
+
+def _add_sweeps(sub: Any) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="run a parameter sweep (TOML) on dask into a resumable result store",
+        description="Expand the sweep file's axes (lists or {start, stop, num} ranges of any "
+        "model key) × seeds, run each point from its droplet and store D, α, t_c, τ*, φ, max "
+        "overlap, stability and wall time per (point, seed) as each run finishes. " + UNITS,
+    )
+    p.add_argument("sweep", help="sweep file (TOML), e.g. examples/sweeps/fig3b.toml")
+    p.add_argument("--out", required=True, help="result folder")
+    p.add_argument("--resume", action="store_true", help="skip points already finished")
+    p.add_argument("--resolution", default=None, help="'full' applies the file's [full] table")
+    _add_cluster_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "phase-diagram",
+        help="colour maps of log10 D and φ over two sweep axes with the paper's constraints",
+        description="Colour map of an observable (D on a log scale, phi, tau_star, alpha) over "
+        "two axes of a finished sweep, with the experimental constraint regions hatched, the "
+        "jamming line D = 1e-4 R²/τ, unstable points marked and the paper's best fits.",
+    )
+    p.add_argument("dir", help="sweep result folder")
+    p.add_argument("--x", required=True, help="x axis, e.g. model.active_force or sigma")
+    p.add_argument("--y", required=True, help="y axis, e.g. model.persistence_time or p_t")
+    p.add_argument("--color", default="D", help="D, phi, or 'D,phi' (default D)")
+    p.add_argument("--out", default=None, help="output folder (default: the sweep folder)")
+    p.add_argument("--format", default="png", help="figure formats, e.g. png,pdf")
+    p.set_defaults(func=_cmd_phase_diagram)
+
+    p = sub.add_parser(
+        "calibrate",
+        help="fit (Γ, σ, p_t) and the time unit τ to a tissue's tracks or measured D, t_c, φ",
+        description="Measure D (µm²/min), t_c (min) and φ of a tissue from its tracks (or take "
+        "them as given, or --tissue ectoderm/mesendoderm for the paper's), match τ* = D t_c/R² "
+        "and φ on a sweep's grid, refine with simulations near the optimum, and report the "
+        "parameters with τ in seconds beside the paper's Table 1.",
+    )
+    p.add_argument("--tracks", default=None, help="track table (CSV/Parquet/TrackMate)")
+    p.add_argument("--frame-interval", default=None, help="e.g. 2min")
+    p.add_argument("--length-unit", default=None, help="e.g. um")
+    p.add_argument("--radius", default=None, help="mean cell radius R, e.g. 8um")
+    p.add_argument("--D", type=float, default=None, help="measured D in µm²/min")
+    p.add_argument("--D-error", type=float, default=None, help="error of D in µm²/min")
+    p.add_argument("--t-c", dest="t_c", default=None, help="measured crossover time, e.g. 20min")
+    p.add_argument("--phi", type=float, default=None, help="measured packing fraction")
+    p.add_argument("--min-lag", default=None, help="smallest lag for the α₂ peak, e.g. 5min")
+    p.add_argument("--skip", default=None, help="initial time of the tracks discarded")
+    p.add_argument(
+        "--tissue",
+        choices=["ectoderm", "mesendoderm"],
+        default=None,
+        help="use the paper's measured values for this tissue",
+    )
+    p.add_argument("--sweep", required=True, help="finished sweep folder to calibrate on")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--no-refine", action="store_true", help="grid stage only")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per refinement point (3)")
+    _add_cluster_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser(
+        "sensitivity",
+        help="(∂O/∂x)(x/O) of D and φ at a point, beside the paper's SI table",
+        description="Central differences of D and φ in each parameter over several seeds, "
+        "with error bars from the seed scatter.",
+    )
+    p.add_argument(
+        "--at",
+        default=None,
+        help="model.adhesion=0.04,model.active_force=0.88,model.persistence_time=0.07"
+        " (default: the paper's ectoderm best fit)",
+    )
+    p.add_argument("--seeds", type=int, default=4, help="seeds per point (4)")
+    p.add_argument("--step", type=float, default=0.1, help="relative step (0.1)")
+    p.add_argument("--cells", type=int, default=None, help="droplet size of the runs")
+    p.add_argument("--duration", type=float, default=None, help="run length of the runs, τ")
+    p.add_argument("--out", default=None, help="output folder")
+    _add_cluster_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sensitivity)
+
+
+def _add_assays(sub: Any) -> None:
+    set_help = "override a key: model.KEY=VALUE or a protocol option KEY=VALUE (repeatable)"
+    p = sub.add_parser(
+        "compress",
+        help="tissue surface tensiometer: compress a droplet between plates, fit the relaxation",
+        description="Two lattice walls; the top one moves down at wall_speed (R/τ) until the "
+        "droplet's z-extent is reduced by strain × its z-radius, then holds for hold_time "
+        "(τ). Writes force.csv (force in K·R), trajectory.gsd, summary.json (τ_r, F_eq, R1, "
+        "R2, R3, surface tension, also in min, µm and dyn/cm) and force.png. Options: "
+        "--set strain=0.1, --set hold_time=500, --set wall_law=harmonic, ... " + UNITS,
+    )
+    p.add_argument("--droplet", required=True, help="droplet GSD file")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_compress)
+
+    p = sub.add_parser(
+        "fuse",
+        help="fusion of two droplets: aspect ratio over time and its decay time",
+        description="Place two droplets so their outer radii overlap by `overlap` (R), run, "
+        "and measure the aspect ratio of the 3D convex hull of the centres (and its 2D "
+        "projection) every measure_every τ; fit AR(t) = AR_∞ + A exp(−t/τ_f) and rescale τ_f "
+        "to minutes by Young's relation. Long runs checkpoint; --resume continues. "
+        "Options: --set duration=5000, --set plateau_stop=true, ... " + UNITS,
+    )
+    p.add_argument(
+        "--droplets",
+        nargs="*",
+        default=None,
+        metavar="GSD",
+        help="two droplet files (default: prepared on the fly)",
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_fuse)
+
+    p = sub.add_parser(
+        "analyze-compression",
+        help="fit a measured tensiometer curve (CSV of time and force)",
+        description="Relaxation fit F(t) = F_eq + A exp(−t/τ_r) after the plate stops, "
+        "surface tension by the modified Laplace law F_eq/(π R1²) = (1/R2 − 1/R1) γ, and "
+        "Young's modulus from the initial compression (Hertz).",
+    )
+    p.add_argument("csv", help="CSV with time and force columns (and plate displacement)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--R1", default=None, help="equatorial radius, e.g. 150um")
+    p.add_argument("--R2", default=None, help="radius of curvature at the equator, e.g. 170um")
+    p.add_argument("--length-unit", default="um", help="unit of lengths in the CSV (um)")
+    p.add_argument("--time-unit", default="s", help="unit of the time column (s)")
+    p.add_argument("--force-unit", default="dyn", help="unit of the force column (dyn)")
+    p.add_argument("--aggregate-radius", default=None, help="aggregate radius for Hertz")
+    p.add_argument("--poisson-ratio", type=float, default=0.5, help="Poisson ratio (0.5)")
+    p.set_defaults(func=_cmd_analyze_compression)
+
+    p = sub.add_parser(
+        "analyze-fusion",
+        help="aspect ratio of fusing aggregates in a 2D TIFF movie",
+        description="Segment the aggregate in each frame (Gaussian smoothing, Otsu threshold, "
+        "largest component, holes filled), take its convex hull, measure the aspect ratio "
+        "and fit AR(t) = AR_∞ + A exp(−t/τ_f).",
+    )
+    p.add_argument("movie", help="TIFF stack (frames × height × width)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--pixel-size", required=True, help="pixel size, e.g. 0.86um")
+    p.add_argument("--frame-interval", required=True, help="time between frames, e.g. 2min")
+    p.add_argument("--sigma", type=float, default=2.0, help="Gaussian smoothing, pixels (2)")
+    p.add_argument(
+        "--polarity",
+        choices=["auto", "bright", "dark"],
+        default="auto",
+        help="aggregate brighter or darker than the background (auto)",
+    )
+    p.set_defaults(func=_cmd_analyze_fusion)
 
 
 def _add_analyze(sub: Any) -> None:

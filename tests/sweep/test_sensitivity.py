@@ -1,0 +1,115 @@
+"""Sensitivity analysis: central differences against known answers, and a tiny real run."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from activetissue.errors import UserError
+from activetissue.sweep.sensitivity import design_points, sensitivity
+from activetissue.sweep.store import row_table
+
+from .conftest import synthetic_rows, write_sweep
+
+AT = {"adhesion": 0.04, "active_force": 0.88, "persistence_time": 0.07}
+POWERS = {"D": {"adhesion": 0.95, "active_force": 6.6, "persistence_time": 2.07},
+          "phi": {"adhesion": 0.04, "active_force": 0.36, "persistence_time": -0.17}}  # fmt: skip
+
+
+def power_law(noise: float = 0.0, seed: int = 0):
+    """An evaluator whose observables are power laws of the parameters (the paper's exponents)."""
+    rng = np.random.default_rng(seed)
+
+    def evaluate(spec, out):
+        points = spec.point_values()
+
+        def observe(m, k):
+            out = {}
+            for o, powers in POWERS.items():
+                v = np.prod([(m[x] / AT[x]) ** a for x, a in powers.items()])
+                out[o] = float(v * (1 + noise * rng.standard_normal()))
+            out["D"] *= 2.1e-4
+            return out
+
+        rows = synthetic_rows(points, observe, seeds=spec.seeds)
+        return row_table(rows).to_pandas()
+
+    return evaluate
+
+
+def test_design_points():
+    pts = design_points(AT, ["active_force", "adhesion"], 0.1)
+    assert [p["role"] for p in pts] == [
+        "center",
+        "active_force+",
+        "active_force-",
+        "adhesion+",
+        "adhesion-",
+    ]
+    assert pts[1]["active_force"] == pytest.approx(0.968) and pts[2][
+        "active_force"
+    ] == pytest.approx(0.792)
+    assert pts[3]["adhesion"] == pytest.approx(0.044) and pts[3]["active_force"] == 0.88
+    with pytest.raises(UserError, match="step"):
+        design_points(AT, ["adhesion"], 1.5)
+
+
+def test_central_differences_known_answer(tmp_path):
+    res = sensitivity(AT, seeds=2, step=0.1, out_dir=tmp_path, evaluate=power_law(), progress=False)
+    for o, powers in POWERS.items():
+        for x, a in powers.items():
+            s = res["sensitivity"][o][x]
+            # Linear central difference of x^a with a ±10 % step, exactly:
+            assert s["value"] == pytest.approx((1.1**a - 0.9**a) / 0.2, rel=1e-9)
+            assert s["log_estimate"] == pytest.approx(a, rel=1e-9)
+            assert s["error"] == pytest.approx(0.0, abs=1e-12)  # no seed scatter
+    assert res["center"]["D"]["value"] == pytest.approx(2.1e-4)
+    saved = json.loads((tmp_path / "sensitivity.json").read_text())
+    assert saved["paper"]["D"]["active_force"] == 6.6
+    text = (tmp_path / "sensitivity.txt").read_text()
+    assert "6.6" in text and "sigma" in text
+
+
+def test_error_bars_from_seed_scatter():
+    res = sensitivity(AT, seeds=8, evaluate=power_law(noise=0.05, seed=3), progress=False)
+    s = res["sensitivity"]["D"]["active_force"]
+    assert 0.1 < s["error"] < 2.0  # ≈ √2 · 0.05/√8 / 0.2 · 1 ≈ 0.13 and more from the centre
+    assert abs(s["value"] - (1.1**6.6 - 0.9**6.6) / 0.2) < 4 * s["error"]
+    with pytest.raises(UserError, match=r"at\.viscosity"):
+        sensitivity({"viscosity": 1.0}, evaluate=power_law(), progress=False)
+
+
+def test_tiny_real_run(tmp_path, droplet_file):
+    toml = write_sweep(tmp_path, droplet_file, duration=3.0)
+    res = sensitivity(
+        {"adhesion": 0.04, "active_force": 0.3, "persistence_time": 0.1},
+        seeds=2, parameters=["active_force"], sweep_toml=toml, out_dir=tmp_path / "sens",
+        scheduler="serial", progress=False,
+    )  # fmt: skip
+    assert len(res["points"]) == 3 and all(p["runs"] == 2 for p in res["points"])
+    assert res["run"]["steps"] == 300 and res["model_reading"]["active_scope"] == "per_pair"
+    assert set(res["sensitivity"]) == {"D", "phi"}
+    phi = res["sensitivity"]["phi"]["active_force"]
+    assert phi["value"] is not None and np.isfinite(phi["value"])
+    assert (tmp_path / "sens" / "sensitivity.json").is_file()
+
+
+def test_common_droplet_scatter_cancels_in_paired_differences():
+    """Scatter shared by replicate k of every point (its droplet) drops out of the error."""
+
+    def evaluate(spec, out):
+        def observe(m, k):
+            shift = 0.2 * (k - 1.5)  # the same for every point: replicate k's droplet
+            return {"D": 2.1e-4 * (m["active_force"] / 0.88) ** 6.6 * (1 + shift),
+                    "phi": 1.0 + 0.36 * (m["active_force"] - 0.88) / 0.88 + shift}  # fmt: skip
+
+        return row_table(synthetic_rows(spec.point_values(), observe, seeds=spec.seeds)).to_pandas()
+
+    res = sensitivity(AT, seeds=4, parameters=["active_force"], evaluate=evaluate, progress=False)
+    phi = res["sensitivity"]["phi"]["active_force"]
+    assert phi["errors_from"] == "paired differences"
+    assert phi["value"] == pytest.approx(0.36, rel=1e-9)
+    # Only the centre's scatter remains (δO₀/O₀ ≈ 0.26/√4 / 1), not the ±0.2 droplet shifts.
+    assert phi["error"] == pytest.approx(0.36 * res["center"]["phi"]["error"], rel=1e-6)
