@@ -1,6 +1,7 @@
 """Droplet preparation: minimisation and rounding."""
 
 import numpy as np
+import pytest
 
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters, sample_radii
@@ -52,7 +53,7 @@ def test_rounding_lowers_asphericity_and_centres_droplet():
     assert report.asphericity_final < report.asphericity_initial
     np.testing.assert_allclose(tissue.positions.mean(axis=0), 0.0, atol=1e-9)
     _, sphericity = hull_shape(tissue.positions)
-    assert 1.0 - sphericity == report.asphericity_final
+    assert 1.0 - sphericity == pytest.approx(report.asphericity_final, abs=1e-9)
 
 
 def test_hull_shape_of_cube_and_sphere():
