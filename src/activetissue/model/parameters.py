@@ -77,8 +77,10 @@ class ModelParameters:
         routinely reach δ ≈ 2 R (centres nearly coincide), which the model allows.
         Exactly coincident centres always stop the run (their normal is undefined).
     max_step_displacement : float
-        A cell moving more than this (R) in one step stops the run as unstable
-        (default 1 R: a force above 100 K·R at dt = 0.01 means the run has blown up).
+        A cell moving more than this (R) in one step stops the run as unstable. Default
+        2 R (a force above 200 K·R at dt = 0.01): each contact's force is bounded (δ ≤ 2.1 R
+        plus σξ), but in the strongly contracted clumps of the default reading (~40
+        contacts) transients near 100 K·R occur when clumps merge, so 1 R is too tight.
     skin : float
         Verlet-list skin (R); a performance knob, results do not depend on it.
     """
@@ -92,7 +94,7 @@ class ModelParameters:
     boundary: str = "free"
     box_length: float | None = None
     max_overlap: float | None = None
-    max_step_displacement: float = 1.0
+    max_step_displacement: float = 2.0
     skin: float = 0.8
 
     def validate(self, dt: float) -> None:
