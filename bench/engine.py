@@ -38,8 +38,29 @@ CACHE = Path(__file__).parent / ".cache"
 BEST_FIT = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
 
 
+TILE = 8000
+
+
 def droplet(n: int) -> Tissue:
+    """A prepared droplet of ``n`` cells; above 8,000 cells, touching copies of the 8,000 one.
+
+    Preparing a 64,000-cell droplet (FIRE and rounding) takes far longer than timing it;
+    k³ copies of the 8,000-cell droplet, placed so neighbouring copies touch, are the same
+    workload per cell (contacts per cell, neighbour-list rebuilds) with a little more surface.
+    """
     CACHE.mkdir(exist_ok=True)
+    copies = round((n / TILE) ** (1 / 3))
+    if n > TILE and copies**3 * TILE == n:
+        base = droplet(TILE)
+        span = np.ptp(base.positions, axis=0).max() + 1.0
+        shifts = [
+            np.array([a, b, c]) * span
+            for a in range(copies)
+            for b in range(copies)
+            for c in range(copies)
+        ]
+        pos = np.concatenate([base.positions + s for s in shifts])
+        return Tissue(pos, np.tile(base.radii, copies**3))
     path = CACHE / f"droplet_{n}.gsd"
     if not path.exists():
         t0 = time.perf_counter()
@@ -107,6 +128,7 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 8000, 64000])
     parser.add_argument("--steps", type=int, default=500)
     parser.add_argument("--numpy-steps", type=int, default=20)
+    parser.add_argument("--no-active", action="store_true", help="skip the active rows")
     parser.add_argument(
         "--passive",
         action="store_true",
@@ -121,7 +143,7 @@ def main() -> None:
         f"{'N':>7} {'1 thread':>12} {'2 threads':>12} {'numpy+cKDTree':>14} {'x (1 thr)':>10}"
         f" {'contacts/cell':>14} {'steps/rebuild':>14}"
     )
-    for n in args.sizes:
+    for n in [] if args.no_active else args.sizes:
         tissue = droplet(n)
         steps = max(20, args.steps * 1000 // n) if n > 1000 else args.steps
         one, info = engine_rate(tissue, steps, 1)
@@ -131,6 +153,24 @@ def main() -> None:
             f"{n:>7} {one:>12.3g} {two:>12.3g} {base:>14.3g} {one / base:>10.1f}"
             f" {info['contacts_per_cell']:>14.1f} {info['steps_per_rebuild']:>14.2f}"
         )
+    if args.passive:
+        print("passive part alone (σ = 0, Γ = 0), FIRE-minimised periodic packing at φ = 1:")
+        for n in args.sizes:
+            packing, box = passive_packing(n)
+            params = ModelParameters(
+                adhesion=0.0,
+                active_force=0.0,
+                persistence_time=1.0,
+                boundary="periodic",
+                box_length=box,
+            )
+            steps = max(50, args.steps * 4000 // n)
+            one, info = engine_rate(packing, steps, 1, params)
+            two, _ = engine_rate(packing, steps, min(2, numba.config.NUMBA_NUM_THREADS), params)
+            print(
+                f"{n:>7} {one:>12.3g} {two:>12.3g} {'':>14} {'':>10}"
+                f" {info['contacts_per_cell']:>14.1f} {info['steps_per_rebuild']:>14.2f}"
+            )
 
 
 if __name__ == "__main__":
