@@ -201,20 +201,7 @@ class Simulation:
                 self._rebuild()
             view = log[done:] if self.walls is not None else log
             k, code, cell = K.run_steps(
-                self.positions,
-                self._ref,
-                self.radii,
-                self._inv_r,
-                self._nlist,
-                self._pstate,
-                self._pfstate,
-                self._fslot,
-                self._cstate,
-                self._cfstate,
-                self.force,
-                self._disp2,
-                self._status,
-                self._wall_fz,
+                *self._kernel_arrays(),
                 self.step,
                 nsteps - done,
                 self._ip,
@@ -227,6 +214,25 @@ class Simulation:
                 self._status[:] = 0
                 raise SimulationUnstable(self.step, f"{K.STATUS_TEXT[int(code)]} (cell {cell})")
         return log if self.walls is not None else None
+
+    def _kernel_arrays(self) -> tuple:
+        """The state arrays the kernels take, in their order."""
+        return (
+            self.positions,
+            self._ref,
+            self.radii,
+            self._inv_r,
+            self._nlist,
+            self._pstate,
+            self._pfstate,
+            self._fslot,
+            self._cstate,
+            self._cfstate,
+            self.force,
+            self._disp2,
+            self._status,
+            self._wall_fz,
+        )
 
     def move(self, delta: np.ndarray) -> None:
         """Displace cells by ``delta`` (N, 3) outside the dynamics (used by minimisers)."""
@@ -245,20 +251,7 @@ class Simulation:
         step would make), so calling this does not change the trajectory.
         """
         K.compute_forces(
-            self.positions,
-            self._ref,
-            self.radii,
-            self._inv_r,
-            self._nlist,
-            self._pstate,
-            self._pfstate,
-            self._fslot,
-            self._cstate,
-            self._cfstate,
-            self.force,
-            self._disp2,
-            self._status,
-            self._wall_fz,
+            *self._kernel_arrays(),
             self.step,
             self._ip,
             self._fp,

@@ -129,6 +129,13 @@ def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, f
     return (along * nx + qx) * inv_norm, (along * ny + qy) * inv_norm, (along * nz + qz) * inv_norm
 
 
+@nb.njit(cache=True, inline="always", fastmath={"contract", "arcp"})
+def _pull(fx, fy, fz, amp, nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo):
+    """(fx, fy, fz) + amp · (unit vector from lo's or hi's centre to the ring point)."""
+    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo)
+    return fx + amp * ax, fy + amp * ay, fz + amp * az
+
+
 @nb.njit(cache=True, inline="always")
 def _draw(key, amplitude, signed):
     """Amplitude σξ (signed: its sign says which cell of the pair pulls) and ring angle."""
@@ -276,9 +283,15 @@ def pair_pass(
                     pfstate[k, 0] = amp
                     pfstate[k, 1] = c
                     pfstate[k, 2] = s
+                # amp > 0: i (lo) pulls, +σξ â_i on i; amp < 0: j (hi) pulls, +σξ â_j on j
+                # and its negative on i, which is amp·â_j.
                 amp = pfstate[k, 0]
-                if amp > 0.0:  # i (lo) pulls: +σξ â_i on i
-                    ax, ay, az = ring_direction(
+                if amp != 0.0:
+                    fx, fy, fz = _pull(
+                        fx,
+                        fy,
+                        fz,
+                        amp,
                         nx,
                         ny,
                         nz,
@@ -290,33 +303,15 @@ def pair_pass(
                         inv_r[j],
                         pfstate[k, 1],
                         pfstate[k, 2],
-                        True,
+                        amp > 0.0,
                     )
-                    fx += amp * ax
-                    fy += amp * ay
-                    fz += amp * az
-                elif amp < 0.0:  # j (hi) pulls: +σξ â_j on j, its negative on i
-                    ax, ay, az = ring_direction(
-                        nx,
-                        ny,
-                        nz,
-                        d,
-                        inv_d,
-                        ri,
-                        rj,
-                        inv_r[i],
-                        inv_r[j],
-                        pfstate[k, 1],
-                        pfstate[k, 2],
-                        False,
-                    )
-                    fx += amp * ax
-                    fy += amp * ay
-                    fz += amp * az
             elif scope == 2:
-                if cstate[i, 0] == j:
-                    amp = cfstate[i, 0]
-                    ax, ay, az = ring_direction(
+                if cstate[i, 0] == j:  # i pulls j
+                    fx, fy, fz = _pull(
+                        fx,
+                        fy,
+                        fz,
+                        cfstate[i, 0],
                         nx,
                         ny,
                         nz,
@@ -330,12 +325,12 @@ def pair_pass(
                         cfstate[i, 2],
                         True,
                     )
-                    fx += amp * ax
-                    fy += amp * ay
-                    fz += amp * az
-                if cstate[j, 0] == i:
-                    amp = cfstate[j, 0]
-                    ax, ay, az = ring_direction(
+                if cstate[j, 0] == i:  # j pulls i: the reaction on i is −σξ â_j
+                    fx, fy, fz = _pull(
+                        fx,
+                        fy,
+                        fz,
+                        -cfstate[j, 0],
                         nx,
                         ny,
                         nz,
@@ -349,9 +344,6 @@ def pair_pass(
                         cfstate[j, 2],
                         False,
                     )
-                    fx -= amp * ax
-                    fy -= amp * ay
-                    fz -= amp * az
             if not (abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT):
                 status[i] = NON_FINITE
                 fx = 0.0
