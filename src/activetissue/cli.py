@@ -148,10 +148,18 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if args.droplet:
         pos, radii, _ = read_frame(args.droplet)
-        droplet = Tissue(pos, radii)
+        droplet: Any = Tissue(pos, radii)
     else:
-        droplet, report = prepare_droplet(args.cells, args.seed)
-        save_droplet(out / "droplet.gsd", droplet, report)
+        # each reading rounds its own droplet (σ = 1, p_t = 0.1, Γ = 0.04, same reading)
+        def droplet(params: Any) -> Tissue:
+            from dataclasses import replace
+
+            rounding = replace(params, adhesion=0.04, active_force=1.0, persistence_time=0.1)
+            tissue, report = prepare_droplet(args.cells, args.seed, rounding=rounding)
+            name = f"droplet-{params.active_scope}-{params.xi_normalization}.gsd"
+            save_droplet(out / name, tissue, report)
+            return tissue
+
     readings = READINGS
     if args.readings:
         readings = tuple(tuple(r.split(":", 1)) for r in args.readings.split(","))  # type: ignore[misc]
@@ -760,7 +768,7 @@ def _add_reproduce(sub: Any) -> None:
     )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--droplet", default=None, help="start from this GSD file (default: prepare)")
-    p.add_argument("--cells", type=int, default=1000, help="droplet size if prepared (1000)")
+    p.add_argument("--cells", type=int, default=1000, help="droplet size; each reading rounds its own (1000)")
     p.add_argument("--time", type=float, default=520.0, help="run length in τ (default 520)")
     p.add_argument("--skip", type=float, default=20.0, help="transient discarded, in τ (20)")
     p.add_argument(

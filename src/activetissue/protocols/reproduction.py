@@ -58,7 +58,7 @@ def structure(tissue: Tissue) -> dict[str, float]:
 
 
 def run_readings(
-    droplet: Tissue,
+    droplet: Tissue | Callable[[ModelParameters], Tissue],
     out_dir: str | os.PathLike[str],
     *,
     readings: Sequence[tuple[str, str]] = READINGS,
@@ -74,8 +74,9 @@ def run_readings(
 
     Parameters
     ----------
-    droplet : Tissue
-        The starting droplet (the same for every reading).
+    droplet : Tissue or callable(ModelParameters) -> Tissue
+        The starting droplet, the same for every reading; or a function that prepares one
+        for a reading's parameters (so each reading starts from a droplet it rounded).
     readings : sequence of (active_scope, xi_normalization)
     parameters : ModelParameters or None
         Base parameters (default: ectoderm best fit).
@@ -113,8 +114,9 @@ def run_readings(
             "renewal": renewal,
         }
         update = None if progress is None else (lambda d, t, n=name: progress(n, d, t))
+        start = droplet(params) if callable(droplet) else droplet
         try:
-            rec = run_simulation(config, out / name, tissue=droplet, progress=update)
+            rec = run_simulation(config, out / name, tissue=start, progress=update)
         except SimulationUnstable as exc:
             row.update(stable=False, unstable_step=exc.step, reason=exc.reason)
             rows.append(row)
