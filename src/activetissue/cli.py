@@ -768,7 +768,9 @@ def _add_reproduce(sub: Any) -> None:
     )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--droplet", default=None, help="start from this GSD file (default: prepare)")
-    p.add_argument("--cells", type=int, default=1000, help="droplet size; each reading rounds its own (1000)")
+    p.add_argument(
+        "--cells", type=int, default=1000, help="droplet size; each reading rounds its own (1000)"
+    )
     p.add_argument("--time", type=float, default=520.0, help="run length in τ (default 520)")
     p.add_argument("--skip", type=float, default=20.0, help="transient discarded, in τ (20)")
     p.add_argument(
