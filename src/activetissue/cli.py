@@ -322,7 +322,7 @@ def _cmd_analyze_fusion(args: argparse.Namespace) -> int:
 
 # -- sweeps ---------------------------------------------------------------------------
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from activetissue.sweep import run_sweep
+    from activetissue.sweep.execute import run_sweep
 
     store = run_sweep(
         args.sweep,
@@ -339,7 +339,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_phase_diagram(args: argparse.Namespace) -> int:
-    from activetissue.sweep import phase_diagram
+    from activetissue.sweep.phase import phase_diagram
 
     paths = phase_diagram(
         args.dir,
@@ -355,7 +355,7 @@ def _cmd_phase_diagram(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from activetissue.sweep import calibrate
+    from activetissue.sweep.calibrate import calibrate
 
     calibrate(
         tracks=args.tracks,
@@ -383,7 +383,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from activetissue.io.config import parse_override
-    from activetissue.sweep import sensitivity
+    from activetissue.sweep.sensitivity import sensitivity
 
     at: dict[str, float] = {}
     for item in filter(None, (args.at or "").split(",")):

@@ -8,7 +8,10 @@
   (:mod:`~activetissue.sweep.calibrate`);
 * :func:`sensitivity` — (∂O/∂x)(x/O) of D and φ (:mod:`~activetissue.sweep.sensitivity`).
 
-The submodules are imported on first use, so importing this package is cheap.
+The submodules are imported on first use, so importing this package is cheap. Import
+:func:`calibrate` and :func:`sensitivity` from their modules
+(``from activetissue.sweep.calibrate import calibrate``): once a submodule of the same name
+has been imported, the package attribute is that module.
 """
 
 from __future__ import annotations
@@ -22,8 +25,6 @@ _EXPORTS = {
     "load_spec": "activetissue.sweep.spec",
     "read_store": "activetissue.sweep.store",
     "phase_diagram": "activetissue.sweep.phase",
-    "calibrate": "activetissue.sweep.calibrate",
-    "sensitivity": "activetissue.sweep.sensitivity",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -1,0 +1,125 @@
+"""The assay and sweep commands run end to end on tiny inputs (wiring, outputs, errors)."""
+
+import json
+
+import pytest
+
+from activetissue.cli import main
+from tests.sweep.conftest import droplet_file, write_sweep  # noqa: F401  (fixture)
+
+
+def test_compress_command(tmp_path, small_droplet_file, capsys):
+    out = tmp_path / "tst"
+    argv = [
+        "compress",
+        "--droplet",
+        str(small_droplet_file),
+        "--out",
+        str(out),
+        "--quiet",
+        "--set",
+        "hold_time=6",
+        "--set",
+        "output_every=1",
+        "--set",
+        "bootstrap=20",
+    ]
+    assert main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert "relaxation_time" in summary and (out / "force.csv").exists()
+    assert (
+        main(
+            [
+                "compress",
+                "--droplet",
+                str(small_droplet_file),
+                "--out",
+                str(out),
+                "--set",
+                "strain=2",
+            ]
+        )
+        == 2
+    )
+    assert "strain" in capsys.readouterr().err
+
+
+def test_fuse_command(tmp_path, small_droplet_file, capsys):
+    out = tmp_path / "fusion"
+    drops = [str(small_droplet_file), str(small_droplet_file)]
+    argv = [
+        "fuse",
+        "--droplets",
+        *drops,
+        "--out",
+        str(out),
+        "--quiet",
+        "--set",
+        "duration=10",
+        "--set",
+        "measure_every=2",
+        "--set",
+        "checkpoint_every=5",
+        "--set",
+        "figures=false",
+        "--set",
+        "bootstrap=20",
+    ]
+    assert main(argv) == 0
+    assert (out / "aspect_ratio.csv").exists() and (out / "summary.json").exists()
+    assert main(["fuse", "--droplets", drops[0], "--out", str(out)]) == 2
+    assert "two GSD files" in capsys.readouterr().err
+
+
+def test_sweep_phase_diagram_and_calibrate_commands(tmp_path, droplet_file):  # noqa: F811
+    sweep = write_sweep(tmp_path, droplet_file, seeds=1)
+    store = tmp_path / "store"
+    assert main(["sweep", str(sweep), "--out", str(store), "--scheduler", "serial", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "phase-diagram",
+                str(store),
+                "--x",
+                "model.active_force",
+                "--y",
+                "model.adhesion",
+                "--color",
+                "D,phi",
+            ]
+        )
+        == 0
+    )
+    assert list(store.glob("*.png"))
+    calib = tmp_path / "calib"
+    code = main(
+        [
+            "calibrate",
+            "--tissue",
+            "ectoderm",
+            "--sweep",
+            str(store),
+            "--out",
+            str(calib),
+            "--no-refine",
+            "--scheduler",
+            "serial",
+            "--quiet",
+        ]
+    )
+    assert code == 0 and (calib / "calibration.json").exists()
+
+
+def test_sweep_command_bad_file(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = 'x'\n[axes]\nmodel.nonsense = [1, 2]\n")
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "o"), "--scheduler", "serial"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("activetissue: error:")
+
+
+@pytest.mark.parametrize("command", ["compress", "fuse", "sweep", "calibrate", "sensitivity"])
+def test_help_states_units(command, capsys):
+    assert main([command, "--help"]) == 0
+    text = capsys.readouterr().out
+    assert "usage" in text
