@@ -357,7 +357,7 @@ def _cmd_phase_diagram(args: argparse.Namespace) -> int:
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from activetissue.sweep.calibrate import calibrate
 
-    calibrate(
+    result = calibrate(
         tracks=args.tracks,
         frame_interval=args.frame_interval,
         length_unit=args.length_unit,
@@ -377,6 +377,10 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=not args.quiet,
     )
+    if args.quiet:  # the table is the result; --quiet only silences progress
+        from activetissue.sweep.report import format_calibration
+
+        print(format_calibration(result))
     print(f"calibration: wrote {Path(args.out) / 'calibration.json'}, .txt and .png")
     return 0
 
@@ -396,7 +400,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         run["cells"] = args.cells
     if args.duration:
         run["duration"] = args.duration
-    sensitivity(
+    result = sensitivity(
         at or None,
         seeds=args.seeds,
         step=args.step,
@@ -406,6 +410,10 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=not args.quiet,
     )
+    if args.quiet:  # the table is the result; --quiet only silences progress
+        from activetissue.sweep.report import format_sensitivity
+
+        print(format_sensitivity(result))
     return 0
 
 
