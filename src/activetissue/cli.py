@@ -450,6 +450,11 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     summary = analyze_path(out / "run" / "trajectory.gsd", out / "analysis", skip=20.0)
     print(format_summary(summary))
+    print(
+        "demo: under the default reading (active_scope = per_pair) every contact contracts and "
+        "the droplet breaks into frozen clumps, so it arrests at the paper's best fit; "
+        "docs/reproduction.md compares every reading (active_scope = per_cell stays cohesive)."
+    )
     print(f"demo: analysis in {out / 'analysis'} (summary.json, msd.csv, figures)")
     return 0
 
