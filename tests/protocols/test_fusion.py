@@ -14,8 +14,7 @@ from activetissue.analysis.structure import outer_radius
 from activetissue.errors import UserError
 from activetissue.io.checkpoint import load_checkpoint
 from activetissue.io.trajectory import read_trajectory
-from activetissue.model.integrator import Simulation
-from activetissue.model.parameters import ModelParameters, sample_radii
+from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.protocols.fusion import (
     _plateau_reached,
@@ -23,31 +22,10 @@ from activetissue.protocols.fusion import (
     place_droplets,
     run_fusion,
 )
+from tests.protocols.helpers import PARAMS, _one_thread, ball_droplet  # noqa: F401
 
-PARAMS = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
 # Passive adhesive spheres: no activity, so a pair pushed into each other relaxes at once.
 PASSIVE = ModelParameters(adhesion=0.04, active_force=0.0, persistence_time=1.0)
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    import numba
-
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
-
-
-def ball_droplet(n: int, seed: int, relax: float = 5.0) -> Tissue:
-    """Random centres in a ball at packing fraction 1, relaxed under the model for ``relax`` τ."""
-    rng = np.random.default_rng(seed)
-    u = rng.normal(size=(n, 3))
-    u /= np.linalg.norm(u, axis=1)[:, None]
-    pos = u * n ** (1 / 3) * rng.uniform(0, 1, (n, 1)) ** (1 / 3)
-    sim = Simulation(Tissue(pos, sample_radii(n, rng)), PARAMS, seed=seed)
-    sim.advance(int(round(relax / 0.01)))
-    return sim.tissue
 
 
 @pytest.fixture(scope="module")
