@@ -21,8 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,6 +56,7 @@ from activetissue.analysis.units import (
     to_unit,
 )
 from activetissue.errors import UserError
+from activetissue.io.jsonio import atomic_write, json_clean
 from activetissue.io.tracks import DEFAULT_MIN_TRACK_LENGTH, Tracks, read_tracks
 from activetissue.plots.dynamics import (
     plot_alpha2,
@@ -319,32 +319,6 @@ def _parse_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
     return tuple(f.lower().lstrip(".") for f in formats)
 
 
-def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "w") -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(
-            fd, mode, **({"encoding": "utf-8", "newline": ""} if "b" not in mode else {})
-        ) as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _json_clean(obj: Any) -> Any:
-    """NaN/inf → None and numpy scalars → Python, so summary.json is strict JSON."""
-    if isinstance(obj, dict):
-        return {str(k): _json_clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def analyze_path(
     path: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
@@ -530,18 +504,18 @@ def analyze_path(
         }
     }
     out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "msd.csv", lambda fh: result.msd.to_csv(fh, index=False))
+    atomic_write(out / "msd.csv", lambda fh: result.msd.to_csv(fh, index=False))
     if result.events is not None:
-        _atomic_write(out / "events.csv", lambda fh: result.events.to_csv(fh, index=False))
+        atomic_write(out / "events.csv", lambda fh: result.events.to_csv(fh, index=False))
         outputs["events.csv"] = {"start_time": T, "end_time": T, "jump_length": L}
     if result.gofr is not None:
-        _atomic_write(out / "gofr.csv", lambda fh: result.gofr.to_csv(fh, index=False))
+        atomic_write(out / "gofr.csv", lambda fh: result.gofr.to_csv(fh, index=False))
         outputs["gofr.csv"] = {"r": "R", "g": "1", "counts": "1"}
     for stem, fig in result.figures.items():
         outputs[stem] = [path.name for path in save_figure(fig, out, stem, fmts)]
     summary["outputs"] = outputs
-    summary = _json_clean(summary)
-    _atomic_write(out / "summary.json", lambda fh: json.dump(summary, fh, indent=2))
+    summary = json_clean(summary)
+    atomic_write(out / "summary.json", lambda fh: json.dump(summary, fh, indent=2))
     return summary
 
 

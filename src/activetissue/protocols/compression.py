@@ -50,7 +50,6 @@ tensiometer curve, with the modified Laplace law and a Hertz fit of the loading.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Callable
@@ -72,6 +71,7 @@ from activetissue.analysis.tensiometry import (
 )
 from activetissue.analysis.units import quantity_dict
 from activetissue.errors import SimulationUnstable, UserError
+from activetissue.io.jsonio import write_json
 from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
@@ -103,26 +103,6 @@ def load_droplet(source: str | os.PathLike[str] | Tissue) -> tuple[Tissue, str]:
         raise UserError(f"droplet: expected a GSD file or a Tissue, got {type(source).__name__}")
     pos, radii, _ = read_frame(source)
     return Tissue(pos, radii), str(source)
-
-
-def _jsonable(x: Any) -> Any:
-    """Plain JSON types: numpy scalars and arrays converted, NaN and inf as null."""
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple | np.ndarray):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    """Write ``data`` as JSON to ``path`` via a temporary file and rename (NaN → null)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
-    os.replace(tmp, path)
 
 
 def write_csv_atomic(path: Path, frame: pd.DataFrame) -> None:
@@ -447,7 +427,7 @@ def run_compression(
         wall_z=log[:done, 0],
         title=f"compression of {tissue.n_cells} cells, strain {strain:g}, seed {seed}",
     )
-    write_json_atomic(out / "summary.json", summary)
+    write_json(out / "summary.json", summary)
     if failure is not None:  # the outputs so far are written; the caller learns why
         raise failure
     return summary
@@ -736,5 +716,5 @@ def analyze_compression_curve(
         force_unit="dyn",
         title=path.name,
     )
-    write_json_atomic(out / "summary.json", summary)
+    write_json(out / "summary.json", summary)
     return summary

@@ -44,6 +44,7 @@ from activetissue.analysis.tensiometry import RelaxationFit, SimulationUnits, qu
 from activetissue.analysis.units import quantity_dict, to_unit
 from activetissue.errors import UserError
 from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
+from activetissue.io.jsonio import write_json
 from activetissue.io.trajectory import TrajectoryWriter, make_frame, truncate_after_step
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
@@ -52,7 +53,6 @@ from activetissue.protocols.compression import (
     _positive,
     load_droplet,
     write_csv_atomic,
-    write_json_atomic,
 )
 
 PAPER_FUSION = {
@@ -357,7 +357,7 @@ def run_fusion(
             "checkpoint": "checkpoint.npz",
         },
     }
-    write_json_atomic(out / "summary.json", summary)
+    write_json(out / "summary.json", summary)
     return summary
 
 
@@ -510,5 +510,5 @@ def analyze_fusion_movie(
             "overlay": "overlay.png",
         },
     }
-    write_json_atomic(out / "summary.json", summary)
+    write_json(out / "summary.json", summary)
     return summary

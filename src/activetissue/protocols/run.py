@@ -13,7 +13,6 @@ checkpoint are dropped and written again.
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import time
@@ -27,6 +26,7 @@ from activetissue import __version__
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
 from activetissue.io.config import RunConfig
+from activetissue.io.jsonio import write_json
 from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame, truncate_after_step
 from activetissue.model.integrator import Simulation
 from activetissue.model.state import Tissue
@@ -34,23 +34,6 @@ from activetissue.model.state import Tissue
 TRAJECTORY = "trajectory.gsd"
 CHECKPOINT = "checkpoint.npz"
 RECORD = "run.json"
-
-
-def write_json(path: Path, data: dict[str, Any]) -> None:
-    """Write JSON atomically (temporary file, then rename)."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as fh:
-        json.dump(data, fh, indent=2, sort_keys=True, default=_json_default)
-        fh.write("\n")
-    os.replace(tmp, path)
-
-
-def _json_default(obj: Any) -> Any:
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    if hasattr(obj, "item"):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
 def _record(

@@ -37,6 +37,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from activetissue.errors import UserError
+from activetissue.io.jsonio import json_clean, write_json  # noqa: F401  (re-exported)
 from activetissue.model.parameters import ModelParameters
 
 STATUSES = ("ok", "unstable", "error")
@@ -227,41 +228,6 @@ def consolidate(out_dir: str | Path) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return target
-
-
-def write_json(path: str | Path, data: Any) -> Path:
-    """Write JSON atomically (NaN written as null)."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(json_clean(data), fh, indent=2, sort_keys=False)
-            fh.write("\n")
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return p
-
-
-def json_clean(obj: Any) -> Any:
-    """Replace NaN/inf by None and numpy scalars by Python ones, recursively."""
-    if isinstance(obj, dict):
-        return {str(k): json_clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [json_clean(v) for v in obj]
-    if hasattr(obj, "item") and not isinstance(obj, str | bytes):
-        try:
-            obj = obj.item()
-        except (ValueError, AttributeError):
-            obj = obj.tolist()
-            return json_clean(obj)
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
 
 
 def row_parameters(row: pd.Series | dict[str, Any]) -> dict[str, Any]:
