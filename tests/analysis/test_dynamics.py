@@ -125,3 +125,48 @@ def test_caged_walker_plateau_and_alpha2_peak_at_the_crossover():
     assert 10 <= t_c <= 25
     D, _, _ = fit_diffusion(res.lag, res.msd, 3, lag_range=(50, 400))
     assert D == pytest.approx(rate * jump**2 / 6, rel=0.25)
+
+
+def test_plateau_msd_is_not_resolved_and_gives_an_upper_bound():
+    from activetissue.analysis.dynamics import resolution
+
+    lag = np.arange(200.0)
+    msd = 0.83 * (1 - np.exp(-lag / 0.5)) + 1e-6 * lag  # caged: a plateau, a tiny upturn
+    est = window_estimates(lag, msd, 3)
+    assert est.D > 0 and est.alpha < 0.1  # the paper's window reads the upturn
+    res = resolution(lag, msd, est, t_c=50.0)
+    assert not res.D and "plateau" in res.D_reason, res.D_reason
+    assert res.D_upper_bound == pytest.approx(msd[-1] / (6 * lag[-1]))
+    assert res.t_c  # t_c at a quarter of the data is a result
+
+
+def test_negative_slope_and_late_alpha2_peak_are_not_resolved():
+    from activetissue.analysis.dynamics import resolution
+
+    lag = np.arange(100.0)
+    msd = np.where(lag > 0, 1.0 - 1e-3 * lag, 0.0)  # shrinking: compaction, not diffusion
+    est = window_estimates(lag, msd, 3)
+    assert est.D < 0
+    res = resolution(lag, msd, est, t_c=95.0)
+    assert not res.D and "no positive" in res.D_reason
+    assert not res.t_c and "end of the data" in res.t_c_reason
+    assert res.t_c_lower_bound == 95.0 and not res.tau_star
+    ok = resolution(lag, 6 * 0.1 * lag, window_estimates(lag, 6 * 0.1 * lag, 3), t_c=20.0)
+    assert ok.D and ok.t_c and ok.tau_star
+
+
+def test_summary_of_caged_tracks_never_reports_a_negative_d():
+    from activetissue.analysis.pipeline import analyze_tracks, format_summary
+    from activetissue.io.tracks import Tracks
+
+    rng = np.random.default_rng(4)
+    n, t = 60, 300
+    centres = rng.uniform(-20, 20, size=(n, 1, 3))
+    pos = centres + 0.3 * rng.normal(size=(n, t, 3))  # jiggling in cages, no drift
+    tracks = Tracks(pos, np.arange(t, dtype=float), np.arange(t), np.arange(n), 1.0, "tau", "R")
+    result = analyze_tracks(tracks, radius=1.0, n_bootstrap=0)
+    d = result.summary["D"]
+    assert d["resolved"] is False and d["value"] is None and d["upper_bound"] > 0
+    assert result.summary["alpha"]["value"] is None
+    assert result.summary["tau_star"]["value"] is None
+    assert "not resolved" in format_summary({"input": {}, **result.summary})

@@ -33,7 +33,7 @@ def ring_point(ri, rj, Ri, Rj, c, s, box=None):
     return ri + a * n + rho * (c * e1 + s * e2), n, dist
 
 
-def forces(pos, radii, adhesion, draws=None, box=None, per_cell=None):
+def forces(pos, radii, adhesion, draws=None, box=None, per_cell=None, law="harmonic"):
     """Total force on every cell: contacts, plus active forces from ``draws``.
 
     draws: dict of the simulation's ``active_draws()`` for per_pair; per_cell: the same
@@ -59,7 +59,8 @@ def forces(pos, radii, adhesion, draws=None, box=None, per_cell=None):
             if delta <= 0:
                 continue
             nij = d / dist
-            fc = -(delta - adhesion) * nij  # on i
+            rep = delta**1.5 if law == "hertz" else delta
+            fc = -(rep - adhesion) * nij  # on i
             f[i] += fc
             f[j] -= fc
             if (i, j) in pair_draw:

@@ -31,6 +31,34 @@ def test_two_spheres_attractive_within_adhesion():
     np.testing.assert_allclose(f, [[0, 0.02, 0], [0, -0.02, 0]], atol=1e-14)
 
 
+def test_two_spheres_hertz_by_hand():
+    # d = 1.5: δ = 0.5, Hertz DMT repulsion δ^{3/2} − Γ = 0.35355… − 0.04 each way.
+    f = contact_forces([[0, 0, 0], [1.5, 0, 0]], [1, 1], 0.04, contact_law="hertz")
+    mag = 0.5**1.5 - 0.04
+    np.testing.assert_allclose(f, [[-mag, 0, 0], [mag, 0, 0]], atol=1e-13)
+    # δ = 0.09 < Γ^{2/3} ≈ 0.117: the same constant adhesion wins, the pair attracts.
+    f = contact_forces([[0, 0, 0], [0, 1.91, 0]], [1, 1], 0.04, contact_law="hertz")
+    mag = 0.09**1.5 - 0.04
+    assert mag < 0
+    np.testing.assert_allclose(f, [[0, -mag, 0], [0, mag, 0]], atol=1e-13)
+
+
+@pytest.mark.parametrize("law", ["harmonic", "hertz"])
+def test_contact_force_is_minus_energy_gradient(law):
+    pos, radii = _random_cluster(5, 30, 5.0)
+    params = ModelParameters(adhesion=0.04, **PASSIVE, contact_law=law)
+    sim = Simulation(Tissue(pos, radii), params)
+    f = sim.compute_forces()
+    h = 1e-6
+    for i, axis in [(0, 0), (7, 1), (19, 2)]:
+        energies = []
+        for sign in (1, -1):
+            moved = pos.copy()
+            moved[i, axis] += sign * h
+            energies.append(Simulation(Tissue(moved, radii), params).contact_energy())
+        assert -(energies[0] - energies[1]) / (2 * h) == pytest.approx(f[i, axis], abs=1e-6)
+
+
 def test_two_spheres_separated():
     f = contact_forces([[0, 0, 0], [0, 0, 2.01]], [1, 1], 0.04)
     assert np.all(f == 0.0)
@@ -88,7 +116,9 @@ def test_kernel_active_direction_is_unit_and_on_ring():
     # One pair; the active force on the puller has magnitude |σξ| and points at the ring.
     pos = np.array([[0.1, -0.2, 0.3], [1.2, 0.5, -0.4]])
     radii = np.array([1.0, 1.04])
-    params = ModelParameters(adhesion=0.0, active_force=0.88, persistence_time=0.07)
+    params = ModelParameters(
+        adhesion=0.0, active_force=0.88, persistence_time=0.07, active_scope="per_pair"
+    )
     sim = Simulation(Tissue(pos, radii), params, seed=5)
     f = sim.compute_forces()
     draws = sim.active_draws()
@@ -118,20 +148,25 @@ def _random_cluster(seed, n, spread):
     density=st.floats(0.3, 1.5),
     adhesion=st.floats(0.0, 0.2),
     scope=st.sampled_from(["per_pair", "per_cell"]),
+    law=st.sampled_from(["harmonic", "hertz"]),
 )
-def test_cell_list_matches_brute_force_free(seed, n, density, adhesion, scope):
+def test_cell_list_matches_brute_force_free(seed, n, density, adhesion, scope, law):
     spread = (4 / 3 * np.pi * n / density) ** (1 / 3)
     pos, radii = _random_cluster(seed, n, spread)
     params = ModelParameters(
-        adhesion=adhesion, active_force=0.7, persistence_time=0.07, active_scope=scope
+        adhesion=adhesion,
+        active_force=0.7,
+        persistence_time=0.07,
+        active_scope=scope,
+        contact_law=law,
     )
     sim = Simulation(Tissue(pos, radii), params, seed=seed)
     f = sim.compute_forces()
     draws = sim.active_draws()
     if scope == "per_pair":
-        ref = reference_forces(pos, radii, adhesion, draws=draws)
+        ref = reference_forces(pos, radii, adhesion, draws=draws, law=law)
     else:
-        ref = reference_forces(pos, radii, adhesion, per_cell=draws)
+        ref = reference_forces(pos, radii, adhesion, per_cell=draws, law=law)
     np.testing.assert_allclose(f, ref, rtol=0, atol=1e-12)
 
 
@@ -142,7 +177,12 @@ def test_cell_list_matches_brute_force_periodic(seed, n, box):
     pos = rng.uniform(-box, 2 * box, size=(n, 3))  # unwrapped images too
     radii = rng.triangular(0.95, 1.0, 1.05, size=n)
     params = ModelParameters(
-        adhesion=0.04, active_force=0.88, persistence_time=0.07, boundary="periodic", box_length=box
+        adhesion=0.04,
+        active_force=0.88,
+        persistence_time=0.07,
+        active_scope="per_pair",
+        boundary="periodic",
+        box_length=box,
     )
     sim = Simulation(Tissue(pos, radii), params, seed=seed)
     f = sim.compute_forces()

@@ -52,7 +52,9 @@ def _pair_sim(renewal, p_t=0.07, seed=4, n_pairs=400):
         [np.column_stack([x, 0 * x, 0 * x]), np.column_stack([x, 0 * x + 1.5, 0 * x])]
     )
     radii = np.ones(2 * n_pairs)
-    params = ModelParameters(active_force=0.88, persistence_time=p_t, renewal=renewal)
+    params = ModelParameters(
+        active_force=0.88, persistence_time=p_t, renewal=renewal, active_scope="per_pair"
+    )
     return Simulation(Tissue(pos, radii), params, dt=0.01, seed=seed)
 
 
@@ -107,7 +109,7 @@ def test_draws_independent_across_windows_and_pullers_balanced():
 
 def test_new_contact_draws_fresh_values():
     pos = np.array([[0.0, 0, 0], [1.5, 0, 0]])
-    params = ModelParameters(active_force=0.88, persistence_time=1.0)
+    params = ModelParameters(active_force=0.88, persistence_time=1.0, active_scope="per_pair")
     sim = Simulation(Tissue(pos, np.ones(2)), params, seed=9)
     sim.compute_forces()
     first = sim.active_draws()["amplitude"].copy()

@@ -9,7 +9,8 @@ from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
 
-PARAMS = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
+PARAMS = ModelParameters.from_dict({"preset": "paper"})
+"""The paper's Table 1 under the default reading; its units: R 8 µm, τ 4 s, K·R 3e-4 dyn."""
 
 
 @pytest.fixture(autouse=True, scope="module")

@@ -133,7 +133,11 @@ def test_small_compression_relaxes_to_positive_plateau(tmp_path, droplet300):
         assert s["F_eq"]["physical"]["value"] == pytest.approx(s["F_eq"]["value"] * 3e-4)
     else:
         assert s["fit"]["message"] and s["relaxation_time"]["value"] is None
-    assert s["R1"]["physical"]["value"] == pytest.approx(s["R1"]["value"] * 8.0)
+    if s["R1"]["value"] is not None:
+        assert s["R1"]["physical"]["value"] == pytest.approx(s["R1"]["value"] * 8.0)
+    else:  # a 30 τ hold may leave the profile unfitted: then γ says why, it is not invented
+        assert s["surface_tension"]["value"] is None and s["surface_tension"]["note"]
+    assert s["R3"]["physical"]["value"] == pytest.approx(s["R3"]["value"] * 8.0)
     assert s["geometry"]["contacts_top_mean"] > 0
     assert (tmp_path / "force.png").stat().st_size > 10_000
 

@@ -65,3 +65,18 @@ def test_hull_shape_of_cube_and_sphere():
     ball = rng.normal(size=(20_000, 3))
     ball /= np.linalg.norm(ball, axis=1)[:, None]
     assert np.isclose(hull_shape(ball)[1], 1.0, atol=0.01)
+
+
+def test_a_stuck_cube_is_stationary_but_not_rounded():
+    # Without active forces only the adhesion of the surface cells acts: the cube stays a cube.
+    frozen = ModelParameters(adhesion=0.04, active_force=0.0, persistence_time=0.1)
+    _, report = prepare_droplet(150, seed=1, rounding=frozen, min_rounding_time=5.0)
+    assert report.stationary and not report.rounded
+    assert report.asphericity_final > report.asphericity_ball + 0.03
+
+
+def test_ball_asphericity_falls_with_the_number_of_points():
+    from activetissue.protocols.droplet import ball_asphericity
+
+    small, large = ball_asphericity(100), ball_asphericity(2000)
+    assert 0 < large < small < 1 - (np.pi / 6) ** (1 / 3)  # rounder than a cube

@@ -52,10 +52,11 @@ def test_short_fusion_aspect_ratio_decreases(tmp_path, pair150):
     # aspect ratio falls from about 2 and the exponential fit converges (τ_f of a few τ).
     a, b = pair150
     s = run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=20.0,
-                   measure_every=1.0, checkpoint_every=10.0, bootstrap=30, quiet=True)  # fmt: skip
+                   measure_every=0.5, checkpoint_every=10.0, bootstrap=30, quiet=True,
+                   time_unit_s=4.0)  # fmt: skip
     table = pd.read_csv(tmp_path / "aspect_ratio.csv")
     ar = table["aspect_ratio"].to_numpy()
-    assert len(table) == 21 and table["time"].iloc[-1] == pytest.approx(20.0)
+    assert len(table) == 41 and table["time"].iloc[-1] == pytest.approx(20.0)
     assert ar[0] > 1.9 and ar[-1] < ar[0] - 0.2
     assert table["aspect_ratio_2d"].iloc[-1] < table["aspect_ratio_2d"].iloc[0]
     assert s["fit"]["converged"], s["fit"]["message"]

@@ -31,9 +31,11 @@ def test_run_writes_trajectory_record_and_checkpoint(tmp_path, small_droplet_fil
     assert traj.n_frames == 7 and traj.n_cells == 150
     np.testing.assert_allclose(traj.times, np.arange(7) * 0.5)
     assert traj.parameters["seed"] == 5
-    assert traj.parameters["model"]["active_force"] == 0.88
+    assert traj.parameters["model"]["active_force"] == ModelParameters().active_force
+    assert traj.parameters["preset"] == "ectoderm" and "per_cell" in traj.parameters["reading"]
     on_disk = json.loads((tmp_path / "run.json").read_text())
     assert on_disk["status"] == "finished" and on_disk["steps_done"] == 300
+    assert on_disk["preset"] == "ectoderm" and on_disk["reading"].startswith("per_cell")
     assert on_disk["particle_steps_per_s"] > 0 and on_disk == json.loads(json.dumps(rec))
     assert (tmp_path / "checkpoint.npz").exists()
 

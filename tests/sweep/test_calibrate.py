@@ -84,7 +84,13 @@ def test_targets_from_tracks(tmp_path):
     )
     path = tmp_path / "tracks.csv"
     table.to_csv(path, index=False)
-    t = experimental_targets(tracks=path, frame_interval="2min", length_unit="um", radius="8um")
+    # Brownian tracks have no crossover: t_c is "not resolved" and must be given.
+    with pytest.raises(UserError, match="t_c is not resolved"):
+        experimental_targets(tracks=path, frame_interval="2min", length_unit="um", radius="8um")
+    t = experimental_targets(
+        tracks=path, frame_interval="2min", length_unit="um", radius="8um", t_c="20min"
+    )
+    assert t["t_c"] == 20.0
     # The paper's window (lags 80–90 % of the longest) has few time origins: compare with the
     # bootstrap error the pipeline reports.
     assert 0 < t["D_error"] < 0.3 * d
@@ -104,7 +110,7 @@ def test_grid_stage_recovers_known_parameters(grid_store, tmp_path):
     assert best["active_force"] == pytest.approx(0.9, abs=0.01)
     assert best["persistence_time"] == pytest.approx(0.075, abs=0.002)
     assert res["parameters"]["adhesion"] == {"value": 0.04, "error": None, "fitted": False}
-    assert res["model_reading"]["active_scope"] == "per_pair"
+    assert res["model_reading"]["active_scope"] == "per_cell"  # the default reading
     assert res["mismatch"] == []
     saved = json.loads((tmp_path / "cal" / "calibration.json").read_text())
     assert saved["grid"]["best"] == pytest.approx(best)

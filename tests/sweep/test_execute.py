@@ -118,7 +118,7 @@ def test_prepared_droplets_are_cached(tmp_path):
     toml = write_sweep(tmp_path, None, axes="model.active_force = [0.2]", seeds=1, cells=50)
     out = tmp_path / "out"
     run_sweep(toml, out, scheduler="serial", progress=False)
-    cached = out / "droplets" / "droplet-n50-s0.gsd"
+    (cached,) = (out / "droplets").glob("droplet-n50-s0-r*.gsd")  # tagged by its rounding
     assert cached.is_file()
     stamp = cached.stat().st_mtime_ns
     first = read_store(out)

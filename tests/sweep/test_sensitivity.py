@@ -89,7 +89,7 @@ def test_tiny_real_run(tmp_path, droplet_file):
         scheduler="serial", progress=False,
     )  # fmt: skip
     assert len(res["points"]) == 3 and all(p["runs"] == 2 for p in res["points"])
-    assert res["run"]["steps"] == 300 and res["model_reading"]["active_scope"] == "per_pair"
+    assert res["run"]["steps"] == 300 and res["model_reading"]["active_scope"] == "per_cell"
     assert set(res["sensitivity"]) == {"D", "phi"}
     phi = res["sensitivity"]["phi"]["active_force"]
     assert phi["value"] is not None and np.isfinite(phi["value"])

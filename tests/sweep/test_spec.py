@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from activetissue.errors import UserError
+from activetissue.model.parameters import ModelParameters
 from activetissue.sweep.spec import axis_values, derive_seed, load_spec, spec_from_dict
 
 from .conftest import write_sweep
@@ -46,8 +47,8 @@ def test_ranges_lists_and_product_order(droplet_file):
     assert len(tasks) == 24
     assert [t.replicate for t in tasks[:4]] == [0, 1, 0, 1]
     # Every task records the full parameter set, base values included.
-    assert tasks[0].model["persistence_time"] == 0.07
-    assert tasks[0].model["active_scope"] == "per_pair"
+    assert tasks[0].model["persistence_time"] == ModelParameters().persistence_time
+    assert tasks[0].model["active_scope"] == "per_cell"
     assert len({t.key for t in tasks}) == 24
 
 
@@ -101,7 +102,8 @@ def test_explicit_points_and_droplet_cycling(tmp_path):
     assert spec.point_values() == [{"active_force": 0.8}, {"active_force": 0.9, "adhesion": 0.1}]
     t = spec.tasks()
     assert [x.droplet.seed for x in t[:3]] == [10, 11, 10]
-    assert t[0].droplet.name == "droplet-n60-s10.gsd"
+    assert t[0].droplet.name.startswith("droplet-n60-s10-r")  # tagged by its rounding
+    assert t[0].droplet.rounding["active_scope"] == t[0].model.get("active_scope", "per_cell")
     assert spec.run.steps == 500 and spec.run.transient_steps == 100 and spec.run.output_every == 50
 
 

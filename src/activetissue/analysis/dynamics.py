@@ -255,3 +255,100 @@ def bootstrap_over_cells(
         out["t_c"][b] = crossover_time(lag, non_gaussian_parameter(msd[b], msd4[b], dim), min_lag)
         out["tau_star"][b] = tau_star(est.D, out["t_c"][b], radius)
     return out
+
+
+END_FRACTION = 0.9
+"""t_c at or beyond this fraction of the longest lag analysed is "at the end of the data"."""
+PLATEAU_ALPHA = 0.1
+"""A window slope α below this is an MSD plateau: no diffusive regime in the data."""
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Whether D, α and t_c are resolved by the data, and why not.
+
+    Attributes
+    ----------
+    D : bool
+        False when the window's mean slope is not positive; when the MSD grows slower than
+        t^:data:`PLATEAU_ALPHA` over the decade of lags that ends at the window (a plateau:
+        the cells are caged for the whole run; the window's own α is too noisy to tell, as
+        α(t) = t·MSD'/MSD multiplies the noise by t). D does not wait for t_c: Brownian
+        tracks have a diffusion constant and no crossover at all.
+    t_c : bool
+        False when the maximum of α₂ lies at ≥ :data:`END_FRACTION` of the longest lag
+        (α₂ still rising at the end of the data), or α₂ is undefined.
+    D_reason, t_c_reason : str
+        Empty when resolved.
+    D_upper_bound : float
+        MSD(longest lag) / (2 d · longest lag): an upper bound on D (L²/T), reported in
+        place of D when D is not resolved.
+    t_c_lower_bound : float
+        The lag of the α₂ maximum (T): a lower bound on t_c when t_c is not resolved.
+    """
+
+    D: bool
+    t_c: bool
+    D_reason: str
+    t_c_reason: str
+    D_upper_bound: float
+    t_c_lower_bound: float
+
+    @property
+    def tau_star(self) -> bool:
+        return self.D and self.t_c
+
+
+def resolution(
+    lag: np.ndarray,
+    msd: np.ndarray,
+    estimate: WindowEstimate,
+    t_c: float,
+    dim: int = 3,
+) -> Resolution:
+    """Decide whether the window's D and α, and t_c, are results or artefacts.
+
+    A negative or zero D, or a plateau read as a slow upturn, is not a diffusion constant;
+    an α₂ maximum at the last lags is not a crossover. Both are reported as not resolved,
+    with a bound, instead of as numbers.
+    """
+    lag = np.asarray(lag, dtype=np.float64)
+    msd = np.asarray(msd, dtype=np.float64)
+    ok = (lag > 0) & np.isfinite(msd)
+    longest = float(lag[ok].max()) if ok.any() else float("nan")
+    upper = float(msd[ok][np.argmax(lag[ok])] / (2 * dim * longest)) if ok.any() else float("nan")
+    t_reason = ""
+    if not np.isfinite(t_c):
+        t_reason = "alpha2 undefined"
+    elif t_c >= END_FRACTION * longest:
+        t_reason = (
+            f"alpha2 still rising at the end of the data (maximum at {t_c:.3g} of {longest:.3g})"
+        )
+    growth = _long_lag_exponent(lag[ok], msd[ok], estimate.lag_max)
+    d_reason = ""
+    if not np.isfinite(estimate.D) or estimate.D <= 0.0:
+        d_reason = "no positive MSD slope in the window"
+    elif not np.isfinite(growth) or growth < PLATEAU_ALPHA:
+        d_reason = (
+            f"MSD plateau (it grows as t^{growth:.2g} over the decade below the window, "
+            f"< t^{PLATEAU_ALPHA:g})"
+        )
+    return Resolution(
+        D=not d_reason,
+        t_c=not t_reason,
+        D_reason=d_reason,
+        t_c_reason=t_reason,
+        D_upper_bound=max(upper, 0.0) if np.isfinite(upper) else upper,
+        t_c_lower_bound=float(t_c),
+    )
+
+
+def _long_lag_exponent(lag: np.ndarray, msd: np.ndarray, lag_max: float) -> float:
+    """log(MSD(t)/MSD(t/10)) / log 10 at t = ``lag_max`` (the nearest lags): the MSD's growth."""
+    if len(lag) < 2 or not np.isfinite(lag_max):
+        return float("nan")
+    hi = int(np.argmin(np.abs(lag - lag_max)))
+    lo = int(np.argmin(np.abs(lag - lag_max / 10.0)))
+    if lo == hi or msd[lo] <= 0 or msd[hi] <= 0:
+        return float("nan")
+    return float(np.log(msd[hi] / msd[lo]) / np.log(lag[hi] / lag[lo]))

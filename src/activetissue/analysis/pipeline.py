@@ -37,6 +37,7 @@ from activetissue.analysis.dynamics import (
     crossover_time,
     fit_diffusion,
     local_slope,
+    resolution,
     tau_star,
     window_estimates,
 )
@@ -66,6 +67,8 @@ from activetissue.plots.dynamics import (
     save_figure,
 )
 
+SIMULATION_TRANSIENT = 20.0
+"""τ discarded at the start of a simulated trajectory by default (the paper's transient)."""
 JAMMING_D = 1e-4
 """The paper's glassy criterion: D below this (R²/τ) is an arrested tissue."""
 TRACK_SUFFIXES = (".csv", ".parquet", ".xml")
@@ -88,6 +91,16 @@ def _std(values: np.ndarray) -> float:
     v = np.asarray(values, dtype=np.float64)
     v = v[np.isfinite(v)]
     return float(np.std(v, ddof=1)) if len(v) >= 2 else float("nan")
+
+
+def _maybe(field: dict[str, Any], ok: bool, reason: str, **bound: float) -> dict[str, Any]:
+    """A summary quantity, or "not resolved" with its reason and a bound instead of a value."""
+    if ok:
+        return {**field, "resolved": True}
+    out = {**field, "value": None, "error": None, "resolved": False, "reason": reason}
+    for name, value in bound.items():
+        out[name] = value if np.isfinite(value) else None
+    return out
 
 
 def analyze_tracks(
@@ -143,6 +156,7 @@ def analyze_tracks(
     a2_ok = np.isfinite(alpha2) & (res.lag >= min_lag) & (res.lag > 0)
     a2_max = float(np.max(alpha2[a2_ok])) if a2_ok.any() else float("nan")
     ts = tau_star(win.D, t_c, radius) if radius else float("nan")
+    resolved = resolution(res.lag, res.msd, win, t_c, dim)
 
     err = dict.fromkeys(("alpha", "D", "D_fit", "t_c", "tau_star"), float("nan"))
     if n_bootstrap > 0 and res.per_track is not None and tracks.n_tracks >= 2:
@@ -169,20 +183,36 @@ def analyze_tracks(
         "n_frames": tracks.n_frames,
         "n_detections": int(tracks.present.sum()),
         "duration": quantity_dict(tracks.times[-1] - tracks.times[0], None, T),
-        "D": quantity_dict(
-            win.D,
-            err["D"],
-            du,
-            estimator=f"mean of (1/{2 * dim}) dMSD/dt over lags whose MSD ranks {lo}-{hi} %",
+        "D": _maybe(
+            quantity_dict(
+                win.D,
+                err["D"],
+                du,
+                estimator=f"mean of (1/{2 * dim}) dMSD/dt over lags whose MSD ranks {lo}-{hi} %",
+            ),
+            resolved.D,
+            resolved.D_reason,
+            upper_bound=resolved.D_upper_bound,
         ),
-        "D_fit": quantity_dict(
-            d_fit,
-            err["D_fit"],
-            du,
-            estimator=f"least-squares line through MSD ranks {fit_ranks[0]:.0%}-{fit_ranks[1]:.0%}",
+        "D_fit": _maybe(
+            quantity_dict(
+                d_fit,
+                err["D_fit"],
+                du,
+                estimator=(
+                    f"least-squares line through MSD ranks {fit_ranks[0]:.0%}-{fit_ranks[1]:.0%}"
+                ),
+            ),
+            resolved.D,
+            resolved.D_reason,
+            upper_bound=resolved.D_upper_bound,
         ),
-        "alpha": quantity_dict(
-            win.alpha, err["alpha"], "1", estimator="mean of d log MSD/d log t, same window"
+        "alpha": _maybe(
+            quantity_dict(
+                win.alpha, err["alpha"], "1", estimator="mean of d log MSD/d log t, same window"
+            ),
+            resolved.D,
+            resolved.D_reason,
         ),
         "window": {
             "lag_min": win.lag_min,
@@ -194,9 +224,18 @@ def analyze_tracks(
             ),
             "unit": T,
         },
-        "t_c": quantity_dict(t_c, err["t_c"], T, estimator="lag of the maximum of alpha2"),
+        "t_c": _maybe(
+            quantity_dict(t_c, err["t_c"], T, estimator="lag of the maximum of alpha2"),
+            resolved.t_c,
+            resolved.t_c_reason,
+            lower_bound=resolved.t_c_lower_bound,
+        ),
         "alpha2_max": quantity_dict(a2_max, None, "1"),
-        "tau_star": quantity_dict(ts, err["tau_star"] if radius else None, "1"),
+        "tau_star": _maybe(
+            quantity_dict(ts, err["tau_star"] if radius else None, "1"),
+            resolved.tau_star,
+            resolved.D_reason or resolved.t_c_reason,
+        ),
         "errors": f"bootstrap over cells, {n_bootstrap} replicates, seed {seed}"
         if n_bootstrap > 0
         else "none (n_bootstrap = 0)",
@@ -240,7 +279,12 @@ def analyze_tracks(
             length_unit=L,
             window=win.window,
             dim=dim,
-            title=f"D = {win.D:.3g} {pretty_d},  α = {win.alpha:.2f}",
+            title=(
+                f"D = {win.D:.3g} {pretty_d},  α = {win.alpha:.2f}"
+                if resolved.D
+                else f"D not resolved (< {resolved.D_upper_bound:.2g} {pretty_d}): "
+                f"{resolved.D_reason}"
+            ),
         ),
         "alpha2": plot_alpha2(
             res.lag,
@@ -248,7 +292,11 @@ def analyze_tracks(
             time_unit=T,
             t_c=t_c,
             min_lag=min_lag,
-            title=f"τ* = D t_c / R² = {ts:.3g}" if np.isfinite(ts) else None,
+            title=(
+                f"τ* = D t_c / R² = {ts:.3g}"
+                if np.isfinite(ts) and resolved.tau_star
+                else (f"t_c not resolved: {resolved.t_c_reason}" if not resolved.t_c else None)
+            ),
         ),
     }
     return AnalysisResult(summary=summary, msd=msd_table, events=events, figures=figures)
@@ -326,7 +374,7 @@ def analyze_path(
     frame_interval: str | float | None = None,
     length_unit: str | None = None,
     radius: str | float | None = None,
-    skip: str | float = 20.0,
+    skip: str | float | None = None,
     min_track_length: int | str = DEFAULT_MIN_TRACK_LENGTH,
     min_lag: str | float | None = None,
     max_lag: int | str | None = None,
@@ -356,9 +404,10 @@ def analyze_path(
     radius : str or float, optional
         Cell radius R, e.g. ``"8um"`` (a bare number is in the positions' unit); 1 R for
         simulations. Needed for τ* and the caging criterion.
-    skip : str or float
+    skip : str or float, optional
         Time discarded at the start (τ for simulations, the tracks' time unit otherwise;
-        ``"20min"`` also works). Default 20, the paper's transient.
+        ``"20min"`` also works). Default: the paper's 20 τ transient for simulations,
+        0 for track tables (experimental tracks have no transient to discard).
     min_track_length : int
         Tracks with fewer detected frames (after skipping) are dropped.
     min_lag : str or float, optional
@@ -424,6 +473,8 @@ def analyze_path(
     else:
         raise UserError(f"{p}: unknown file type {suffix!r} (expected .gsd, .csv, .parquet, .xml)")
     T, L = tracks.time_unit, tracks.length_unit
+    if skip is None:
+        skip = SIMULATION_TRANSIENT if traj is not None else 0.0
     skip_value = to_unit(skip, T, what="skip")
     min_lag_value = 0.0 if min_lag is None else to_unit(min_lag, T, what="min_lag")
     min_len = int(min_track_length)
@@ -474,7 +525,8 @@ def analyze_path(
         summary.update(struct)
         notes.extend(s_notes)
         D = summary["D"]["value"]
-        summary["arrested"] = bool(D is not None and D < JAMMING_D)
+        # An unresolved D is an MSD plateau or no growth at all: caged for the whole run.
+        summary["arrested"] = bool(D is None or D < JAMMING_D)
         summary["arrested_criterion"] = f"D < {JAMMING_D:g} R^2/tau (paper)"
         result.gofr = gofr
         if gofr is not None:
@@ -519,7 +571,16 @@ def analyze_path(
     return summary
 
 
-def _fmt(q: dict[str, Any] | None, digits: int = 3) -> str:
+def format_quantity(q: dict[str, Any] | None, digits: int = 3) -> str:
+    """One summary quantity as text: value ± error unit, or "not resolved (bound: reason)"."""
+    if q and q.get("resolved") is False:
+        unit = q.get("unit")
+        unit = f" {unit}" if unit and unit != "1" else ""
+        if q.get("upper_bound") is not None:
+            return f"not resolved (< {q['upper_bound']:.2g}{unit}: {q['reason']})"
+        if q.get("lower_bound") is not None:
+            return f"not resolved (> {q['lower_bound']:.3g}{unit}: {q['reason']})"
+        return f"not resolved ({q['reason']})"
     if not q or q.get("value") is None:
         return "n/a"
     text = f"{q['value']:.{digits}g}"
@@ -535,11 +596,12 @@ def format_summary(summary: dict[str, Any]) -> str:
     lines = [
         f"{inp.get('path', '')}: {summary.get('n_tracks')} tracks, {summary.get('n_frames')} "
         f"frames (dropped {summary.get('n_tracks_dropped', 0)} tracks)",
-        f"D     = {_fmt(summary.get('D'))}   (linear fit: {_fmt(summary.get('D_fit'))})",
-        f"alpha = {_fmt(summary.get('alpha'))}",
-        f"t_c   = {_fmt(summary.get('t_c'))}",
-        f"tau*  = {_fmt(summary.get('tau_star'))}",
-        f"phi   = {_fmt(summary.get('phi'))}",
+        f"D     = {format_quantity(summary.get('D'))}   "
+        f"(linear fit: {format_quantity(summary.get('D_fit'))})",
+        f"alpha = {format_quantity(summary.get('alpha'))}",
+        f"t_c   = {format_quantity(summary.get('t_c'))}",
+        f"tau*  = {format_quantity(summary.get('tau_star'))}",
+        f"phi   = {format_quantity(summary.get('phi'))}",
     ]
     if "arrested" in summary:
         lines.append(f"arrested (D < 1e-4 R^2/tau): {'yes' if summary['arrested'] else 'no'}")

@@ -106,6 +106,14 @@ class SimulationUnits:
             ):
                 raise UserError(f"units.{name}: expected a finite number > 0, got {v!r}")
 
+    @classmethod
+    def from_preset(cls, name: str) -> SimulationUnits:
+        """The physical units of a shipped preset (:mod:`activetissue.presets`)."""
+        from activetissue.presets import load_preset
+
+        p = load_preset(name)
+        return cls(p.length_unit_um, p.time_unit_s, p.force_unit_dyn)
+
     @property
     def tension_dyn_per_cm(self) -> float:
         """The surface-tension unit K = (K·R)/R in dyn/cm."""
@@ -639,3 +647,23 @@ def quantity_with_physical(
     pv = None if value is None else value * factor
     pe = None if error is None else error * factor
     return quantity_dict(value, error, unit, physical=quantity_dict(pv, pe, physical_unit), **extra)
+
+
+def preset_units(
+    parameters: Any,
+    length_um: float | None = None,
+    time_s: float | None = None,
+    force_dyn: float | None = None,
+) -> SimulationUnits:
+    """Units for a run: those given, else the parameters' preset's (default preset if custom).
+
+    ``parameters`` is a :class:`~activetissue.model.parameters.ModelParameters`.
+    """
+    from activetissue.presets import DEFAULT_PRESET
+
+    base = SimulationUnits.from_preset(parameters.preset() or DEFAULT_PRESET)
+    return SimulationUnits(
+        base.length_um if length_um is None else length_um,
+        base.time_s if time_s is None else time_s,
+        base.force_dyn if force_dyn is None else force_dyn,
+    )

@@ -117,6 +117,7 @@ class Simulation:
             ip[K.IP_SCOPE] = 1 if p.active_scope == "per_pair" else 2
         ip[K.IP_POISSON] = 1 if p.renewal == "poisson" else 0
         ip[K.IP_PERIODIC] = 1 if p.boundary == "periodic" else 0
+        ip[K.IP_HERTZ] = 1 if p.contact_law == "hertz" else 0
         fp[K.FP_ADHESION] = p.adhesion
         fp[K.FP_AMPLITUDE] = p.active_force * xi_scale(p.xi_normalization)
         fp[K.FP_P_RENEW] = self.dt / p.persistence_time
@@ -261,7 +262,7 @@ class Simulation:
         return self.force.copy()
 
     def contact_energy(self) -> float:
-        """Σ over contacts of ½δ² − Γδ (energy K·R²)."""
+        """Σ over contacts of ½δ² − Γδ (Hertz: ⅖δ^{5/2} − Γδ), energy K·R²."""
         p = self.parameters
         return float(
             K.contact_energy(
@@ -272,6 +273,7 @@ class Simulation:
                 p.adhesion,
                 p.boundary == "periodic",
                 self._fp[K.FP_BOX],
+                p.contact_law == "hertz",
             )
         )
 

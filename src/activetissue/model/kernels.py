@@ -46,7 +46,8 @@ IP_POISSON = 3
 IP_PERIODIC = 4
 IP_WALLS = 5
 IP_WALL_LAW = 6
-N_IP = 7
+IP_HERTZ = 7  # contact law: 0 harmonic (δ − Γ), 1 Hertz (δ^{3/2} − Γ)
+N_IP = 8
 
 # Float parameters (fp); the top wall's height is updated in place.
 FP_ADHESION = 0
@@ -234,6 +235,7 @@ def pair_pass(
     adhesion = fp[FP_ADHESION]
     amplitude = fp[FP_AMPLITUDE]
     max_overlap = fp[FP_MAX_OVERLAP]
+    hertz = ip[IP_HERTZ] == 1
     for i in nb.prange(n):
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbors[k]
@@ -262,8 +264,8 @@ def pair_pass(
             nx = dx * inv_d
             ny = dy * inv_d
             nz = dz * inv_d
-            # Harmonic DMT contact: F on i = −(δ − Γ) n.
-            fc = adhesion - delta
+            # DMT contact: F on i = −(δ − Γ) n (harmonic) or −(δ^{3/2} − Γ) n (Hertz).
+            fc = adhesion - (delta * math.sqrt(delta) if hertz else delta)
             fx = fc * nx
             fy = fc * ny
             fz = fc * nz
@@ -590,8 +592,8 @@ def run_steps(
 
 
 @nb.njit(cache=True)
-def contact_energy(pos, radii, offsets, neighbors, adhesion, periodic, box):
-    """Σ over contacts of ½δ² − Γδ, the energy whose gradient is the contact force."""
+def contact_energy(pos, radii, offsets, neighbors, adhesion, periodic, box, hertz=False):
+    """Σ over contacts of ½δ² − Γδ (Hertz: ⅖δ^{5/2} − Γδ), whose gradient is the contact force."""
     e = 0.0
     n = pos.shape[0]
     for i in range(n):
@@ -603,5 +605,8 @@ def contact_energy(pos, radii, offsets, neighbors, adhesion, periodic, box):
             d = math.sqrt(dx * dx + dy * dy + dz * dz)
             delta = radii[i] + radii[j] - d
             if delta > 0.0:
-                e += 0.5 * delta * delta - adhesion * delta
+                if hertz:
+                    e += 0.4 * delta * delta * math.sqrt(delta) - adhesion * delta
+                else:
+                    e += 0.5 * delta * delta - adhesion * delta
     return e

@@ -8,18 +8,28 @@ parameters: ``adhesion`` Γ, ``active_force`` σ and ``persistence_time`` p_t.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
 from activetissue.errors import UserError
+from activetissue.presets import DEFAULT_PRESET, load_preset, preset_names
 
 ACTIVE_SCOPES = ("per_pair", "per_cell")
 XI_NORMALIZATIONS = ("unit_variance", "chi", "unit_mean")
 RENEWAL_RULES = ("deterministic", "poisson")
 BOUNDARIES = ("free", "periodic")
 WIDTH_READINGS = ("full", "half")
+CONTACT_LAWS = ("harmonic", "hertz")
+DEFAULT_SCOPE = "per_cell"
+"""The default reading of "which contacts are active" (docs/reproduction.md, the scorecard)."""
+
+
+def _from_default_preset(key: str) -> Callable[[], Any]:
+    """Default factory: the value of ``key`` in the default preset (read once, cached)."""
+    return lambda: load_preset(DEFAULT_PRESET).model[key]
 
 # Moments of the chi distribution with k = 3 (the norm of a 3-vector of unit normals).
 CHI3_MEAN = 2.0 * math.sqrt(2.0 / math.pi)  # ≈ 1.5958
@@ -49,18 +59,25 @@ class ModelParameters:
 
     Parameters
     ----------
+    The defaults of Γ, σ and p_t are the ``ectoderm`` preset (:mod:`activetissue.presets`),
+    calibrated under the default reading; :meth:`from_dict` with ``preset = "name"`` starts
+    from another preset.
+
     adhesion : float
         Γ, adhesion relative to cortical tension (length R). Contacts attract while
-        0 < δ < Γ. Paper best fit 0.04.
+        0 < δ < Γ (harmonic law). Paper best fit 0.04.
     active_force : float
         σ, magnitude of the active contractile force (force K·R). Paper best fit 0.88.
     persistence_time : float
         p_t, time (τ) a contact keeps its active force before renewing. Paper best fit
         0.07 (ectoderm), 0.08 (mesendoderm). Must be >= dt.
-    active_scope : {"per_pair", "per_cell"}
-        ``per_pair`` (default): every overlapping pair carries one active force, its
-        puller drawn at each renewal. ``per_cell``: every cell pulls on one contact,
-        chosen at random at each renewal.
+    active_scope : {"per_cell", "per_pair"}
+        ``per_cell`` (default): every cell pulls on one of its contacts, chosen at random
+        at each renewal. ``per_pair``: every overlapping pair carries one active force,
+        its puller drawn at each renewal.
+    contact_law : {"harmonic", "hertz"}
+        Repulsion of the DMT contact force: ``harmonic`` (default, the paper's), magnitude
+        δ − Γ; ``hertz``, δ^{3/2} − Γ (the same constant DMT adhesion Γ, the same units).
     xi_normalization : {"unit_variance", "chi", "unit_mean"}
         Normalisation of the chi-distributed (k = 3) magnitude ξ.
     renewal : {"deterministic", "poisson"}
@@ -85,10 +102,11 @@ class ModelParameters:
         Verlet-list skin (R); a performance knob, results do not depend on it.
     """
 
-    adhesion: float = 0.04
-    active_force: float = 0.88
-    persistence_time: float = 0.07
-    active_scope: str = "per_pair"
+    adhesion: float = field(default_factory=_from_default_preset("adhesion"))
+    active_force: float = field(default_factory=_from_default_preset("active_force"))
+    persistence_time: float = field(default_factory=_from_default_preset("persistence_time"))
+    active_scope: str = DEFAULT_SCOPE
+    contact_law: str = "harmonic"
     xi_normalization: str = "unit_variance"
     renewal: str = "deterministic"
     boundary: str = "free"
@@ -108,6 +126,7 @@ class ModelParameters:
                 f"model.persistence_time: {self.persistence_time} is shorter than dt = {dt}"
             )
         _choice("model.active_scope", self.active_scope, ACTIVE_SCOPES)
+        _choice("model.contact_law", self.contact_law, CONTACT_LAWS)
         _choice("model.xi_normalization", self.xi_normalization, XI_NORMALIZATIONS)
         _choice("model.renewal", self.renewal, RENEWAL_RULES)
         _choice("model.boundary", self.boundary, BOUNDARIES)
@@ -127,14 +146,48 @@ class ModelParameters:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    @property
+    def reading(self) -> str:
+        """The reading of the model these parameters select, in words."""
+        return (
+            f"{self.active_scope}, {self.xi_normalization} xi, {self.renewal} renewal, "
+            f"{self.contact_law} contacts"
+        )
+
+    def preset(self) -> str | None:
+        """Name of the shipped preset these parameters are (every preset value equal, every
+        other key at its default), or None for a custom set."""
+        base = {f.name: getattr(type(self)(), f.name) for f in fields(self)}
+        mine = self.to_dict()
+        for name in preset_names():
+            values = {**base, **load_preset(name).model}
+            if all(mine[k] == values[k] for k in mine):
+                return name
+        return None
+
+    def describe(self) -> dict[str, Any]:
+        """What every output records beside the values: the reading and the preset."""
+        return {"reading": self.reading, "preset": self.preset()}
+
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ModelParameters:
-        """Build from a mapping (e.g. the ``[model]`` table of a TOML file)."""
+        """Build from a mapping (e.g. the ``[model]`` table of a TOML file).
+
+        ``preset = "name"`` starts from that preset (:mod:`activetissue.presets`); every
+        other key given overrides it.
+        """
         known = {f.name: f for f in fields(cls)}
+        data = dict(data)
         kwargs: dict[str, Any] = {}
+        if "preset" in data:
+            name = data.pop("preset")
+            if name is not None:
+                kwargs.update(load_preset(name).model)
         for key, value in data.items():
             if key not in known:
-                raise UserError(f"model.{key}: unknown key (known: {', '.join(sorted(known))})")
+                raise UserError(
+                    f"model.{key}: unknown key (known: preset, {', '.join(sorted(known))})"
+                )
             default = getattr(cls(), key)
             kwargs[key] = _coerce(f"model.{key}", value, default, key)
         return cls(**kwargs)

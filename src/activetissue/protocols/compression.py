@@ -64,6 +64,7 @@ from activetissue.analysis.shape import CompressionGeometry, cap_heights, rest_o
 from activetissue.analysis.tensiometry import (
     SimulationUnits,
     fit_relaxation,
+    preset_units,
     propagate_error,
     quantity_with_physical,
     surface_tension_contact,
@@ -219,9 +220,9 @@ def run_compression(
     profile_margin: float = 0.5,
     sectors: int = 8,
     bootstrap: int = 200,
-    length_unit_um: float = 8.0,
-    time_unit_s: float = 4.0,
-    force_unit_dyn: float = 3e-4,
+    length_unit_um: float | None = None,
+    time_unit_s: float | None = None,
+    force_unit_dyn: float | None = None,
     progress: Progress | None = None,
     quiet: bool = False,
 ) -> dict[str, Any]:
@@ -272,7 +273,8 @@ def run_compression(
     bootstrap : int
         Block-bootstrap refits for the relaxation fit's errors.
     length_unit_um, time_unit_s, force_unit_dyn : float
-        Physical units of R, τ and K·R.
+        Physical units of R (µm), τ (s) and K·R (dyn); default: those of the parameters'
+        preset (:mod:`activetissue.presets`), or of the default preset for a custom set.
     progress : callable(t, t_total, status) or None
         Called after every output frame; ``status`` has ``force`` (mean over the last
         interval, K·R) and ``wall_z`` (R).
@@ -309,7 +311,7 @@ def run_compression(
         raise UserError(f"record_every: expected an integer >= 1, got {record_every!r}")
     if wall_law not in WALL_LAWS:
         raise UserError(f"wall_law: {wall_law!r} is not one of {', '.join(WALL_LAWS)}")
-    units = SimulationUnits(length_unit_um, time_unit_s, force_unit_dyn)
+    units = preset_units(params, length_unit_um, time_unit_s, force_unit_dyn)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -353,6 +355,7 @@ def run_compression(
         "seed": int(seed),
         "dt": float(dt),
         "parameters": params.to_dict(),
+        **params.describe(),
         "options": options,
     }
 
@@ -400,6 +403,7 @@ def run_compression(
         "seed": int(seed),
         "dt": float(dt),
         "parameters": params.to_dict(),
+        **params.describe(),
         "options": options,
         "droplet": {"source": source, "cells": tissue.n_cells},
         "units": units.to_dict(),

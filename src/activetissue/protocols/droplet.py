@@ -4,8 +4,12 @@
    cell volumes (packing fraction 1).
 2. FIRE minimisation of the repulsive energy Σ ½δ² (Γ = 0, no activity).
 3. Periodicity removed (centres wrapped into the cube, cross-boundary contacts cut),
-   then evolved freely with σ = 1, p_t = 0.1, Γ = 0.04 until the cube has rounded up:
-   shape and volume stationary.
+   then evolved freely under the reading's rounding parameters (:func:`rounding_parameters`;
+   the paper's σ = 1, p_t = 0.1, Γ = 0.04 under ``per_cell``) until shape and volume are
+   stationary: no trend in the hull volume or asphericity over a window of 20 τ.
+   ``rounded`` additionally asks that the asphericity has come at least half way from the
+   cube's towards that of a ball of the same number of points (:func:`ball_asphericity`),
+   so a cube that is stuck is reported as such.
 4. The droplet is saved (GSD) with its cells sorted spatially, so that neighbours are
    near in memory; later runs start from it.
 """
@@ -94,6 +98,36 @@ def hull_shape(positions: np.ndarray) -> tuple[float, float]:
     return float(hull.volume), float(np.pi ** (1 / 3) * (6 * hull.volume) ** (2 / 3) / hull.area)
 
 
+def ball_asphericity(n_points: int, samples: int = 8, seed: int = 0) -> float:
+    """Hull asphericity of ``n_points`` uniform points in a ball (the mean of ``samples``).
+
+    The reference value of a round droplet of as many cells: a finite set of points has
+    a faceted hull, so even a perfectly round droplet does not reach 0.
+    """
+    rng = np.random.default_rng([seed, n_points])
+    values = []
+    for _ in range(samples):
+        pts = rng.normal(size=(n_points, 3))
+        pts *= (rng.uniform(size=n_points) ** (1 / 3) / np.linalg.norm(pts, axis=1))[:, None]
+        values.append(1.0 - hull_shape(pts)[1])
+    return float(np.mean(values))
+
+
+def rounding_parameters(active_scope: str | None = None) -> ModelParameters:
+    """Parameters of the rounding stage under a reading (default: the default reading).
+
+    ``per_cell``: the paper's σ = 1, p_t = 0.1, Γ = 0.04. ``per_pair``: at σ = 1 every
+    contact's contraction collapses the cube into frozen clumps, so σ is scaled as the
+    paper scales it from its best fit to the rounding value, σ = 0.12 × (1 / 0.88) ≈ 0.136
+    (0.12 the largest σ at which that reading stays a tissue and calibrates).
+    """
+    scope = active_scope or ModelParameters().active_scope
+    sigma = 1.0 if scope == "per_cell" else 0.136
+    return ModelParameters(
+        adhesion=0.04, active_force=sigma, persistence_time=0.1, active_scope=scope
+    )
+
+
 @dataclass
 class DropletReport:
     """What happened while preparing a droplet (recorded in the droplet file)."""
@@ -104,8 +138,11 @@ class DropletReport:
     minimisation: dict = field(default_factory=dict)
     rounding_time: float = 0.0
     rounded: bool = False
+    stationary: bool = False
     asphericity_initial: float = 0.0
     asphericity_final: float = 0.0
+    asphericity_ball: float = 0.0
+    rounding: dict = field(default_factory=dict)
     hull_volume_final: float = 0.0
     history: list = field(default_factory=list)
 
@@ -137,9 +174,10 @@ def prepare_droplet(
     radius_width_reading: str = "full",
     rounding: ModelParameters | None = None,
     dt: float = 0.01,
-    min_rounding_time: float = 10.0,
-    max_rounding_time: float = 50.0,
+    min_rounding_time: float = 30.0,
+    max_rounding_time: float = 300.0,
     check_every: float = 1.0,
+    window: float = 20.0,
     tolerance: float = 0.01,
     progress: Callable[[float, float], None] | None = None,
 ) -> tuple[Tissue, DropletReport]:
@@ -151,16 +189,19 @@ def prepare_droplet(
     radius_width, radius_width_reading
         Radius distribution, see :func:`activetissue.model.parameters.sample_radii`.
     rounding : ModelParameters or None
-        Parameters of the rounding stage; default Γ = 0.04, σ = 1, p_t = 0.1.
+        Parameters of the rounding stage; default :func:`rounding_parameters` of the
+        default reading.
     dt : float
         Time step (τ) of the rounding stage.
     min_rounding_time, max_rounding_time : float
         Bounds on the rounding stage (τ).
     check_every : float
         Interval (τ) of the stationarity check.
+    window : float
+        Length (τ) of the stationarity window.
     tolerance : float
-        Rounded when, over the last 5 τ, the hull volume changed by less than this
-        fraction and the hull asphericity by less than this amount.
+        Stationary when the linear trends over the last ``window`` τ change the hull
+        volume by less than this fraction and the asphericity by less than this amount.
     progress : callable(t, t_max) or None
 
     Returns
@@ -177,31 +218,44 @@ def prepare_droplet(
     report = DropletReport(n_cells, seed, box, minimisation=asdict(fire))
     # Remove periodicity: wrap into the cube so it is one piece, then free boundaries.
     wrapped = np.mod(sim.positions, box)
-    params = rounding or ModelParameters(adhesion=0.04, active_force=1.0, persistence_time=0.1)
+    params = rounding or rounding_parameters()
+    report.rounding = params.to_dict()
     free = Simulation(Tissue(wrapped, cube.radii), params, dt=dt, seed=seed)
     vol0, sph0 = hull_shape(free.positions)
     report.asphericity_initial = 1.0 - sph0
     history = [(0.0, vol0, 1.0 - sph0)]
     chunk = max(1, round(check_every / dt))
-    window = max(1, round(5.0 / check_every))
+    n_window = max(2, round(window / check_every))
+    min_time = min(min_rounding_time, max_rounding_time)
     while free.time < max_rounding_time - 1e-9:
         free.advance(chunk)
         vol, sph = hull_shape(free.positions)
         history.append((free.time, vol, 1.0 - sph))
         if progress is not None:
             progress(free.time, max_rounding_time)
-        if free.time >= min_rounding_time - 1e-9 and len(history) > window:
-            _, v_old, a_old = history[-1 - window]
-            if abs(vol - v_old) <= tolerance * v_old and abs((1.0 - sph) - a_old) <= tolerance:
-                report.rounded = True
+        if free.time >= min_time - 1e-9 and len(history) > n_window:
+            if _stationary(np.array(history[-n_window:]), tolerance):
+                report.stationary = True
                 break
     report.rounding_time = free.time
     report.asphericity_final = history[-1][2]
+    report.asphericity_ball = ball_asphericity(n_cells)
+    halfway = 0.5 * (report.asphericity_initial + report.asphericity_ball)
+    report.rounded = report.stationary and report.asphericity_final <= halfway
     report.hull_volume_final = history[-1][1]
     report.history = [list(h) for h in history]
     pos = free.positions - free.positions.mean(axis=0)
     order = spatial_order(pos)
     return Tissue(pos[order], free.radii[order]), report
+
+
+def _stationary(recent: np.ndarray, tolerance: float) -> bool:
+    """No trend in hull volume (relative) or asphericity over the rows (t, V, a)."""
+    t = recent[:, 0]
+    span = t[-1] - t[0]
+    dv = np.polyfit(t, recent[:, 1], 1)[0] * span
+    da = np.polyfit(t, recent[:, 2], 1)[0] * span
+    return abs(dv) <= tolerance * recent[:, 1].mean() and abs(da) <= tolerance
 
 
 def save_droplet(path: str | Path, tissue: Tissue, report: DropletReport) -> None:

@@ -40,7 +40,12 @@ from activetissue.analysis.shape import (
     projected_aspect_ratio,
     segment_aggregate,
 )
-from activetissue.analysis.tensiometry import RelaxationFit, SimulationUnits, quantity_with_physical
+from activetissue.analysis.tensiometry import (
+    RelaxationFit,
+    SimulationUnits,
+    preset_units,
+    quantity_with_physical,
+)
 from activetissue.analysis.units import quantity_dict, to_unit
 from activetissue.errors import UserError
 from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
@@ -153,9 +158,9 @@ def run_fusion(
     bootstrap: int = 200,
     radius_ratio: float = 2.0,
     tension_ratio: float = 23.0,
-    length_unit_um: float = 8.0,
-    time_unit_s: float = 4.0,
-    force_unit_dyn: float = 3e-4,
+    length_unit_um: float | None = None,
+    time_unit_s: float | None = None,
+    force_unit_dyn: float | None = None,
     figures: bool = True,
     progress: Progress | None = None,
     quiet: bool = False,
@@ -198,7 +203,8 @@ def run_fusion(
     radius_ratio, tension_ratio : float
         R_exp/R_sim and γ_exp/γ_sim for the rescaled time (paper: 2, 23).
     length_unit_um, time_unit_s, force_unit_dyn : float
-        Physical units of R, τ and K·R.
+        Physical units of R (µm), τ (s) and K·R (dyn); default: those of the parameters'
+        preset (:mod:`activetissue.presets`), or of the default preset for a custom set.
     figures : bool
         Draw start.png, end.png and aspect_ratio.png (about a second each).
     progress : callable(t, duration, status) or None
@@ -223,7 +229,7 @@ def run_fusion(
     _positive("plateau_factor", plateau_factor)
     if view_axis not in (0, 1, 2):
         raise UserError(f"view_axis: {view_axis!r} must be 0, 1 or 2")
-    units = SimulationUnits(length_unit_um, time_unit_s, force_unit_dyn)
+    units = preset_units(params, length_unit_um, time_unit_s, force_unit_dyn)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     m = max(1, int(round(measure_every / dt)))
@@ -236,6 +242,7 @@ def run_fusion(
         "seed": int(seed),
         "dt": float(dt),
         "parameters": params.to_dict(),
+        **params.describe(),
         "overlap": float(overlap),
         "measure_steps": m,
         "view_axis": int(view_axis),
@@ -333,6 +340,7 @@ def run_fusion(
         "seed": int(seed),
         "dt": float(dt),
         "parameters": params.to_dict(),
+        **params.describe(),
         "options": {k: v for k, v in arguments.items() if k not in _NOT_OPTIONS},
         "setup": setup,
         "units": units.to_dict(),

@@ -12,10 +12,8 @@ from __future__ import annotations
 
 import json
 import os
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +25,7 @@ from activetissue.io.trajectory import read_frame
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
+from activetissue.paper import paper_values
 from activetissue.protocols.run import run_simulation, write_json
 
 READINGS: tuple[tuple[str, str], ...] = (
@@ -37,12 +36,6 @@ READINGS: tuple[tuple[str, str], ...] = (
     ("per_cell", "chi"),
     ("per_cell", "unit_mean"),
 )
-
-
-def paper_values() -> dict[str, Any]:
-    """The paper's numbers shipped with the package (``data/paper-values.toml``)."""
-    text = resources.files("activetissue").joinpath("data/paper-values.toml").read_text()
-    return tomllib.loads(text)
 
 
 def structure(tissue: Tissue) -> dict[str, float]:

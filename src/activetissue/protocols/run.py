@@ -49,6 +49,7 @@ def _record(
         "version": __version__,
         "status": status,
         "seed": config.seed,
+        **config.model.describe(),
         "parameters": config.to_dict(),
         "cells": sim.n_cells,
         "steps_done": sim.step,
@@ -101,7 +102,7 @@ def run_simulation(
     out.mkdir(parents=True, exist_ok=True)
     meta = config.to_dict()
     meta.pop("steps")  # a resumed run may be asked to go further
-    params_record = {**config.to_dict(), "version": __version__}
+    params_record = {**config.to_dict(), **config.model.describe(), "version": __version__}
     if tissue is None:
         positions, radii, _ = read_frame(config.initial)
         tissue = Tissue(positions, radii)

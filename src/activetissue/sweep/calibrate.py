@@ -160,11 +160,21 @@ def experimental_targets(
         )
         res = analyze_tracks(tr, radius=r / lf, min_lag=min_lag)
         s = res.summary
+        for key, given in (("D", D), ("t_c", t_c)):
+            if given is None and s[key].get("resolved") is False:
+                raise UserError(
+                    f"{tracks}: {key} is not resolved by these tracks ({s[key]['reason']}); "
+                    f"give {key} explicitly or longer tracks"
+                )
+        d_val = float(D) if D is not None else s["D"]["value"] * lf**2 / tf
+        d_err = float(D_error or 0.0) if D is not None else (s["D"]["error"] or 0.0) * lf**2 / tf
+        tc_val = _quantity(t_c, "min", "t_c") if t_c is not None else s["t_c"]["value"] * tf
+        tc_err = float(t_c_error or 0.0) if t_c is not None else (s["t_c"]["error"] or 0.0) * tf
         out.update(
-            D=s["D"]["value"] * lf**2 / tf,
-            D_error=(s["D"]["error"] or 0.0) * lf**2 / tf,
-            t_c=s["t_c"]["value"] * tf,
-            t_c_error=(s["t_c"]["error"] or 0.0) * tf,
+            D=d_val,
+            D_error=d_err,
+            t_c=tc_val,
+            t_c_error=tc_err,
             source=str(tracks),
             alpha=s["alpha"]["value"],
             n_tracks=s["n_tracks"],

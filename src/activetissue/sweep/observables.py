@@ -89,8 +89,8 @@ def prepare_droplet_arrays(
                 tissue, report = prepare_droplet(
                     int(src.cells or 0),
                     seed,
+                    rounding=ModelParameters.from_dict(src.rounding) if src.rounding else None,
                     max_rounding_time=src.max_rounding_time,
-                    min_rounding_time=min(10.0, src.max_rounding_time),
                 )
         except SimulationUnstable as exc:
             last = exc
@@ -225,11 +225,15 @@ def measure(
     -------
     dict
         Row columns: D (R²/τ), alpha, t_c (τ), tau_star, phi, phi_error, D_fit (R²/τ),
-        alpha2_max, curve_lag (τ), curve_msd (R²), curve_alpha2.
+        alpha2_max, D_resolved, t_c_resolved (:func:`~activetissue.analysis.dynamics.resolution`;
+        the raw D and t_c are kept), curve_lag (τ), curve_msd (R²), curve_alpha2; ``clusters`` and
+        ``largest_cluster`` (fraction of the cells) of the last frame's contact network;
+        ``detached``: cells without any contact for 10 τ or more.
     """
     from activetissue.analysis.dynamics import (
         crossover_time,
         fit_diffusion,
+        resolution,
         tau_star,
         window_estimates,
     )
@@ -252,6 +256,8 @@ def measure(
         min_lag = float(config.get("t_c_min_lag", 0.0))
         t_c = crossover_time(res.lag, alpha2, min_lag)
         ok = np.isfinite(alpha2) & (res.lag > 0) & (res.lag >= min_lag)
+        resolved = resolution(res.lag, res.msd, win, t_c, res.dim)
+        out.update(D_resolved=resolved.D, t_c_resolved=resolved.t_c)
         out.update(
             D=win.D,
             alpha=win.alpha,
@@ -274,6 +280,17 @@ def measure(
         vals = [packing_fraction(frames[k], radii, method) for k in picks]
         out["phi"] = float(np.mean([v.phi for v in vals]))
         out["phi_error"] = float(np.mean([v.error for v in vals]))
+    if "clusters" in wanted:
+        from activetissue.analysis.contacts import contact_network
+
+        net = contact_network(frames[-1], radii)
+        out["clusters"] = net.clusters
+        out["largest_cluster"] = net.largest_cluster / max(len(radii), 1)
+    if "detached" in wanted:
+        from activetissue.analysis.contacts import detached_cells
+
+        interval = float(times[1] - times[0]) if len(times) > 1 else 1.0
+        out["detached"] = detached_cells(frames, radii, interval, 10.0)
     return out
 
 

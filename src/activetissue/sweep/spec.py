@@ -44,7 +44,7 @@ import numpy as np
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters
 
-OBSERVABLES = ("D", "alpha", "t_c", "tau_star", "phi", "max_overlap")
+OBSERVABLES = ("D", "alpha", "t_c", "tau_star", "phi", "max_overlap", "clusters", "detached")
 """Observables a sweep can measure (the dynamics ones come from one MSD)."""
 MODEL_KEYS = tuple(f.name for f in fields(ModelParameters))
 _TOP_KEYS = {
@@ -64,7 +64,7 @@ _TOP_KEYS = {
     "full",
 }
 _RUN_KEYS = {"dt", "duration", "steps", "transient", "output_interval", "cells"}
-_DROPLET_KEYS = {"path", "paths", "seed", "seeds", "max_rounding_time"}
+_DROPLET_KEYS = {"path", "paths", "seed", "seeds", "max_rounding_time", "rounding"}
 _OBS_KEYS = {"measure", "t_c_min_lag", "remove_rotation", "phi_method", "phi_frames"}
 _OUTPUT_KEYS = {"trajectories", "curve_points"}
 _EXEC_KEYS = {"scheduler", "workers", "shared_filesystem", "slurm"}
@@ -129,20 +129,27 @@ class DropletSource:
     cells: int | None
     seed: int | None = None
     path: str | None = None
-    max_rounding_time: float = 50.0
+    max_rounding_time: float = 300.0
     digest: str | None = None
+    rounding: dict[str, Any] = field(default_factory=dict)
 
     def identity(self) -> dict[str, Any]:
         """What identifies the droplet (a file by its name and content, not its location)."""
         if self.path is not None:
             return {"file": Path(self.path).name, "sha256": self.digest}
-        return {"cells": self.cells, "seed": self.seed, "max_rounding_time": self.max_rounding_time}
+        return {
+            "cells": self.cells,
+            "seed": self.seed,
+            "max_rounding_time": self.max_rounding_time,
+            "rounding": dict(sorted(self.rounding.items())),
+        }
 
     @property
     def name(self) -> str:
         if self.path is not None:
             return Path(self.path).name
-        return f"droplet-n{self.cells}-s{self.seed}.gsd"
+        tag = derive_seed(self.identity()["rounding"]) % 16**6
+        return f"droplet-n{self.cells}-s{self.seed}-r{tag:06x}.gsd"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -417,11 +424,29 @@ def _run_config(run: dict[str, Any]) -> RunConfig:
     return RunConfig(dt, steps, transient, every, cells)
 
 
-def _droplets(table: dict[str, Any], run: RunConfig, base_dir: Path) -> tuple[DropletSource, ...]:
+def _rounding(table: Any, model: dict[str, Any]) -> dict[str, Any]:
+    """Rounding-stage parameters: the reading's (:func:`rounding_parameters`), overridden."""
+    from activetissue.protocols.droplet import rounding_parameters
+
+    if not isinstance(table, dict):
+        raise UserError("droplet.rounding: expected a table of model keys")
+    base = rounding_parameters(model.get("active_scope")).to_dict()
+    for key in table:
+        if key not in base:
+            raise UserError(f"droplet.rounding.{key}: unknown key")
+    merged = {**base, **table}
+    ModelParameters.from_dict(merged).validate(0.01)
+    return merged
+
+
+def _droplets(
+    table: dict[str, Any], run: RunConfig, base_dir: Path, model: dict[str, Any] | None = None
+) -> tuple[DropletSource, ...]:
     _unknown(table, _DROPLET_KEYS, "droplet")
     rounding = _number(
-        table.get("max_rounding_time", 50.0), "droplet.max_rounding_time", positive=True
+        table.get("max_rounding_time", 300.0), "droplet.max_rounding_time", positive=True
     )
+    round_with = _rounding(table.get("rounding", {}), model or {})
     paths = table.get("paths", [table["path"]] if "path" in table else None)
     if paths is not None:
         if "seed" in table or "seeds" in table:
@@ -452,6 +477,7 @@ def _droplets(table: dict[str, Any], run: RunConfig, base_dir: Path) -> tuple[Dr
             cells=run.cells,
             seed=int(_number(s, "droplet.seed", integer=True)),
             max_rounding_time=rounding,
+            rounding=round_with,
         )
         for s in seeds
     )
@@ -555,7 +581,7 @@ def spec_from_dict(
         model=model,
         axes=axes,
         points=points,
-        droplets=_droplets(data.get("droplet", {}), run, Path(base_dir)),
+        droplets=_droplets(data.get("droplet", {}), run, Path(base_dir), model),
         observables=_observables(data.get("observables", {})),
         output=output,
         execution=execution,

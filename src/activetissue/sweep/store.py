@@ -74,6 +74,11 @@ ROW_SCHEMA = pa.schema(
         ("contacts_per_cell", pa.float64()),
         ("D_fit", pa.float64()),
         ("alpha2_max", pa.float64()),
+        ("D_resolved", pa.bool_()),
+        ("t_c_resolved", pa.bool_()),
+        ("clusters", pa.float64()),
+        ("largest_cluster", pa.float64()),
+        ("detached", pa.float64()),
         ("wall_time", pa.float64()),
         ("cells", pa.int64()),
         ("dt", pa.float64()),
@@ -105,6 +110,9 @@ OBSERVABLE_COLUMNS = (
     "contacts_per_cell",
     "D_fit",
     "alpha2_max",
+    "clusters",
+    "largest_cluster",
+    "detached",
 )
 
 
