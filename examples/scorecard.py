@@ -72,21 +72,30 @@ def gofr_summary(tissue: Tissue, params: ModelParameters, seed: int) -> dict:
         gs.append(g.g)
     g = np.nanmean(gs, axis=0)
     r = pair_correlation(sim.positions, 4.6, dr=0.05).r
-    smooth = np.convolve(np.nan_to_num(g), np.ones(3) / 3, mode="same")
-    shell = (r > 2.6) & (r < 4.6)
-    idx = np.flatnonzero(shell)
+    return {"r": r.tolist(), "g": g.tolist(), **peaks(r, g)}
+
+
+def peaks(r: np.ndarray, g: np.ndarray) -> dict:
+    """First peak, and the maxima of the second shell (r in [1.55, 2.2] × the first peak's r).
+
+    g is smoothed over 5 bins; a split second peak is two maxima above 1 at least 0.15 × the
+    first peak's r apart (a jammed packing's √3·d and 2·d are 0.27·d apart).
+    """
+    r, g = np.asarray(r), np.nan_to_num(np.asarray(g, float))
+    first = int(np.argmax(np.where(r < 2.6, g, -np.inf)))
+    d1 = float(r[first])
+    smooth = np.convolve(g, np.ones(5) / 5, mode="same")
+    idx = np.flatnonzero((r > 1.55 * d1) & (r < 2.2 * d1))
     maxima = [
         float(r[k])
         for k in idx[1:-1]
         if smooth[k] > smooth[k - 1] and smooth[k] >= smooth[k + 1] and smooth[k] > 1.0
     ]
-    first = int(np.nanargmax(np.where(r < 2.6, g, -np.inf)))
+    split = len(maxima) >= 2 and (max(maxima) - min(maxima)) >= 0.15 * d1
     return {
-        "r": r.tolist(),
-        "g": g.tolist(),
-        "first_peak": {"r": float(r[first]), "g": float(g[first])},
+        "first_peak": {"r": d1, "g": float(g[first])},
         "second_shell_maxima": maxima,
-        "split_second_peak": len(maxima) >= 2,
+        "split_second_peak": bool(split),
     }
 
 

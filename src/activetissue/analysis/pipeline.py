@@ -511,6 +511,8 @@ def analyze_path(
     )
     summary: dict[str, Any] = {"input": inputs}
     if sim_params is not None:
+        summary["reading"] = sim_params.get("reading")
+        summary["preset"] = sim_params.get("preset")
         summary["simulation_parameters"] = sim_params
     summary.update(result.summary)
     if traj is not None:

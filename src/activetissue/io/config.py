@@ -9,9 +9,8 @@ Example::
     checkpoint_every = 10000  # steps between checkpoints
     seed = 1
     [model]
-    adhesion = 0.04           # Γ
-    active_force = 0.88       # σ
-    persistence_time = 0.07   # p_t (τ)
+    preset = "ectoderm"       # calibrated Γ, σ, p_t (the default); or "mesendoderm", "paper"
+    active_force = 0.75       # σ: any key given overrides the preset
 
 Any key can be overridden with ``--set key=value`` (``model.active_force=0.5``); the
 value is read as a TOML value (numbers, strings, booleans), or as a bare string.

@@ -4,8 +4,9 @@
    cell volumes (packing fraction 1).
 2. FIRE minimisation of the repulsive energy Σ ½δ² (Γ = 0, no activity).
 3. Periodicity removed (centres wrapped into the cube, cross-boundary contacts cut),
-   then evolved freely under the reading's rounding parameters (:func:`rounding_parameters`;
-   the paper's σ = 1, p_t = 0.1, Γ = 0.04 under ``per_cell``) until shape and volume are
+   then evolved freely under the reading's rounding parameters (:func:`rounding_parameters`:
+   the paper's ratios of rounding to best-fit σ and p_t, applied to the reading's own fit)
+   until shape and volume are
    stationary: no trend in the hull volume or asphericity over a window of 20 τ.
    ``rounded`` additionally asks that the asphericity has come at least half way from the
    cube's towards that of a ball of the same number of points (:func:`ball_asphericity`),
@@ -27,6 +28,7 @@ from scipy.spatial import ConvexHull
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
+from activetissue.presets import DEFAULT_PRESET, load_preset
 
 
 @dataclass(frozen=True)
@@ -116,15 +118,30 @@ def ball_asphericity(n_points: int, samples: int = 8, seed: int = 0) -> float:
 def rounding_parameters(active_scope: str | None = None) -> ModelParameters:
     """Parameters of the rounding stage under a reading (default: the default reading).
 
-    ``per_cell``: the paper's σ = 1, p_t = 0.1, Γ = 0.04. ``per_pair``: at σ = 1 every
-    contact's contraction collapses the cube into frozen clumps, so σ is scaled as the
-    paper scales it from its best fit to the rounding value, σ = 0.12 × (1 / 0.88) ≈ 0.136
-    (0.12 the largest σ at which that reading stays a tissue and calibrates).
+    The paper rounds at σ = 1, p_t = 0.1: 1/0.88 and 0.1/0.07 times its best fit, a more
+    fluid tissue than the best fit so the cube rounds quickly. Under ``per_cell`` those
+    literal values give so strong shape fluctuations that the droplet stays half round
+    (hull asphericity ≈ 0.075 against 0.02 for a ball of 500 points, docs/reproduction.md),
+    so the same ratios are applied to the ``ectoderm`` preset instead. Under ``per_pair``,
+    σ = 1 collapses the cube into frozen clumps; there σ = 0.12/0.88 ≈ 0.136 (0.12 the
+    largest σ at which that reading stays a tissue) and p_t = 0.1.
     """
+    from activetissue.paper import paper_values, value
+
     scope = active_scope or ModelParameters().active_scope
-    sigma = 1.0 if scope == "per_cell" else 0.136
+    pv = paper_values()["simulation"]
+    fit, rounding = pv["best_fit"]["ectoderm"], pv["setup"]["rounding"]
+    sigma_ratio = value(rounding["active_force"]) / value(fit["active_force"])
+    pt_ratio = value(rounding["persistence_time"]) / value(fit["persistence_time"])
+    if scope == "per_cell":
+        preset = load_preset(DEFAULT_PRESET).model
+        sigma = round(preset["active_force"] * sigma_ratio, 3)
+        p_t = round(preset["persistence_time"] * pt_ratio, 3)
+        adhesion = preset["adhesion"]
+    else:
+        sigma, p_t, adhesion = round(0.12 * sigma_ratio, 3), 0.1, 0.04
     return ModelParameters(
-        adhesion=0.04, active_force=sigma, persistence_time=0.1, active_scope=scope
+        adhesion=adhesion, active_force=sigma, persistence_time=p_t, active_scope=scope
     )
 
 

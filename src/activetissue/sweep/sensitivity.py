@@ -1,6 +1,6 @@
 """Sensitivity of D and φ to the model parameters: (∂O/∂x)(x/O) by central differences.
 
-At a point x₀ (e.g. the paper's ectoderm best fit Γ 0.04, σ 0.88, p_t 0.07) each parameter
+At a point x₀ (default: the ectoderm preset of the default reading) each parameter
 is moved to x₀(1 ± h) (h = ``step``, 10 % by default) with the others fixed, and
 
     S = (O(x₊) − O(x₋)) / (x₊ − x₋) · x₀ / O(x₀),
@@ -254,7 +254,12 @@ def sensitivity(
     from activetissue.sweep.execute import execute_spec
     from activetissue.sweep.spec import MODEL_KEYS, spec_from_dict
 
-    at = dict(PAPER_POINT if at is None else at)
+    if at is None:  # the default preset, under the default reading
+        from activetissue.model.parameters import ModelParameters
+
+        default = ModelParameters()
+        at = {k: getattr(default, k) for k in PAPER_POINT}
+    at = dict(at)
     for k in at:
         if k not in MODEL_KEYS:
             raise UserError(f"at.{k}: not a model key")
@@ -264,6 +269,8 @@ def sensitivity(
             raise UserError(f"parameters: {x!r} needs a numeric value in at")
     data = _base_spec(sweep_toml, sweep_dir, run)
     base_dir = data.pop("_base_dir")
+    # The reading given in ``at`` is the base model too, so droplets round under it.
+    data.setdefault("model", {}).update({k: v for k, v in at.items() if isinstance(v, str)})
     points = design_points(at, params, step)
     data.update(
         name="sensitivity",
