@@ -259,3 +259,24 @@ def test_refined_calibration_on_real_runs(tmp_path, droplet_file):
     for k, (lo, hi) in {"active_force": (0.2, 0.5), "adhesion": (0.0, 0.08)}.items():
         assert lo <= res["best"][k] <= hi
     assert (tmp_path / "cal" / "calibration.png").stat().st_size > 10_000
+
+
+def test_design_points_snap_to_the_persistence_the_engine_runs():
+    from activetissue.model.parameters import ModelParameters
+    from activetissue.sweep.calibrate import effective_point
+
+    # Deterministic renewal: a window is round(p_t/dt) steps, so 0.035 runs as 0.04.
+    assert effective_point({"persistence_time": 0.035, "active_force": 0.7}, 0.01, None) == {
+        "persistence_time": 0.04,
+        "active_force": 0.7,
+    }
+    assert effective_point({"persistence_time": 0.031}, 0.01, "deterministic") == {
+        "persistence_time": 0.03
+    }
+    assert effective_point({"persistence_time": 0.035}, 0.01, "poisson") == {
+        "persistence_time": 0.035
+    }
+    for p_t in (0.031, 0.035, 0.04):
+        snapped = effective_point({"persistence_time": p_t}, 0.01, None)["persistence_time"]
+        steps = ModelParameters(persistence_time=p_t).renewal_steps(0.01)
+        assert ModelParameters(persistence_time=snapped).renewal_steps(0.01) == steps

@@ -57,12 +57,12 @@ def xi_scale(normalization: str) -> float:
 class ModelParameters:
     """Parameters of the active adhesive sphere model (natural units).
 
-    Parameters
-    ----------
     The defaults of Γ, σ and p_t are the ``ectoderm`` preset (:mod:`activetissue.presets`),
     calibrated under the default reading; :meth:`from_dict` with ``preset = "name"`` starts
     from another preset.
 
+    Parameters
+    ----------
     adhesion : float
         Γ, adhesion relative to cortical tension (length R). Contacts attract while
         0 < δ < Γ (harmonic law). Paper best fit 0.04.

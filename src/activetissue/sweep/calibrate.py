@@ -403,6 +403,14 @@ def calibrate(
         predicted = ref["observables"]
     else:
         errors = g["errors"]
+    if spec is not None:
+        snapped = effective_point(best, spec.run.dt, base_model.get("renewal"))
+        if snapped != best:
+            result["notes"].append(
+                f"persistence_time {best['persistence_time']:.4g} runs as "
+                f"{snapped['persistence_time']:.4g} (deterministic renewal resolves p_t to dt)"
+            )
+            best = snapped
     verification = None
     sim_rows = None
     if verify:
@@ -464,6 +472,7 @@ def _make_evaluator(
 
     def evaluate(points: list[dict[str, Any]], name: str) -> pd.DataFrame:
         counter["n"] += 1
+        points = [effective_point(p, spec.run.dt, spec.model.get("renewal")) for p in points]
         sub = replace(
             spec,
             model={**spec.model, **_model_only(base_model)},
@@ -485,6 +494,17 @@ def _make_evaluator(
         return read_store(target)
 
     return evaluate
+
+
+def effective_point(point: dict[str, Any], dt: float, renewal: str | None) -> dict[str, Any]:
+    """The point as the engine runs it: under deterministic renewal a persistence window is
+    round(p_t/dt) steps, so p_t is resolved only to dt; asking for p_t between two multiples
+    runs the nearer one. Design points are snapped so the response surface is fitted at the
+    values actually simulated (two design points may then coincide; their seeds pool)."""
+    if "persistence_time" not in point or (renewal or "deterministic") != "deterministic":
+        return dict(point)
+    steps = max(1, round(float(point["persistence_time"]) / dt))
+    return {**point, "persistence_time": round(steps * dt, 12)}
 
 
 def _model_only(values: dict[str, Any]) -> dict[str, Any]:
