@@ -234,6 +234,8 @@ def _spec_of(sweep_dir: Path) -> Any:
         data["droplet"] = {
             "seeds": [x["seed"] for x in drops],
             "max_rounding_time": drops[0]["max_rounding_time"],
+            # the sweep's own rounding: refinement runs start from the same droplets
+            **({"rounding": drops[0]["rounding"]} if drops[0].get("rounding") else {}),
         }
     return spec_from_dict(data, source="sweep.json")
 
