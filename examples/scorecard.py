@@ -25,6 +25,7 @@ numbers are tabulated in docs/reproduction.md.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -161,6 +162,12 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--hertz", action="store_true", help="also the Hertz-law dynamics")
     ap.add_argument("--skip", default="", help="comma list of stages to skip")
+    ap.add_argument(
+        "--rounding-at-fit",
+        action="store_true",
+        help="round at the paper's ratios (σ/0.88, p_t·0.1/0.07) of this point, not the "
+        "reading's default rounding parameters",
+    )
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     out = Path(args.out)
@@ -183,9 +190,14 @@ def main() -> None:
         write_json(path, json_clean(card))
 
     t0 = time.perf_counter()
-    cube, report = prepare_droplet(
-        args.cells, args.seed, rounding=rounding_parameters(args.reading)
-    )
+    rounding = rounding_parameters(args.reading)
+    if args.rounding_at_fit:
+        rounding = dataclasses.replace(
+            params,
+            active_force=round(args.sigma / 0.88, 3),
+            persistence_time=round(args.pt * 0.1 / 0.07, 3),
+        )
+    cube, report = prepare_droplet(args.cells, args.seed, rounding=rounding)
     card["rounding"] = {
         k: getattr(report, k)
         for k in (
@@ -242,9 +254,7 @@ def main() -> None:
 
     if "fusion" not in skip:
         t0 = time.perf_counter()
-        cube_b, _ = prepare_droplet(
-            args.cells, args.seed + 1, rounding=rounding_parameters(args.reading)
-        )
+        cube_b, _ = prepare_droplet(args.cells, args.seed + 1, rounding=rounding)
         drop_b = equilibrate(cube_b, params, args.equilibrate, args.seed + 1)
         card["fusion"] = fusion(drop, drop_b, params, args.fusion_time, args.seed)
         walls["fusion"] = time.perf_counter() - t0

@@ -12,7 +12,9 @@ def test_contact_pairs_match_brute_force():
     i, j = contact_pairs(pos, radii)
     d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
     touch = (d < radii[:, None] + radii[None]) & np.triu(np.ones((120, 120), bool), 1)
-    assert set(zip(i.tolist(), j.tolist(), strict=True)) == set(zip(*np.nonzero(touch), strict=True))
+    assert set(zip(i.tolist(), j.tolist(), strict=True)) == set(
+        zip(*np.nonzero(touch), strict=True)
+    )
 
 
 def test_network_of_two_clumps_and_a_loner():

@@ -338,7 +338,8 @@ def structure_summary(
             n_cells=len(idx),
         )
     gofr = None
-    depth = float(hull_depth(positions).max())
+    # Every frame used must have cells that deep (a droplet that changes shape may not).
+    depth = min(float(hull_depth(p).max()) for p in [positions, *frames_for_gofr])
     r_use = min(r_max, 0.9 * depth)
     if r_use < 2.0:
         notes.append(

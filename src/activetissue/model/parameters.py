@@ -31,6 +31,7 @@ def _from_default_preset(key: str) -> Callable[[], Any]:
     """Default factory: the value of ``key`` in the default preset (read once, cached)."""
     return lambda: load_preset(DEFAULT_PRESET).model[key]
 
+
 # Moments of the chi distribution with k = 3 (the norm of a 3-vector of unit normals).
 CHI3_MEAN = 2.0 * math.sqrt(2.0 / math.pi)  # ≈ 1.5958
 CHI3_SD = math.sqrt(3.0 - CHI3_MEAN**2)  # ≈ 0.6734
