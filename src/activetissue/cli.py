@@ -355,6 +355,7 @@ def _cmd_phase_diagram(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from activetissue.analysis.units import to_unit
     from activetissue.sweep.calibrate import calibrate
 
     result = calibrate(
@@ -369,6 +370,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         t_c_min_lag=args.min_lag,
         skip=args.skip,
         tissue=args.tissue,
+        time_unit=None if args.time_unit is None else to_unit(args.time_unit, "s", what="time"),
         sweep_dir=args.sweep,
         out_dir=args.out,
         refine=not args.no_refine,
@@ -389,12 +391,12 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from activetissue.io.config import parse_override
     from activetissue.sweep.sensitivity import sensitivity
 
-    at: dict[str, float] = {}
+    at: dict[str, float | str] = {}
     for item in filter(None, (args.at or "").split(",")):
         key, value = parse_override(item)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise UserError(f"--at {key}: expected a number, got {value!r}")
-        at[key] = float(value)
+        if isinstance(value, bool) or not isinstance(value, int | float | str):
+            raise UserError(f"--at {key}: expected a number or a reading, got {value!r}")
+        at[key] = value if isinstance(value, str) else float(value)
     run = {}
     if args.cells:
         run["cells"] = args.cells
@@ -419,43 +421,43 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 
 # -- demo -----------------------------------------------------------------------------
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from activetissue.io.config import RunConfig
-    from activetissue.model.parameters import ModelParameters
-    from activetissue.protocols.droplet import prepare_droplet, save_droplet
-    from activetissue.protocols.run import run_simulation
+    from activetissue.io.jsonio import write_json
+    from activetissue.protocols.demo import format_demo, run_demo
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    if not args.quiet:
-        print(f"demo: preparing a droplet of {args.cells} cells (seed {args.seed})")
-    tissue, report = prepare_droplet(args.cells, args.seed)
-    save_droplet(out / "droplet.gsd", tissue, report)
-    steps = round(args.time / 0.01)
-    config = RunConfig(
-        initial=str(out / "droplet.gsd"),
-        steps=steps,
-        dt=0.01,
-        output_every=100,
-        checkpoint_every=steps,
-        seed=args.seed,
-        model=ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07),
-    )
-    if not args.quiet:
-        print(f"demo: running {args.time:g} τ at the ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07)")
-    update, bar = _progress(config.steps, args.quiet, "run")
-    with bar:
-        record = run_simulation(config, out / "run", tissue=tissue, progress=update)
-    _print_run(record, out / "run")
-    from activetissue.analysis.pipeline import analyze_path, format_summary
+    bars: dict[str, Any] = {}
+    done: dict[str, int] = {}
 
-    summary = analyze_path(out / "run" / "trajectory.gsd", out / "analysis", skip=20.0)
-    print(format_summary(summary))
-    print(
-        "demo: under the default reading (active_scope = per_pair) every contact contracts and "
-        "the droplet breaks into frozen clumps, so it arrests at the paper's best fit; "
-        "docs/reproduction.md compares every reading (active_scope = per_cell stays cohesive)."
-    )
-    print(f"demo: analysis in {out / 'analysis'} (summary.json, msd.csv, figures)")
+    def progress(stage: str, k: int, total: int) -> None:
+        if stage not in bars:
+            for bar in bars.values():
+                bar.close()
+            unit = "τ" if stage == "rounding" else "step"
+            bars[stage] = _progress_bar(total, args.quiet, stage, unit=unit)
+            done[stage] = 0
+        bars[stage].update(k - done[stage])
+        done[stage] = k
+
+    if not args.quiet:
+        print(
+            f"demo: a droplet of {args.cells} cells (seed {args.seed}) at the "
+            f"{args.preset} preset for {args.time:g} τ"
+        )
+    try:
+        result = run_demo(
+            args.out,
+            cells=args.cells,
+            time=args.time,
+            seed=args.seed,
+            preset=args.preset,
+            progress=progress,
+        )
+    finally:
+        for bar in bars.values():
+            bar.close()
+    write_json(Path(args.out) / "demo.json", result)
+    _print_run(result["record"], Path(args.out) / "run")
+    print(format_demo(result))
+    print(f"demo: analysis in {Path(args.out) / 'analysis'} (summary.json, msd.csv, figures)")
     return 0
 
 
@@ -523,13 +525,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "demo",
-        help="prepare a small droplet and run it at the best fit",
-        description="Prepare a droplet and run it at the paper's ectoderm best "
-        "fit (Γ = 0.04, σ = 0.88, p_t = 0.07), then summarise. " + UNITS,
+        help="prepare a droplet and run it at the calibrated ectoderm preset",
+        description="Prepare a droplet, run it at a calibrated preset (default ectoderm) and "
+        "print D, α, t_c, τ* and φ in natural and physical units beside the experiment. " + UNITS,
     )
     p.add_argument("--out", default="demo", help="output folder (default ./demo)")
-    p.add_argument("--cells", type=int, default=400, help="number of cells (default 400)")
-    p.add_argument("--time", type=float, default=200.0, help="run length in τ (default 200)")
+    p.add_argument("--cells", type=int, default=1000, help="number of cells (default 1000)")
+    p.add_argument(
+        "--time", type=float, default=420.0, help="run length in τ, 20 τ transient included (420)"
+    )
+    p.add_argument(
+        "--preset", default="ectoderm", help="parameter preset: ectoderm, mesendoderm, paper"
+    )
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_demo)
@@ -538,6 +545,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reproduce(sub)
     _add_assays(sub)
     _add_sweeps(sub)
+    from activetissue.cli_imaging import add_parsers as _add_imaging
+
+    _add_imaging(sub)
     return parser
 
 
@@ -606,6 +616,12 @@ def _add_sweeps(sub: Any) -> None:
         default=None,
         help="use the paper's measured values for this tissue",
     )
+    p.add_argument(
+        "--time-unit",
+        default=None,
+        help="τ if known, e.g. 78s (a bare number is in s): D_sim = D τ / R² becomes a third "
+        "target, as the paper calibrates mesendoderm with the ectoderm's τ",
+    )
     p.add_argument("--sweep", required=True, help="finished sweep folder to calibrate on")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--no-refine", action="store_true", help="grid stage only")
@@ -623,8 +639,8 @@ def _add_sweeps(sub: Any) -> None:
     p.add_argument(
         "--at",
         default=None,
-        help="model.adhesion=0.04,model.active_force=0.88,model.persistence_time=0.07"
-        " (default: the paper's ectoderm best fit)",
+        help="model.adhesion=0.04,model.active_force=0.7,model.persistence_time=0.04"
+        "[,model.active_scope=per_pair] (default: the ectoderm preset)",
     )
     p.add_argument("--seeds", type=int, default=4, help="seeds per point (4)")
     p.add_argument("--step", type=float, default=0.1, help="relative step (0.1)")
@@ -738,8 +754,9 @@ def _add_analyze(sub: Any) -> None:
     )
     p.add_argument(
         "--skip",
-        default="20",
-        help="initial time discarded: τ for simulations, else the tracks' time unit (20)",
+        default=None,
+        help="initial time discarded, e.g. 20 or 10min: τ for simulations, else the tracks' "
+        "time unit (default: the 20 τ transient for simulations, 0 for track tables)",
     )
     p.add_argument(
         "--min-track-length",
