@@ -123,3 +123,14 @@ def test_help_states_units(command, capsys):
     assert main([command, "--help"]) == 0
     text = capsys.readouterr().out
     assert "usage" in text
+
+
+def test_sensitivity_at_takes_model_prefixed_keys_and_a_reading(tmp_path, capsys):
+    # Prefixed keys are model keys; a non-numeric value is allowed for the reading only.
+    out = str(tmp_path / "s")
+    argv = ["sensitivity", "--out", out, "--scheduler", "serial", "--quiet", "--at"]
+    assert main([*argv, "model.adhesion=0.04,model.active_force=x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "active_force" in err[0] and "numeric" in err[0]
+    assert main([*argv, "model.nonsense=1"]) == 2
+    assert "nonsense" in capsys.readouterr().err

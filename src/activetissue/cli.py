@@ -394,6 +394,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     at: dict[str, float | str] = {}
     for item in filter(None, (args.at or "").split(",")):
         key, value = parse_override(item)
+        key = key.removeprefix("model.")  # the keys are model keys, with or without the prefix
         if isinstance(value, bool) or not isinstance(value, int | float | str):
             raise UserError(f"--at {key}: expected a number or a reading, got {value!r}")
         at[key] = value if isinstance(value, str) else float(value)

@@ -407,12 +407,12 @@ def calibrate(
         errors = g["errors"]
     if spec is not None:
         snapped = effective_point(best, spec.run.dt, base_model.get("renewal"))
-        if snapped != best:
+        if abs(snapped.get("persistence_time", 0.0) - best.get("persistence_time", 0.0)) > 1e-9:
             result["notes"].append(
                 f"persistence_time {best['persistence_time']:.4g} runs as "
                 f"{snapped['persistence_time']:.4g} (deterministic renewal resolves p_t to dt)"
             )
-            best = snapped
+        best = snapped
     verification = None
     sim_rows = None
     if verify:
