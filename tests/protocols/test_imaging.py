@@ -86,7 +86,10 @@ def _dynamics(path, out, n_frames):
         max_lag=n_frames // 2,  # lags with at least half the movie's time origins
         n_bootstrap=0,
     )
-    return s["D"]["value"], s["t_c"]["value"]
+    # The same estimator on both: the α₂ maximum, also where it is "not resolved" (at the
+    # end of a short movie's lags), in which case it is reported as the lower bound.
+    t_c = s["t_c"]["value"] if s["t_c"]["resolved"] else s["t_c"]["lower_bound"]
+    return s["D"]["value"], t_c
 
 
 def validate(movie, tracks_dir, tmp_path, n_frames):

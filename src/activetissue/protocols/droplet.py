@@ -191,7 +191,7 @@ def prepare_droplet(
     radius_width_reading: str = "full",
     rounding: ModelParameters | None = None,
     dt: float = 0.01,
-    min_rounding_time: float = 30.0,
+    min_rounding_time: float = 100.0,
     max_rounding_time: float = 300.0,
     check_every: float = 1.0,
     window: float = 20.0,
@@ -211,7 +211,9 @@ def prepare_droplet(
     dt : float
         Time step (τ) of the rounding stage.
     min_rounding_time, max_rounding_time : float
-        Bounds on the rounding stage (τ).
+        Bounds on the rounding stage (τ). The minimum (100 τ) is there because the shape
+        creeps: a 1,000-cell cube under ``per_cell`` changes its asphericity by less than
+        0.01 per 20 τ after ~50 τ while still far from round.
     check_every : float
         Interval (τ) of the stationarity check.
     window : float
