@@ -78,11 +78,18 @@ def _cmd_droplet(args: argparse.Namespace) -> int:
     path = out / "droplet.gsd"
     save_droplet(path, tissue, report)
     if not args.quiet:
-        state = "rounded" if report.rounded else "not stationary yet"
+        state = (
+            "rounded"
+            if report.rounded
+            else "stationary but not round: stuck"
+            if report.stationary
+            else "not stationary yet"
+        )
         print(
             f"droplet: {args.cells} cells, seed {args.seed}, rounded for "
             f"{report.rounding_time:g} τ ({state}); hull asphericity "
-            f"{report.asphericity_initial:.3f} -> {report.asphericity_final:.3f}; wrote {path}"
+            f"{report.asphericity_initial:.3f} -> {report.asphericity_final:.3f} (a ball of as "
+            f"many points: {report.asphericity_ball:.3f}); wrote {path}"
         )
     return 0
 
@@ -497,8 +504,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--max-rounding-time",
         type=float,
-        default=50.0,
-        help="longest rounding stage, in τ (default 50)",
+        default=300.0,
+        help="longest rounding stage, in τ (default 300; it stops once stationary, after 100)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_droplet)
