@@ -1,8 +1,8 @@
 """Engine throughput: particle-steps per second at N = 1,000, 8,000 and 64,000 cells.
 
-Workload: a prepared droplet run at the ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07,
-active forces on, default reading), on 1 and 2 threads, beside the plain numpy + cKDTree
-baseline of ``bench/numpy_baseline.py`` on the same droplet.
+Workload: a prepared droplet run at the default parameters (the calibrated ``ectoderm``
+preset under the default reading, ``per_cell``), on 1 and 2 threads, beside the plain
+numpy + cKDTree baseline of ``bench/numpy_baseline.py`` on the same droplet.
 
     python bench/engine.py [--sizes 1000 8000 64000] [--steps 500]
 
@@ -35,7 +35,7 @@ from activetissue.protocols.droplet import (
 from numpy_baseline import step as numpy_step
 
 CACHE = Path(__file__).parent / ".cache"
-BEST_FIT = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
+BEST_FIT = ModelParameters()  # the default preset (ectoderm, per_cell)
 
 
 TILE = 8000
