@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from activetissue.analysis.contacts import contact_network
 from activetissue.errors import SimulationUnstable
 from activetissue.io.config import RunConfig
 from activetissue.io.trajectory import read_frame
-from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.paper import paper_values
@@ -40,14 +40,8 @@ READINGS: tuple[tuple[str, str], ...] = (
 
 def structure(tissue: Tissue) -> dict[str, float]:
     """Contacts per cell and mean overlap δ (R) of a configuration."""
-    sim = Simulation(tissue, ModelParameters(active_force=0.0))
-    i, j = sim.contacts()
-    d = np.linalg.norm(tissue.positions[j] - tissue.positions[i], axis=1)
-    overlap = tissue.radii[i] + tissue.radii[j] - d
-    return {
-        "contacts_per_cell": 2.0 * len(i) / tissue.n_cells,
-        "mean_overlap": float(overlap.mean()) if len(i) else 0.0,
-    }
+    net = contact_network(tissue.positions, tissue.radii)
+    return {"contacts_per_cell": net.contacts_per_cell, "mean_overlap": net.mean_overlap}
 
 
 def run_readings(
