@@ -153,7 +153,7 @@ def simulate(frames: int, seed: int = 1) -> np.ndarray:
 
 def validate(args: argparse.Namespace) -> None:
     """The validation of tests/protocols/test_imaging.py, with its figures printed."""
-    from activetissue.analysis.pipeline import analyze_path
+    from activetissue.protocols.analyze import analyze_path
     from activetissue.protocols.imaging import render_trajectory
 
     cases = [

@@ -43,7 +43,7 @@ from activetissue.protocols.compression import run_compression
 from activetissue.protocols.droplet import hull_shape, prepare_droplet, rounding_parameters
 from activetissue.protocols.fusion import place_droplets
 from activetissue.sweep.observables import measure, simulate
-from activetissue.sweep.spec import RunConfig
+from activetissue.sweep.spec import PointRun
 
 JAMMED = {"per_cell": (0.3, 0.02), "per_pair": (0.06, 0.07)}
 
@@ -262,7 +262,7 @@ def main() -> None:
 
     if args.hertz and "hertz" not in skip:
         t0 = time.perf_counter()
-        run = RunConfig(dt=0.01, steps=52_000, transient_steps=2_000, output_every=100)
+        run = PointRun(dt=0.01, steps=52_000, transient_steps=2_000, output_every=100)
         config = {
             "measure": ["D", "alpha", "t_c", "tau_star", "phi"],
             "remove_rotation": True,

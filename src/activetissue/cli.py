@@ -119,7 +119,8 @@ def _print_run(record: dict[str, Any], out: Path) -> None:
 
 # -- analyze --------------------------------------------------------------------------
 def _cmd_analyze(args: argparse.Namespace) -> int:
-    from activetissue.analysis.pipeline import analyze_path, format_summary
+    from activetissue.analysis.glassy import format_summary
+    from activetissue.protocols.analyze import analyze_path
 
     out = Path(args.out) if args.out else Path(args.path).with_suffix("").parent / "analysis"
     summary = analyze_path(
@@ -362,8 +363,8 @@ def _cmd_phase_diagram(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from activetissue.analysis.units import to_unit
     from activetissue.sweep.calibrate import calibrate
+    from activetissue.units import to_unit
 
     result = calibrate(
         tracks=args.tracks,

@@ -156,7 +156,7 @@ def test_negative_slope_and_late_alpha2_peak_are_not_resolved():
 
 
 def test_summary_of_caged_tracks_never_reports_a_negative_d():
-    from activetissue.analysis.pipeline import analyze_tracks, format_summary
+    from activetissue.analysis.glassy import analyze_tracks, format_summary
     from activetissue.io.tracks import Tracks
 
     rng = np.random.default_rng(4)

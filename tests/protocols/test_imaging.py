@@ -16,9 +16,9 @@ import pytest
 import tifffile
 
 from activetissue.analysis import nuclei as nu
-from activetissue.analysis.pipeline import analyze_path
 from activetissue.errors import UserError
 from activetissue.io.trajectory import TrajectoryWriter, make_frame
+from activetissue.protocols.analyze import analyze_path
 from activetissue.protocols.imaging import TRACK_COLUMNS, render_trajectory, track_movie
 
 STEPS_PER_FRAME = 154  # 2 min at τ = 78 s, dt = 0.01 τ

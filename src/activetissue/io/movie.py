@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from activetissue.analysis.units import conversion_factor, normalize_unit, parse_quantity
 from activetissue.errors import UserError
+from activetissue.units import conversion_factor, normalize_unit, parse_quantity
 
 TIFF_SUFFIXES = (".tif", ".tiff")
 _GLOB_CHARS = re.compile(r"[*?\[]")

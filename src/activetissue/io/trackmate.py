@@ -10,26 +10,45 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 
 from activetissue.errors import UserError
-from activetissue.io.tracks import (
-    Tracks,
-    _build,
-    _interval_from_times,
-    _Spec,
-    _try_unit,
-    _user_interval,
-    _user_length,
-)
 
 
-def read_trackmate_xml(path: Path, **opts: Any) -> Tracks:
+class TrackMateXML(NamedTuple):
+    """The spots of a TrackMate XML export, cut into unbranched tracks.
+
+    Attributes
+    ----------
+    table : DataFrame
+        One row per spot: TRACK_ID, FRAME, POSITION_X, POSITION_Y, POSITION_Z (file units).
+    spot_ids : ndarray
+        The spot ID of each row (for messages that name a spot).
+    spot_times : ndarray
+        POSITION_T of each row (NaN where absent).
+    notes : list of str
+        Spots ignored, tracks filtered or cut, one line each.
+    spatial_units, time_units : str or None
+        The file's ``<Model spatialunits timeunits>`` as written.
+    time_interval : float or None
+        ``<ImageData timeinterval>`` when positive.
+    """
+
+    table: pd.DataFrame
+    spot_ids: np.ndarray
+    spot_times: np.ndarray
+    notes: list[str]
+    spatial_units: str | None
+    time_units: str | None
+    time_interval: float | None
+
+
+def parse_trackmate_xml(path: Path) -> TrackMateXML:
+    """Parse a TrackMate XML export (``<Model>`` with ``<AllSpots>``, ``<AllTracks>``)."""
     spots: dict[int, tuple[int, float, float, float, float]] = {}
     tracks: dict[str, list[tuple[int, int]]] = {}
     filtered: set[str] | None = None
@@ -104,8 +123,6 @@ def read_trackmate_xml(path: Path, **opts: Any) -> Tracks:
             "POSITION_Z": data[:, 3],
         }
     )
-    file_length = _try_unit(model_attrs.get("spatialunits"))
-    file_time = _try_unit(model_attrs.get("timeunits"))
     interval = None
     if "timeinterval" in image_attrs:
         try:
@@ -113,15 +130,15 @@ def read_trackmate_xml(path: Path, **opts: Any) -> Tracks:
         except ValueError:
             raise UserError(f"{path}: <ImageData timeinterval> is not a number") from None
         interval = interval if interval > 0 else None
-    if interval is None:
-        interval = _interval_from_times(data[:, 0], data[:, 4])
-    time_unit, interval = _user_interval(opts["frame_interval"], interval, file_time, path)
-    unit, factor = _user_length(opts["length_unit"], file_length, path)
-    if opts["frame_interval"] is None and interval == 1.0 and time_unit == "frame":
-        notes.append("frame interval not in the file and not given: time measured in frames")
-    cols = ["POSITION_X", "POSITION_Y", "POSITION_Z"]
-    spec = _Spec(path, "TRACK_ID", "FRAME", cols, interval, time_unit, unit, "spot", spot_ids)
-    return _build(table, replace(spec, factor=factor), notes, **opts)
+    return TrackMateXML(
+        table,
+        spot_ids,
+        data[:, 4],
+        notes,
+        model_attrs.get("spatialunits"),
+        model_attrs.get("timeunits"),
+        interval,
+    )
 
 
 def _linear_segments(

@@ -45,8 +45,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis.units import conversion_factor, normalize_unit, parse_quantity
+from activetissue import _checks
 from activetissue.errors import UserError
+from activetissue.io.trackmate import parse_trackmate_xml
+from activetissue.units import conversion_factor, normalize_unit, parse_quantity
 
 if TYPE_CHECKING:
     from activetissue.io.trajectory import Trajectory
@@ -76,7 +78,7 @@ class Tracks:
     frame_interval : float
         Time between frames in ``time_unit``.
     time_unit, length_unit : str
-        Canonical unit names (see :mod:`activetissue.analysis.units`).
+        Canonical unit names (see :mod:`activetissue.units`).
     notes : tuple of str
         Repairs and removals applied while reading, one line each.
     n_dropped : int
@@ -116,6 +118,84 @@ class Tracks:
     def track_lengths(self) -> np.ndarray:
         """Number of detected frames of each track."""
         return self.present.sum(axis=1)
+
+    @classmethod
+    def from_dataframe(
+        cls,
+        df: pd.DataFrame,
+        *,
+        frame_interval: str | float | None = None,
+        length_unit: str | None = None,
+        track: str | None = None,
+        min_track_length: int = 1,
+        duplicates: str = "error",
+        drop_nan: bool = False,
+        source: str = "DataFrame",
+    ) -> Tracks:
+        """Tracks from a table with one row per detection (a trackpy or TrackMate frame).
+
+        Parameters
+        ----------
+        df : DataFrame
+            Columns: the track label (``particle``, as trackpy writes it, or ``track``, or
+            ``TRACK_ID`` — or name it with ``track``), ``frame`` (integer), ``x``, ``y``
+            and optionally ``z``, in ``length_unit``. TrackMate spot tables (``TRACK_ID``,
+            ``FRAME``, ``POSITION_X/Y/Z``) are recognised as such.
+        frame_interval : str or float, optional
+            Time between frames, e.g. ``"2min"``; without it time is measured in frames.
+        length_unit : str, optional
+            Unit of the positions, e.g. ``"um"``; without it, pixels (``px``).
+        track : str, optional
+            Name of the track-label column if it is none of the above.
+        min_track_length, duplicates, drop_nan
+            As for :func:`read_tracks` (default here: keep every track).
+        source : str
+            How messages name the table.
+
+        Returns
+        -------
+        Tracks
+        """
+        if not isinstance(df, pd.DataFrame):
+            raise UserError(f"{source}: expected a pandas DataFrame, got {type(df).__name__}")
+        table = df.reset_index(drop=True)
+        cols = set(map(str, table.columns))
+        if not {"TRACK_ID", "POSITION_X"} <= cols:
+            label = track or next((c for c in ("particle", "track") if c in cols), None)
+            if label is None:
+                raise UserError(
+                    f"{source}: no track column (expected 'particle' or 'track', or name it "
+                    f"with track=...); found: {', '.join(map(str, table.columns[:12]))}"
+                )
+            if label not in cols:
+                raise UserError(f"{source}: track={label!r} is not a column")
+            if label != "particle":
+                table = table.drop(columns=["particle"], errors="ignore")
+                table = table.rename(columns={label: "particle"})
+        opts: dict[str, Any] = dict(
+            frame_interval=frame_interval,
+            length_unit=length_unit,
+            min_track_length=_checks.integer("min_track_length", min_track_length, minimum=1),
+            duplicates=_checks.choice("duplicates", duplicates, DUPLICATE_POLICIES),
+            drop_nan=bool(drop_nan),
+        )
+        return _from_table(table, Path(source), row_label="row", first_row=0, **opts)
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per detection: ``particle``, ``frame``, ``t`` (``time_unit``), ``x``,
+        ``y`` [, ``z``] (``length_unit``) — the layout trackpy writes and
+        :meth:`from_dataframe` reads back."""
+        track_idx, frame_idx = np.nonzero(self.present)
+        data: dict[str, Any] = {
+            "particle": self.track_ids[track_idx],
+            "frame": self.frames[frame_idx],
+            "t": self.times[frame_idx],
+        }
+        for k, name in enumerate("xyz"[: self.dim]):
+            data[name] = self.positions[track_idx, frame_idx, k]
+        out = pd.DataFrame(data)
+        out.attrs.update(time_unit=self.time_unit, length_unit=self.length_unit)
+        return out
 
     def with_note(self, note: str) -> Tracks:
         return replace(self, notes=(*self.notes, note))
@@ -172,15 +252,17 @@ class Tracks:
 # --------------------------------------------------------------------------- simulations
 
 
-def tracks_from_trajectory(trajectory: Trajectory, source: str = "") -> Tracks:
-    """The cell centres of a simulation trajectory as :class:`Tracks` (units R and τ).
+def tracks_from_frames(positions: np.ndarray, times: np.ndarray, source: str = "") -> Tracks:
+    """Cell centres over time, ``positions[frame, cell, xyz]`` (R) at ``times`` (τ), as Tracks.
+
+    The axis order of a trajectory (frames first) becomes that of Tracks (tracks first).
 
     Raises
     ------
     UserError
         If the frame times are not evenly spaced.
     """
-    times = np.asarray(trajectory.times, dtype=np.float64)
+    times = np.asarray(times, dtype=np.float64)
     n = len(times)
     interval = float((times[-1] - times[0]) / (n - 1)) if n > 1 else 1.0
     if n > 1:
@@ -193,17 +275,22 @@ def tracks_from_trajectory(trajectory: Trajectory, source: str = "") -> Tracks:
                 f"{source}: frame times are not evenly spaced (frame {int(bad[0]) + 1} at "
                 f"t = {times[bad[0] + 1]:g}, expected every {interval:g} tau)"
             )
-    positions = np.ascontiguousarray(np.transpose(trajectory.positions, (1, 0, 2)), np.float64)
+    pos = np.ascontiguousarray(np.transpose(np.asarray(positions), (1, 0, 2)), np.float64)
     return Tracks(
-        positions=positions,
+        positions=pos,
         times=times,
         frames=np.arange(n),
-        track_ids=np.arange(positions.shape[0]),
+        track_ids=np.arange(pos.shape[0]),
         frame_interval=interval,
         time_unit="tau",
         length_unit="R",
         source=source,
     )
+
+
+def tracks_from_trajectory(trajectory: Trajectory, source: str = "") -> Tracks:
+    """The cell centres of a simulation trajectory as :class:`Tracks` (units R and τ)."""
+    return tracks_from_frames(trajectory.positions, trajectory.times, source=source)
 
 
 # --------------------------------------------------------------------------- entry point
@@ -259,9 +346,7 @@ def read_tracks(
         drop_nan=drop_nan,
     )
     if suffix == ".xml":
-        from activetissue.io.trackmate import read_trackmate_xml
-
-        return read_trackmate_xml(p, **opts)
+        return _from_trackmate_xml(p, **opts)
     if suffix == ".parquet":
         try:
             table = pd.read_parquet(p)
@@ -279,6 +364,23 @@ def read_tracks(
 
 
 # --------------------------------------------------------------------------- tables
+
+
+def _from_trackmate_xml(path: Path, **opts: Any) -> Tracks:
+    xml = parse_trackmate_xml(path)
+    notes = list(xml.notes)
+    interval = xml.time_interval
+    if interval is None:
+        interval = _interval_from_times(xml.table["FRAME"].to_numpy(), xml.spot_times)
+    time_unit, interval = _user_interval(
+        opts["frame_interval"], interval, _try_unit(xml.time_units), path
+    )
+    unit, factor = _user_length(opts["length_unit"], _try_unit(xml.spatial_units), path)
+    if opts["frame_interval"] is None and interval == 1.0 and time_unit == "frame":
+        notes.append("frame interval not in the file and not given: time measured in frames")
+    cols = ["POSITION_X", "POSITION_Y", "POSITION_Z"]
+    spec = _Spec(path, "TRACK_ID", "FRAME", cols, interval, time_unit, unit, "spot", xml.spot_ids)
+    return _build(xml.table, replace(spec, factor=factor), notes, **opts)
 
 
 def _from_table(

@@ -22,6 +22,7 @@ import gsd.hoomd
 import numpy as np
 
 from activetissue.errors import UserError
+from activetissue.io.tracks import Tracks, tracks_from_frames
 
 TIME_KEY = "activetissue/time"
 PARAMETERS_KEY = "activetissue/parameters"
@@ -59,6 +60,10 @@ class Trajectory:
     @property
     def n_cells(self) -> int:
         return int(self.positions.shape[1])
+
+    def to_tracks(self, source: str = "") -> Tracks:
+        """The cell centres as :class:`~activetissue.io.tracks.Tracks` (units R and τ)."""
+        return tracks_from_frames(self.positions, self.times, source=source)
 
 
 def _open_read(path: str | os.PathLike[str]) -> gsd.hoomd.HOOMDTrajectory:

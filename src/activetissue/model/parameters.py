@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from activetissue import _checks
 from activetissue.errors import UserError
 from activetissue.presets import DEFAULT_PRESET, load_preset, preset_names
 
@@ -119,26 +120,28 @@ class ModelParameters:
     def validate(self, dt: float) -> None:
         """Refuse out-of-range values with a one-line :class:`UserError`."""
         check_dt(dt)
-        _finite("model.adhesion", self.adhesion, minimum=0.0)
-        _finite("model.active_force", self.active_force, minimum=0.0)
-        _finite("model.persistence_time", self.persistence_time, minimum=0.0)
+        _checks.number("model.adhesion", self.adhesion, minimum=0.0)
+        _checks.number("model.active_force", self.active_force, minimum=0.0)
+        _checks.number("model.persistence_time", self.persistence_time, minimum=0.0)
         if self.persistence_time < dt:
             raise UserError(
                 f"model.persistence_time: {self.persistence_time} is shorter than dt = {dt}"
             )
-        _choice("model.active_scope", self.active_scope, ACTIVE_SCOPES)
-        _choice("model.contact_law", self.contact_law, CONTACT_LAWS)
-        _choice("model.xi_normalization", self.xi_normalization, XI_NORMALIZATIONS)
-        _choice("model.renewal", self.renewal, RENEWAL_RULES)
-        _choice("model.boundary", self.boundary, BOUNDARIES)
+        _checks.choice("model.active_scope", self.active_scope, ACTIVE_SCOPES)
+        _checks.choice("model.contact_law", self.contact_law, CONTACT_LAWS)
+        _checks.choice("model.xi_normalization", self.xi_normalization, XI_NORMALIZATIONS)
+        _checks.choice("model.renewal", self.renewal, RENEWAL_RULES)
+        _checks.choice("model.boundary", self.boundary, BOUNDARIES)
         if self.boundary == "periodic":
             if self.box_length is None:
                 raise UserError("model.box_length: required for a periodic boundary")
-            _finite("model.box_length", self.box_length, minimum=0.0, strict=True)
+            _checks.number("model.box_length", self.box_length, minimum=0.0, strict=True)
         if self.max_overlap is not None:
-            _finite("model.max_overlap", self.max_overlap, minimum=0.0, strict=True)
-        _finite("model.max_step_displacement", self.max_step_displacement, 0.0, strict=True)
-        _finite("model.skin", self.skin, minimum=0.0, strict=True)
+            _checks.number("model.max_overlap", self.max_overlap, minimum=0.0, strict=True)
+        _checks.number(
+            "model.max_step_displacement", self.max_step_displacement, minimum=0.0, strict=True
+        )
+        _checks.number("model.skin", self.skin, minimum=0.0, strict=True)
 
     def renewal_steps(self, dt: float) -> int:
         """Steps per persistence window for the deterministic rule, round(p_t/dt) >= 1."""
@@ -207,20 +210,7 @@ def _coerce(name: str, value: Any, default: Any, key: str) -> Any:
 
 
 def check_dt(dt: float) -> None:
-    _finite("dt", dt, minimum=0.0, strict=True)
-
-
-def _finite(name: str, value: float, minimum: float, strict: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise UserError(f"{name}: expected a finite number, got {value!r}")
-    if value < minimum or (strict and value == minimum):
-        op = ">" if strict else ">="
-        raise UserError(f"{name}: {value} out of range (must be {op} {minimum})")
-
-
-def _choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
-    if value not in allowed:
-        raise UserError(f"{name}: {value!r} is not one of {', '.join(allowed)}")
+    _checks.number("dt", dt, minimum=0.0, strict=True)
 
 
 def sample_radii(
@@ -250,8 +240,8 @@ def sample_radii(
     """
     if isinstance(n_cells, bool) or not isinstance(n_cells, int | np.integer) or n_cells < 2:
         raise UserError(f"cells: need an integer >= 2, got {n_cells!r}")
-    _choice("radius_width_reading", reading, WIDTH_READINGS)
-    _finite("radius_width", width, minimum=0.0)
+    _checks.choice("radius_width_reading", reading, WIDTH_READINGS)
+    _checks.number("radius_width", width, minimum=0.0)
     if width >= 1.0:
         raise UserError(f"radius_width: {width} out of range (must be < 1)")
     half = width / 2.0 if reading == "full" else width

@@ -2,7 +2,7 @@
 
 Figures are built with the object-oriented matplotlib API (``matplotlib.figure.Figure``),
 so nothing touches pyplot's global state or needs a display. Units are given as the
-canonical names of :mod:`activetissue.analysis.units` and drawn as µm, τ, R, ….
+canonical names of :mod:`activetissue.units` and drawn as µm, τ, R, ….
 """
 
 from __future__ import annotations
@@ -11,8 +11,10 @@ import os
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from activetissue.errors import UserError
@@ -27,7 +29,10 @@ def pretty_unit(unit: str) -> str:
     return _PRETTY.get(unit, unit)
 
 
-def _figure() -> tuple[Figure, object]:
+def _figure(ax: Axes | None = None) -> tuple[Figure, Axes]:
+    """A new figure and its axes, or the figure of the given ``ax`` (drawn into, not cleared)."""
+    if ax is not None:
+        return ax.figure, ax  # type: ignore[return-value]
     fig = Figure(figsize=(5.0, 3.8), layout="constrained", dpi=110)
     return fig, fig.add_subplot()
 
@@ -53,6 +58,7 @@ def plot_msd(
     D: float | None = None,
     dim: int = 3,
     title: str | None = None,
+    ax: Axes | None = None,
 ) -> Figure:
     """Log–log MSD(t) with a slope-1 guide and the α/D window shaded.
 
@@ -66,8 +72,10 @@ def plot_msd(
     D : float, optional
         Diffusion constant (``length_unit``²/``time_unit``); the guide is then 2·dim·D·t,
         otherwise a slope-1 line through the MSD in the middle of the window (or curve).
+    ax : matplotlib Axes, optional
+        Draw into these axes; default a new figure. The figure is returned either way.
     """
-    fig, ax = _figure()
+    fig, ax = _figure(ax)
     lag = np.asarray(lag, dtype=np.float64)
     msd = np.asarray(msd, dtype=np.float64)
     ok = (lag > 0) & np.isfinite(msd) & (msd > 0)
@@ -114,12 +122,14 @@ def plot_alpha2(
     t_c: float | None = None,
     min_lag: float | None = None,
     title: str | None = None,
+    ax: Axes | None = None,
 ) -> Figure:
     """Non-Gaussian parameter α₂(t) on a log time axis, with t_c marked.
 
-    Lags below ``min_lag`` (excluded from the search for t_c) are shaded grey.
+    Lags below ``min_lag`` (excluded from the search for t_c) are shaded grey. With ``ax``,
+    draws into it; the figure is returned either way.
     """
-    fig, ax = _figure()
+    fig, ax = _figure(ax)
     ok = (np.asarray(lag) > 0) & np.isfinite(alpha2)
     t, a = np.asarray(lag)[ok], np.asarray(alpha2)[ok]
     tu = pretty_unit(time_unit)
@@ -139,10 +149,20 @@ def plot_alpha2(
 
 
 def plot_pair_correlation(
-    r: np.ndarray, g: np.ndarray, *, length_unit: str, title: str | None = None
+    r: np.ndarray,
+    g: np.ndarray,
+    *,
+    length_unit: str,
+    title: str | None = None,
+    ax: Axes | None = None,
+    label: str | None = None,
 ) -> Figure:
-    """Pair correlation g(r) of the droplet interior, with g = 1 drawn."""
-    fig, ax = _figure()
+    """Pair correlation g(r) of the droplet interior, with g = 1 drawn.
+
+    With ``ax``, draws into it (another curve beside those already there) and returns its
+    figure; otherwise a new figure.
+    """
+    fig, ax = _figure(ax)
     ax.plot(r, g, color="C4", lw=1.5)
     ax.axhline(1.0, color="k", lw=0.8, ls="--", alpha=0.6)
     ax.set_xlim(0, float(np.max(r)) if len(r) else 1.0)
@@ -150,6 +170,8 @@ def plot_pair_correlation(
     ax.set_xlabel(f"r ({pretty_unit(length_unit)})")
     ax.set_ylabel("g(r)")
     ax.grid(True, alpha=0.3)
+    if label:
+        ax.legend(frameon=False)
     if title:
         ax.set_title(title, fontsize=10)
     return fig
@@ -180,3 +202,58 @@ def save_figure(
             raise
         written.append(target)
     return written
+
+
+def plot_glassy_dynamics(result: Any, *, ax: Any = None, which: str = "both") -> Any:
+    """Draw a computed :class:`~activetissue.analysis.glassy.GlassyDynamics`.
+
+    Parameters
+    ----------
+    result : GlassyDynamics
+        After ``compute``.
+    ax : Axes or (Axes, Axes), optional
+        One Axes for ``which="msd"`` / ``"alpha2"``, two for ``"both"``; default new ones
+        on a new figure (10 × 3.8 in for both).
+    which : {"both", "msd", "alpha2"}
+
+    Returns
+    -------
+    The Axes drawn into (a tuple for ``"both"``).
+    """
+    if which not in ("both", "msd", "alpha2"):
+        raise UserError(f"which: {which!r} is not one of both, msd, alpha2")
+    tracks = result._need()
+    T, L = tracks.time_unit, tracks.length_unit
+    res = result.msd_result
+    if ax is None:
+        fig = Figure(figsize=(10.0 if which == "both" else 5.0, 3.8), layout="constrained")
+        ax = tuple(fig.subplots(1, 2)) if which == "both" else fig.add_subplot()
+    axes = tuple(ax) if which == "both" else (ax,)
+    if len(axes) != (2 if which == "both" else 1):
+        raise UserError("ax: give two Axes for which='both', one otherwise")
+    k = 0
+    if which in ("both", "msd"):
+        plot_msd(
+            res.lag,
+            res.msd,
+            time_unit=T,
+            length_unit=L,
+            window=result.window.window,
+            dim=res.dim,
+            title=f"D = {result.D:.3g} {pretty_unit(L)}²/{pretty_unit(T)}, α = {result.alpha:.2f}"
+            if result.resolved.D
+            else f"D not resolved: {result.resolved.D_reason}",
+            ax=axes[k],
+        )
+        k += 1
+    if which in ("both", "alpha2"):
+        plot_alpha2(
+            res.lag,
+            res.alpha2,
+            time_unit=T,
+            t_c=result.t_c,
+            min_lag=result.min_lag,
+            title=f"τ* = {result.tau_star:.3g}" if np.isfinite(result.tau_star) else None,
+            ax=axes[k],
+        )
+    return axes if which == "both" else axes[0]

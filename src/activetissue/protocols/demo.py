@@ -13,12 +13,12 @@ from pathlib import Path
 from typing import Any
 
 from activetissue.analysis.contacts import contact_network
-from activetissue.analysis.pipeline import analyze_path
 from activetissue.io.config import RunConfig
 from activetissue.io.trajectory import read_frame
 from activetissue.model.parameters import ModelParameters
 from activetissue.paper import experiment, value
 from activetissue.presets import load_preset
+from activetissue.protocols.analyze import analyze_path
 from activetissue.protocols.droplet import prepare_droplet, save_droplet
 from activetissue.protocols.run import run_simulation
 
@@ -163,7 +163,7 @@ def _entry(entry: Any) -> dict[str, Any]:
 
 def format_demo(result: dict[str, Any]) -> str:
     """The demo's table as text: natural units, physical units, experiment."""
-    from activetissue.analysis.pipeline import format_quantity
+    from activetissue.analysis.glassy import format_quantity
 
     p = result["preset"]
     tau_s = p["units"]["time_unit_s"]["value"]

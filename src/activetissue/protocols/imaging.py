@@ -659,9 +659,9 @@ def render_trajectory(
         The record written to ``<stem>.render.json``.
     """
     from activetissue.analysis.render import RenderSettings, fit_volume, iter_render
-    from activetissue.analysis.units import to_unit
     from activetissue.io.movie import write_movie
     from activetissue.io.trajectory import read_trajectory
+    from activetissue.units import to_unit
 
     out = Path(out_path)
     if out.suffix.lower() not in (".tif", ".tiff"):

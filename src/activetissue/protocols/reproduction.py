@@ -75,7 +75,7 @@ def run_readings(
     list of dict
         One row per reading: the reading, D, α, t_c, τ*, φ, structure, and stability.
     """
-    from activetissue.analysis.pipeline import analyze_path
+    from activetissue.protocols.analyze import analyze_path
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -92,7 +92,7 @@ MODEL_READING_KEYS = ("active_scope", "xi_normalization", "renewal")
 
 
 def _quantity(value: Any, unit: str, what: str) -> float:
-    from activetissue.analysis.units import to_unit
+    from activetissue.units import to_unit
 
     return to_unit(value, unit, what=what)
 
@@ -139,11 +139,11 @@ def experimental_targets(
         "source": tissue or "given",
     }
     if tracks is not None:
-        from activetissue.analysis.pipeline import analyze_tracks
+        from activetissue.analysis.glassy import analyze_tracks
         from activetissue.io.tracks import read_tracks
 
         tr = read_tracks(tracks, frame_interval=frame_interval, length_unit=length_unit)
-        from activetissue.analysis.units import conversion_factor
+        from activetissue.units import conversion_factor
 
         try:
             lf = conversion_factor(tr.length_unit, "um")
@@ -204,7 +204,8 @@ def experimental_targets(
     return out
 
 
-def _spec_of(sweep_dir: Path) -> Any:
+def spec_of_store(sweep_dir: Path) -> Any:
+    """The sweep spec recorded in a finished sweep folder (``sweep.json``)."""
     from activetissue.sweep.spec import spec_from_dict
 
     record = sweep_dir / "sweep.json"
@@ -357,9 +358,9 @@ def calibrate(
     df = read_store(sweep)
     axes = [axis_key(a) for a in fit] if fit else None
     if axes is None:
-        from activetissue.sweep.phase import _varying
+        from activetissue.sweep.phase import varying_parameters
 
-        axes = _varying(df)
+        axes = varying_parameters(df)
         if fixed:
             axes = [a for a in axes if a not in {axis_key(k) for k in fixed}]
     if not axes:
@@ -391,7 +392,7 @@ def calibrate(
     spec = None
     if refine or verify:
         if evaluate is None:
-            spec = _spec_of(sweep)
+            spec = spec_of_store(sweep)
             evaluate = _make_evaluator(
                 spec, base_model, sweep, out, seeds, scheduler, workers, progress
             )
@@ -446,8 +447,6 @@ def calibrate(
     write_json(out / "calibration.json", result)
     text = format_calibration(result)
     (out / "calibration.txt").write_text(text + "\n")
-    if progress:
-        print(text)
     return result
 
 

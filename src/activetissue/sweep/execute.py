@@ -27,7 +27,6 @@ import json
 import logging
 import os
 import shutil
-import sys
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
@@ -45,6 +44,8 @@ from activetissue.sweep.store import (
     write_json,
     write_row,
 )
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -92,7 +93,7 @@ def _fmt_time(seconds: float) -> str:
 
 
 class _Progress:
-    """Runs done / total, failures and ETA, one line per finished run on stderr."""
+    """Runs done / total, failures and ETA, one ``logging`` line (INFO) per finished run."""
 
     def __init__(self, name: str, total: int, skipped: int, enabled: bool) -> None:
         self.name, self.total, self.skipped, self.enabled = name, total, skipped, enabled
@@ -108,17 +109,20 @@ class _Progress:
         elapsed = time.perf_counter() - self.start
         todo = self.total - self.skipped - self.done
         eta = elapsed / self.done * todo
-        print(
-            f"[sweep {self.name}] {self.skipped + self.done}/{self.total} runs "
-            f"({self.counts['unstable']} unstable, {self.counts['error']} failed) "
-            f"elapsed {_fmt_time(elapsed)}, ETA {_fmt_time(eta)}",
-            file=sys.stderr,
-            flush=True,
+        log.info(
+            "[sweep %s] %d/%d runs (%d unstable, %d failed) elapsed %s, ETA %s",
+            self.name,
+            self.skipped + self.done,
+            self.total,
+            self.counts["unstable"],
+            self.counts["error"],
+            _fmt_time(elapsed),
+            _fmt_time(eta),
         )
 
     def note(self, text: str) -> None:
         if self.enabled:
-            print(f"[sweep {self.name}] {text}", file=sys.stderr, flush=True)
+            log.info("[sweep %s] %s", self.name, text)
 
 
 # --------------------------------------------------------------------------- executors

@@ -38,7 +38,7 @@ from activetissue import __version__
 from activetissue.errors import SimulationUnstable
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.sweep.spec import DropletSource, RunConfig
+from activetissue.sweep.spec import DropletSource, PointRun
 from activetissue.sweep.store import write_row
 
 
@@ -118,7 +118,7 @@ def simulate(
     positions: np.ndarray,
     radii: np.ndarray,
     model: dict[str, Any],
-    run: RunConfig,
+    run: PointRun,
     seed: int,
     trajectory: str | None = None,
 ) -> dict[str, Any]:
@@ -172,8 +172,7 @@ def simulate(
             sim.advance(run.output_every)
             observe(k)
     except SimulationUnstable as exc:
-        exc.partial = {"max_overlap": stats["max"]}  # type: ignore[attr-defined]
-        raise
+        raise exc.with_partial(max_overlap=stats["max"]) from None
     finally:
         if writer is not None:
             writer.close()
@@ -230,47 +229,34 @@ def measure(
         ``largest_cluster`` (fraction of the cells) of the last frame's contact network;
         ``detached``: cells without any contact for 10 τ or more.
     """
-    from activetissue.analysis.dynamics import (
-        crossover_time,
-        fit_diffusion,
-        resolution,
-        tau_star,
-        window_estimates,
-    )
-    from activetissue.analysis.msd import mean_squared_displacement
+    from activetissue.analysis.glassy import GlassyDynamics
     from activetissue.analysis.structure import packing_fraction
+    from activetissue.io.tracks import tracks_from_frames
 
     wanted = set(config.get("measure", ()))
     out: dict[str, Any] = {}
     if wanted & {"D", "alpha", "t_c", "tau_star"}:
-        interval = float(times[1] - times[0]) if len(times) > 1 else 1.0
-        res = mean_squared_displacement(
-            np.transpose(frames, (1, 0, 2)),
-            interval,
-            remove_drift=True,
+        gd = GlassyDynamics(
+            radius=1.0,
+            min_lag=float(config.get("t_c_min_lag", 0.0)),
             remove_rotation=bool(config.get("remove_rotation", False)),
-            workers=fft_workers,
-        )
-        win = window_estimates(res.lag, res.msd, res.dim)
-        alpha2 = res.alpha2
-        min_lag = float(config.get("t_c_min_lag", 0.0))
-        t_c = crossover_time(res.lag, alpha2, min_lag)
-        ok = np.isfinite(alpha2) & (res.lag > 0) & (res.lag >= min_lag)
-        resolved = resolution(res.lag, res.msd, win, t_c, res.dim)
-        out.update(D_resolved=resolved.D, t_c_resolved=resolved.t_c)
+            fft_workers=fft_workers,
+        ).compute(tracks_from_frames(frames, times))
+        out.update(D_resolved=gd.resolved.D, t_c_resolved=gd.resolved.t_c)
         out.update(
-            D=win.D,
-            alpha=win.alpha,
-            t_c=t_c,
-            tau_star=tau_star(win.D, t_c, 1.0),
-            D_fit=fit_diffusion(res.lag, res.msd, res.dim)[0],
-            alpha2_max=float(alpha2[ok].max()) if ok.any() else math.nan,
+            D=gd.D,
+            alpha=gd.alpha,
+            t_c=gd.t_c,
+            tau_star=gd.tau_star,
+            D_fit=gd.D_fit,
+            alpha2_max=gd.alpha2_max,
         )
+        res = gd.msd_result
         idx = _curve_indices(len(res.lag), curve_points)
         out.update(
             curve_lag=res.lag[idx].tolist(),
             curve_msd=res.msd[idx].tolist(),
-            curve_alpha2=alpha2[idx].tolist(),
+            curve_alpha2=res.alpha2[idx].tolist(),
         )
     if "phi" in wanted:
         picks = np.unique(
@@ -296,7 +282,7 @@ def measure(
 
 def base_row(task: dict[str, Any]) -> dict[str, Any]:
     """The identifying columns of a task's row (parameters, seed, configuration)."""
-    run = RunConfig(**task["run"])
+    run = PointRun(**task["run"])
     droplet = DropletSource(**task["droplet"])
     record = {
         "model": task["model"],
@@ -376,7 +362,7 @@ def run_task(
     start = time.perf_counter()
     row = base_row(task)
     try:
-        run = RunConfig(**task["run"])
+        run = PointRun(**task["run"])
         traj = None
         if trajectories is not None and task["output"].get("trajectories"):
             os.makedirs(trajectories, exist_ok=True)
@@ -406,7 +392,7 @@ def run_task(
         row.update(obs)
         row.update(status="ok", stable=True)
     except SimulationUnstable as exc:
-        partial = getattr(exc, "partial", {})
+        partial = exc.partial
         row.update(
             status="unstable",
             stable=False,

@@ -132,7 +132,8 @@ class Grid:
 GRID_OBSERVABLES = ("D", "alpha", "t_c", "tau_star", "phi", "max_overlap", "contacts_per_cell")
 
 
-def _varying(df: pd.DataFrame) -> list[str]:
+def varying_parameters(df: pd.DataFrame) -> list[str]:
+    """The ``model.*`` columns of a result table that take more than one value."""
     out = []
     for c in df.columns:
         if c.startswith("model.") and df[c].nunique(dropna=False) > 1:
@@ -172,7 +173,7 @@ def aggregate(
         sel = sel[np.isclose(sel[col].astype(float), float(value), rtol=1e-9, atol=1e-12)]
         if sel.empty:
             raise UserError(f"fixed {name} = {value}: no row of the store has this value")
-    others = [v for v in _varying(sel) if v not in keys]
+    others = [v for v in varying_parameters(sel) if v not in keys]
     if others:
         raise UserError(
             f"the store also varies {', '.join(others)}: fix them (fixed={{'{others[0]}': ...}})"

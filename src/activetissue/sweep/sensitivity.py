@@ -163,16 +163,16 @@ def _base_spec(
         data.pop("axes", None)
         data.pop("points", None)
         if data.get("resolution") == "full":
-            from activetissue.sweep.spec import _deep_merge
+            from activetissue.sweep.spec import deep_merge
 
-            data = _deep_merge({k: v for k, v in data.items() if k != "full"}, data.get("full", {}))
+            data = deep_merge({k: v for k, v in data.items() if k != "full"}, data.get("full", {}))
         data.pop("full", None)
         data.pop("resolution", None)
         base_dir = p.parent
     elif sweep_dir is not None:
-        from activetissue.sweep.calibrate import _spec_of
+        from activetissue.sweep.calibrate import spec_of_store
 
-        spec = _spec_of(Path(sweep_dir))
+        spec = spec_of_store(Path(sweep_dir))
         data = {
             "run": {
                 "dt": spec.run.dt, "steps": spec.run.steps, "transient": spec.run.transient,
@@ -315,6 +315,4 @@ def sensitivity(
     if out_dir is not None:
         write_json(Path(out_dir) / "sensitivity.json", result)
         (Path(out_dir) / "sensitivity.txt").write_text(text + "\n")
-    if progress:
-        print(text)
     return result

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from activetissue import _checks
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters
 
@@ -83,8 +84,12 @@ def _clean(x: float) -> float:
 
 
 @dataclass(frozen=True)
-class RunConfig:
-    """Run length and cadence, in steps (times in τ are derived).
+class PointRun:
+    """Run length and cadence of each sweep point, in steps (times in τ are derived).
+
+    The default is the paper's protocol: a 20 τ transient, then 500 τ measured (52,000
+    steps of 0.01 τ). A standalone run's configuration is
+    :class:`activetissue.io.config.RunConfig`.
 
     Attributes
     ----------
@@ -165,7 +170,7 @@ class Task:
     seed: int
     model: dict[str, Any]
     axes: dict[str, Any]
-    run: RunConfig
+    run: PointRun
     droplet: DropletSource
     observables: dict[str, Any]
     output: dict[str, Any]
@@ -196,7 +201,7 @@ class SweepSpec:
     name: str
     seed: int
     seeds: int
-    run: RunConfig
+    run: PointRun
     model: dict[str, Any]
     axes: dict[str, tuple[Any, ...]]
     points: tuple[dict[str, Any], ...] | None
@@ -300,11 +305,12 @@ class SweepSpec:
 # --------------------------------------------------------------------------- parsing
 
 
-def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+def deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``base`` updated by ``over`` table by table (ranges replace, not merge); a copy."""
     out = copy.deepcopy(base)
     for k, v in over.items():
         if isinstance(v, dict) and isinstance(out.get(k), dict) and not _is_range(v):
-            out[k] = _deep_merge(out[k], v)
+            out[k] = deep_merge(out[k], v)
         else:
             out[k] = copy.deepcopy(v)
     return out
@@ -314,23 +320,11 @@ def _is_range(v: Any) -> bool:
     return isinstance(v, dict) and "start" in v
 
 
-def _unknown(table: dict[str, Any], allowed: set[str], where: str) -> None:
-    for key in table:
-        if key not in allowed:
-            prefix = f"{where}." if where else ""
-            raise UserError(f"{prefix}{key}: unknown key (known: {', '.join(sorted(allowed))})")
-
-
 def _number(value: Any, name: str, *, positive: bool = False, integer: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise UserError(f"{name}: expected a finite number, got {value!r}")
-    if integer and float(value) != int(value):
+    v = _checks.number(name, value, minimum=0.0, strict=positive)
+    if integer and v != int(v):
         raise UserError(f"{name}: expected an integer, got {value!r}")
-    if positive and value <= 0:
-        raise UserError(f"{name}: {value} out of range (must be > 0)")
-    if value < 0:
-        raise UserError(f"{name}: {value} out of range (must be >= 0)")
-    return float(value)
+    return v
 
 
 def _axis_key(key: str, where: str) -> str:
@@ -363,18 +357,18 @@ def axis_values(value: Any, name: str) -> tuple[Any, ...]:
         return tuple(_clean(v) if isinstance(v, float) else v for v in value)
     if not isinstance(value, dict):
         raise UserError(f"{name}: expected a list or a {{start, stop, num}} table, got {value!r}")
-    _unknown(value, _RANGE_KEYS, name)
+    _checks.known_keys(value, _RANGE_KEYS, name)
     if "stop" not in value:
         raise UserError(f"{name}.stop: required for a range")
-    start = _signed(value["start"], f"{name}.start")
-    stop = _signed(value["stop"], f"{name}.stop")
+    start = _checks.number(f"{name}.start", value["start"])
+    stop = _checks.number(f"{name}.stop", value["stop"])
     log = bool(value.get("log", False))
     if ("num" in value) == ("step" in value):
         raise UserError(f"{name}: give exactly one of num and step")
     if "num" in value:
         num = int(_number(value["num"], f"{name}.num", positive=True, integer=True))
     else:
-        step = _signed(value["step"], f"{name}.step")
+        step = _checks.number(f"{name}.step", value["step"])
         if step == 0 or (stop - start) * step < 0:
             raise UserError(f"{name}.step: {step} does not go from {start} to {stop}")
         if log:
@@ -390,14 +384,8 @@ def axis_values(value: Any, name: str) -> tuple[Any, ...]:
     return tuple(_clean(v) for v in vals)
 
 
-def _signed(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise UserError(f"{name}: expected a finite number, got {value!r}")
-    return float(value)
-
-
-def _run_config(run: dict[str, Any]) -> RunConfig:
-    _unknown(run, _RUN_KEYS, "run")
+def _run_config(run: dict[str, Any]) -> PointRun:
+    _checks.known_keys(run, _RUN_KEYS, "run")
     dt = _number(run.get("dt", 0.01), "run.dt", positive=True)
     if "steps" in run and "duration" in run:
         raise UserError("run: give either steps or duration, not both")
@@ -421,7 +409,7 @@ def _run_config(run: dict[str, Any]) -> RunConfig:
         cells = int(_number(cells, "run.cells", positive=True, integer=True))
         if cells < 2:
             raise UserError(f"run.cells: need at least 2, got {cells}")
-    return RunConfig(dt, steps, transient, every, cells)
+    return PointRun(dt, steps, transient, every, cells)
 
 
 def _rounding(table: Any, model: dict[str, Any]) -> dict[str, Any]:
@@ -440,9 +428,9 @@ def _rounding(table: Any, model: dict[str, Any]) -> dict[str, Any]:
 
 
 def _droplets(
-    table: dict[str, Any], run: RunConfig, base_dir: Path, model: dict[str, Any] | None = None
+    table: dict[str, Any], run: PointRun, base_dir: Path, model: dict[str, Any] | None = None
 ) -> tuple[DropletSource, ...]:
-    _unknown(table, _DROPLET_KEYS, "droplet")
+    _checks.known_keys(table, _DROPLET_KEYS, "droplet")
     rounding = _number(
         table.get("max_rounding_time", 300.0), "droplet.max_rounding_time", positive=True
     )
@@ -484,7 +472,7 @@ def _droplets(
 
 
 def _observables(table: dict[str, Any]) -> dict[str, Any]:
-    _unknown(table, _OBS_KEYS, "observables")
+    _checks.known_keys(table, _OBS_KEYS, "observables")
     measure = table.get("measure", list(OBSERVABLES))
     if isinstance(measure, str):
         measure = [measure]
@@ -528,7 +516,7 @@ def spec_from_dict(
         Overrides the file's ``resolution``.
     """
     where = source or "sweep"
-    _unknown(data, _TOP_KEYS, "")
+    _checks.known_keys(data, _TOP_KEYS, "")
     res = resolution or data.get("resolution", "coarse")
     if res not in ("coarse", "full"):
         raise UserError(f"{where}: resolution {res!r} is not one of coarse, full")
@@ -536,7 +524,7 @@ def spec_from_dict(
     if not isinstance(full, dict):
         raise UserError(f"{where}: [full] must be a table")
     if res == "full":
-        data = _deep_merge({k: v for k, v in data.items() if k != "full"}, full)
+        data = deep_merge({k: v for k, v in data.items() if k != "full"}, full)
     for table in ("run", "model", "axes", "droplet", "observables", "output", "execution"):
         if not isinstance(data.get(table, {}), dict):
             raise UserError(f"{where}: [{table}] must be a table")
@@ -562,7 +550,7 @@ def spec_from_dict(
             {_axis_key(k, "points"): v for k, v in _flatten_axes(p).items()} for p in raw_points
         )
     output = dict(data.get("output", {}))
-    _unknown(output, _OUTPUT_KEYS, "output")
+    _checks.known_keys(output, _OUTPUT_KEYS, "output")
     output = {
         "trajectories": bool(output.get("trajectories", False)),
         "curve_points": int(
@@ -572,7 +560,7 @@ def spec_from_dict(
         ),
     }
     execution = dict(data.get("execution", {}))
-    _unknown(execution, _EXEC_KEYS, "execution")
+    _checks.known_keys(execution, _EXEC_KEYS, "execution")
     spec = SweepSpec(
         name=str(data.get("name", Path(source).stem if source else "sweep")),
         seed=seed,

@@ -7,12 +7,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from activetissue.analysis.pipeline import analyze_path, format_summary
+from activetissue.analysis.glassy import format_summary
 from activetissue.analysis.structure import packing_fraction
 from activetissue.errors import UserError
 from activetissue.io.trajectory import TrajectoryWriter, make_frame
-
-from .walkers import caged_walkers
+from activetissue.protocols.analyze import analyze_path
+from tests.analysis.walkers import caged_walkers
 
 
 def strict_json(path):

@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from activetissue.analysis.units import (
+from activetissue.errors import UserError
+from activetissue.units import (
     Quantity,
     conversion_factor,
     convert,
@@ -15,7 +16,6 @@ from activetissue.analysis.units import (
     to_unit,
     unit_kind,
 )
-from activetissue.errors import UserError
 
 
 @pytest.mark.parametrize(

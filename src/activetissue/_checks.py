@@ -1,0 +1,71 @@
+"""One set of validators for parameters, configs, sweep specs and protocol options.
+
+Each raises :class:`~activetissue.errors.UserError` with a one-line message that names the
+field (``model.active_force``, ``strain``, ``sweep.seeds``...), so the command line can show
+it without a traceback.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from activetissue.errors import UserError
+
+
+def number(
+    name: str,
+    value: Any,
+    *,
+    minimum: float | None = None,
+    strict: bool = False,
+    maximum: float | None = None,
+) -> float:
+    """A finite real number (not a bool), optionally bounded; returned as float.
+
+    ``minimum`` is inclusive unless ``strict``; ``maximum`` is inclusive.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise UserError(f"{name}: expected a finite number, got {value!r}")
+    if minimum is not None and (value < minimum or (strict and value == minimum)):
+        op = ">" if strict else ">="
+        raise UserError(f"{name}: {value} out of range (must be {op} {minimum})")
+    if maximum is not None and value > maximum:
+        raise UserError(f"{name}: {value} out of range (must be <= {maximum})")
+    return float(value)
+
+
+def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """A finite number > 0 (>= 0 with ``allow_zero``)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise UserError(f"{name}: expected a finite number, got {value!r}")
+    if value < 0 or (value == 0 and not allow_zero):
+        raise UserError(f"{name}: {value} must be {'>=' if allow_zero else '>'} 0")
+    return float(value)
+
+
+def integer(name: str, value: Any, *, minimum: int | None = None) -> int:
+    """An integer (not a bool, not a float), optionally bounded below."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise UserError(f"{name}: expected an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise UserError(f"{name}: {value} out of range (must be >= {minimum})")
+    return int(value)
+
+
+def choice(name: str, value: Any, allowed: Iterable[str]) -> str:
+    """One of ``allowed``."""
+    allowed = tuple(allowed)
+    if value not in allowed:
+        raise UserError(f"{name}: {value!r} is not one of {', '.join(allowed)}")
+    return str(value)
+
+
+def known_keys(table: Mapping[str, Any], allowed: Iterable[str], where: str = "") -> None:
+    """Every key of ``table`` is in ``allowed``; the message lists the known ones."""
+    allowed = set(allowed)
+    for key in table:
+        if key not in allowed:
+            prefix = f"{where}." if where else ""
+            raise UserError(f"{prefix}{key}: unknown key (known: {', '.join(sorted(allowed))})")

@@ -1,0 +1,490 @@
+"""Glassy dynamics of a set of tracks: MSD, α(t), D, α₂, t_c, τ* — one implementation.
+
+:class:`GlassyDynamics` is a compute object in the style of freud: configure it, call
+:meth:`~GlassyDynamics.compute` on :class:`~activetissue.io.tracks.Tracks` (simulated or
+experimental), then read its results. The command line's ``analyze``, the sweeps' observables
+and the calibration all use it, so each observable is computed in one place.
+
+    gd = GlassyDynamics(radius=1.0).compute(tracks)
+    gd.D, gd.t_c, gd.tau_star       # floats in the tracks' units
+    gd.summary["D"]                 # {"value", "error", "unit", "resolved", ...}
+    gd.plot()                       # MSD and α₂ side by side
+
+Nothing here draws or writes; :meth:`GlassyDynamics.plot` hands the result to
+:mod:`activetissue.plots.dynamics`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from activetissue.analysis.caging import cage_breaking_events
+from activetissue.analysis.dynamics import (
+    FIT_WINDOW,
+    PAPER_WINDOW,
+    Resolution,
+    WindowEstimate,
+    bootstrap_over_cells,
+    crossover_time,
+    fit_diffusion,
+    local_slope,
+    resolution,
+    tau_star,
+    window_estimates,
+)
+from activetissue.analysis.msd import MSDResult, mean_squared_displacement
+from activetissue.analysis.structure import (
+    asphericity,
+    hull_depth,
+    packing_fraction,
+    pair_correlation,
+    voronoi_volumes,
+)
+from activetissue.io.tracks import Tracks
+from activetissue.units import diffusion_unit, quantity_dict
+
+SIMULATION_TRANSIENT = 20.0
+"""τ discarded at the start of a simulated trajectory by default (the paper's transient)."""
+JAMMING_D = 1e-4
+"""The paper's glassy criterion: D below this (R²/τ) is an arrested tissue."""
+TRACK_SUFFIXES = (".csv", ".parquet", ".xml")
+G_R_MAX = 4.0
+"""Default largest distance of g(r), in cell radii."""
+
+
+def _std(values: np.ndarray) -> float:
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    return float(np.std(v, ddof=1)) if len(v) >= 2 else float("nan")
+
+
+def not_resolved(field: dict[str, Any], ok: bool, reason: str, **bound: float) -> dict[str, Any]:
+    """A summary quantity, or "not resolved" with its reason and a bound instead of a value."""
+    if ok:
+        return {**field, "resolved": True}
+    out = {**field, "value": None, "error": None, "resolved": False, "reason": reason}
+    for name, value in bound.items():
+        out[name] = value if np.isfinite(value) else None
+    return out
+
+
+class GlassyDynamics:
+    """MSD, α(t), the paper's window D and α, α₂(t), t_c and τ* of a set of tracks.
+
+    Parameters
+    ----------
+    radius : float, optional
+        Cell radius R in the tracks' length unit (1 for simulations); needed for τ*.
+    min_lag : float
+        Smallest lag (the tracks' time unit) at which t_c may lie (skips the short-lag α₂
+        peak of noisy data).
+    max_lag : int, optional
+        Largest lag in frames (default: all).
+    remove_drift, remove_rotation : bool
+        Subtract the centre-of-mass drift / the rigid rotation of the droplet before the
+        MSD (:func:`~activetissue.analysis.msd.mean_squared_displacement`). Pair forces of
+        the model are not central, so droplets rotate slowly: remove it for simulations.
+    n_bootstrap : int
+        Bootstrap replicates over cells for the errors (0: no errors, fastest).
+    seed : int
+        Seed of the bootstrap.
+    window_ranks, fit_ranks : (float, float)
+        Rank windows of the paper's estimator and of the linear fit of D.
+    fft_workers : int
+        Threads of the MSD's FFTs.
+
+    Attributes (after :meth:`compute`)
+    ----------------------------------
+    msd_result : MSDResult
+        Lags (time unit), MSD (length unit²), fourth moment and α₂.
+    window : WindowEstimate
+        The paper's window estimate (D in length²/time, α).
+    D, D_fit, alpha, t_c, tau_star, alpha2_max : float
+        D (length²/time), the least-squares D, α, t_c (time unit), τ* = D t_c / R², max α₂.
+    resolved : Resolution
+        Whether D and t_c are results or artefacts (plateau, α₂ still rising).
+    errors : dict
+        Bootstrap standard errors of alpha, D, D_fit, t_c, tau_star (NaN without bootstrap).
+    """
+
+    def __init__(
+        self,
+        *,
+        radius: float | None = None,
+        min_lag: float = 0.0,
+        max_lag: int | None = None,
+        remove_drift: bool = True,
+        remove_rotation: bool = False,
+        n_bootstrap: int = 0,
+        seed: int = 0,
+        window_ranks: tuple[float, float] = PAPER_WINDOW,
+        fit_ranks: tuple[float, float] = FIT_WINDOW,
+        fft_workers: int = -1,
+    ) -> None:
+        self.radius = radius
+        self.min_lag = float(min_lag)
+        self.max_lag = max_lag
+        self.remove_drift = bool(remove_drift)
+        self.remove_rotation = bool(remove_rotation)
+        self.n_bootstrap = int(n_bootstrap)
+        self.seed = int(seed)
+        self.window_ranks = tuple(window_ranks)
+        self.fit_ranks = tuple(fit_ranks)
+        self.fft_workers = int(fft_workers)
+        self._tracks: Tracks | None = None
+
+    # -- computing ----------------------------------------------------------------------
+    def compute(self, tracks: Tracks) -> GlassyDynamics:
+        """Compute everything for ``tracks``; returns ``self`` (results as attributes)."""
+        radius, min_lag = self.radius, self.min_lag
+        res = mean_squared_displacement(
+            tracks.positions,
+            tracks.frame_interval,
+            max_lag=self.max_lag,
+            remove_drift=self.remove_drift,
+            remove_rotation=self.remove_rotation,
+            per_track=self.n_bootstrap > 0,
+            workers=self.fft_workers,
+        )
+        dim = res.dim
+        alpha2 = res.alpha2
+        win = window_estimates(res.lag, res.msd, dim, self.window_ranks)
+        d_fit, _, _ = fit_diffusion(res.lag, res.msd, dim, ranks=self.fit_ranks)
+        t_c = crossover_time(res.lag, alpha2, min_lag)
+        a2_ok = np.isfinite(alpha2) & (res.lag >= min_lag) & (res.lag > 0)
+        err = dict.fromkeys(("alpha", "D", "D_fit", "t_c", "tau_star"), float("nan"))
+        if self.n_bootstrap > 0 and res.per_track is not None and tracks.n_tracks >= 2:
+            reps = bootstrap_over_cells(
+                res.lag,
+                res.per_track.n_pairs,
+                res.per_track.sum2,
+                res.per_track.sum4,
+                dim,
+                n_boot=self.n_bootstrap,
+                seed=self.seed,
+                ranks=self.window_ranks,
+                fit_ranks=self.fit_ranks,
+                min_lag=min_lag,
+                radius=radius or 1.0,
+            )
+            err = {k: _std(v) for k, v in reps.items()}
+        self._tracks = tracks
+        self.msd_result: MSDResult = res
+        self.local_slope = local_slope(res.lag, res.msd)
+        self.window: WindowEstimate = win
+        self.D = float(win.D)
+        self.alpha = float(win.alpha)
+        self.D_fit = float(d_fit)
+        self.t_c = float(t_c)
+        self.alpha2_max = float(np.max(alpha2[a2_ok])) if a2_ok.any() else math.nan
+        self.tau_star = float(tau_star(win.D, t_c, radius)) if radius else math.nan
+        self.resolved: Resolution = resolution(res.lag, res.msd, win, t_c, dim)
+        self.errors = err
+        return self
+
+    def _need(self) -> Tracks:
+        if self._tracks is None:
+            raise RuntimeError("GlassyDynamics: call compute(tracks) first")
+        return self._tracks
+
+    # -- results ------------------------------------------------------------------------
+    @property
+    def summary(self) -> dict[str, Any]:
+        """D, D_fit, α, t_c, α₂ max, τ* with errors and units, "not resolved" where so."""
+        tracks = self._need()
+        T, L = tracks.time_unit, tracks.length_unit
+        dim, win, resolved, err = self.msd_result.dim, self.window, self.resolved, self.errors
+        du = diffusion_unit(L, T)
+        lo, hi = (int(round(100 * x)) for x in self.window_ranks)
+        fit_lo, fit_hi = self.fit_ranks
+        return {
+            "dim": dim,
+            "n_tracks": tracks.n_tracks,
+            "n_tracks_dropped": tracks.n_dropped,
+            "n_frames": tracks.n_frames,
+            "n_detections": int(tracks.present.sum()),
+            "duration": quantity_dict(tracks.times[-1] - tracks.times[0], None, T),
+            "D": not_resolved(
+                quantity_dict(
+                    self.D,
+                    err["D"],
+                    du,
+                    estimator=f"mean of (1/{2 * dim}) dMSD/dt over lags whose MSD ranks "
+                    f"{lo}-{hi} %",
+                ),
+                resolved.D,
+                resolved.D_reason,
+                upper_bound=resolved.D_upper_bound,
+            ),
+            "D_fit": not_resolved(
+                quantity_dict(
+                    self.D_fit,
+                    err["D_fit"],
+                    du,
+                    estimator=f"least-squares line through MSD ranks {fit_lo:.0%}-{fit_hi:.0%}",
+                ),
+                resolved.D,
+                resolved.D_reason,
+                upper_bound=resolved.D_upper_bound,
+            ),
+            "alpha": not_resolved(
+                quantity_dict(
+                    self.alpha,
+                    err["alpha"],
+                    "1",
+                    estimator="mean of d log MSD/d log t, same window",
+                ),
+                resolved.D,
+                resolved.D_reason,
+            ),
+            "window": {
+                "lag_min": win.lag_min,
+                "lag_max": win.lag_max,
+                "n_lags": int(win.window.sum()),
+                "contiguous": bool(
+                    len(np.flatnonzero(win.window)) > 0
+                    and np.ptp(np.flatnonzero(win.window)) + 1 == win.window.sum()
+                ),
+                "unit": T,
+            },
+            "t_c": not_resolved(
+                quantity_dict(self.t_c, err["t_c"], T, estimator="lag of the maximum of alpha2"),
+                resolved.t_c,
+                resolved.t_c_reason,
+                lower_bound=resolved.t_c_lower_bound,
+            ),
+            "alpha2_max": quantity_dict(self.alpha2_max, None, "1"),
+            "tau_star": not_resolved(
+                quantity_dict(self.tau_star, err["tau_star"] if self.radius else None, "1"),
+                resolved.tau_star,
+                resolved.D_reason or resolved.t_c_reason,
+            ),
+            "errors": f"bootstrap over cells, {self.n_bootstrap} replicates, seed {self.seed}"
+            if self.n_bootstrap > 0
+            else "none (n_bootstrap = 0)",
+        }
+
+    def to_frame(self) -> pd.DataFrame:
+        """The curves: lag, msd, alpha (local slope), alpha2, n_pairs, msd4, lag_frames."""
+        self._need()
+        res = self.msd_result
+        return pd.DataFrame(
+            {
+                "lag": res.lag,
+                "msd": res.msd,
+                "alpha": self.local_slope,
+                "alpha2": res.alpha2,
+                "n_pairs": res.n_pairs,
+                "msd4": res.msd4,
+                "lag_frames": res.lag_frames,
+            }
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """:attr:`summary` (JSON-ready)."""
+        return self.summary
+
+    # -- display ------------------------------------------------------------------------
+    def plot(self, ax: Any = None, *, which: str = "both") -> Any:
+        """Draw the MSD with its window and α₂ with t_c.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes or a pair of them, optional
+            Where to draw: one Axes for ``which="msd"`` or ``"alpha2"``, two for ``"both"``;
+            default new axes on a new figure.
+        which : {"both", "msd", "alpha2"}
+
+        Returns
+        -------
+        The Axes drawn into (a tuple of two for ``"both"``).
+        """
+        from activetissue.plots.dynamics import plot_glassy_dynamics
+
+        return plot_glassy_dynamics(self, ax=ax, which=which)
+
+    def _repr_markdown_(self) -> str:
+        if self._tracks is None:
+            return "GlassyDynamics (not computed)"
+        return "\n".join(
+            ["| quantity | value |", "|---|---|"]
+            + [
+                f"| {name} | {format_quantity(self.summary.get(name))} |"
+                for name in ("D", "D_fit", "alpha", "t_c", "alpha2_max", "tau_star")
+            ]
+        )
+
+    def __repr__(self) -> str:
+        if self._tracks is None:
+            return "GlassyDynamics(not computed)"
+        s = self.summary
+        return (
+            f"GlassyDynamics(D={format_quantity(s['D'])}, alpha={format_quantity(s['alpha'])}, "
+            f"t_c={format_quantity(s['t_c'])}, tau_star={format_quantity(s['tau_star'])})"
+        )
+
+
+@dataclass
+class AnalysisResult:
+    """What :func:`analyze_tracks` computes: the summary and its tables (nothing written)."""
+
+    summary: dict[str, Any]
+    msd: pd.DataFrame
+    events: pd.DataFrame | None = None
+    gofr: pd.DataFrame | None = None
+    dynamics: GlassyDynamics | None = None
+
+
+def analyze_tracks(
+    tracks: Tracks,
+    *,
+    radius: float | None = None,
+    min_lag: float = 0.0,
+    max_lag: int | None = None,
+    remove_drift: bool = True,
+    remove_rotation: bool = False,
+    n_bootstrap: int = 200,
+    seed: int = 0,
+    window_ranks: tuple[float, float] = PAPER_WINDOW,
+    fit_ranks: tuple[float, float] = FIT_WINDOW,
+) -> AnalysisResult:
+    """Dynamics of a set of tracks (:class:`GlassyDynamics`) and cage-breaking events.
+
+    Parameters are those of :class:`GlassyDynamics`; the cage-breaking criterion (cage
+    0.5 R, jump 1 R) needs ``radius``.
+    """
+    gd = GlassyDynamics(
+        radius=radius,
+        min_lag=min_lag,
+        max_lag=max_lag,
+        remove_drift=remove_drift,
+        remove_rotation=remove_rotation,
+        n_bootstrap=n_bootstrap,
+        seed=seed,
+        window_ranks=window_ranks,
+        fit_ranks=fit_ranks,
+    ).compute(tracks)
+    L, T = tracks.length_unit, tracks.time_unit
+    summary = gd.summary
+    events = None
+    if radius:
+        events = cage_breaking_events(
+            tracks.positions,
+            tracks.times,
+            cage_radius=0.5 * radius,
+            min_jump=1.0 * radius,
+            track_ids=tracks.track_ids,
+        )
+        summary["caging"] = {
+            "n_events": len(events),
+            "tracks_with_events": int(events["track"].nunique()) if len(events) else 0,
+            "criterion": {
+                "cage_radius": quantity_dict(0.5 * radius, None, L),
+                "min_jump": quantity_dict(radius, None, L),
+                "min_stay": quantity_dict(10 * tracks.frame_interval, None, T),
+                "max_transit": quantity_dict(10 * tracks.frame_interval, None, T),
+            },
+        }
+    return AnalysisResult(summary=summary, msd=gd.to_frame(), events=events, dynamics=gd)
+
+
+def structure_summary(
+    positions: np.ndarray, radii: np.ndarray, frames_for_gofr: list[np.ndarray], r_max: float
+) -> tuple[dict[str, Any], pd.DataFrame | None, list[str]]:
+    """φ (two estimators), Voronoi φ of the interior, shape, and g(r) of a droplet (units R)."""
+    notes: list[str] = []
+    phi = packing_fraction(positions, radii, "hull")
+    phi_r = packing_fraction(positions, radii, "radial")
+    gyr = asphericity(positions)
+    idx, vols = voronoi_volumes(positions, margin=2.0 * float(np.mean(radii)))
+    out: dict[str, Any] = {
+        "phi": quantity_dict(
+            phi.phi,
+            phi.error,
+            "1",
+            estimator="sum of 4/3 pi R_i^3 over 4/3 pi R_out^3, R_out = equivalent-sphere "
+            "radius of the convex hull of the centres + mean cell radius (last frame); "
+            "error from 1 cell radius of uncertainty in R_out",
+        ),
+        "phi_radial": quantity_dict(
+            phi_r.phi, phi_r.error, "1", estimator="R_out = sqrt(5/3) R_g + mean cell radius"
+        ),
+        "outer_radius": quantity_dict(phi.outer_radius, float(np.mean(radii)), "R"),
+        "radius_of_gyration": quantity_dict(gyr.radius_of_gyration, None, "R"),
+        "asphericity": quantity_dict(gyr.asphericity, None, "R^2"),
+        "relative_anisotropy": quantity_dict(gyr.relative_anisotropy, None, "1"),
+    }
+    if len(idx):
+        v_cells = 4.0 / 3.0 * math.pi * radii[idx] ** 3
+        out["phi_voronoi_interior"] = quantity_dict(
+            float(v_cells.sum() / vols.sum()),
+            None,
+            "1",
+            estimator="cell volumes over Voronoi volumes of cells 2 R inside the hull",
+            n_cells=len(idx),
+        )
+    gofr = None
+    # Every frame used must have cells that deep (a droplet that changes shape may not).
+    depth = min(float(hull_depth(p).max()) for p in [positions, *frames_for_gofr])
+    r_use = min(r_max, 0.9 * depth)
+    if r_use < 2.0:
+        notes.append(
+            f"g(r) not computed: no cell lies more than {depth:.2f} R inside the convex hull "
+            "(a small, thin or hollow aggregate)"
+        )
+    else:
+        if r_use < r_max:
+            notes.append(f"g(r) up to {r_use:.2f} R only (droplet core depth {depth:.2f} R)")
+        parts = [pair_correlation(p, r_use, dr=0.05) for p in frames_for_gofr]
+        counts = np.sum([p.counts for p in parts], axis=0)
+        norm = np.sum([p.n_reference * p.density for p in parts])
+        shell = np.diff(4.0 / 3.0 * math.pi * parts[0].edges ** 3)
+        gofr = pd.DataFrame({"r": parts[0].r, "g": counts / (norm * shell), "counts": counts})
+        out["gofr"] = {
+            "r_max": quantity_dict(r_use, None, "R"),
+            "frames": len(parts),
+            "n_reference_per_frame": float(np.mean([p.n_reference for p in parts])),
+        }
+    return out, gofr, notes
+
+
+def format_quantity(q: dict[str, Any] | None, digits: int = 3) -> str:
+    """One summary quantity as text: value ± error unit, or "not resolved (bound: reason)"."""
+    if q and q.get("resolved") is False:
+        unit = q.get("unit")
+        unit = f" {unit}" if unit and unit != "1" else ""
+        if q.get("upper_bound") is not None:
+            return f"not resolved (< {q['upper_bound']:.2g}{unit}: {q['reason']})"
+        if q.get("lower_bound") is not None:
+            return f"not resolved (> {q['lower_bound']:.3g}{unit}: {q['reason']})"
+        return f"not resolved ({q['reason']})"
+    if not q or q.get("value") is None:
+        return "n/a"
+    text = f"{q['value']:.{digits}g}"
+    if q.get("error") is not None:
+        text += f" ± {q['error']:.2g}"
+    unit = q.get("unit")
+    return text + (f" {unit}" if unit and unit != "1" else "")
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """A few human-readable lines: D, α, t_c, τ*, φ with units and errors."""
+    inp = summary.get("input", {})
+    lines = [
+        f"{inp.get('path', '')}: {summary.get('n_tracks')} tracks, {summary.get('n_frames')} "
+        f"frames (dropped {summary.get('n_tracks_dropped', 0)} tracks)",
+        f"D     = {format_quantity(summary.get('D'))}   "
+        f"(linear fit: {format_quantity(summary.get('D_fit'))})",
+        f"alpha = {format_quantity(summary.get('alpha'))}",
+        f"t_c   = {format_quantity(summary.get('t_c'))}",
+        f"tau*  = {format_quantity(summary.get('tau_star'))}",
+        f"phi   = {format_quantity(summary.get('phi'))}",
+    ]
+    if "arrested" in summary:
+        lines.append(f"arrested (D < 1e-4 R^2/tau): {'yes' if summary['arrested'] else 'no'}")
+    return "\n".join(lines)
