@@ -1,0 +1,124 @@
+site_name: activetissue
+site_description: >-
+  The minimal active adhesive sphere model of 3D embryonic tissue (Schötz, Lanio, Talbot &
+  Manning 2013): simulation, glassy dynamics of cell tracks, calibration and predictions.
+docs_dir: docs
+site_dir: site
+# Pages link to page.html, so the built site reads as plain files from site/ (no server).
+use_directory_urls: false
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+  palette:
+    - scheme: default
+      primary: teal
+      toggle:
+        icon: material/brightness-7
+        name: dark mode
+    - scheme: slate
+      primary: teal
+      toggle:
+        icon: material/brightness-4
+        name: light mode
+
+nav:
+  - Home: index.md
+  - The model: model.md
+  - Tutorials:
+      - First simulation: tutorials/first-simulation.md
+      - Analysing your own tracks: tutorials/your-tracks.md
+      - From microscopy to tracks: tutorials/microscopy.md
+      - Calibrating to your tissue: tutorials/calibration.md
+      - Compression and fusion: tutorials/predictions.md
+      - Sweeps on a laptop and on a cluster: tutorials/sweeps.md
+  - Reproducing the paper: reproduction.md
+  - Performance: performance.md
+  # The module pages under "API reference" are generated from extra.api_modules below
+  # (docs/hooks/api_pages.py); api/index.md documents the top-level names.
+  - API reference:
+      - Notebook API: api/index.md
+  - CLI reference: cli.md
+
+not_in_nav: |
+  tracking.md
+
+exclude_docs: |
+  hooks/
+
+hooks:
+  - docs/hooks/api_pages.py
+  - docs/hooks/cli_reference.py
+  - docs/hooks/sphinx_roles.py
+
+plugins:
+  - search
+  # offline: search and navigation work when the pages are opened as files from site/
+  - offline
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            docstring_section_style: table
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_signature_annotations: true
+            separate_signature: true
+            signature_crossrefs: true
+            members_order: source
+            filters: ["!^_"]
+            show_if_no_docstring: false
+            merge_init_into_class: true
+            heading_level: 2
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - def_list
+  - footnotes
+  - md_in_html
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.highlight:
+      anchor_linenums: true
+  - pymdownx.inlinehilite
+  - pymdownx.superfences
+
+extra:
+  # The one list of modules documented under "API reference", one page each, grouped by
+  # section. When a module moves, fix its dotted path here (and nowhere else).
+  api_modules:
+    Model:
+      - activetissue.model.parameters
+      - activetissue.model.integrator
+      - activetissue.model.state
+      - activetissue.presets
+    Protocols:
+      - activetissue.protocols.droplet
+      - activetissue.protocols.compression
+      - activetissue.protocols.fusion
+    Analysis:
+      - activetissue.analysis.msd
+      - activetissue.analysis.dynamics
+      - activetissue.analysis.structure
+    Input and output:
+      - activetissue.io.tracks
+      - activetissue.io.trajectory
+    Sweeps:
+      - activetissue.sweep.spec
+      - activetissue.sweep.execute
+      - activetissue.sweep.store
+      - activetissue.sweep.phase
+      - activetissue.sweep.calibrate
+      - activetissue.sweep.sensitivity
