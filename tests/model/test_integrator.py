@@ -133,3 +133,35 @@ def test_bad_dt_and_cells_refused():
         Simulation(tissue, BEST_FIT, dt=0.0)
     with pytest.raises(UserError, match="cells"):
         Tissue(np.zeros((1, 3)), np.ones(1))
+
+
+@pytest.mark.parametrize("scope", ["per_pair", "per_cell"])
+def test_memory_order_does_not_change_trajectory(small_droplet, scope):
+    # The engine re-sorts cells spatially at every list rebuild; the public arrays stay in
+    # the original order and the run is bit-identical to one kept in the original order.
+    params = ModelParameters(
+        adhesion=0.04, active_force=0.88, persistence_time=0.07, active_scope=scope
+    )
+    sorted_run = run(small_droplet, params)
+    plain = run(small_droplet, params, reorder=False)
+    assert not np.array_equal(sorted_run._ids, np.arange(small_droplet.n_cells))
+    assert np.array_equal(plain._ids, np.arange(small_droplet.n_cells))
+    assert np.array_equal(sorted_run.positions, plain.positions)
+    assert np.array_equal(sorted_run.force, plain.force)
+    for key, value in plain.get_state().items():
+        assert np.array_equal(sorted_run.get_state()[key], value), key
+
+
+def test_momentum_exact_with_walls_and_blocks(small_droplet):
+    # Fixed-point sums: the total pair force is exactly zero, whatever the blocks.
+    params = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        sim = run(small_droplet, params, steps=50)
+        assert sim._nlist[4].shape[0] - 1 >= 1
+        f = sim.compute_forces()
+        fixed = np.round(f * 2.0**44).astype(np.int64)
+        assert np.all(fixed.sum(axis=0) == 0)
+    finally:
+        numba.set_num_threads(before)

@@ -6,24 +6,70 @@ renewal state, and advances them with the compiled kernels of
 is entered only to rebuild the neighbour list (every few tens of steps) and between
 output frames.
 
-Reproducibility: every random number is a function of (seed, contact, birth step,
-epoch), the force sum order is canonical, and each thread writes only its own cells,
-so a run is bit-identical for the same seed on any number of threads, and a run resumed
-from :meth:`Simulation.get_state` continues bit-identically.
+Reproducibility: every random number is a function of (seed, original cell indices,
+birth step, epoch), forces are summed in fixed point (exact, order-free integer sums),
+and each thread writes only its own block's accumulator, so a run is bit-identical for
+the same seed on any number of threads, in any memory order of the cells, and a run
+resumed from :meth:`Simulation.get_state` continues bit-identically.
+
+Memory order: the engine keeps its per-cell arrays sorted by the bins of its cell list
+(re-sorted at every list rebuild), so that neighbours are near in memory. The public
+arrays ``positions``, ``radii`` and ``force`` stay in the original order: they are read
+into the engine's order when a call starts and written back when it returns, so a caller
+may read or modify ``positions`` between calls as before.
+
+Threads: the kernels run on numba's threads (``numba.set_num_threads``). numba's default
+OpenMP layer busy-waits between parallel regions, which on a loaded machine can make two
+threads slower than one; :func:`quiet_threads` selects a layer that sleeps instead. It
+must be called before the first kernel runs; nothing is changed at import.
 """
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
+import numba
 import numpy as np
 
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.model import kernels as K
-from activetissue.model.neighbors import build_neighbor_list, carry_pair_state
+from activetissue.model.neighbors import (
+    build_half_list,
+    build_neighbor_list,
+    check_extent,
+    spatial_order,
+)
 from activetissue.model.parameters import ModelParameters, xi_scale
 from activetissue.model.state import Tissue
 from activetissue.model.walls import Walls
+
+BLOCKS_PER_THREAD = 4
+"""Parallel tasks per thread in each pass (blocks of cells); results do not depend on it."""
+
+
+def quiet_threads(layer: str = "workqueue") -> str:
+    """Make numba's worker threads sleep, not spin, while they wait. Call before any kernel.
+
+    ``layer="workqueue"`` (default) selects numba's own pool, whose workers wait on a
+    condition variable; ``"omp"`` keeps the OpenMP layer with ``OMP_WAIT_POLICY=passive``
+    (and ``KMP_BLOCKTIME=0`` for Intel's runtime); ``"tbb"`` needs the ``tbb`` package.
+    The same can be had without code, before Python starts:
+    ``NUMBA_THREADING_LAYER=workqueue``, or ``OMP_WAIT_POLICY=passive``. Returns the
+    layer that will run (numba's choice is fixed at the first parallel call, so calling
+    this later changes nothing and says which layer is already running).
+    """
+    from numba.np.ufunc import parallel
+
+    if parallel._is_initialized:
+        return numba.threading_layer()
+    if layer == "omp":
+        os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+        os.environ.setdefault("KMP_BLOCKTIME", "0")
+    elif layer not in ("workqueue", "tbb"):
+        raise UserError(f"threading layer: {layer!r} is not one of workqueue, omp, tbb")
+    numba.config.THREADING_LAYER = layer
+    return layer
 
 
 class Simulation:
@@ -41,6 +87,11 @@ class Simulation:
         Seed of the counter-based random numbers (0 <= seed < 2**63).
     walls : Walls or None
         Optional tensiometer plates.
+    reorder : bool
+        Keep the cells in spatial (bin) order in memory, re-sorted at every list rebuild
+        (default). The public arrays (``positions``, ``force``, ``radii``, every output)
+        stay in the original cell order, and the trajectory is bit-identical either way;
+        False only costs speed (it exists to test that).
 
     Attributes
     ----------
@@ -59,6 +110,8 @@ class Simulation:
         walls: Walls | None = None,
         wall_speed: float = 0.0,
         wall_target: float | None = None,
+        *,
+        reorder: bool = True,
     ) -> None:
         parameters.validate(dt)
         if (
@@ -93,15 +146,22 @@ class Simulation:
             self._fp[K.FP_WALL_SPEED] = wall_speed
             self._fp[K.FP_WALL_TARGET] = walls.z_top if wall_target is None else wall_target
         self.force = np.zeros((n, 3))
+        self._reorder = bool(reorder)
+        # Internal state, in the engine's memory order: internal cell k is cell ids[k].
+        self._ids = np.arange(n, dtype=np.int64)
+        self._pos = self.positions.copy()
+        self._rad = self.radii.copy()
+        self._force = np.zeros((n, 3))
         self._disp2 = np.zeros(n)
         self._status = np.zeros(n, dtype=np.int8)
         self._wall_fz = np.zeros((n, 2))
+        self._pull = np.zeros((n, 3), dtype=np.int64)
         self._cstate = np.zeros((n, 3), dtype=np.int64)
         self._cstate[:, 0] = -1
         self._cstate[:, 1] = -1
         self._cfstate = np.zeros((n, 3))
         self._offsets = np.zeros(n + 1, dtype=np.int64)
-        self._neighbors = np.zeros(0, dtype=np.int64)
+        self._neighbors = np.zeros(0, dtype=np.int32)
         self._pstate = np.zeros((0, 3), dtype=np.int64)
         self._pfstate = np.zeros((0, 3))
         self._rebuild()
@@ -149,28 +209,111 @@ class Simulation:
         self._fp[K.FP_WALL_SPEED] = speed
         self._fp[K.FP_WALL_TARGET] = target
 
+    # -- memory order -----------------------------------------------------------------
+    def _pull_public(self) -> None:
+        """Read the public positions into the engine's order; refresh the displacements."""
+        np.take(self.positions, self._ids, axis=0, out=self._pos)
+        e = self._pos - self._ref
+        self._disp2 = np.einsum("ij,ij->i", e, e)
+
+    def _push_public(self) -> None:
+        """Write the engine's positions and forces back in the original order."""
+        self.positions[self._ids] = self._pos
+        self.force[self._ids] = self._force
+
+    def _cell_order_arrays(self) -> tuple:
+        return (
+            self._pos,
+            self._ref,
+            self._rad,
+            self._inv_r,
+            self._ids,
+            self._force,
+            self._disp2,
+            self._status,
+            self._wall_fz,
+            self._pull,
+        )
+
     # -- neighbour list ---------------------------------------------------------------
     def _rebuild(self) -> None:
+        """Re-sort the cells spatially, build the half list, carry the pair state over."""
         p = self.parameters
-        self._inv_r = 1.0 / self.radii
-        longest = int(np.diff(self._offsets).max()) if self._neighbors.size else 32
-        nlist = build_neighbor_list(
-            self.positions,
-            self.radii,
-            p.skin,
-            p.boundary == "periodic",
-            self._fp[K.FP_BOX],
-            capacity=longest + 16,
-        )
-        offsets, neighbors = nlist[0], nlist[1]
-        self._pstate, self._pfstate = carry_pair_state(
-            self._offsets, self._neighbors, self._pstate, self._pfstate, offsets, neighbors
-        )
-        self._nlist = nlist
+        n = self.n_cells
+        periodic = p.boundary == "periodic"
+        box = float(self._fp[K.FP_BOX])
+        cutoff = 2.0 * float(self._rad.max()) + p.skin
+        use_bins = check_extent(self._pos, cutoff, periodic, box)
+        threads = numba.get_num_threads()
+        nblocks = 1 if threads == 1 else min(threads * BLOCKS_PER_THREAD, max(1, n // 16))
+        longest = int(np.diff(self._offsets).max()) if self._neighbors.size else 24
+        old = (self._offsets, self._neighbors, self._pstate, self._pfstate)
+        if use_bins and self._reorder:
+            perm, skeys, dims, start = spatial_order(self._pos, cutoff, periodic, box)
+            inv = np.empty(n, dtype=np.int64)
+            inv[perm] = np.arange(n)
+            (
+                self._pos,
+                self._rad,
+                self._ids,
+                self._cstate,
+                self._cfstate,
+                self._force,
+            ) = K.permute_cells(
+                perm, inv, self._pos, self._rad, self._ids, self._cstate, self._cfstate, self._force
+            )
+            offsets, neighbors = build_half_list(
+                self._pos,
+                self._rad,
+                p.skin,
+                periodic,
+                box,
+                (skeys, dims, start),
+                capacity=longest + 8,
+                nblocks=nblocks,
+            )
+            where = perm
+        else:
+            if use_bins:
+                offsets, neighbors = build_neighbor_list(
+                    self._pos, self._rad, p.skin, periodic, box, capacity=longest + 8
+                )
+                neighbors = neighbors.astype(np.int32)
+            else:
+                offsets, neighbors = build_half_list(
+                    self._pos, self._rad, p.skin, periodic, box, None, capacity=longest + 8
+                )
+            where = np.arange(n, dtype=np.int64)
+        if self._ip[K.IP_SCOPE] == 1:
+            self._pstate, self._pfstate = K.carry_pair_state(*old, where, offsets, neighbors)
+        else:
+            self._pstate = np.zeros((0, 3), dtype=np.int64)
+            self._pfstate = np.zeros((0, 3))
+        if self._ip[K.IP_SCOPE] == 2:
+            t_offsets, t_sources = K.transpose(offsets, neighbors, n)
+        else:
+            t_offsets, t_sources = np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int32)
+        blocks = np.linspace(0, n, nblocks + 1).astype(np.int64)
+        acc_base, acc_top, cover, size = K.block_layout(offsets, neighbors, blocks)
+        acc = np.zeros((size, 3), dtype=np.int64)
+        bstats = np.zeros((nblocks, 5))
         self._offsets, self._neighbors = offsets, neighbors
-        self._fslot = np.zeros((neighbors.shape[0], 3), dtype=np.int64)
-        self._ref = self.positions.copy()
-        self._disp2 = np.zeros(self.n_cells)
+        self._nlist = (
+            offsets,
+            neighbors,
+            t_offsets,
+            t_sources,
+            blocks,
+            acc_base,
+            acc_top,
+            cover,
+            acc,
+            bstats,
+        )
+        self._inv_r = 1.0 / self._rad
+        self._ref = self._pos.copy()
+        self._disp2 = np.zeros(n)
+        self._status = np.zeros(n, dtype=np.int8)
 
     def _list_expired(self) -> bool:
         """True once two cells may have closed in by more than the skin since the build."""
@@ -197,51 +340,41 @@ class Simulation:
         """
         log = np.zeros((max(nsteps, 0), 3)) if self.walls is not None else np.zeros((1, 3))
         done = 0
-        while done < nsteps:
-            if self._list_expired():
-                self._rebuild()
-            view = log[done:] if self.walls is not None else log
-            k, code, cell = K.run_steps(
-                *self._kernel_arrays(),
-                self.step,
-                nsteps - done,
-                self._ip,
-                self._fp,
-                view,
-            )
-            self.step += int(k)
-            done += int(k)
-            if code != K.OK:
-                self._status[:] = 0
-                raise SimulationUnstable(self.step, f"{K.STATUS_TEXT[int(code)]} (cell {cell})")
+        self._pull_public()
+        try:
+            while done < nsteps:
+                if self._list_expired():
+                    self._rebuild()
+                view = log[done:] if self.walls is not None else log
+                k, code, cell = K.run_steps(
+                    self._cell_order_arrays(),
+                    self._nlist,
+                    self._pstate,
+                    self._pfstate,
+                    self._cstate,
+                    self._cfstate,
+                    self.step,
+                    nsteps - done,
+                    self._ip,
+                    self._fp,
+                    view,
+                )
+                self.step += int(k)
+                done += int(k)
+                if code != K.OK:
+                    self._status[:] = 0
+                    cell = int(self._ids[cell]) if cell >= 0 else cell
+                    raise SimulationUnstable(self.step, f"{K.STATUS_TEXT[int(code)]} (cell {cell})")
+        finally:
+            self._push_public()
         return log if self.walls is not None else None
-
-    def _kernel_arrays(self) -> tuple:
-        """The state arrays the kernels take, in their order."""
-        return (
-            self.positions,
-            self._ref,
-            self.radii,
-            self._inv_r,
-            self._nlist,
-            self._pstate,
-            self._pfstate,
-            self._fslot,
-            self._cstate,
-            self._cfstate,
-            self.force,
-            self._disp2,
-            self._status,
-            self._wall_fz,
-        )
 
     def move(self, delta: np.ndarray) -> None:
         """Displace cells by ``delta`` (N, 3) outside the dynamics (used by minimisers)."""
         self.positions += delta
-        d2 = np.einsum("ij,ij->i", self.positions - self._ref, self.positions - self._ref)
-        if not np.all(np.isfinite(d2)):
+        self._pull_public()
+        if not np.all(np.isfinite(self._disp2)):
             raise SimulationUnstable(self.step, "non-finite cell position")
-        self._disp2 = d2
         if self._list_expired():
             self._rebuild()
 
@@ -251,23 +384,31 @@ class Simulation:
         The renewal state is updated as by a step (a draw made now is the draw the next
         step would make), so calling this does not change the trajectory.
         """
+        self._pull_public()
         K.compute_forces(
-            *self._kernel_arrays(),
+            self._cell_order_arrays(),
+            self._nlist,
+            self._pstate,
+            self._pfstate,
+            self._cstate,
+            self._cfstate,
             self.step,
             self._ip,
             self._fp,
             0.0,
         )
         self._status[:] = 0
+        self._push_public()
         return self.force.copy()
 
     def contact_energy(self) -> float:
         """Σ over contacts of ½δ² − Γδ (Hertz: ⅖δ^{5/2} − Γδ), energy K·R²."""
         p = self.parameters
+        self._pull_public()
         return float(
             K.contact_energy(
-                self.positions,
-                self.radii,
+                self._pos,
+                self._rad,
                 self._offsets,
                 self._neighbors,
                 p.adhesion,
@@ -277,16 +418,55 @@ class Simulation:
             )
         )
 
-    def contacts(self) -> tuple[np.ndarray, np.ndarray]:
-        """Index pairs (i < j) of overlapping cells at the current positions."""
+    def _slots(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every slot of the half list as (lower, higher original index), and the order
+        that sorts the slots by (lower, higher)."""
         i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
-        j = self._neighbors
-        d = self.positions[j] - self.positions[i]
+        a = self._ids[i]
+        b = self._ids[self._neighbors.astype(np.int64)]
+        lo = np.minimum(a, b)
+        hi = np.maximum(a, b)
+        return lo, hi, np.lexsort((hi, lo))
+
+    def contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        """Index pairs (i < j) of overlapping cells at the current positions, sorted."""
+        lo, hi, order = self._slots()
+        lo, hi = lo[order], hi[order]
+        d = self.positions[hi] - self.positions[lo]
         if self.parameters.boundary == "periodic":
             box = self._fp[K.FP_BOX]
             d -= box * np.rint(d / box)
-        inside = np.einsum("ij,ij->i", d, d) < (self.radii[i] + self.radii[j]) ** 2
-        return i[inside], j[inside]
+        inside = np.einsum("ij,ij->i", d, d) < (self.radii[lo] + self.radii[hi]) ** 2
+        return lo[inside], hi[inside]
+
+    def _cell_arrays_public(self) -> tuple[np.ndarray, np.ndarray]:
+        """cell state (partner as an original index) and cell draws, in the original order."""
+        cstate = np.empty_like(self._cstate)
+        cfstate = np.empty_like(self._cfstate)
+        cs = self._cstate.copy()
+        live = cs[:, 0] >= 0
+        cs[live, 0] = self._ids[cs[live, 0]]
+        cstate[self._ids] = cs
+        cfstate[self._ids] = self._cfstate
+        return cstate, cfstate
+
+    def _live_pairs(self) -> dict[str, np.ndarray]:
+        lo, hi, order = self._slots()
+        if self._pstate.shape[0] != lo.shape[0]:  # no pair state outside per_pair
+            empty = np.zeros(0, dtype=np.int64)
+            return {
+                "i": empty,
+                "j": empty,
+                "state": np.zeros((0, 3), dtype=np.int64),
+                "draw": np.zeros((0, 3)),
+            }
+        order = order[self._pstate[order, 0] >= 0]
+        return {
+            "i": lo[order],
+            "j": hi[order],
+            "state": self._pstate[order].copy(),
+            "draw": self._pfstate[order].copy(),
+        }
 
     def active_draws(self) -> dict[str, np.ndarray]:
         """The current active-force draws, for inspection and tests.
@@ -297,47 +477,46 @@ class Simulation:
         ``amplitude``, ``cos``, ``sin``, ``epoch``, ``next_renewal`` per cell.
         """
         if self.parameters.active_scope == "per_cell":
+            cstate, cfstate = self._cell_arrays_public()
             return {
-                "partner": self._cstate[:, 0].copy(),
-                "epoch": self._cstate[:, 1].copy(),
-                "next_renewal": self._cstate[:, 2].copy(),
-                "amplitude": self._cfstate[:, 0].copy(),
-                "cos": self._cfstate[:, 1].copy(),
-                "sin": self._cfstate[:, 2].copy(),
+                "partner": cstate[:, 0].copy(),
+                "epoch": cstate[:, 1].copy(),
+                "next_renewal": cstate[:, 2].copy(),
+                "amplitude": cfstate[:, 0].copy(),
+                "cos": cfstate[:, 1].copy(),
+                "sin": cfstate[:, 2].copy(),
             }
-        i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
-        j = self._neighbors
-        live = self._pstate[:, 0] >= 0
+        live = self._live_pairs()
         return {
-            "i": i[live],
-            "j": j[live],
-            "birth": self._pstate[live, 0].copy(),
-            "epoch": self._pstate[live, 1].copy(),
-            "next_renewal": self._pstate[live, 2].copy(),
-            "amplitude": self._pfstate[live, 0].copy(),
-            "cos": self._pfstate[live, 1].copy(),
-            "sin": self._pfstate[live, 2].copy(),
+            "i": live["i"],
+            "j": live["j"],
+            "birth": live["state"][:, 0].copy(),
+            "epoch": live["state"][:, 1].copy(),
+            "next_renewal": live["state"][:, 2].copy(),
+            "amplitude": live["draw"][:, 0].copy(),
+            "cos": live["draw"][:, 1].copy(),
+            "sin": live["draw"][:, 2].copy(),
         }
 
     # -- checkpoint state -------------------------------------------------------------
     def get_state(self) -> dict[str, Any]:
         """Everything needed to continue bit-identically (arrays and scalars, no pickle).
 
-        Only contacts carry renewal state; the cached draws are recomputed on restore.
+        Only contacts carry renewal state (pairs by original index, sorted); cells are in
+        the original order, a partner is an original index.
         """
-        i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
-        j = self._neighbors
-        live = self._pstate[:, 0] >= 0
+        live = self._live_pairs()
+        cstate, cfstate = self._cell_arrays_public()
         return {
             "step": np.int64(self.step),
             "positions": self.positions.copy(),
             "radii": self.radii.copy(),
-            "pair_i": i[live],
-            "pair_j": j[live],
-            "pair_state": self._pstate[live].copy(),
-            "pair_draw": self._pfstate[live].copy(),
-            "cell_state": self._cstate.copy(),
-            "cell_draw": self._cfstate.copy(),
+            "pair_i": live["i"],
+            "pair_j": live["j"],
+            "pair_state": live["state"],
+            "pair_draw": live["draw"],
+            "cell_state": cstate,
+            "cell_draw": cfstate,
             "wall_top": np.float64(self._fp[K.FP_WALL_TOP]),
         }
 
@@ -346,26 +525,34 @@ class Simulation:
         positions = np.asarray(state["positions"], dtype=np.float64)
         if positions.shape != self.positions.shape:
             raise UserError(f"checkpoint: {positions.shape[0]} cells, simulation {self.n_cells}")
+        n = self.n_cells
         self.positions = positions.copy()
         self.radii = np.asarray(state["radii"], dtype=np.float64).copy()
         self.step = int(state["step"])
+        self._fp[K.FP_WALL_TOP] = float(state["wall_top"])
+        # Start from the original order, then let the rebuild sort the cells.
+        self._ids = np.arange(n, dtype=np.int64)
+        self._pos = self.positions.copy()
+        self._rad = self.radii.copy()
+        self._force = np.zeros((n, 3))
         self._cstate = np.asarray(state["cell_state"], dtype=np.int64).copy()
         self._cfstate = np.asarray(state["cell_draw"], dtype=np.float64).copy()
-        self._fp[K.FP_WALL_TOP] = float(state["wall_top"])
-        # Build the list, then put the saved contact state into its slots.
-        self._offsets = np.zeros(self.n_cells + 1, dtype=np.int64)
-        self._neighbors = np.zeros(0, dtype=np.int64)
+        self._offsets = np.zeros(n + 1, dtype=np.int64)
+        self._neighbors = np.zeros(0, dtype=np.int32)
         self._pstate = np.zeros((0, 3), dtype=np.int64)
         self._pfstate = np.zeros((0, 3))
         self._rebuild()
-        pi = np.asarray(state["pair_i"], dtype=np.int64)
-        pj = np.asarray(state["pair_j"], dtype=np.int64)
-        saved_offsets = np.searchsorted(pi, np.arange(self.n_cells + 1))
-        self._pstate, self._pfstate = carry_pair_state(
-            saved_offsets,
-            pj,
-            np.asarray(state["pair_state"], dtype=np.int64),
-            np.asarray(state["pair_draw"], dtype=np.float64),
-            self._offsets,
-            self._neighbors,
-        )
+        if self._ip[K.IP_SCOPE] == 1:
+            pi = np.asarray(state["pair_i"], dtype=np.int64)
+            pj = np.asarray(state["pair_j"], dtype=np.int64)
+            order = np.lexsort((pj, pi))
+            saved_offsets = np.searchsorted(pi[order], np.arange(n + 1))
+            self._pstate, self._pfstate = K.carry_pair_state(
+                saved_offsets,
+                pj[order],
+                np.asarray(state["pair_state"], dtype=np.int64)[order],
+                np.asarray(state["pair_draw"], dtype=np.float64)[order],
+                self._ids,
+                self._offsets,
+                self._neighbors,
+            )

@@ -4,19 +4,30 @@ One step of the overdamped equation of motion (explicit Euler, dt in τ)
 
     dr_i/dt = Σ_j F^int_ij + Σ_j F^act_ij,
 
-runs as three compiled passes over cells, each cell writing only its own entries:
+runs as compiled passes over blocks of cells (contiguous ranges of the engine's
+spatially sorted order; one block is one parallel task):
 
-1. ``cell_pass`` (``per_cell`` scope only): renew each cell's pull and its partner.
-2. ``pair_pass``: for every pair slot (i, j > i) of the half neighbour list, the contact
-   and active force on i, and the pair's renewal state. The force on j is its exact
-   negative, so momentum is conserved exactly.
-3. ``gather_pass``: each cell sums the forces of its pairs (its own slots, and minus
-   the slots where it is j), adds wall forces and moves.
+1. ``cell_pass`` (``per_cell`` scope only): renew each cell's pull and its partner, and
+   compute the pull (σξ times the unit vector to the ring point) in fixed point.
+2. ``pair_pass``: for every slot (i, j > i) of the half neighbour list, the contact
+   force (and, ``per_pair``, the pair's active force and renewal) on i, and its exact
+   negative on j; ``per_cell`` pulls are applied to the pair they act on. Each block
+   adds into its own accumulator, which covers the cells its pairs touch.
+3. ``gather_pass``: each cell sums its entries of the accumulators (its own block's and
+   the one or two blocks before it whose pairs reach it), clears them, adds wall forces
+   and moves.
 
-Pair forces are summed in 64-bit fixed point (resolution 2⁻⁴⁴ ≈ 5.7e-14 K·R): integer
-sums are exact, so a cell's total force does not depend on the order of its pairs, and
-a run is bit-identical whatever the number of threads, the neighbour-list layout or
-when the list is rebuilt; the total force on the tissue is exactly zero.
+Forces are summed in 64-bit fixed point (resolution 2⁻⁴⁴ ≈ 5.7e-14 K·R): every pair
+force is rounded once to an integer, the same integer with opposite signs on its two
+cells, and integer sums are exact, so a cell's total force does not depend on the order
+of its pairs or on which block summed them. A run is bit-identical whatever the number of
+threads or blocks, the cells' order in memory, the neighbour-list layout or when the list
+is rebuilt, and the total force on the tissue is exactly zero.
+
+Every pair force is computed in an orientation that depends only on the cells' original
+indices (the contact force is exactly antisymmetric in floating point; the ``per_pair``
+ring pull is computed from the lower original index), and every random number is keyed on
+original indices, so reordering cells in memory changes no bit of the result.
 """
 
 from __future__ import annotations
@@ -34,6 +45,7 @@ from activetissue.model.random import (
     chi3,
     geometric_steps,
     hash_key,
+    mix64,
     uniform,
 )
 from activetissue.model.walls import wall_force_on_cell
@@ -71,6 +83,10 @@ N_FP = 15
 FIXED_SCALE = float(2**44)
 FIXED_INV = 1.0 / FIXED_SCALE
 FIXED_LIMIT = 1.0e4  # |pair force| beyond this (K·R) is a blow-up, far from int64 overflow
+# Fixed point of the wall-force totals (order-independent sums over cells).
+WALL_SCALE = float(2**32)
+WALL_INV = 1.0 / WALL_SCALE
+WALL_LIMIT = 1.0e6
 
 # Status codes
 OK = 0
@@ -82,6 +98,9 @@ STATUS_TEXT = {
     DISPLACEMENT: "a cell moved more than max_step_displacement in one step",
     OVERLAP: "an overlap exceeded max_overlap (centres nearly coincide)",
 }
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_NONE = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
 @nb.njit(cache=True, inline="always")
@@ -130,13 +149,6 @@ def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, f
     return (along * nx + qx) * inv_norm, (along * ny + qy) * inv_norm, (along * nz + qz) * inv_norm
 
 
-@nb.njit(cache=True, inline="always", fastmath={"contract", "arcp"})
-def _pull(fx, fy, fz, amp, nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo):
-    """(fx, fy, fz) + amp · (unit vector from lo's or hi's centre to the ring point)."""
-    ax, ay, az = ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo)
-    return fx + amp * ax, fy + amp * ay, fz + amp * az
-
-
 @nb.njit(cache=True, inline="always")
 def _draw(key, amplitude, signed):
     """Amplitude σξ (signed: its sign says which cell of the pair pulls) and ring angle."""
@@ -145,6 +157,11 @@ def _draw(key, amplitude, signed):
         amp = -amp
     theta = 2.0 * math.pi * uniform(key, STREAM_ANGLE)
     return amp, math.cos(theta), math.sin(theta)
+
+
+@nb.njit(cache=True, inline="always")
+def _fixed(x):
+    return np.int64(x * FIXED_SCALE)
 
 
 @nb.njit(cache=True, inline="always")
@@ -157,53 +174,119 @@ def _in_contact(pos, radii, i, j, periodic, box):
 
 
 @nb.njit(cache=True, inline="always")
-def _choose_partner(pos, radii, i, j, e, seed, periodic, box, best, best_h):
-    if _in_contact(pos, radii, i, j, periodic, box):
-        h = hash_key(seed, i, j, e, -2)
-        if best < 0 or h < best_h:
-            return j, h
-    return best, best_h
+def _choice_hash(base, j_id):
+    """Hash of a candidate partner under a cell's renewal (min over contacts wins).
+
+    63 bits, so that 2**64 − 1 can mark a non-contact in a branch-free scan."""
+    return mix64(base ^ (np.uint64(j_id) * _GOLDEN)) >> np.uint64(1)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, fastmath={"contract", "arcp"})
 def cell_pass(
-    pos, radii, offsets, neighbors, t_offsets, t_slots, owner, cstate, cfstate, step, ip, fp
+    pos,
+    radii,
+    inv_r,
+    ids,
+    blocks,
+    offsets,
+    neighbors,
+    t_offsets,
+    t_sources,
+    cstate,
+    cfstate,
+    pull,
+    status,
+    step,
+    ip,
+    fp,
 ):
-    """``per_cell`` scope: renew pulls; drop a pull whose contact has broken.
+    """``per_cell`` scope: renew pulls, drop a pull whose contact has broken, compute pulls.
 
-    cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, cos, sin).
-    At a renewal the partner is the current contact j with the smallest hash of
-    (seed, i, j, epoch): uniform over contacts and independent of the list's order.
+    cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, cos, sin);
+    pull[i] = the pull of i on its partner in fixed point (0 without a partner). At a
+    renewal the partner is the current contact j with the smallest hash of (seed, i,
+    epoch, j), original indices: uniform over contacts and independent of the order.
     """
-    n = pos.shape[0]
     seed = ip[IP_SEED]
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
-    for i in nb.prange(n):
-        if step >= cstate[i, 2]:
-            e = cstate[i, 1] + 1
-            key = hash_key(seed, i, -1, e, 0)
-            cstate[i, 1] = e
-            cstate[i, 2] = step + window_steps(key, step, ip, fp)
-            best = -1
-            best_h = np.uint64(0)
-            for k in range(offsets[i], offsets[i + 1]):
-                best, best_h = _choose_partner(
-                    pos, radii, i, neighbors[k], e, seed, periodic, box, best, best_h
-                )
-            for t in range(t_offsets[i], t_offsets[i + 1]):
-                best, best_h = _choose_partner(
-                    pos, radii, i, owner[t_slots[t]], e, seed, periodic, box, best, best_h
-                )
-            cstate[i, 0] = best
-            amp, c, s = _draw(key, fp[FP_AMPLITUDE], False)
-            cfstate[i, 0] = amp
-            cfstate[i, 1] = c
-            cfstate[i, 2] = s
-        else:
-            j = cstate[i, 0]
-            if j >= 0 and not _in_contact(pos, radii, i, j, periodic, box):
-                cstate[i, 0] = -1
+    for b in nb.prange(blocks.shape[0] - 1):
+        for i in range(blocks[b], blocks[b + 1]):
+            p = cstate[i, 0]
+            if step >= cstate[i, 2]:
+                e = cstate[i, 1] + 1
+                key = hash_key(seed, ids[i], -1, e, 0)
+                cstate[i, 1] = e
+                cstate[i, 2] = step + window_steps(key, step, ip, fp)
+                base = hash_key(seed, ids[i], -2, e, 0)
+                p = np.int64(-1)
+                # Branch-free scan: a non-contact gets a hash above every contact's.
+                best_h = _NONE
+                for t in range(t_offsets[i], t_offsets[i + 1]):
+                    j = np.int64(t_sources[t])
+                    h = _choice_hash(base, ids[j])
+                    h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
+                    better = h < best_h
+                    p = j if better else p
+                    best_h = h if better else best_h
+                for k in range(offsets[i], offsets[i + 1]):
+                    j = np.int64(neighbors[k])
+                    h = _choice_hash(base, ids[j])
+                    h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
+                    better = h < best_h
+                    p = j if better else p
+                    best_h = h if better else best_h
+                amp, c, s = _draw(key, fp[FP_AMPLITUDE], False)
+                cfstate[i, 0] = amp
+                cfstate[i, 1] = c
+                cfstate[i, 2] = s
+            p = np.int64(p)
+            px = np.int64(0)
+            py = np.int64(0)
+            pz = np.int64(0)
+            if p >= 0:
+                dx = min_image(pos[p, 0] - pos[i, 0], periodic, box)
+                dy = min_image(pos[p, 1] - pos[i, 1], periodic, box)
+                dz = min_image(pos[p, 2] - pos[i, 2], periodic, box)
+                d2 = dx * dx + dy * dy + dz * dz
+                rs = radii[i] + radii[p]
+                if d2 >= rs * rs:
+                    p = -1
+                elif d2 > 0.0:  # coincident centres are flagged by the pair pass
+                    # The ring's frame follows n from the lower to the higher original
+                    # index, whichever cell pulls.
+                    d = math.sqrt(d2)
+                    inv_d = 1.0 / d
+                    amp = cfstate[i, 0]
+                    i_lo = ids[i] < ids[p]
+                    sg = 1.0 if i_lo else -1.0
+                    ax, ay, az = ring_direction(
+                        sg * (dx * inv_d),
+                        sg * (dy * inv_d),
+                        sg * (dz * inv_d),
+                        d,
+                        inv_d,
+                        radii[i] if i_lo else radii[p],
+                        radii[p] if i_lo else radii[i],
+                        inv_r[i] if i_lo else inv_r[p],
+                        inv_r[p] if i_lo else inv_r[i],
+                        cfstate[i, 1],
+                        cfstate[i, 2],
+                        i_lo,
+                    )
+                    fx = amp * ax
+                    fy = amp * ay
+                    fz = amp * az
+                    if abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT:
+                        px = _fixed(fx)
+                        py = _fixed(fy)
+                        pz = _fixed(fz)
+                    else:
+                        status[i] = NON_FINITE
+            cstate[i, 0] = p
+            pull[i, 0] = px
+            pull[i, 1] = py
+            pull[i, 2] = pz
 
 
 @nb.njit(cache=True, parallel=True, fastmath={"contract", "arcp"})
@@ -211,23 +294,28 @@ def pair_pass(
     pos,
     radii,
     inv_r,
+    ids,
+    blocks,
+    acc_base,
+    acc,
     offsets,
     neighbors,
     pstate,
     pfstate,
-    fslot,
     cstate,
-    cfstate,
+    pull,
     status,
     step,
     ip,
     fp,
 ):
-    """Force on i from each pair slot (i, j > i), in fixed point; renew the active draw.
+    """Forces of every pair slot (i, j > i), in fixed point, into the block's accumulator.
 
-    pstate[k] = (birth step or -1, epoch, next renewal step); pfstate[k] = (±σξ, cos, sin).
+    Block b adds the force on cell x into ``acc[acc_base[b] + x]``.
+    ``per_pair``: pstate[k] = (birth step or -1, epoch, next renewal step),
+    pfstate[k] = (±σξ, cos, sin), the sign saying whether the lower or the higher
+    original index pulls.
     """
-    n = pos.shape[0]
     seed = ip[IP_SEED]
     scope = ip[IP_SCOPE]
     periodic = ip[IP_PERIODIC] == 1
@@ -236,124 +324,139 @@ def pair_pass(
     amplitude = fp[FP_AMPLITUDE]
     max_overlap = fp[FP_MAX_OVERLAP]
     hertz = ip[IP_HERTZ] == 1
-    for i in nb.prange(n):
-        for k in range(offsets[i], offsets[i + 1]):
-            j = neighbors[k]
-            dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
-            dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
-            dz = min_image(pos[j, 2] - pos[i, 2], periodic, box)
-            d2 = dx * dx + dy * dy + dz * dz
+    for b in nb.prange(blocks.shape[0] - 1):
+        base = acc_base[b]
+        for i in range(blocks[b], blocks[b + 1]):
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
             ri = radii[i]
-            rj = radii[j]
-            rs = ri + rj
-            if d2 >= rs * rs:
-                pstate[k, 0] = -1
-                fslot[k, 0] = 0
-                fslot[k, 1] = 0
-                fslot[k, 2] = 0
-                continue
-            if d2 == 0.0:
-                status[i] = OVERLAP
-                d2 = 1e-300
-                dx = 1e-150
-            d = math.sqrt(d2)
-            inv_d = 1.0 / d
-            delta = rs - d
-            if delta > max_overlap:
-                status[i] = OVERLAP
-            nx = dx * inv_d
-            ny = dy * inv_d
-            nz = dz * inv_d
-            # DMT contact: F on i = −(δ − Γ) n (harmonic) or −(δ^{3/2} − Γ) n (Hertz).
-            fc = adhesion - (delta * math.sqrt(delta) if hertz else delta)
-            fx = fc * nx
-            fy = fc * ny
-            fz = fc * nz
-            if scope == 1:
-                if pstate[k, 0] < 0:
-                    pstate[k, 0] = step
-                    pstate[k, 1] = 0
-                    renew = True
+            partner_i = cstate[i, 0] if scope == 2 else -1
+            si_x = np.int64(0)
+            si_y = np.int64(0)
+            si_z = np.int64(0)
+            for k in range(offsets[i], offsets[i + 1]):
+                j = np.int64(neighbors[k])
+                dx = min_image(pos[j, 0] - xi, periodic, box)
+                dy = min_image(pos[j, 1] - yi, periodic, box)
+                dz = min_image(pos[j, 2] - zi, periodic, box)
+                d2 = dx * dx + dy * dy + dz * dz
+                rj = radii[j]
+                rs = ri + rj
+                touch = d2 < rs * rs
+                if scope == 1 and not touch:
+                    pstate[k, 0] = -1
+                    continue
+                if d2 == 0.0:
+                    status[i] = OVERLAP
+                    d2 = 1e-300
+                    dx = 1e-150
+                # Branch-free from here for the passive and per_cell scopes: about half
+                # the slots are not contacts and an unpredictable branch costs more than
+                # the square root and division it would save; non-contacts get weight 0.
+                w = 1.0 if touch else 0.0
+                d = math.sqrt(d2)
+                inv_d = 1.0 / d
+                delta = rs - d
+                if delta > max_overlap:
+                    status[i] = OVERLAP
+                nx = dx * inv_d
+                ny = dy * inv_d
+                nz = dz * inv_d
+                # DMT contact: F on i = −(δ − Γ) n (harmonic) or −(δ^{3/2} − Γ) n (Hertz).
+                if hertz:
+                    dp = max(delta, 0.0)
+                    fc = w * (adhesion - dp * math.sqrt(dp))
                 else:
-                    renew = step >= pstate[k, 2]
+                    fc = w * (adhesion - delta)
+                fx = fc * nx
+                fy = fc * ny
+                fz = fc * nz
+                if not (abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT):
+                    status[i] = NON_FINITE
+                    fx = 0.0
+                    fy = 0.0
+                    fz = 0.0
+                gx = _fixed(fx)
+                gy = _fixed(fy)
+                gz = _fixed(fz)
+                if scope == 2:
+                    # a pull acts on a contact only (the cell pass drops broken ones)
+                    mi = np.int64(partner_i == j)  # i pulls j
+                    mj = np.int64(cstate[j, 0] == i)  # j pulls i: the reaction on i
+                    gx += mi * pull[i, 0] - mj * pull[j, 0]
+                    gy += mi * pull[i, 1] - mj * pull[j, 1]
+                    gz += mi * pull[i, 2] - mj * pull[j, 2]
+                elif scope == 1:
+                    i_lo = ids[i] < ids[j]
+                    lo_id = ids[i] if i_lo else ids[j]
+                    hi_id = ids[j] if i_lo else ids[i]
+                    if pstate[k, 0] < 0:
+                        pstate[k, 0] = step
+                        pstate[k, 1] = 0
+                        renew = True
+                    else:
+                        renew = step >= pstate[k, 2]
+                        if renew:
+                            pstate[k, 1] += 1
                     if renew:
-                        pstate[k, 1] += 1
-                if renew:
-                    key = hash_key(seed, i, j, pstate[k, 0], pstate[k, 1])
-                    pstate[k, 2] = step + window_steps(key, step, ip, fp)
-                    amp, c, s = _draw(key, amplitude, True)
-                    pfstate[k, 0] = amp
-                    pfstate[k, 1] = c
-                    pfstate[k, 2] = s
-                # amp > 0: i (lo) pulls, +σξ â_i on i; amp < 0: j (hi) pulls, +σξ â_j on j
-                # and its negative on i, which is amp·â_j.
-                amp = pfstate[k, 0]
-                if amp != 0.0:
-                    fx, fy, fz = _pull(
-                        fx,
-                        fy,
-                        fz,
-                        amp,
-                        nx,
-                        ny,
-                        nz,
-                        d,
-                        inv_d,
-                        ri,
-                        rj,
-                        inv_r[i],
-                        inv_r[j],
-                        pfstate[k, 1],
-                        pfstate[k, 2],
-                        amp > 0.0,
-                    )
-            elif scope == 2:
-                if cstate[i, 0] == j:  # i pulls j
-                    fx, fy, fz = _pull(
-                        fx,
-                        fy,
-                        fz,
-                        cfstate[i, 0],
-                        nx,
-                        ny,
-                        nz,
-                        d,
-                        inv_d,
-                        ri,
-                        rj,
-                        inv_r[i],
-                        inv_r[j],
-                        cfstate[i, 1],
-                        cfstate[i, 2],
-                        True,
-                    )
-                if cstate[j, 0] == i:  # j pulls i: the reaction on i is −σξ â_j
-                    fx, fy, fz = _pull(
-                        fx,
-                        fy,
-                        fz,
-                        -cfstate[j, 0],
-                        nx,
-                        ny,
-                        nz,
-                        d,
-                        inv_d,
-                        ri,
-                        rj,
-                        inv_r[i],
-                        inv_r[j],
-                        cfstate[j, 1],
-                        cfstate[j, 2],
-                        False,
-                    )
-            if not (abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT):
-                status[i] = NON_FINITE
-                fx = 0.0
-                fy = 0.0
-                fz = 0.0
-            fslot[k, 0] = np.int64(fx * FIXED_SCALE)
-            fslot[k, 1] = np.int64(fy * FIXED_SCALE)
-            fslot[k, 2] = np.int64(fz * FIXED_SCALE)
+                        key = hash_key(seed, lo_id, hi_id, pstate[k, 0], pstate[k, 1])
+                        pstate[k, 2] = step + window_steps(key, step, ip, fp)
+                        amp, c, s = _draw(key, amplitude, True)
+                        pfstate[k, 0] = amp
+                        pfstate[k, 1] = c
+                        pfstate[k, 2] = s
+                    amp = pfstate[k, 0]
+                    if amp != 0.0:
+                        # Pull on the lower original index (n from lo to hi): amp > 0, lo
+                        # pulls, +σξ â_lo on lo; amp < 0, hi pulls, −σξ â_hi on hi and
+                        # its negative on lo, which is amp·â_hi.
+                        sg = 1.0 if i_lo else -1.0
+                        r_lo = ri if i_lo else rj
+                        r_hi = rj if i_lo else ri
+                        ir_lo = inv_r[i] if i_lo else inv_r[j]
+                        ir_hi = inv_r[j] if i_lo else inv_r[i]
+                        ax, ay, az = ring_direction(
+                            sg * nx,
+                            sg * ny,
+                            sg * nz,
+                            d,
+                            inv_d,
+                            r_lo,
+                            r_hi,
+                            ir_lo,
+                            ir_hi,
+                            pfstate[k, 1],
+                            pfstate[k, 2],
+                            amp > 0.0,
+                        )
+                        qx = amp * ax
+                        qy = amp * ay
+                        qz = amp * az
+                        if (
+                            abs(qx) < FIXED_LIMIT
+                            and abs(qy) < FIXED_LIMIT
+                            and abs(qz) < FIXED_LIMIT
+                        ):
+                            if i_lo:
+                                gx += _fixed(qx)
+                                gy += _fixed(qy)
+                                gz += _fixed(qz)
+                            else:
+                                gx -= _fixed(qx)
+                                gy -= _fixed(qy)
+                                gz -= _fixed(qz)
+                        else:
+                            status[i] = NON_FINITE
+                si_x += gx
+                si_y += gy
+                si_z += gz
+                acc[base + j, 0] -= gx
+                acc[base + j, 1] -= gy
+                acc[base + j, 2] -= gz
+            acc[base + i, 0] += si_x
+            acc[base + i, 1] += si_y
+            acc[base + i, 2] += si_z
 
 
 @nb.njit(cache=True, parallel=True)
@@ -361,131 +464,162 @@ def gather_pass(
     pos,
     ref_pos,
     radii,
-    offsets,
-    t_offsets,
-    t_slots,
-    fslot,
+    blocks,
+    acc_base,
+    acc_top,
+    cover,
+    acc,
     force,
     disp2,
     status,
     wall_fz,
+    bstats,
     ip,
     fp,
     dt,
 ):
-    """Sum each cell's pair forces, add walls, and move by dt·F (dt may be 0)."""
-    n = pos.shape[0]
+    """Sum each cell's accumulator entries (and clear them), add walls, move by dt·F.
+
+    Per block b: bstats[b] = (largest, second largest squared displacement since the
+    build, first cell with a bad status or -1, Σ bottom-wall z force, Σ top-wall z force),
+    the wall sums in fixed point (order-independent).
+    """
     walls = ip[IP_WALLS] == 1
     law = ip[IP_WALL_LAW]
     max_disp2 = fp[FP_MAX_DISP] * fp[FP_MAX_DISP]
-    for i in nb.prange(n):
-        sx = np.int64(0)
-        sy = np.int64(0)
-        sz = np.int64(0)
-        for k in range(offsets[i], offsets[i + 1]):
-            sx += fslot[k, 0]
-            sy += fslot[k, 1]
-            sz += fslot[k, 2]
-        for t in range(t_offsets[i], t_offsets[i + 1]):
-            k = t_slots[t]
-            sx -= fslot[k, 0]
-            sy -= fslot[k, 1]
-            sz -= fslot[k, 2]
-        fx = sx * FIXED_INV
-        fy = sy * FIXED_INV
-        fz = sz * FIXED_INV
-        if walls:
-            x = pos[i, 0]
-            y = pos[i, 1]
-            z = pos[i, 2]
-            bx, by, bz = wall_force_on_cell(
-                x,
-                y,
-                z,
-                radii[i],
-                fp[FP_WALL_BOTTOM],
-                fp[FP_WALL_RADIUS],
-                fp[FP_WALL_SPACING],
-                fp[FP_WALL_STIFFNESS],
-                law,
-            )
-            tx, ty, tz = wall_force_on_cell(
-                x,
-                y,
-                z,
-                radii[i],
-                fp[FP_WALL_TOP],
-                fp[FP_WALL_RADIUS],
-                fp[FP_WALL_SPACING],
-                fp[FP_WALL_STIFFNESS],
-                law,
-            )
-            fx += bx + tx
-            fy += by + ty
-            fz += bz + tz
-            wall_fz[i, 0] = bz
-            wall_fz[i, 1] = tz
-        force[i, 0] = fx
-        force[i, 1] = fy
-        force[i, 2] = fz
-        mx = dt * fx
-        my = dt * fy
-        mz = dt * fz
-        m2 = mx * mx + my * my + mz * mz
-        if not math.isfinite(m2):
-            status[i] = NON_FINITE
-        elif m2 > max_disp2:
-            status[i] = DISPLACEMENT
-        pos[i, 0] += mx
-        pos[i, 1] += my
-        pos[i, 2] += mz
-        ex = pos[i, 0] - ref_pos[i, 0]
-        ey = pos[i, 1] - ref_pos[i, 1]
-        ez = pos[i, 2] - ref_pos[i, 2]
-        disp2[i] = ex * ex + ey * ey + ez * ez
+    for b in nb.prange(blocks.shape[0] - 1):
+        first = 0.0
+        second = 0.0
+        bad = -1
+        w_bot = np.int64(0)
+        w_top = np.int64(0)
+        for i in range(blocks[b], blocks[b + 1]):
+            sx = np.int64(0)
+            sy = np.int64(0)
+            sz = np.int64(0)
+            for c in range(cover[b], b + 1):
+                if i < acc_top[c]:
+                    m = acc_base[c] + i
+                    sx += acc[m, 0]
+                    sy += acc[m, 1]
+                    sz += acc[m, 2]
+                    acc[m, 0] = 0
+                    acc[m, 1] = 0
+                    acc[m, 2] = 0
+            fx = sx * FIXED_INV
+            fy = sy * FIXED_INV
+            fz = sz * FIXED_INV
+            if walls:
+                x = pos[i, 0]
+                y = pos[i, 1]
+                z = pos[i, 2]
+                bx, by, bz = wall_force_on_cell(
+                    x,
+                    y,
+                    z,
+                    radii[i],
+                    fp[FP_WALL_BOTTOM],
+                    fp[FP_WALL_RADIUS],
+                    fp[FP_WALL_SPACING],
+                    fp[FP_WALL_STIFFNESS],
+                    law,
+                )
+                tx, ty, tz = wall_force_on_cell(
+                    x,
+                    y,
+                    z,
+                    radii[i],
+                    fp[FP_WALL_TOP],
+                    fp[FP_WALL_RADIUS],
+                    fp[FP_WALL_SPACING],
+                    fp[FP_WALL_STIFFNESS],
+                    law,
+                )
+                fx += bx + tx
+                fy += by + ty
+                fz += bz + tz
+                wall_fz[i, 0] = bz
+                wall_fz[i, 1] = tz
+                if abs(bz) < WALL_LIMIT and abs(tz) < WALL_LIMIT:
+                    w_bot += np.int64(bz * WALL_SCALE)
+                    w_top += np.int64(tz * WALL_SCALE)
+            force[i, 0] = fx
+            force[i, 1] = fy
+            force[i, 2] = fz
+            mx = dt * fx
+            my = dt * fy
+            mz = dt * fz
+            m2 = mx * mx + my * my + mz * mz
+            if not math.isfinite(m2):
+                status[i] = NON_FINITE
+            elif m2 > max_disp2:
+                status[i] = DISPLACEMENT
+            if status[i] != OK and bad < 0:
+                bad = i
+            pos[i, 0] += mx
+            pos[i, 1] += my
+            pos[i, 2] += mz
+            ex = pos[i, 0] - ref_pos[i, 0]
+            ey = pos[i, 1] - ref_pos[i, 1]
+            ez = pos[i, 2] - ref_pos[i, 2]
+            e2 = ex * ex + ey * ey + ez * ez
+            disp2[i] = e2
+            if e2 > second:
+                if e2 > first:
+                    second = first
+                    first = e2
+                else:
+                    second = e2
+        bstats[b, 0] = first
+        bstats[b, 1] = second
+        bstats[b, 2] = bad
+        bstats[b, 3] = w_bot * WALL_INV
+        bstats[b, 4] = w_top * WALL_INV
 
 
 @nb.njit(cache=True)
-def compute_forces(
-    pos,
-    ref_pos,
-    radii,
-    inv_r,
-    nlist,
-    pstate,
-    pfstate,
-    fslot,
-    cstate,
-    cfstate,
-    force,
-    disp2,
-    status,
-    wall_fz,
-    step,
-    ip,
-    fp,
-    dt,
-):
+def compute_forces(st, nlist, pstate, pfstate, cstate, cfstate, step, ip, fp, dt):
     """One step's passes: forces into ``force``; positions advanced by dt·F.
 
-    ``nlist`` is the half list (offsets, neighbors, t_offsets, t_slots, owner).
+    ``st`` is the tuple of per-cell arrays (pos, ref, radii, inv_r, ids, force, disp2,
+    status, wall_fz, pull) and ``nlist`` the list and its blocks (offsets, neighbors,
+    t_offsets, t_sources, blocks, acc_base, acc_top, cover, acc, bstats).
     """
-    offsets, neighbors, t_offsets, t_slots, owner = nlist
+    pos, ref, radii, inv_r, ids, force, disp2, status, wall_fz, pull = st
+    offsets, neighbors, t_offsets, t_sources, blocks, acc_base, acc_top, cover, acc, bstats = nlist
     if ip[IP_SCOPE] == 2:
         cell_pass(
-            pos, radii, offsets, neighbors, t_offsets, t_slots, owner, cstate, cfstate, step, ip, fp
+            pos,
+            radii,
+            inv_r,
+            ids,
+            blocks,
+            offsets,
+            neighbors,
+            t_offsets,
+            t_sources,
+            cstate,
+            cfstate,
+            pull,
+            status,
+            step,
+            ip,
+            fp,
         )
     pair_pass(
         pos,
         radii,
         inv_r,
+        ids,
+        blocks,
+        acc_base,
+        acc,
         offsets,
         neighbors,
         pstate,
         pfstate,
-        fslot,
         cstate,
-        cfstate,
+        pull,
         status,
         step,
         ip,
@@ -493,16 +627,18 @@ def compute_forces(
     )
     gather_pass(
         pos,
-        ref_pos,
+        ref,
         radii,
-        offsets,
-        t_offsets,
-        t_slots,
-        fslot,
+        blocks,
+        acc_base,
+        acc_top,
+        cover,
+        acc,
         force,
         disp2,
         status,
         wall_fz,
+        bstats,
         ip,
         fp,
         dt,
@@ -510,77 +646,41 @@ def compute_forces(
 
 
 @nb.njit(cache=True)
-def run_steps(
-    pos,
-    ref_pos,
-    radii,
-    inv_r,
-    nlist,
-    pstate,
-    pfstate,
-    fslot,
-    cstate,
-    cfstate,
-    force,
-    disp2,
-    status,
-    wall_fz,
-    step0,
-    nsteps,
-    ip,
-    fp,
-    wall_log,
-):
+def run_steps(st, nlist, pstate, pfstate, cstate, cfstate, step0, nsteps, ip, fp, wall_log):
     """Advance up to ``nsteps`` steps; stop early when the neighbour list must be rebuilt.
 
     Returns (steps done, status code, index of the offending cell or -1). With walls,
     ``wall_log[t]`` gets (top-wall height, force of the cells on the top wall, on the
     bottom wall), z components, for each step t done (forces at the step's positions).
     """
-    n = pos.shape[0]
+    status = st[7]
+    bstats = nlist[9]
     dt = fp[FP_DT]
     skin = fp[FP_SKIN]
     walls = ip[IP_WALLS] == 1
+    nb_ = bstats.shape[0]
     for t in range(nsteps):
-        compute_forces(
-            pos,
-            ref_pos,
-            radii,
-            inv_r,
-            nlist,
-            pstate,
-            pfstate,
-            fslot,
-            cstate,
-            cfstate,
-            force,
-            disp2,
-            status,
-            wall_fz,
-            step0 + t,
-            ip,
-            fp,
-            dt,
-        )
+        compute_forces(st, nlist, pstate, pfstate, cstate, cfstate, step0 + t, ip, fp, dt)
         # The list stays valid while no pair can have closed by more than the skin:
         # |Δr_i − Δr_j| <= (largest + second largest displacement since the build).
         first = 0.0
         second = 0.0
-        for i in range(n):
-            if status[i] != OK:
+        f_bottom = 0.0
+        f_top = 0.0
+        for b in range(nb_):
+            if bstats[b, 2] >= 0:
+                i = int(bstats[b, 2])
                 return t, status[i], i
-            if disp2[i] > second:
-                if disp2[i] > first:
-                    second = first
-                    first = disp2[i]
-                else:
-                    second = disp2[i]
+            for v in (bstats[b, 0], bstats[b, 1]):
+                if v > second:
+                    if v > first:
+                        second = first
+                        first = v
+                    else:
+                        second = v
+            f_bottom -= bstats[b, 3]
+            f_top -= bstats[b, 4]
         if walls:
-            f_bottom = 0.0
-            f_top = 0.0
-            for i in range(n):
-                f_bottom -= wall_fz[i, 0]
-                f_top -= wall_fz[i, 1]
             wall_log[t, 0] = fp[FP_WALL_TOP]
             wall_log[t, 1] = f_top
             wall_log[t, 2] = f_bottom
@@ -610,3 +710,113 @@ def contact_energy(pos, radii, offsets, neighbors, adhesion, periodic, box, hert
                 else:
                     e += 0.5 * delta * delta - adhesion * delta
     return e
+
+
+@nb.njit(cache=True)
+def transpose(offsets, neighbors, n):
+    """For every cell j, the cells i < j whose half row holds j, ascending (counting sort)."""
+    t_offsets = np.zeros(n + 1, dtype=np.int64)
+    for k in range(neighbors.shape[0]):
+        t_offsets[neighbors[k] + 1] += 1
+    for j in range(n):
+        t_offsets[j + 1] += t_offsets[j]
+    fill = t_offsets[:-1].copy()
+    sources = np.empty(neighbors.shape[0], dtype=np.int32)
+    for i in range(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = neighbors[k]
+            sources[fill[j]] = i
+            fill[j] += 1
+    return t_offsets, sources
+
+
+@nb.njit(cache=True)
+def block_layout(offsets, neighbors, blocks):
+    """Accumulator layout of the blocks: block b covers cells [blocks[b], acc_top[b]).
+
+    Returns (acc_base, acc_top, cover, size): block b's entry of cell x is
+    ``acc_base[b] + x``; the blocks whose range reaches a cell of block b are
+    cover[b] .. b.
+    """
+    nb_ = blocks.shape[0] - 1
+    acc_top = np.empty(nb_, dtype=np.int64)
+    acc_base = np.empty(nb_, dtype=np.int64)
+    cover = np.empty(nb_, dtype=np.int64)
+    size = 0
+    for b in range(nb_):
+        top = blocks[b + 1]
+        for k in range(offsets[blocks[b]], offsets[blocks[b + 1]]):
+            top = max(top, np.int64(neighbors[k]) + 1)
+        acc_top[b] = top
+        acc_base[b] = size - blocks[b]
+        size += top - blocks[b]
+    for b in range(nb_):
+        c = b
+        for a in range(b):
+            if acc_top[a] > blocks[b]:
+                c = a
+                break
+        cover[b] = c
+    return acc_base, acc_top, cover, size
+
+
+@nb.njit(cache=True, parallel=True)
+def permute_cells(perm, inv, pos, radii, ids, cstate, cfstate, force):
+    """Put the per-cell arrays in the new order ``perm`` (new k holds old perm[k])."""
+    n = perm.shape[0]
+    pos2 = np.empty_like(pos)
+    radii2 = np.empty_like(radii)
+    ids2 = np.empty_like(ids)
+    cstate2 = np.empty_like(cstate)
+    cfstate2 = np.empty_like(cfstate)
+    force2 = np.empty_like(force)
+    for k in nb.prange(n):
+        o = perm[k]
+        for c in range(3):
+            pos2[k, c] = pos[o, c]
+            cstate2[k, c] = cstate[o, c]
+            cfstate2[k, c] = cfstate[o, c]
+            force2[k, c] = force[o, c]
+        radii2[k] = radii[o]
+        ids2[k] = ids[o]
+        p = cstate[o, 0]
+        cstate2[k, 0] = inv[p] if p >= 0 else -1
+    return pos2, radii2, ids2, cstate2, cfstate2, force2
+
+
+@nb.njit(cache=True, parallel=True)
+def carry_pair_state(old_offsets, old_neighbors, old_state, old_fstate, where, offsets, neighbors):
+    """Copy the state of pair slots from an old half list into a new one.
+
+    ``where[x]`` is the index in the old list's numbering of the new list's cell x (or -1
+    when it had none). Old rows must be sorted. ``old_state`` (P_old, 3) int64 holds
+    (birth step, epoch, next renewal step) and ``old_fstate`` (P_old, 3) float64 the
+    cached draw (amplitude, cos, sin). Slots new to the list start with birth -1.
+    """
+    n = offsets.shape[0] - 1
+    state = np.empty((neighbors.shape[0], 3), dtype=np.int64)
+    fstate = np.zeros((neighbors.shape[0], 3))
+    for i in nb.prange(n):
+        a = where[i]
+        for k in range(offsets[i], offsets[i + 1]):
+            state[k, 0] = -1
+            state[k, 1] = 0
+            state[k, 2] = 0
+            b = where[np.int64(neighbors[k])]
+            if a < 0 or b < 0:
+                continue
+            lo = min(a, b)
+            hi = max(a, b)
+            s = lo_ = old_offsets[lo]
+            e = old_offsets[lo + 1]
+            while s < e:  # binary search of hi in the sorted old row lo
+                m = (s + e) // 2
+                if old_neighbors[m] < hi:
+                    s = m + 1
+                else:
+                    e = m
+            if s < old_offsets[lo + 1] and old_neighbors[s] == hi and s >= lo_:
+                for c in range(3):
+                    state[k, c] = old_state[s, c]
+                    fstate[k, c] = old_fstate[s, c]
+    return state, fstate

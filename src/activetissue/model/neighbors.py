@@ -1,14 +1,19 @@
-"""Verlet half neighbour lists built from a binned cell list (numba).
+"""Spatial order and Verlet half neighbour lists from a binned cell list (numba).
 
-A list holds, for every cell i, every j > i with |r_i - r_j| < R_i + R_j + skin, the
-row sorted by j (compressed sparse rows ``offsets``, ``neighbors``), so each pair has one
-slot that carries its state across rebuilds (by a merge of sorted rows). The transpose
-(``t_offsets``, ``t_slots``: for every j the slots (i, j) with i < j) lets every cell
-gather the forces of its pairs without write conflicts.
+At every rebuild the cells are put in the order of their bins (a counting sort of the
+bins' linear keys, stable, so cells of one bin keep their previous order). The engine
+keeps its per-cell arrays in that order, so neighbours are near in memory, and the
+half list of pairs (i, j > i) falls out of a half stencil: for a free droplet, every
+bin after one's own in key order holds only cells after it, so each row is a few
+contiguous runs of the sorted cells and comes out sorted without a sort.
 
-Cells are binned into cubes of side >= the largest cutoff and the bins are found by
-sorting their linear keys, so a free droplet needs no box and a cell that wanders far
-away only adds an empty bin, never a huge grid.
+A list holds, for every cell i, every j > i with |r_i − r_j| < R_i + R_j + skin, as
+compressed sparse rows (``offsets`` int64, ``neighbors`` int32). Periodic boxes wrap
+the stencil; there rows are sorted explicitly.
+
+Bins are cubes of side >= cutoff / ``BIN_REACH``; a grid with more bins than
+``8 N + 4096`` (a cell far away from the rest) is searched by binary search on the
+sorted keys instead of a dense table, so a far-flung cell only adds an empty bin.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import numpy as np
 from activetissue.errors import SimulationUnstable
 
 _MAX_BINS_PER_AXIS = 1 << 20
+BIN_REACH = 2  # bins of width cutoff/2, searched ±2: 42 % fewer candidates than ±1
 
 
 @nb.njit(cache=True, inline="always")
@@ -31,33 +37,75 @@ def min_image(d: float, periodic: bool, box: float) -> float:
 
 
 @nb.njit(cache=True)
-def _bin_keys(pos, cutoff, periodic, box):
-    """Integer bin coordinates (bins >= ``cutoff`` wide), grid dimensions, linear keys."""
+def bin_keys(pos, width, periodic, box):
+    """Bin coordinates packed into linear keys, and the grid's dimensions."""
     n = pos.shape[0]
     dims = np.empty(3, dtype=np.int64)
-    coords = np.empty((n, 3), dtype=np.int64)
+    lo = np.zeros(3)
+    w = np.empty(3)
     for a in range(3):
         if periodic:
-            nb_ = max(1, int(box // cutoff))
+            nb_ = max(1, int(box // width))
             dims[a] = nb_
-            width = box / nb_  # >= cutoff
-            for i in range(n):
-                c = int(math.floor(pos[i, a] / width)) % nb_
-                coords[i, a] = c
+            w[a] = box / nb_  # >= width
         else:
-            lo = pos[0, a]
-            hi = pos[0, a]
+            mn = pos[0, a]
+            mx = pos[0, a]
             for i in range(n):
-                lo = min(lo, pos[i, a])
-                hi = max(hi, pos[i, a])
-            nb_ = int((hi - lo) // cutoff) + 1
-            dims[a] = nb_
-            for i in range(n):
-                coords[i, a] = int((pos[i, a] - lo) // cutoff)
+                mn = min(mn, pos[i, a])
+                mx = max(mx, pos[i, a])
+            lo[a] = mn
+            dims[a] = int((mx - mn) // width) + 1
+            w[a] = width
     keys = np.empty(n, dtype=np.int64)
     for i in range(n):
-        keys[i] = (coords[i, 0] * dims[1] + coords[i, 1]) * dims[2] + coords[i, 2]
-    return coords, dims, keys
+        k = 0
+        for a in range(3):
+            if periodic:
+                c = int(math.floor(pos[i, a] / w[a])) % dims[a]
+            else:
+                c = int((pos[i, a] - lo[a]) // w[a])
+                c = min(c, dims[a] - 1)
+            k = k * dims[a] + c
+        keys[i] = k
+    return keys, dims
+
+
+@nb.njit(cache=True)
+def counting_order(keys, n_bins):
+    """Stable counting sort of ``keys`` (all < n_bins): the order and every bin's start."""
+    n = keys.shape[0]
+    start = np.zeros(n_bins + 1, dtype=np.int64)
+    for i in range(n):
+        start[keys[i] + 1] += 1
+    for b in range(n_bins):
+        start[b + 1] += start[b]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = keys[i]
+        order[fill[k]] = i
+        fill[k] += 1
+    return order, start
+
+
+def spatial_order(
+    pos: np.ndarray, cutoff: float, periodic: bool, box: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Order of the cells by bin, their sorted keys, the grid and whether it is dense.
+
+    Returns (order, sorted keys, dims, bin_start) where ``bin_start`` is the dense table
+    of bin starts in the sorted order or an empty array (search ``skeys`` instead).
+    """
+    keys, dims = bin_keys(pos, cutoff / BIN_REACH, periodic, box)
+    n_bins = int(dims[0] * dims[1] * dims[2])
+    n = pos.shape[0]
+    if n_bins <= 8 * n + 4096:
+        order, start = counting_order(keys, n_bins)
+    else:
+        order = np.argsort(keys, kind="stable")
+        start = np.zeros(0, dtype=np.int64)
+    return order, keys[order], dims, start
 
 
 @nb.njit(cache=True, inline="always")
@@ -71,7 +119,6 @@ def _within(pos, radii, i, j, skin, periodic, box):
 
 @nb.njit(cache=True, inline="always")
 def _insertion_sort(a, lo, hi):
-    """Sort a[lo:hi] in place (half rows are short and nearly sorted)."""
     for k in range(lo + 1, hi):
         v = a[k]
         m = k - 1
@@ -81,52 +128,83 @@ def _insertion_sort(a, lo, hi):
         a[m + 1] = v
 
 
-@nb.njit(cache=True, parallel=True)
-def _scan_bins(
-    pos, radii, skin, periodic, box, coords, dims, skeys, order, bin_start, dense, reach, buf
-):
-    """Neighbours of every cell from the bins within ``reach`` bins of its own.
+@nb.njit(cache=True, inline="always")
+def _bin_range(skeys, start, dense, k_lo, k_hi):
+    """Range of sorted cells in bins [k_lo, k_hi)."""
+    if dense:
+        return start[k_lo], start[k_hi]
+    return np.searchsorted(skeys, k_lo), np.searchsorted(skeys, k_hi)
 
-    Bins are at least cutoff / reach wide. Row i is written, sorted, into ``buf[i]`` up to
-    its capacity; the full count is returned either way so an overflow can be retried.
-    Bins adjacent along z have consecutive keys, so without periodic wrapping in z one
-    look-up covers a whole z-column of the stencil.
+
+@nb.njit(cache=True, parallel=True)
+def _scan_free(pos, radii, skin, skeys, dims, start, dense, reach, buf, nblocks):
+    """Half rows of sorted cells in a free domain, from the half stencil.
+
+    ``pos`` is in bin order (``skeys`` its keys). The bins after a cell's own in key
+    order are, in order: the rest of its z-column run (dx = dy = 0), the runs with
+    dx = 0 and dy > 0, and those with dx > 0; each run is a contiguous range of cells
+    with larger index, and the runs come in increasing order, so rows are sorted.
     """
     n = pos.shape[0]
-    cap = buf.shape[1]
+    cap = buf.shape[1] - 1  # the last column takes the writes past the capacity
     counts = np.zeros(n, dtype=np.int64)
-    span = 2 * reach + 1
+    nz = dims[2]
+    ny = dims[1]
+    nx = dims[0]
+    per = (n + nblocks - 1) // nblocks
+    for b in nb.prange(nblocks):
+        for i in range(b * per, min(n, (b + 1) * per)):
+            key = skeys[i]
+            cz = key % nz
+            cy = (key // nz) % ny
+            cx = key // (nz * ny)
+            z_lo = max(cz - reach, 0)
+            z_hi = min(cz + reach, nz - 1) + 1
+            c = 0
+            for dx in range(0, reach + 1):
+                x = cx + dx
+                if x >= nx:
+                    break
+                for dy in range(-reach if dx > 0 else 0, reach + 1):
+                    y = cy + dy
+                    if y < 0 or y >= ny:
+                        continue
+                    row = (x * ny + y) * nz
+                    lo, hi = _bin_range(skeys, start, dense, row + z_lo, row + z_hi)
+                    if dx == 0 and dy == 0:
+                        lo = i + 1
+                    for j in range(lo, hi):  # branch-free: half the candidates are out
+                        buf[i, min(c, cap)] = j
+                        c += np.int64(_within(pos, radii, i, j, skin, False, 0.0))
+            counts[i] = c
+    return counts
+
+
+@nb.njit(cache=True, parallel=True)
+def _scan_periodic(pos, radii, skin, box, skeys, dims, start, dense, reach, buf):
+    """Half rows in a periodic box (full stencil, wrapped; j > i kept, rows sorted)."""
+    n = pos.shape[0]
+    cap = buf.shape[1] - 1
+    counts = np.zeros(n, dtype=np.int64)
+    nz = dims[2]
+    ny = dims[1]
+    nx = dims[0]
     for i in nb.prange(n):
+        key = skeys[i]
+        cz = key % nz
+        cy = (key // nz) % ny
+        cx = key // (nz * ny)
         c = 0
         for dx in range(-reach, reach + 1):
-            cx = coords[i, 0] + dx
-            if periodic:
-                cx %= dims[0]
-            elif cx < 0 or cx >= dims[0]:
-                continue
+            x = (cx + dx) % nx
             for dy in range(-reach, reach + 1):
-                cy = coords[i, 1] + dy
-                if periodic:
-                    cy %= dims[1]
-                elif cy < 0 or cy >= dims[1]:
-                    continue
-                row = (cx * dims[1] + cy) * dims[2]
-                for part in range(span if periodic else 1):
-                    if periodic:
-                        k_lo = row + (coords[i, 2] + part - reach) % dims[2]
-                        k_hi = k_lo + 1
-                    else:
-                        k_lo = row + max(coords[i, 2] - reach, 0)
-                        k_hi = row + min(coords[i, 2] + reach, dims[2] - 1) + 1
-                    if dense:
-                        lo = bin_start[k_lo]
-                        hi = bin_start[k_hi]
-                    else:
-                        lo = np.searchsorted(skeys, k_lo)
-                        hi = np.searchsorted(skeys, k_hi)
-                    for s in range(lo, hi):
-                        j = order[s]
-                        if j > i and _within(pos, radii, i, j, skin, periodic, box):
+                y = (cy + dy) % ny
+                row = (x * ny + y) * nz
+                for dz in range(-reach, reach + 1):
+                    k = row + (cz + dz) % nz
+                    lo, hi = _bin_range(skeys, start, dense, k, k + 1)
+                    for j in range(max(lo, i + 1), hi):
+                        if _within(pos, radii, i, j, skin, True, box):
                             if c < cap:
                                 buf[i, c] = j
                             c += 1
@@ -140,7 +218,7 @@ def _scan_bins(
 def _scan_all(pos, radii, skin, periodic, box, buf):
     """All-pairs search, for periodic boxes too small for the bin stencil."""
     n = pos.shape[0]
-    cap = buf.shape[1]
+    cap = buf.shape[1] - 1
     counts = np.zeros(n, dtype=np.int64)
     for i in nb.prange(n):
         c = 0
@@ -155,7 +233,7 @@ def _scan_all(pos, radii, skin, periodic, box, buf):
 
 @nb.njit(cache=True, parallel=True)
 def _compact(buf, counts, offsets):
-    neighbors = np.empty(offsets[-1], dtype=np.int64)
+    neighbors = np.empty(offsets[-1], dtype=np.int32)
     for i in nb.prange(counts.shape[0]):
         base = offsets[i]
         for c in range(counts[i]):
@@ -163,55 +241,49 @@ def _compact(buf, counts, offsets):
     return neighbors
 
 
-@nb.njit(cache=True)
-def _transpose(offsets, neighbors, n):
-    """For every cell j, the slots k = (i, j) of the half list (counting sort, O(P))."""
-    t_offsets = np.zeros(n + 1, dtype=np.int64)
-    for k in range(neighbors.shape[0]):
-        t_offsets[neighbors[k] + 1] += 1
-    for j in range(n):
-        t_offsets[j + 1] += t_offsets[j]
-    fill = t_offsets[:-1].copy()
-    t_slots = np.empty(neighbors.shape[0], dtype=np.int64)
-    owner = np.empty(neighbors.shape[0], dtype=np.int64)
-    for i in range(n):
-        for k in range(offsets[i], offsets[i + 1]):
-            owner[k] = i
-            j = neighbors[k]
-            t_slots[fill[j]] = k
-            fill[j] += 1
-    return t_offsets, t_slots, owner
-
-
-BIN_REACH = 2  # bins of width cutoff/2, searched ±2: 42 % fewer candidates than ±1
-
-
-def build_neighbor_list(
+def build_half_list(
     pos: np.ndarray,
     radii: np.ndarray,
     skin: float,
-    periodic: bool = False,
-    box: float = 0.0,
-    capacity: int = 64,
-) -> tuple[np.ndarray, ...]:
-    """Half neighbour list of all pairs closer than R_i + R_j + skin.
+    periodic: bool,
+    box: float,
+    sorted_bins: tuple | None,
+    capacity: int = 32,
+    nblocks: int = 1,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Half list (offsets int64, neighbors int32) of cells already in bin order.
 
-    Parameters
-    ----------
-    capacity : int
-        First guess of the longest row (grown and retried when exceeded).
-
-    Returns
-    -------
-    offsets : int64 (N + 1,), neighbors : int64 (P,)
-        Row i is ``neighbors[offsets[i]:offsets[i+1]]``: the j > i, sorted.
-    t_offsets : int64 (N + 1,), t_slots : int64 (P,)
-        Row j of the transpose: the slots k whose neighbour is j.
-    owner : int64 (P,)
-        The cell i of every slot.
+    ``sorted_bins`` is (sorted keys, dims, bin_start) from :func:`spatial_order` for the
+    same positions, or None for the all-pairs search (periodic boxes too small for bins).
     """
     n = pos.shape[0]
-    cutoff = 2.0 * float(radii.max()) + skin
+    cap = max(int(capacity), 8)
+    while True:
+        buf = np.empty((n, cap + 1), dtype=np.int32)
+        if sorted_bins is None:
+            counts = _scan_all(pos, radii, skin, periodic, box, buf)
+        else:
+            skeys, dims, start = sorted_bins
+            dense = start.shape[0] > 0
+            if periodic:
+                counts = _scan_periodic(
+                    pos, radii, skin, box, skeys, dims, start, dense, BIN_REACH, buf
+                )
+            else:
+                counts = _scan_free(
+                    pos, radii, skin, skeys, dims, start, dense, BIN_REACH, buf, nblocks
+                )
+        longest = int(counts.max()) if n else 0
+        if longest <= cap:
+            break
+        cap = longest + 8
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return offsets, _compact(buf, counts, offsets)
+
+
+def check_extent(pos: np.ndarray, cutoff: float, periodic: bool, box: float) -> bool:
+    """Validate the domain; True when the bin stencil can be used."""
     if periodic and box > 0.0 and 2.0 * cutoff > box:
         raise ValueError(f"periodic box {box} too small for cutoff {cutoff}")
     if not periodic:
@@ -220,72 +292,42 @@ def build_neighbor_list(
             raise SimulationUnstable(-1, "non-finite cell position")
         if np.any(extent / cutoff > _MAX_BINS_PER_AXIS):
             raise SimulationUnstable(-1, f"cells spread over {extent.max():.3g} R")
-    reach = BIN_REACH
-    width = cutoff / reach
-    use_bins = not periodic or int(box // width) >= 2 * reach + 1
-    if use_bins:
-        coords, dims, keys = _bin_keys(pos, width, periodic, box)
-        order = np.argsort(keys, kind="mergesort")
-        skeys = keys[order]
-        n_bins = int(dims[0] * dims[1] * dims[2])
-        dense = n_bins <= 8 * n + 4096
-        # start of every bin in the sorted order (dense grids); else binary searches
-        bin_start = np.searchsorted(skeys, np.arange(n_bins + 1)) if dense else skeys[:0]
-    cap = max(int(capacity), 8)
-    while True:
-        buf = np.empty((n, cap), dtype=np.int64)
-        if use_bins:
-            counts = _scan_bins(
-                pos,
-                radii,
-                skin,
-                periodic,
-                box,
-                coords,
-                dims,
-                skeys,
-                order,
-                bin_start,
-                dense,
-                reach,
-                buf,
-            )
-        else:
-            counts = _scan_all(pos, radii, skin, periodic, box, buf)
-        longest = int(counts.max()) if n else 0
-        if longest <= cap:
-            break
-        cap = longest + 8
-    offsets = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(counts, out=offsets[1:])
-    neighbors = _compact(buf, counts, offsets)
-    t_offsets, t_slots, owner = _transpose(offsets, neighbors, n)
-    return offsets, neighbors, t_offsets, t_slots, owner
+        return True
+    return int(box // (cutoff / BIN_REACH)) >= 2 * BIN_REACH + 1
 
 
-@nb.njit(cache=True, parallel=True)
-def carry_pair_state(old_offsets, old_neighbors, old_state, old_fstate, offsets, neighbors):
-    """Copy the state of pair slots (i, j) from an old half list into a new one.
+def build_neighbor_list(
+    pos: np.ndarray,
+    radii: np.ndarray,
+    skin: float,
+    periodic: bool = False,
+    box: float = 0.0,
+    capacity: int = 32,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Half list of all pairs closer than R_i + R_j + skin, for cells in any order.
 
-    ``old_state`` (P_old, 3) int64 holds (birth step, epoch, next renewal step) and
-    ``old_fstate`` (P_old, 3) float64 the cached draw (amplitude, cos, sin). Slots new to
-    the list start with birth -1 (not in contact).
+    Returns (offsets int64 (N + 1,), neighbors int64 (P,)): row i is
+    ``neighbors[offsets[i]:offsets[i + 1]]``, the j > i, sorted. (The engine builds its
+    lists on cells it has sorted itself; this is the same search for a caller's order.)
     """
-    n = offsets.shape[0] - 1
-    state = np.empty((neighbors.shape[0], 3), dtype=np.int64)
-    fstate = np.zeros((neighbors.shape[0], 3))
-    for i in nb.prange(n):
-        a = old_offsets[i]
-        a_end = old_offsets[i + 1]
-        for k in range(offsets[i], offsets[i + 1]):
-            j = neighbors[k]
-            state[k, 0] = -1
-            state[k, 1] = 0
-            state[k, 2] = 0
-            while a < a_end and old_neighbors[a] < j:
-                a += 1
-            if a < a_end and old_neighbors[a] == j:
-                for c in range(3):
-                    state[k, c] = old_state[a, c]
-                    fstate[k, c] = old_fstate[a, c]
-    return state, fstate
+    n = pos.shape[0]
+    cutoff = 2.0 * float(radii.max()) + skin
+    use_bins = check_extent(pos, cutoff, periodic, box)
+    if use_bins:
+        order, skeys, dims, start = spatial_order(pos, cutoff, periodic, box)
+        off_s, nb_s = build_half_list(
+            pos[order], radii[order], skin, periodic, box, (skeys, dims, start), capacity
+        )
+    else:
+        order = np.arange(n)
+        off_s, nb_s = build_half_list(pos, radii, skin, periodic, box, None, capacity)
+    # back to the caller's order: every pair (min, max) of original indices
+    i_s = np.repeat(np.arange(n), np.diff(off_s))
+    a = order[i_s]
+    b = order[nb_s.astype(np.int64)]
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    idx = np.lexsort((hi, lo))
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(lo, minlength=n), out=offsets[1:])
+    return offsets, hi[idx]
