@@ -103,12 +103,20 @@ extra:
       - activetissue.model.parameters
       - activetissue.model.integrator
       - activetissue.model.state
+      - activetissue.model.walls
+    Units, presets, errors:
+      - activetissue.units
       - activetissue.presets
+      - activetissue.errors
     Protocols:
+      - activetissue.protocols.runner
+      - activetissue.protocols.run
       - activetissue.protocols.droplet
       - activetissue.protocols.compression
       - activetissue.protocols.fusion
     Analysis:
+      - activetissue.protocols.analyze
+      - activetissue.analysis.glassy
       - activetissue.analysis.msd
       - activetissue.analysis.dynamics
       - activetissue.analysis.structure
@@ -120,5 +128,8 @@ extra:
       - activetissue.sweep.execute
       - activetissue.sweep.store
       - activetissue.sweep.phase
+      - activetissue.sweep.observables
       - activetissue.sweep.calibrate
+      - activetissue.sweep.refine
       - activetissue.sweep.sensitivity
+      - activetissue.sweep.report

@@ -12,22 +12,63 @@ mkdocstrings directive ``::: <dotted.path>``, and appends the pages, by section,
 ``API reference`` entry of the navigation. A module that does not exist makes
 ``mkdocs build --strict`` fail with its dotted path, so a module that moved is fixed in
 ``mkdocs.yml`` alone.
+
+The top-level names (``activetissue.__all__``, loaded lazily by the package) are tabulated on
+``api/index.md`` in place of the marker ``<!-- top-level-names -->``: each name, the first
+paragraph of its docstring and a link to its documentation on the page of the module that
+defines it.
+That module is found from the object itself (``__module__``), so the table follows the code;
+a defining module missing from ``extra.api_modules`` gets its page under "More modules".
 """
 
 from __future__ import annotations
 
+import importlib
+import inspect
+import sys
+from pathlib import Path
 from typing import Any
 
 from mkdocs.structure.files import File, Files
 
 NAV_TITLE = "API reference"
+MORE = "More modules"
+MARKER = "<!-- top-level-names -->"
+INDEX = "api/index.md"
+
+
+def _package() -> Any:
+    try:
+        return importlib.import_module("activetissue")
+    except ModuleNotFoundError:  # not installed: build from the source tree
+        sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src"))
+        return importlib.import_module("activetissue")
+
+
+def top_level_names() -> list[tuple[str, str, str]]:
+    """(name, defining module, first docstring paragraph) of the names in ``__all__``."""
+    pkg = _package()
+    out = []
+    for name in getattr(pkg, "__all__", []):
+        if name.startswith("_"):
+            continue
+        obj = getattr(pkg, name)
+        module = getattr(obj, "__module__", None) or pkg.__name__
+        first = (inspect.getdoc(obj) or "").strip().split("\n\n")[0]
+        out.append((name, module, " ".join(first.split())))
+    return out
 
 
 def _modules(config: Any) -> dict[str, list[str]]:
     groups = (config.get("extra") or {}).get("api_modules") or {}
     if not isinstance(groups, dict):
         raise TypeError("extra.api_modules: expected a mapping of section -> list of modules")
-    return {str(k): [str(m) for m in v] for k, v in groups.items()}
+    out = {str(k): [str(m) for m in v] for k, v in groups.items()}
+    listed = {m for ms in out.values() for m in ms}
+    extra = sorted({m for _, m, _ in top_level_names()} - listed)
+    if extra:
+        out.setdefault(MORE, []).extend(extra)
+    return out
 
 
 def _page_uri(module: str) -> str:
@@ -62,6 +103,19 @@ def _content(module: str) -> str:
         "      show_root_heading: false\n"
         "      heading_level: 2\n"
     )
+
+
+def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
+    """Put the table of top-level names on ``api/index.md``."""
+    if page.file.src_uri != INDEX:
+        return markdown
+    if MARKER not in markdown:
+        raise ValueError(f"docs/{INDEX}: the marker {MARKER} is missing")
+    rows = ["| name | what it is | defined in |", "|---|---|---|"]
+    for name, module, doc in top_level_names():
+        doc = doc.replace("|", "\\|")
+        rows.append(f"| [`at.{name}`][{module}.{name}] | {doc} | [`{module}`]({module}.md) |")
+    return markdown.replace(MARKER, "\n".join(rows))
 
 
 def on_files(files: Files, config: Any) -> Files:
