@@ -10,6 +10,7 @@ strict: true
 
 theme:
   name: material
+  font: false          # system fonts: no request to a font server, the site works offline
   features:
     - navigation.sections
     - navigation.top
@@ -58,7 +59,8 @@ hooks:
 
 plugins:
   - search
-  # offline: search and navigation work when the pages are opened as files from site/
+  # offline: the site works when its pages are opened as files from site/ (search from
+  # file:// pages also loads a small shim from unpkg.com when online)
   - offline
   - mkdocstrings:
       default_handler: python
