@@ -6,14 +6,76 @@ parameters (adhesion Γ, active force σ, persistence time p_t) and predict the
 macroscopic responses of tissue surface tensiometry and aggregate fusion.
 
 Units throughout the model are the paper's natural units: length R (mean cell radius),
-force K·R, time τ = b/K.
+force K·R, time τ = b/K. In a notebook::
+
+    import activetissue as at
+    tissue, report = at.prepare_droplet(200, seed=1)
+    sim = at.Simulation(tissue, at.ModelParameters(), dt=0.01, seed=1)
+    tracks = sim.run(20_000, record_every=100).to_tracks()
+    at.GlassyDynamics(radius=1.0, remove_rotation=True).compute(tracks).plot()
+
+The names below are loaded on first use, so ``import activetissue`` stays light.
 """
 
+from __future__ import annotations
+
+from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
 try:
     __version__ = version("activetissue")
 except PackageNotFoundError:  # running from a source tree without installation
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+# name -> module that defines it
+_EXPORTS = {
+    # the model
+    "ModelParameters": "activetissue.model.parameters",
+    "Tissue": "activetissue.model.state",
+    "Simulation": "activetissue.protocols.runner",
+    "load_preset": "activetissue.presets",
+    # run loop actions
+    "GSDWriter": "activetissue.protocols.runner",
+    "Checkpointer": "activetissue.protocols.runner",
+    "Every": "activetissue.protocols.runner",
+    # data
+    "Trajectory": "activetissue.io.trajectory",
+    "read_trajectory": "activetissue.io.trajectory",
+    "Tracks": "activetissue.io.tracks",
+    "read_tracks": "activetissue.io.tracks",
+    # analysis
+    "GlassyDynamics": "activetissue.analysis.glassy",
+    "analyze_tracks": "activetissue.analysis.glassy",
+    "pair_correlation": "activetissue.analysis.structure",
+    "packing_fraction": "activetissue.analysis.structure",
+    # protocols
+    "prepare_droplet": "activetissue.protocols.droplet",
+    "save_droplet": "activetissue.protocols.droplet",
+    "run_simulation": "activetissue.protocols.run",
+    "analyze_path": "activetissue.protocols.analyze",
+    "run_compression": "activetissue.protocols.compression",
+    "run_fusion": "activetissue.protocols.fusion",
+    # sweeps
+    "run_sweep": "activetissue.sweep.execute",
+    "phase_diagram": "activetissue.sweep.phase",
+    "calibrate": "activetissue.sweep.calibrate",
+    "sensitivity": "activetissue.sweep.sensitivity",
+    # errors
+    "UserError": "activetissue.errors",
+    "SimulationUnstable": "activetissue.errors",
+}
+
+__all__ = ["__version__", *sorted(_EXPORTS)]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(import_module(_EXPORTS[name]), name)
+        globals()[name] = value  # later look-ups skip this function
+        return value
+    raise AttributeError(f"module 'activetissue' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return __all__

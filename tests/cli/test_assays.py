@@ -118,11 +118,23 @@ def test_sweep_command_bad_file(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("activetissue: error:")
 
 
-@pytest.mark.parametrize("command", ["compress", "fuse", "sweep", "calibrate", "sensitivity"])
+HELP_UNITS = {
+    # each command's --help names the units of what it takes and writes
+    "compress": ("length R", "τ", "dyn/cm", "µm"),
+    "fuse": ("length R", "τ", "min"),
+    "sweep": ("length R", "τ"),
+    "calibrate": ("µm", "min", "τ"),
+    "sensitivity": ("τ",),
+    "analyze": ("τ", "length R", "min", "um"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(HELP_UNITS))
 def test_help_states_units(command, capsys):
     assert main([command, "--help"]) == 0
-    text = capsys.readouterr().out
-    assert "usage" in text
+    text = " ".join(capsys.readouterr().out.split())  # argparse wraps lines
+    missing = [unit for unit in HELP_UNITS[command] if unit not in text]
+    assert missing == [], f"{command} --help does not state {missing}"
 
 
 def test_sensitivity_at_takes_model_prefixed_keys_and_a_reading(tmp_path, capsys):

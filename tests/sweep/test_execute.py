@@ -142,8 +142,9 @@ def _scale(cluster, n):
 
 
 def test_one_and_two_workers_give_identical_stores(
-    tmp_path, droplet_file, tiny_store, cluster, capsys
+    tmp_path, droplet_file, tiny_store, cluster, caplog
 ):
+    caplog.set_level(logging.INFO, logger="activetissue.sweep")
     toml = write_sweep(tmp_path, droplet_file)
     address = cluster[0].scheduler_address
     _scale(cluster, 1)
@@ -155,7 +156,7 @@ def test_one_and_two_workers_give_identical_stores(
     assert stores_equal(one, two) == []
     assert stores_equal(one, serial) == []
     assert one.seed.nunique() == 8 and set(one.status) == {"ok"}
-    err = capsys.readouterr().err
+    err = caplog.text  # the library reports progress through logging, never print
     assert "8/8 runs (0 unstable, 0 failed)" in err and "ETA" in err
     assert "connected to tcp://127.0.0.1" in err
 

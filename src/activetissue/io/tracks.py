@@ -142,7 +142,8 @@ class Tracks:
             and optionally ``z``, in ``length_unit``. TrackMate spot tables (``TRACK_ID``,
             ``FRAME``, ``POSITION_X/Y/Z``) are recognised as such.
         frame_interval : str or float, optional
-            Time between frames, e.g. ``"2min"``; without it time is measured in frames.
+            Time between frames, e.g. ``"2min"``; without it time is measured in frames
+            (a table from :meth:`to_dataframe` carries its interval and units in ``attrs``).
         length_unit : str, optional
             Unit of the positions, e.g. ``"um"``; without it, pixels (``px``).
         track : str, optional
@@ -159,6 +160,14 @@ class Tracks:
         if not isinstance(df, pd.DataFrame):
             raise UserError(f"{source}: expected a pandas DataFrame, got {type(df).__name__}")
         table = df.reset_index(drop=True)
+        # A table written by to_dataframe carries its units in .attrs.
+        attrs = getattr(df, "attrs", {}) or {}
+        if length_unit is None and attrs.get("length_unit"):
+            length_unit = str(attrs["length_unit"])
+        if isinstance(frame_interval, int | float) and attrs.get("time_unit"):
+            frame_interval = f"{float(frame_interval)!r}{attrs['time_unit']}"
+        elif frame_interval is None and attrs.get("frame_interval") and attrs.get("time_unit"):
+            frame_interval = f"{float(attrs['frame_interval'])!r}{attrs['time_unit']}"
         cols = set(map(str, table.columns))
         if not {"TRACK_ID", "POSITION_X"} <= cols:
             label = track or next((c for c in ("particle", "track") if c in cols), None)
@@ -194,7 +203,11 @@ class Tracks:
         for k, name in enumerate("xyz"[: self.dim]):
             data[name] = self.positions[track_idx, frame_idx, k]
         out = pd.DataFrame(data)
-        out.attrs.update(time_unit=self.time_unit, length_unit=self.length_unit)
+        out.attrs.update(
+            time_unit=self.time_unit,
+            length_unit=self.length_unit,
+            frame_interval=self.frame_interval,
+        )
         return out
 
     def with_note(self, note: str) -> Tracks:

@@ -63,7 +63,7 @@ def run_demo(
     p = load_preset(preset)
     params = ModelParameters.from_dict({"preset": preset})
 
-    def rounding(t: float, t_max: float) -> None:
+    def rounding(t: float, t_max: float, _status: str) -> None:
         if progress is not None:
             progress("rounding", int(t), int(t_max))
 
@@ -80,9 +80,9 @@ def run_demo(
         model=params,
     )
 
-    def running(done: int, total: int) -> None:
+    def running(t: float, total: float, _status: str) -> None:
         if progress is not None:
-            progress("run", done, total)
+            progress("run", round(t / config.dt), round(total / config.dt))
 
     record = run_simulation(config, out / "run", tissue=tissue, progress=running)
     summary = analyze_path(out / "run" / "trajectory.gsd", out / "analysis")

@@ -17,8 +17,8 @@
 
 from __future__ import annotations
 
+import math
 import os
-from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -29,6 +29,7 @@ from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
 from activetissue.presets import DEFAULT_PRESET, load_preset
+from activetissue.protocols.runner import Every, Progress, run_loop
 
 
 @dataclass(frozen=True)
@@ -196,7 +197,7 @@ def prepare_droplet(
     check_every: float = 1.0,
     window: float = 20.0,
     tolerance: float = 0.01,
-    progress: Callable[[float, float], None] | None = None,
+    progress: Progress | None = None,
 ) -> tuple[Tissue, DropletReport]:
     """Prepare a rounded droplet of ``n_cells`` cells.
 
@@ -221,7 +222,7 @@ def prepare_droplet(
     tolerance : float
         Stationary when the linear trends over the last ``window`` τ change the hull
         volume by less than this fraction and the asphericity by less than this amount.
-    progress : callable(t, t_max) or None
+    progress : callable(t, total, status) or None
 
     Returns
     -------
@@ -246,16 +247,22 @@ def prepare_droplet(
     chunk = max(1, round(check_every / dt))
     n_window = max(2, round(window / check_every))
     min_time = min(min_rounding_time, max_rounding_time)
-    while free.time < max_rounding_time - 1e-9:
-        free.advance(chunk)
-        vol, sph = hull_shape(free.positions)
-        history.append((free.time, vol, 1.0 - sph))
-        if progress is not None:
-            progress(free.time, max_rounding_time)
-        if free.time >= min_time - 1e-9 and len(history) > n_window:
-            if _stationary(np.array(history[-n_window:]), tolerance):
-                report.stationary = True
-                break
+
+    def check_shape(sim: Simulation) -> bool:
+        vol, sph = hull_shape(sim.positions)
+        history.append((sim.time, vol, 1.0 - sph))
+        if sim.time >= min_time - 1e-9 and len(history) > n_window:
+            report.stationary = bool(_stationary(np.array(history[-n_window:]), tolerance))
+        return report.stationary
+
+    n_checks = math.ceil(max_rounding_time / dt / chunk - 1e-9)
+    run_loop(
+        free,
+        n_checks * chunk,
+        [Every(chunk, check_shape)],
+        progress=progress,
+        status=lambda: f"asphericity {history[-1][2]:.3f}",
+    )
     report.rounding_time = free.time
     report.asphericity_final = history[-1][2]
     report.asphericity_ball = ball_asphericity(n_cells)

@@ -100,7 +100,13 @@ def run_readings(
             "xi_normalization": xi,
             "renewal": renewal,
         }
-        update = None if progress is None else (lambda d, t, n=name: progress(n, d, t))
+        update = (
+            None
+            if progress is None
+            else (
+                lambda t, tot, _s, n=name, dt=config.dt: progress(n, round(t / dt), round(tot / dt))
+            )
+        )
         start = droplet(params) if callable(droplet) else droplet
         try:
             rec = run_simulation(config, out / name, tissue=start, progress=update)

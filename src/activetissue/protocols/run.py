@@ -16,20 +16,26 @@ from __future__ import annotations
 import os
 import platform
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numba
 
 from activetissue import __version__
-from activetissue.errors import SimulationUnstable, UserError
-from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
+from activetissue.errors import SimulationUnstable
+from activetissue.io.checkpoint import save_checkpoint
 from activetissue.io.config import RunConfig
 from activetissue.io.jsonio import write_json
-from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame, truncate_after_step
+from activetissue.io.trajectory import read_frame
 from activetissue.model.integrator import Simulation
 from activetissue.model.state import Tissue
+from activetissue.protocols.runner import (
+    Checkpointer,
+    GSDWriter,
+    Progress,
+    resume_from_checkpoint,
+    run_loop,
+)
 
 TRAJECTORY = "trajectory.gsd"
 CHECKPOINT = "checkpoint.npz"
@@ -70,7 +76,7 @@ def run_simulation(
     out_dir: str | os.PathLike[str],
     *,
     resume: bool = False,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
     tissue: Tissue | None = None,
 ) -> dict[str, Any]:
     """Run ``config`` writing into ``out_dir``; returns the run record (``run.json``).
@@ -83,8 +89,8 @@ def run_simulation(
         Output folder (created).
     resume : bool
         Continue from ``out_dir/checkpoint.npz`` (its parameters must match).
-    progress : callable(step_done, steps_total) or None
-        Called after every output chunk.
+    progress : callable(t, total, status) or None
+        Called after every chunk, times in τ (:data:`activetissue.protocols.runner.Progress`).
     tissue : Tissue or None
         Start from this tissue instead of reading ``config.initial``.
 
@@ -100,8 +106,6 @@ def run_simulation(
         config.model.validate(config.dt)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    meta = config.to_dict()
-    meta.pop("steps")  # a resumed run may be asked to go further
     params_record = {**config.to_dict(), **config.model.describe(), "version": __version__}
     if tissue is None:
         positions, radii, _ = read_frame(config.initial)
@@ -110,56 +114,36 @@ def run_simulation(
     traj_path = out / TRAJECTORY
     ckpt_path = out / CHECKPOINT
     if resume:
-        state, saved = load_checkpoint(ckpt_path)
-        saved.pop("steps", None)
-        if saved != meta:
-            diff = sorted(k for k in set(saved) | set(meta) if saved.get(k) != meta.get(k))
-            raise UserError(f"--resume: checkpoint was written with other settings ({diff})")
-        sim.set_state(state)
-        truncate_after_step(traj_path, sim.step)
-        writer = TrajectoryWriter(traj_path, mode="a")
-    else:
-        writer = TrajectoryWriter(traj_path, mode="w")
-        writer.append(_frame(sim, params_record))
+        resume_from_checkpoint(sim, ckpt_path, config.to_dict(), traj_path)
+    writer = GSDWriter(traj_path, config.output_every, params_record, mode="a" if resume else "w")
+    if not resume:
+        writer(sim)
+    actions: list[Any] = [writer]
+    if config.checkpoint_every:
+        actions.append(Checkpointer(ckpt_path, config.checkpoint_every, config.to_dict()))
     start_step = sim.step
     t0 = time.perf_counter()
     write_json(out / RECORD, _record(config, sim, "running", 0.0, 0))
     try:
-        with writer:
-            while sim.step < config.steps:
-                chunk = min(
-                    config.output_every - sim.step % config.output_every, config.steps - sim.step
-                )
-                try:
-                    sim.advance(chunk)
-                except SimulationUnstable as exc:
-                    wall = time.perf_counter() - t0
-                    rec = _record(
-                        config,
-                        sim,
-                        "unstable",
-                        wall,
-                        sim.step - start_step,
-                        {"unstable_step": exc.step, "reason": exc.reason},
-                    )
-                    write_json(out / RECORD, rec)
-                    raise
-                if sim.step % config.output_every == 0 or sim.step == config.steps:
-                    writer.append(_frame(sim, params_record))
-                if config.checkpoint_every and sim.step % config.checkpoint_every == 0:
-                    save_checkpoint(ckpt_path, sim.get_state(), config.to_dict())
-                if progress is not None:
-                    progress(sim.step, config.steps)
-    except KeyboardInterrupt:
-        wall = time.perf_counter() - t0
-        write_json(out / RECORD, _record(config, sim, "interrupted", wall, sim.step - start_step))
-        raise
+        try:
+            run_loop(sim, max(0, config.steps - sim.step), actions, progress=progress)
+        except SimulationUnstable as exc:
+            wall = time.perf_counter() - t0
+            extra = {"unstable_step": exc.step, "reason": exc.reason}
+            rec = _record(config, sim, "unstable", wall, sim.step - start_step, extra)
+            write_json(out / RECORD, rec)
+            raise
+        except KeyboardInterrupt:
+            wall = time.perf_counter() - t0
+            rec = _record(config, sim, "interrupted", wall, sim.step - start_step)
+            write_json(out / RECORD, rec)
+            raise
+        if sim.step % config.output_every:
+            writer(sim)  # the last frame, when the run does not end on an output step
+    finally:
+        writer.close()
     save_checkpoint(ckpt_path, sim.get_state(), config.to_dict())
     wall = time.perf_counter() - t0
     rec = _record(config, sim, "finished", wall, sim.step - start_step)
     write_json(out / RECORD, rec)
     return rec
-
-
-def _frame(sim: Simulation, params: dict[str, Any]):
-    return make_frame(sim.positions, sim.radii, step=sim.step, time=sim.time, parameters=params)

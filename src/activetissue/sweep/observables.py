@@ -136,6 +136,7 @@ def simulate(
         With ``.partial`` set to the overlap statistics gathered up to the failure.
     """
     from activetissue.model.integrator import Simulation
+    from activetissue.protocols.runner import Every, run_loop
 
     params = ModelParameters.from_dict(model)
     sim = Simulation(Tissue(positions, radii), params, dt=run.dt, seed=seed)
@@ -165,12 +166,18 @@ def simulate(
                 )
             )
 
+    k_frame = [0]
+
+    def observe_frame(_sim: Any) -> None:
+        observe(k_frame[0])
+        k_frame[0] += 1
+
     try:
-        sim.advance(run.transient_steps)
-        observe(0)
-        for k in range(1, n_frames):
-            sim.advance(run.output_every)
-            observe(k)
+        # Frames at the end of the transient, then every output_every steps after it.
+        run_loop(sim, run.transient_steps)
+        observe_frame(sim)
+        later = Every(run.output_every, observe_frame, phase=run.transient_steps)
+        run_loop(sim, (n_frames - 1) * run.output_every, [later])
     except SimulationUnstable as exc:
         raise exc.with_partial(max_overlap=stats["max"]) from None
     finally:

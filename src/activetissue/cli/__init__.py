@@ -1,0 +1,86 @@
+"""The ``activetissue`` command line: a thin layer over the package.
+
+Every command states its units in ``--help``. A user mistake prints one line
+(``activetissue: error: ...``) and exits with status 2; a run that becomes numerically
+unstable exits with status 3 after keeping what it wrote; an interrupt exits with 130.
+
+Each submodule registers its own commands (``add_parsers``) next to their handlers:
+:mod:`.simulate` (droplet, run, demo, readings), :mod:`.analyze`, :mod:`.assays`
+(compress, fuse, analyze-compression, analyze-fusion), :mod:`.sweeps` (sweep, phase,
+calibrate, sensitivity) and :mod:`.imaging` (track, render).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from activetissue.cli import analyze, assays, imaging, simulate, sweeps
+from activetissue.cli._common import UNITS, Parser
+from activetissue.errors import SimulationUnstable, UserError
+
+EXIT_USER_ERROR = 2
+EXIT_UNSTABLE = 3
+EXIT_INTERRUPTED = 130
+COMMAND_MODULES = (simulate, analyze, assays, sweeps, imaging)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand (the CLI reference is generated from it)."""
+    from activetissue import __version__
+
+    parser = Parser(
+        prog="activetissue",
+        description="Active adhesive sphere model of 3D embryonic tissue. " + UNITS,
+    )
+    parser.add_argument("--version", action="version", version=f"activetissue {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for module in COMMAND_MODULES:
+        module.add_parsers(sub)
+    return parser
+
+
+class _StderrHandler(logging.StreamHandler):
+    """Writes to whatever ``sys.stderr`` is at the time of the record."""
+
+    @property  # type: ignore[override]
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _value: object) -> None:
+        pass
+
+
+def _log_to_stderr(quiet: bool) -> None:
+    """The library reports progress lines through ``logging``; show them unless --quiet."""
+    logger = logging.getLogger("activetissue")
+    if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        logger.addHandler(handler)
+    logger.setLevel(logging.WARNING if quiet else logging.INFO)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help, --version or a one-line usage error
+        return int(exc.code or 0)
+    _log_to_stderr(bool(getattr(args, "quiet", False)))
+    try:
+        return int(args.func(args))
+    except UserError as exc:
+        print(f"activetissue: error: {exc}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except SimulationUnstable as exc:
+        print(f"activetissue: {exc} (frames written so far are kept)", file=sys.stderr)
+        return EXIT_UNSTABLE
+    except KeyboardInterrupt:
+        print("activetissue: interrupted (a run continues with --resume)", file=sys.stderr)
+        return EXIT_INTERRUPTED

@@ -1,0 +1,7 @@
+"""``python -m activetissue.cli``."""
+
+import sys
+
+from activetissue.cli import main
+
+sys.exit(main())

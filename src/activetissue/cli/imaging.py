@@ -1,0 +1,251 @@
+"""The ``track`` and ``render`` commands: from microscopy to tracks, and back.
+
+Registered on the main parser by :func:`add_parsers`; errors follow the command line's
+convention (a :class:`~activetissue.errors.UserError` prints one line and exits with 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+IMAGING_UNITS = (
+    "Units: lengths in µm (a bare number is µm; '8um', '0.8um' also work), times in "
+    "minutes (a bare number is min; '2min', '120s' also work), intensities in counts."
+)
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from activetissue.protocols.imaging import format_track_summary, track_movie
+
+    out = Path(args.out)
+    record = track_movie(
+        args.movie,
+        out,
+        diameter=args.diameter,
+        voxel_size=args.voxel_size,
+        frame_interval=args.frame_interval,
+        channel=args.channel,
+        axes=args.axes,
+        separation=args.separation,
+        minmass=args.minmass,
+        threshold=args.threshold,
+        refine=args.refine,
+        aggregate=not args.no_aggregate_filter,
+        edges=not args.no_edge_filter,
+        search_range=args.search_range,
+        expected_step=args.expected_step,
+        memory=args.memory,
+        workers=args.workers,
+        formats=args.format,
+        quiet=args.quiet,
+    )
+    if not args.quiet:
+        print(format_track_summary(record))
+        print(f"wrote {out / 'tracks.parquet'}, {out / 'track.json'} and figures")
+        print(
+            f"next: {record['analyze_with'].replace('tracks.parquet', str(out / 'tracks.parquet'))}"
+        )
+    return 0
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from activetissue.protocols.imaging import render_trajectory
+
+    record = render_trajectory(
+        args.trajectory,
+        args.out,
+        voxel_size=args.voxel_size,
+        radius=args.radius_um,
+        frame_interval=args.frame_interval,
+        tau=args.tau,
+        frames=args.frames,
+        shape=args.shape,
+        margin=args.margin,
+        seed=args.seed,
+        quiet=args.quiet,
+        snr=args.snr,
+        nucleus_sigma=args.nucleus_sigma,
+        psf_sigma=args.psf_sigma,
+        background=args.background,
+        read_noise=args.read_noise,
+        brightness_spread=args.brightness_spread,
+        bleaching=args.bleaching,
+        attenuation_length=args.attenuation_length,
+    )
+    if not args.quiet:
+        t, z, y, x = record["shape_tzyx"]
+        out = Path(args.out)
+        print(
+            f"render: {record['cells']} nuclei, {t} frames of {x} x {y} x {z} voxels "
+            f"(voxel {','.join(f'{v:g}' for v in record['voxel_size']['value'])} um, every "
+            f"{record['frame_interval']['value']:g} min, SNR {record['settings']['snr']:g}); "
+            f"wrote {out}, {out.parent / record['truth']} (true positions, um)"
+        )
+    return 0
+
+
+def _float_or_none(text: str) -> float | None:
+    return None if text.lower() in ("none", "off", "") else float(text)
+
+
+def add_parsers(sub: Any) -> None:
+    """Register ``track`` and ``render`` on the main parser's subcommands."""
+    p = sub.add_parser(
+        "track",
+        help="locate nuclei in a 3D time-lapse and link them into tracks (trackpy)",
+        description="Read a 4D TIFF (ImageJ hyperstack or OME-TIFF; T, Z, Y, X from the "
+        "metadata) or a folder / glob of 3D TIFFs (one per time point, natural order), find "
+        "the nuclei in 3D (trackpy locate, diameters per axis in µm, sub-voxel refinement, "
+        "minmass chosen from the movie), drop those cut by the stack's faces or outside the "
+        "aggregate, link them in µm (trackpy link, memory, adaptive search) and write "
+        "DIR/tracks.parquet (particle, frame, x, y, z in µm, mass, size, signal), "
+        "DIR/track.json (parameters, per-frame counts, linking statistics) and figures. "
+        + IMAGING_UNITS,
+    )
+    p.add_argument("movie", help="4D TIFF, folder of 3D TIFFs, or a quoted glob like 't*.tif'")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--diameter",
+        required=True,
+        help="nucleus diameter in µm, one value or x,y,z, e.g. 8um or 8,8,12um; at least 3 "
+        "voxels along every axis (with 4 µm z-sections: 12 µm in z)",
+    )
+    p.add_argument(
+        "--voxel-size",
+        default=None,
+        help="voxel size x,y,z in µm, e.g. 0.86,0.86,4 (default: from the metadata)",
+    )
+    p.add_argument(
+        "--frame-interval", default=None, help="time between frames, e.g. 2min (default: metadata)"
+    )
+    p.add_argument("--channel", type=int, default=None, help="channel of a multichannel file")
+    p.add_argument(
+        "--axes", default=None, help="axes of a TIFF without axis metadata, e.g. TZYX or TZCYX"
+    )
+    p.add_argument(
+        "--separation",
+        default=None,
+        help="smallest distance between nuclei in µm (default 0.75 × the smallest diameter)",
+    )
+    p.add_argument(
+        "--minmass",
+        type=float,
+        default=None,
+        help="smallest integrated brightness, band-passed counts (default: chosen from the "
+        "movie's candidates and reported)",
+    )
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=None,
+        help="band-pass clip level in counts (default 3 noise standard deviations)",
+    )
+    p.add_argument(
+        "--refine",
+        choices=["auto", "com", "gaussian"],
+        default="auto",
+        help="sub-voxel refinement: centroid, plus a Gaussian 3-point fit along axes of ≤ 5 "
+        "voxels (auto, default), centroid only (com), or the fit along every axis",
+    )
+    p.add_argument(
+        "--no-aggregate-filter", action="store_true", help="keep nuclei outside the aggregate"
+    )
+    p.add_argument(
+        "--no-edge-filter", action="store_true", help="keep nuclei cut by the stack's faces"
+    )
+    p.add_argument(
+        "--search-range",
+        default=None,
+        help="largest displacement between frames in µm (default: the smallest diameter)",
+    )
+    p.add_argument(
+        "--expected-step",
+        default=None,
+        help="typical displacement between frames in µm; sets the search range to 3 × it, "
+        "within [0.5, 1] × the smallest diameter",
+    )
+    p.add_argument(
+        "--memory", type=int, default=2, help="frames a nucleus may be missed (default 2)"
+    )
+    p.add_argument("--workers", type=int, default=1, help="processes for detection (default 1)")
+    p.add_argument("--format", default="png", help="figure formats, e.g. png,svg,pdf")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_track)
+
+    p = sub.add_parser(
+        "render",
+        help="render a simulated trajectory as a 3D microscopy movie (truth written beside)",
+        description="Turn a GSD trajectory (units R, τ) into a 4D uint16 ImageJ hyperstack of "
+        "Gaussian nuclei with an anisotropic PSF, background, Poisson and read noise at a "
+        "stated SNR (peak signal over the background noise), optional bleaching and depth "
+        "attenuation; writes MOVIE.tif, MOVIE.truth.parquet (particle, frame, x, y, z in µm, "
+        "in the movie's coordinates) and MOVIE.render.json. " + IMAGING_UNITS,
+    )
+    p.add_argument("trajectory", help="GSD trajectory (e.g. run1/trajectory.gsd)")
+    p.add_argument("--out", required=True, help="the movie, MOVIE.tif")
+    p.add_argument(
+        "--voxel-size", default="0.86,0.86,4", help="voxel size x,y,z in µm (default 0.86,0.86,4)"
+    )
+    p.add_argument("--radius-um", default="8", help="the length unit R in µm (default 8)")
+    p.add_argument(
+        "--frame-interval",
+        default="2min",
+        help="time between movie frames (default 2min); without --tau, one trajectory frame "
+        "per movie frame",
+    )
+    p.add_argument(
+        "--tau",
+        default=None,
+        help="the time unit τ, e.g. 78s (a bare number is s): movie frames are then taken "
+        "from the trajectory every frame interval",
+    )
+    p.add_argument("--frames", default=None, help="subset of frames, START:STOP:STEP")
+    p.add_argument(
+        "--shape",
+        default=None,
+        help="stack size X,Y,Z in voxels, e.g. 512,512,60 (default: the cells plus a margin)",
+    )
+    p.add_argument("--margin", default=None, help="space around the cells in µm (default 1.5 R)")
+    p.add_argument(
+        "--snr",
+        type=float,
+        default=10.0,
+        help="peak nucleus signal over the background noise (default 10)",
+    )
+    p.add_argument(
+        "--nucleus-sigma",
+        type=float,
+        default=2.0,
+        help="standard deviation of a nucleus's Gaussian profile in µm (default 2)",
+    )
+    p.add_argument(
+        "--psf-sigma",
+        default="0.25,0.25,1.2",
+        help="PSF standard deviation x,y,z in µm (default 0.25,0.25,1.2)",
+    )
+    p.add_argument(
+        "--background", type=float, default=100.0, help="background in photons (default 100)"
+    )
+    p.add_argument(
+        "--read-noise", type=float, default=5.0, help="read noise in photons (default 5)"
+    )
+    p.add_argument(
+        "--brightness-spread",
+        type=float,
+        default=0.15,
+        help="log-normal spread of nuclear brightness (default 0.15)",
+    )
+    p.add_argument(
+        "--bleaching", type=float, default=0.0, help="fraction of signal lost per frame (0)"
+    )
+    p.add_argument(
+        "--attenuation-length",
+        type=_float_or_none,
+        default=None,
+        help="depth in µm over which the signal falls by e (default: none)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_render)

@@ -1,0 +1,245 @@
+"""Commands that prepare and run droplets: droplet, run, demo, and the readings comparison."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from activetissue.cli._common import (
+    UNITS,
+    ProgressBar,
+    print_run,
+)
+from activetissue.errors import UserError
+
+
+def _cmd_droplet(args: argparse.Namespace) -> int:
+    from activetissue.protocols.droplet import prepare_droplet, save_droplet
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with ProgressBar("rounding", args.quiet) as progress:
+        tissue, report = prepare_droplet(
+            args.cells,
+            args.seed,
+            radius_width=args.radius_width,
+            radius_width_reading=args.radius_width_reading,
+            max_rounding_time=args.max_rounding_time,
+            progress=progress,
+        )
+    path = out / "droplet.gsd"
+    save_droplet(path, tissue, report)
+    if not args.quiet:
+        state = (
+            "rounded"
+            if report.rounded
+            else "stationary but not round: stuck"
+            if report.stationary
+            else "not stationary yet"
+        )
+        print(
+            f"droplet: {args.cells} cells, seed {args.seed}, rounded for "
+            f"{report.rounding_time:g} τ ({state}); hull asphericity "
+            f"{report.asphericity_initial:.3f} -> {report.asphericity_final:.3f} (a ball of as "
+            f"many points: {report.asphericity_ball:.3f}); wrote {path}"
+        )
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from activetissue.io.config import load_run_config
+    from activetissue.protocols.run import run_simulation
+
+    config = load_run_config(args.config, args.set, args.seed)
+    with ProgressBar("run", args.quiet) as progress:
+        record = run_simulation(config, args.out, resume=args.resume, progress=progress)
+    if not args.quiet:
+        print_run(record, Path(args.out))
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from activetissue.io.jsonio import write_json
+    from activetissue.protocols.demo import format_demo, run_demo
+
+    bars: dict[str, Any] = {}
+
+    def progress(stage: str, k: int, total: int) -> None:
+        if stage not in bars:
+            for bar in bars.values():
+                bar.close()
+            bars[stage] = ProgressBar(
+                stage, args.quiet, unit="τ" if stage == "rounding" else "step"
+            )
+        bars[stage](k, total)
+
+    if not args.quiet:
+        print(
+            f"demo: a droplet of {args.cells} cells (seed {args.seed}) at the "
+            f"{args.preset} preset for {args.time:g} τ"
+        )
+    try:
+        result = run_demo(
+            args.out,
+            cells=args.cells,
+            time=args.time,
+            seed=args.seed,
+            preset=args.preset,
+            progress=progress,
+        )
+    finally:
+        for bar in bars.values():
+            bar.close()
+    write_json(Path(args.out) / "demo.json", result)
+    print_run(result["record"], Path(args.out) / "run")
+    print(format_demo(result))
+    print(f"demo: analysis in {Path(args.out) / 'analysis'} (summary.json, msd.csv, figures)")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from activetissue.io.trajectory import read_frame
+    from activetissue.model.state import Tissue
+    from activetissue.protocols.droplet import prepare_droplet, save_droplet
+    from activetissue.protocols.reproduction import READINGS, format_table, run_readings
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.droplet:
+        pos, radii, _ = read_frame(args.droplet)
+        droplet: Any = Tissue(pos, radii)
+    else:
+        # each reading rounds its own droplet (σ = 1, p_t = 0.1, Γ = 0.04, same reading)
+        def droplet(params: Any) -> Tissue:
+            from dataclasses import replace
+
+            rounding = replace(params, adhesion=0.04, active_force=1.0, persistence_time=0.1)
+            tissue, report = prepare_droplet(args.cells, args.seed, rounding=rounding)
+            name = f"droplet-{params.active_scope}-{params.xi_normalization}.gsd"
+            save_droplet(out / name, tissue, report)
+            return tissue
+
+    readings = READINGS
+    if args.readings:
+        readings = tuple(tuple(r.split(":", 1)) for r in args.readings.split(","))  # type: ignore[misc]
+        for r in readings:
+            if len(r) != 2:
+                raise UserError(f"--readings: {':'.join(r)!r} is not SCOPE:XI")
+    bar = ProgressBar("readings", args.quiet, unit="reading")
+    names: list[str] = []
+
+    def progress(name: str, step: int, total: int) -> None:
+        if name not in names:
+            names.append(name)
+        bar(len(names) - 1 + step / max(total, 1), len(readings), name)
+
+    with bar:
+        rows = run_readings(
+            droplet,
+            out,
+            readings=readings,
+            duration=args.time,
+            skip=args.skip,
+            seed=args.seed,
+            renewal=args.renewal,
+            progress=progress,
+        )
+    print(format_table(rows), end="")
+    print(f"wrote {out / 'readings.md'} and {out / 'readings.json'}")
+    return 0
+
+
+def add_parsers(sub: Any) -> None:
+    p = sub.add_parser(
+        "droplet",
+        help="prepare a rounded droplet (DIR/droplet.gsd)",
+        description="Random cube at packing fraction 1, FIRE minimisation, "
+        "rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary). " + UNITS,
+    )
+    p.add_argument("--cells", type=int, default=1000, help="number of cells N (default 1000)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--radius-width",
+        type=float,
+        default=0.1,
+        help="width of the triangular radius distribution, in R (default 0.1)",
+    )
+    p.add_argument(
+        "--radius-width-reading",
+        choices=["full", "half"],
+        default="full",
+        help="width as full width (support 1±0.05, default) or half-width",
+    )
+    p.add_argument(
+        "--max-rounding-time",
+        type=float,
+        default=300.0,
+        help="longest rounding stage, in τ (default 300; it stops once stationary, after 100)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_droplet)
+
+    p = sub.add_parser(
+        "run",
+        help="run the model from a TOML configuration",
+        description="Run the model (explicit Euler, dt in τ) from the last frame "
+        "of the configuration's initial GSD file; writes DIR/trajectory.gsd, "
+        "DIR/checkpoint.npz and DIR/run.json. " + UNITS,
+    )
+    p.add_argument("config", help="run configuration (TOML)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=None, help="override the configuration's seed")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a key, e.g. model.active_force=0.5 (repeatable)",
+    )
+    p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser(
+        "demo",
+        help="prepare a droplet and run it at the calibrated ectoderm preset",
+        description="Prepare a droplet, run it at a calibrated preset (default ectoderm) and "
+        "print D, α, t_c, τ* and φ in natural and physical units beside the experiment. " + UNITS,
+    )
+    p.add_argument("--out", default="demo", help="output folder (default ./demo)")
+    p.add_argument("--cells", type=int, default=1000, help="number of cells (default 1000)")
+    p.add_argument(
+        "--time", type=float, default=420.0, help="run length in τ, 20 τ transient included (420)"
+    )
+    p.add_argument(
+        "--preset", default="ectoderm", help="parameter preset: ectoderm, mesendoderm, paper"
+    )
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_demo)
+    p = sub.add_parser(
+        "reproduce",
+        help="run the best fit under every reading of the model, beside the paper",
+        description="Run the paper's ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07) "
+        "under each reading (active_scope × xi_normalization) from one droplet, "
+        "analyse each like the paper and tabulate D, α, t_c, τ*, φ and the "
+        "structure beside the paper's values. " + UNITS,
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--droplet", default=None, help="start from this GSD file (default: prepare)")
+    p.add_argument(
+        "--cells", type=int, default=1000, help="droplet size; each reading rounds its own (1000)"
+    )
+    p.add_argument("--time", type=float, default=520.0, help="run length in τ (default 520)")
+    p.add_argument("--skip", type=float, default=20.0, help="transient discarded, in τ (20)")
+    p.add_argument(
+        "--readings",
+        default=None,
+        help="comma-separated SCOPE:XI pairs, e.g. per_pair:chi,per_cell:chi (default: all six)",
+    )
+    p.add_argument("--renewal", choices=["deterministic", "poisson"], default="deterministic")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)

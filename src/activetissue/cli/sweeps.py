@@ -1,0 +1,203 @@
+"""Sweep commands: sweep, phase, calibrate, sensitivity (dask; local cluster by default)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from activetissue.cli._common import (
+    UNITS,
+    add_cluster_options,
+)
+from activetissue.errors import UserError
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from activetissue.sweep.execute import run_sweep
+
+    store = run_sweep(
+        args.sweep,
+        args.out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        resume=args.resume,
+        progress=not args.quiet,
+        resolution=args.resolution,
+    )
+    if not args.quiet:
+        print(f"sweep: results in {store}")
+    return 0
+
+
+def _cmd_phase_diagram(args: argparse.Namespace) -> int:
+    from activetissue.sweep.phase import phase_diagram
+
+    paths = phase_diagram(
+        args.dir,
+        x=args.x,
+        y=args.y,
+        color=args.color,
+        out=args.out,
+        formats=tuple(args.format.split(",")),
+    )
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from activetissue.sweep.calibrate import calibrate
+    from activetissue.units import to_unit
+
+    result = calibrate(
+        tracks=args.tracks,
+        frame_interval=args.frame_interval,
+        length_unit=args.length_unit,
+        radius=args.radius,
+        D=args.D,
+        D_error=args.D_error,
+        t_c=args.t_c,
+        phi=args.phi,
+        t_c_min_lag=args.min_lag,
+        skip=args.skip,
+        tissue=args.tissue,
+        time_unit=None if args.time_unit is None else to_unit(args.time_unit, "s", what="time"),
+        sweep_dir=args.sweep,
+        out_dir=args.out,
+        refine=not args.no_refine,
+        seeds=args.seeds,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=not args.quiet,
+    )
+    if args.quiet:  # the table is the result; --quiet only silences progress
+        from activetissue.sweep.report import format_calibration
+
+        print(format_calibration(result))
+    print(f"calibration: wrote {Path(args.out) / 'calibration.json'}, .txt and .png")
+    return 0
+
+
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from activetissue.io.config import parse_override
+    from activetissue.sweep.sensitivity import sensitivity
+
+    at: dict[str, float | str] = {}
+    for item in filter(None, (args.at or "").split(",")):
+        key, value = parse_override(item)
+        key = key.removeprefix("model.")  # the keys are model keys, with or without the prefix
+        if isinstance(value, bool) or not isinstance(value, int | float | str):
+            raise UserError(f"--at {key}: expected a number or a reading, got {value!r}")
+        at[key] = value if isinstance(value, str) else float(value)
+    run = {}
+    if args.cells:
+        run["cells"] = args.cells
+    if args.duration:
+        run["duration"] = args.duration
+    result = sensitivity(
+        at or None,
+        seeds=args.seeds,
+        step=args.step,
+        out_dir=args.out,
+        run=run or None,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=not args.quiet,
+    )
+    if args.quiet:  # the table is the result; --quiet only silences progress
+        from activetissue.sweep.report import format_sensitivity
+
+        print(format_sensitivity(result))
+    return 0
+
+
+def add_parsers(sub: Any) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="run a parameter sweep (TOML) on dask into a resumable result store",
+        description="Expand the sweep file's axes (lists or {start, stop, num} ranges of any "
+        "model key) × seeds, run each point from its droplet and store D, α, t_c, τ*, φ, max "
+        "overlap, stability and wall time per (point, seed) as each run finishes. " + UNITS,
+    )
+    p.add_argument("sweep", help="sweep file (TOML), e.g. examples/sweeps/fig3b.toml")
+    p.add_argument("--out", required=True, help="result folder")
+    p.add_argument("--resume", action="store_true", help="skip points already finished")
+    p.add_argument("--resolution", default=None, help="'full' applies the file's [full] table")
+    add_cluster_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "phase-diagram",
+        help="colour maps of log10 D and φ over two sweep axes with the paper's constraints",
+        description="Colour map of an observable (D on a log scale, phi, tau_star, alpha) over "
+        "two axes of a finished sweep, with the experimental constraint regions hatched, the "
+        "jamming line D = 1e-4 R²/τ, unstable points marked and the paper's best fits.",
+    )
+    p.add_argument("dir", help="sweep result folder")
+    p.add_argument("--x", required=True, help="x axis, e.g. model.active_force or sigma")
+    p.add_argument("--y", required=True, help="y axis, e.g. model.persistence_time or p_t")
+    p.add_argument("--color", default="D", help="D, phi, or 'D,phi' (default D)")
+    p.add_argument("--out", default=None, help="output folder (default: the sweep folder)")
+    p.add_argument("--format", default="png", help="figure formats, e.g. png,pdf")
+    p.set_defaults(func=_cmd_phase_diagram)
+
+    p = sub.add_parser(
+        "calibrate",
+        help="fit (Γ, σ, p_t) and the time unit τ to a tissue's tracks or measured D, t_c, φ",
+        description="Measure D (µm²/min), t_c (min) and φ of a tissue from its tracks (or take "
+        "them as given, or --tissue ectoderm/mesendoderm for the paper's), match τ* = D t_c/R² "
+        "and φ on a sweep's grid, refine with simulations near the optimum, and report the "
+        "parameters with τ in seconds beside the paper's Table 1.",
+    )
+    p.add_argument("--tracks", default=None, help="track table (CSV/Parquet/TrackMate)")
+    p.add_argument("--frame-interval", default=None, help="e.g. 2min")
+    p.add_argument("--length-unit", default=None, help="e.g. um")
+    p.add_argument("--radius", default=None, help="mean cell radius R, e.g. 8um")
+    p.add_argument("--D", type=float, default=None, help="measured D in µm²/min")
+    p.add_argument("--D-error", type=float, default=None, help="error of D in µm²/min")
+    p.add_argument("--t-c", dest="t_c", default=None, help="measured crossover time, e.g. 20min")
+    p.add_argument("--phi", type=float, default=None, help="measured packing fraction")
+    p.add_argument("--min-lag", default=None, help="smallest lag for the α₂ peak, e.g. 5min")
+    p.add_argument("--skip", default=None, help="initial time of the tracks discarded")
+    p.add_argument(
+        "--tissue",
+        choices=["ectoderm", "mesendoderm"],
+        default=None,
+        help="use the paper's measured values for this tissue",
+    )
+    p.add_argument(
+        "--time-unit",
+        default=None,
+        help="τ if known, e.g. 78s (a bare number is in s): D_sim = D τ / R² becomes a third "
+        "target, as the paper calibrates mesendoderm with the ectoderm's τ",
+    )
+    p.add_argument("--sweep", required=True, help="finished sweep folder to calibrate on")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--no-refine", action="store_true", help="grid stage only")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per refinement point (3)")
+    add_cluster_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_calibrate)
+
+    p = sub.add_parser(
+        "sensitivity",
+        help="(∂O/∂x)(x/O) of D and φ at a point, beside the paper's SI table",
+        description="Central differences of D and φ in each parameter over several seeds, "
+        "with error bars from the seed scatter.",
+    )
+    p.add_argument(
+        "--at",
+        default=None,
+        help="model.adhesion=0.04,model.active_force=0.7,model.persistence_time=0.04"
+        "[,model.active_scope=per_pair] (default: the ectoderm preset)",
+    )
+    p.add_argument("--seeds", type=int, default=4, help="seeds per point (4)")
+    p.add_argument("--step", type=float, default=0.1, help="relative step (0.1)")
+    p.add_argument("--cells", type=int, default=None, help="droplet size of the runs")
+    p.add_argument("--duration", type=float, default=None, help="run length of the runs, τ")
+    p.add_argument("--out", default=None, help="output folder")
+    add_cluster_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sensitivity)

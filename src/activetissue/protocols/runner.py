@@ -1,0 +1,312 @@
+"""The one run loop: a :class:`Simulation` advanced with actions, each on its own trigger.
+
+Every protocol (a plain run, droplet rounding, a sweep point, compression, fusion) is the
+engine plus a few actions: write a GSD frame, save a checkpoint, record frames in memory,
+measure something, decide to stop. The loop advances the engine straight to the next step
+at which any action is due, so the compiled kernels run in long chunks and an action costs
+nothing between its firings. ::
+
+    import activetissue as at
+    sim = at.Simulation(tissue, at.ModelParameters(), dt=0.01, seed=1)
+    traj = sim.run(20_000, record_every=100)                 # frames in memory
+    sim.run(50_000, actions=[at.GSDWriter("run/trajectory.gsd", every=100)])
+
+An action is any object with ``every`` (steps between firings, > 0), optionally ``phase``
+(it fires at steps ≡ phase mod every; default 0), and ``__call__(sim) -> bool | None``;
+returning True stops the run after this step (a stationarity test, a plateau).
+``progress(t, total, status)`` is called after each chunk with the time done and the total
+(τ) and a short status line.
+
+Resume lives here too (:func:`resume_from_checkpoint`): a run continued from its
+checkpoint is bit-identical to one never interrupted.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from activetissue.errors import SimulationUnstable, UserError
+from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
+from activetissue.io.trajectory import (
+    Trajectory,
+    TrajectoryWriter,
+    make_frame,
+    truncate_after_step,
+)
+from activetissue.model import integrator
+
+Progress = Callable[[float, float, str], None]
+"""``progress(t_done, t_total, status)``: times in τ, status a short line of text."""
+
+
+class Action(Protocol):
+    """Something done every ``every`` steps; returning True stops the run."""
+
+    every: int
+
+    def __call__(self, sim: integrator.Simulation) -> bool | None: ...
+
+
+def _period(name: str, every: Any) -> int:
+    if isinstance(every, bool) or not isinstance(every, int | np.integer) or every < 1:
+        raise UserError(f"{name}.every: expected a whole number of steps >= 1, got {every!r}")
+    return int(every)
+
+
+@dataclass
+class Recorder:
+    """Keep the cell centres in memory every ``every`` steps (and at the start).
+
+    Attributes
+    ----------
+    positions : list of ndarray (N, 3)
+        Centres in R.
+    times : list of float
+        Times in τ.
+    steps : list of int
+    """
+
+    every: int
+    positions: list[np.ndarray] = field(default_factory=list)
+    times: list[float] = field(default_factory=list)
+    steps: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.every = _period("Recorder", self.every)
+
+    def __call__(self, sim: integrator.Simulation) -> None:
+        self.positions.append(sim.positions.copy())
+        self.times.append(sim.time)
+        self.steps.append(sim.step)
+
+    def trajectory(self, radii: np.ndarray, parameters: dict[str, Any] | None = None) -> Trajectory:
+        """The recorded frames as a :class:`~activetissue.io.trajectory.Trajectory`."""
+        n = len(self.positions)
+        pos = np.stack(self.positions) if n else np.zeros((0, len(radii), 3))
+        return Trajectory(
+            positions=pos,
+            times=np.asarray(self.times, dtype=np.float64),
+            steps=np.asarray(self.steps, dtype=np.int64),
+            radii=np.asarray(radii, dtype=np.float64).copy(),
+            parameters=dict(parameters or {}),
+        )
+
+
+class GSDWriter:
+    """Append a GSD frame (cells, and the run's parameters in the log) every ``every`` steps.
+
+    Parameters
+    ----------
+    path : path-like
+        The trajectory file; ``mode="a"`` appends (a resumed run).
+    every : int
+        Steps between frames.
+    parameters : dict, optional
+        Recorded in each frame's log (seed, model, protocol).
+    mode : {"w", "a"}
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        every: int,
+        parameters: dict[str, Any] | None = None,
+        mode: str = "w",
+    ) -> None:
+        self.every = _period("GSDWriter", every)
+        self.parameters = dict(parameters or {})
+        self.writer = TrajectoryWriter(path, mode=mode)
+
+    def __call__(self, sim: integrator.Simulation) -> None:
+        self.writer.append(
+            make_frame(
+                sim.positions, sim.radii, step=sim.step, time=sim.time, parameters=self.parameters
+            )
+        )
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class Checkpointer:
+    """Save the full state every ``every`` steps (atomically), with the run's settings."""
+
+    def __init__(self, path: str | Path, every: int, meta: dict[str, Any]) -> None:
+        self.every = _period("Checkpointer", every)
+        self.path = Path(path)
+        self.meta = dict(meta)
+
+    def __call__(self, sim: integrator.Simulation) -> None:
+        save_checkpoint(self.path, sim.get_state(), self.meta)
+
+
+class Every:
+    """Call ``fn(sim)`` every ``every`` steps (at steps ≡ ``phase`` mod ``every``); ``fn``
+    returning True stops the run."""
+
+    def __init__(
+        self, every: int, fn: Callable[[integrator.Simulation], bool | None], phase: int = 0
+    ) -> None:
+        self.every = _period("Every", every)
+        self.phase = int(phase)
+        self.fn = fn
+
+    def __call__(self, sim: integrator.Simulation) -> bool | None:
+        return self.fn(sim)
+
+
+def resume_from_checkpoint(
+    sim: integrator.Simulation,
+    checkpoint: str | Path,
+    meta: dict[str, Any],
+    trajectory: str | Path | None = None,
+    ignore: Iterable[str] = ("steps",),
+) -> None:
+    """Continue ``sim`` from ``checkpoint`` if it was written with the same settings.
+
+    ``meta`` is compared with the settings saved beside the state (keys in ``ignore`` aside:
+    a resumed run may be asked to go further); frames of ``trajectory`` written after the
+    checkpoint are dropped, to be written again.
+
+    Raises
+    ------
+    UserError
+        No readable checkpoint, or one written with other settings (names the keys).
+    """
+    state, saved = load_checkpoint(Path(checkpoint))
+    skip = set(ignore)
+    a = {k: v for k, v in saved.items() if k not in skip}
+    b = {k: v for k, v in meta.items() if k not in skip}
+    if a != b:
+        diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+        raise UserError(f"--resume: checkpoint was written with other settings ({diff})")
+    sim.set_state(state)
+    if trajectory is not None:
+        truncate_after_step(trajectory, sim.step)
+
+
+def run_loop(
+    sim: integrator.Simulation,
+    steps: int,
+    actions: Sequence[Action] = (),
+    *,
+    progress: Progress | None = None,
+    status: Callable[[], str] | None = None,
+    fire_at_start: bool = False,
+) -> bool:
+    """Advance ``sim`` by ``steps``, firing each action whenever ``sim.step`` is a multiple
+    of its ``every`` (shifted by its ``phase``).
+
+    Parameters
+    ----------
+    sim : Simulation
+    steps : int
+        Steps to run from ``sim.step``.
+    actions : sequence of Action
+        Fired in the order given, after the step at which they are due.
+    progress : callable(t, total, status), optional
+        After every chunk; times in τ from the start of this call's target.
+    status : callable() -> str, optional
+        The status line passed to ``progress``.
+    fire_at_start : bool
+        Also fire every action once before the first step (the frame at step 0).
+
+    Returns
+    -------
+    bool
+        True if an action stopped the run early.
+
+    Raises
+    ------
+    SimulationUnstable
+        As the engine raises it; actions already fired keep what they wrote.
+    """
+    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
+        raise UserError(f"steps: expected a whole number >= 0, got {steps!r}")
+    for k, action in enumerate(actions):
+        _period(f"actions[{k}]", getattr(action, "every", None))
+    end = sim.step + int(steps)
+    total_t = end * sim.dt
+    if fire_at_start:
+        if any(bool(action(sim)) for action in list(actions)):
+            return True
+    while sim.step < end:
+        nxt = end
+        for action in actions:
+            every, phase = action.every, getattr(action, "phase", 0)
+            nxt = min(nxt, phase + ((sim.step - phase) // every + 1) * every)
+        sim.advance(nxt - sim.step)
+        stop = False
+        for action in actions:
+            if (sim.step - getattr(action, "phase", 0)) % action.every == 0:
+                stop = bool(action(sim)) or stop
+        if progress is not None:
+            progress(sim.time, total_t, status() if status else "")
+        if stop:
+            return True
+    return False
+
+
+class Simulation(integrator.Simulation):
+    """The engine (:class:`activetissue.model.integrator.Simulation`) with a run loop.
+
+    Parameters are the engine's: ``Simulation(tissue, parameters, dt=0.01, seed=0)``.
+    """
+
+    def run(
+        self,
+        steps: int,
+        *,
+        record_every: int | None = None,
+        actions: Sequence[Action] = (),
+        progress: Progress | None = None,
+    ) -> Trajectory | None:
+        """Advance ``steps`` steps, firing ``actions``; return the recorded frames.
+
+        Parameters
+        ----------
+        steps : int
+            Steps of ``dt`` to run (``steps * dt`` τ).
+        record_every : int, optional
+            Keep the centres in memory every this many steps, and at the start: the
+            returned :class:`~activetissue.io.trajectory.Trajectory` (``.to_tracks()``
+            gives :class:`~activetissue.io.tracks.Tracks` in R and τ).
+        actions : sequence of Action
+            :class:`GSDWriter`, :class:`Checkpointer`, :class:`Every`, ... .
+        progress : callable(t, total, status), optional
+
+        Returns
+        -------
+        Trajectory or None
+            None without ``record_every``.
+
+        Raises
+        ------
+        SimulationUnstable
+            With the frames recorded so far in ``partial["trajectory"]``.
+        """
+        recorder = Recorder(record_every) if record_every is not None else None
+        every = [*actions, recorder] if recorder is not None else list(actions)
+        params = {**self.parameters.describe(), "seed": self.seed, "dt": self.dt}
+        if recorder is not None:
+            recorder(self)
+        try:
+            run_loop(self, steps, every, progress=progress)
+        except SimulationUnstable as exc:
+            if recorder is None:
+                raise
+            raise exc.with_partial(trajectory=recorder.trajectory(self.radii, params)) from None
+        return None if recorder is None else recorder.trajectory(self.radii, params)
+
+
+def steps_of(duration: float, dt: float, what: str = "duration") -> int:
+    """A duration in τ as a whole number of steps of ``dt`` (rounded; at least 1)."""
+    if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
+        raise UserError(f"{what}: expected a duration > 0 in tau, got {duration!r}")
+    return max(1, round(duration / dt))

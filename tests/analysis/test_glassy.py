@@ -1,0 +1,56 @@
+"""GlassyDynamics against analytic Brownian motion, and as the one implementation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from activetissue.analysis.glassy import GlassyDynamics, analyze_tracks
+from activetissue.io.tracks import Tracks
+
+
+def brownian_tracks(n: int = 400, frames: int = 400, D: float = 0.25, dt: float = 2.0, seed=0):
+    """3D random walks with diffusion constant D (µm²/min), frames every dt min."""
+    rng = np.random.default_rng(seed)
+    steps = rng.normal(scale=np.sqrt(2 * D * dt), size=(n, frames, 3))
+    pos = np.cumsum(steps, axis=1)
+    rows = [
+        {"particle": i, "frame": f, "x": pos[i, f, 0], "y": pos[i, f, 1], "z": pos[i, f, 2]}
+        for i in range(n)
+        for f in range(frames)
+    ]
+    return Tracks.from_dataframe(
+        pd.DataFrame(rows), frame_interval=f"{dt}min", length_unit="um", min_track_length=10
+    )
+
+
+def test_brownian_D_alpha_and_alpha2_match_the_analytic_values():
+    tracks = brownian_tracks()
+    gd = GlassyDynamics(radius=8.0, n_bootstrap=50).compute(tracks)
+    assert gd.D == pytest.approx(0.25, rel=0.05)
+    assert gd.alpha == pytest.approx(1.0, abs=0.05)
+    res = gd.msd_result
+    short = (res.lag > 0) & (res.lag <= 40)
+    assert np.allclose(res.msd[short], 6 * 0.25 * res.lag[short], rtol=0.05)
+    assert np.nanmax(np.abs(res.alpha2[short])) < 0.05  # Gaussian displacements
+    s = gd.summary
+    assert s["D"]["unit"] == "um^2/min" and s["D"]["error"] > 0
+    assert gd.errors["D"] == pytest.approx(s["D"]["error"])
+
+
+def test_analyze_tracks_reports_what_glassy_dynamics_computes():
+    tracks = brownian_tracks(n=100, frames=200, seed=2)
+    result = analyze_tracks(tracks, radius=8.0, n_bootstrap=0)
+    gd = GlassyDynamics(radius=8.0).compute(tracks)
+    assert result.summary["D"] == gd.summary["D"]
+    assert result.summary["t_c"] == gd.summary["t_c"]
+    pd.testing.assert_frame_equal(result.msd, gd.to_frame())
+    assert "caging" in result.summary
+
+
+def test_results_need_compute_first():
+    gd = GlassyDynamics()
+    assert "not computed" in repr(gd)
+    with pytest.raises(RuntimeError, match="compute"):
+        _ = gd.summary
