@@ -14,12 +14,12 @@ in the order of the page, inside a fresh temporary working directory:
   that entry point.
 
 A block preceded by the line ``<!-- skip -->`` (blank lines between are allowed) is not run:
-use it for commands that install things, need a cluster or take hours. A block of another language
-with a title (```` ```toml title="run.toml" ````, shown as a file name on the site) is written
-to that file in the temporary directory, so the commands after it can read it; other fences
-(``text``, ...) are ignored.
+use it for commands that install things, need a cluster or take hours. A block of another
+language with a title (```` ```toml title="run.toml" ````, shown as a file name on the site) is
+written to that file in the temporary directory, so the commands after it can read it; other
+fences (``text``, ...) are ignored. Failures name the page, the block and its line.
 
-The pages use toy sizes (100-200 cells, a few hundred to a few thousand steps) and say in the
+The pages use toy sizes (80-200 cells, a few hundred to a few thousand steps) and say in the
 prose what a real size is. Simulations run on one numba thread here: at these sizes threads
 only cost, and the suite shares the machine.
 """
@@ -117,15 +117,15 @@ def shell_commands(code: str) -> list[list[str]]:
 def _run_python(block: Block, namespace: dict, page: str) -> None:
     import matplotlib.pyplot as plt
 
+    error = None
     try:
         exec(compile(block.code, f"<{page} {block.where}>", "exec"), namespace)
     except Exception:
-        pytest.fail(
-            f"{page}: {block.where} failed:\n{block.code}\n{traceback.format_exc()}",
-            pytrace=False,
-        )
+        error = traceback.format_exc()
     finally:
         plt.close("all")
+    if error is not None:
+        pytest.fail(f"{page}: {block.where} failed:\n{block.code}\n{error}", pytrace=False)
 
 
 def _run_shell(block: Block, page: str) -> None:
@@ -142,7 +142,7 @@ def _run_shell(block: Block, page: str) -> None:
         try:
             with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
                 code = main(words[1:])
-        except BaseException:
+        except Exception:
             code = f"an exception\n{traceback.format_exc()}"
         if code != 0:
             pytest.fail(
