@@ -43,6 +43,14 @@ SKIP = "<!-- skip -->"
 FENCE = re.compile(r"^(?P<fence>`{3,}|~{3,})\s*(?P<lang>[\w+-]*)(?P<info>.*)$")
 TITLE = re.compile(r'title="(?P<title>[^"]+)"')
 RUN_LANGS = {"python", "py", "bash", "sh", "shell"}
+SLOW_PAGES: set[str] = set()
+"""Pages (e.g. ``"tutorials/microscopy.md"``) whose code runs only with ``pytest -m slow``."""
+
+
+def _page_param(path: Path) -> object:
+    name = path.relative_to(DOCS).as_posix()
+    marks = [pytest.mark.slow] if name in SLOW_PAGES else []
+    return pytest.param(path, id=name, marks=marks)
 
 
 @dataclass
@@ -163,7 +171,7 @@ def one_thread():
     numba.set_num_threads(before)
 
 
-@pytest.mark.parametrize("path", PAGES, ids=[p.relative_to(DOCS).as_posix() for p in PAGES])
+@pytest.mark.parametrize("path", [_page_param(p) for p in PAGES])
 def test_page_code_runs(path: Path, tmp_path: Path, monkeypatch, one_thread) -> None:
     page = f"docs/{path.relative_to(DOCS).as_posix()}"
     blocks = code_blocks(path.read_text(encoding="utf-8"))
