@@ -32,3 +32,36 @@ def experiment(tissue: str = "ectoderm") -> dict[str, Any]:
 def value(entry: Any) -> float:
     """The number of an entry that is either a bare number or ``{value, error}``."""
     return float(entry["value"] if isinstance(entry, dict) else entry)
+
+
+def best_fit(tissue: str = "ectoderm") -> dict[str, float]:
+    """The paper's Table 1 for a tissue: Γ, σ, p_t and its time and length units."""
+    b = _values()["simulation"]["best_fit"]
+    out = dict(b["ectoderm"])
+    out.update(b[tissue])
+    return {k: float(v) for k, v in out.items() if k != "D"}
+
+
+def sensitivity_table() -> dict[str, dict[str, float]]:
+    """The paper's SI table (∂O/∂x)(x/O) at the ectoderm best fit, O in (D, phi)."""
+    sens = _values()["simulation"]["sensitivity"]
+    return {
+        "D": {k: float(v) for k, v in sens["D"].items()},
+        "phi": {k: float(v) for k, v in sens["packing_fraction"].items()},
+    }
+
+
+def experiment_targets(tissue: str = "ectoderm") -> dict[str, float]:
+    """A tissue's tracking data as calibration targets: D, D_error (µm²/min), t_c (min),
+    radius, radius_error (µm) and phi."""
+    e = _values()["experiment"]
+    radius = e["ectoderm"]["cell_radius_um"]
+    t = e[tissue]
+    return {
+        "D": value(t["D_um2_per_min"]),
+        "D_error": float(t["D_um2_per_min"]["error"]),
+        "t_c": value(t["crossover_time_min"]),
+        "radius": value(radius),
+        "radius_error": float(radius["error"]),
+        "phi": float(e["ectoderm"]["packing_fraction"]),
+    }

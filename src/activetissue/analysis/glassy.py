@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from activetissue import paper
 from activetissue.analysis.caging import cage_breaking_events
 from activetissue.analysis.dynamics import (
     FIT_WINDOW,
@@ -48,9 +49,9 @@ from activetissue.analysis.structure import (
 from activetissue.io.tracks import Tracks
 from activetissue.units import diffusion_unit, quantity_dict
 
-SIMULATION_TRANSIENT = 20.0
+SIMULATION_TRANSIENT = float(paper.paper_values()["simulation"]["setup"]["transient"])
 """τ discarded at the start of a simulated trajectory by default (the paper's transient)."""
-JAMMING_D = 1e-4
+JAMMING_D = float(paper.paper_values()["simulation"]["constraints"]["jamming_D"])
 """The paper's glassy criterion: D below this (R²/τ) is an arrested tissue."""
 TRACK_SUFFIXES = (".csv", ".parquet", ".xml")
 G_R_MAX = 4.0

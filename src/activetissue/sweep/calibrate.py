@@ -47,47 +47,16 @@ from typing import Any
 
 import pandas as pd
 
+from activetissue import paper
 from activetissue.errors import UserError
 from activetissue.sweep import refine as rs
 from activetissue.sweep.phase import DEFAULT_CONSTRAINTS, aggregate, axis_key
 from activetissue.sweep.store import read_store, write_json
 
-PAPER_EXPERIMENT = {
-    "ectoderm": {
-        "D": 0.22,
-        "D_error": 0.05,
-        "t_c": 20.0,
-        "radius": 8.0,
-        "radius_error": 1.0,
-        "phi": 1.0,
-    },
-    "mesendoderm": {
-        "D": 0.60,
-        "D_error": 0.05,
-        "t_c": 10.0,
-        "radius": 8.0,
-        "radius_error": 1.0,
-        "phi": 1.0,
-    },
-}
-"""Experimental values of the paper (D in µm²/min, t_c in min, R in µm)."""
-PAPER_TABLE1 = {
-    "ectoderm": {
-        "adhesion": 0.04,
-        "active_force": 0.88,
-        "persistence_time": 0.07,
-        "time_unit_s": 4.0,
-        "length_unit_um": 8.0,
-    },
-    "mesendoderm": {
-        "adhesion": 0.04,
-        "active_force": 0.88,
-        "persistence_time": 0.08,
-        "time_unit_s": 4.0,
-        "length_unit_um": 8.0,
-    },
-}
-"""The paper's Table 1 (best-fit parameters and conversion factors)."""
+PAPER_EXPERIMENT = {t: paper.experiment_targets(t) for t in ("ectoderm", "mesendoderm")}
+"""Experimental values of the paper (D in µm²/min, t_c in min, R in µm), from paper.py."""
+PAPER_TABLE1 = {t: paper.best_fit(t) for t in ("ectoderm", "mesendoderm")}
+"""The paper's Table 1 (best-fit parameters and conversion factors), from paper.py."""
 MODEL_READING_KEYS = ("active_scope", "xi_normalization", "renewal")
 
 

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from activetissue import paper
 from activetissue.errors import UserError
 from activetissue.sweep.store import read_store
 
@@ -54,32 +55,24 @@ COLORS = {
 }
 LOG_D_FLOOR = -7.0
 
+_CONSTRAINTS = paper.paper_values()["simulation"]["constraints"]
 DEFAULT_CONSTRAINTS: dict[str, Any] = {
-    "phi_target": 1.0,
-    "phi_tolerance": 0.10,  # fraction of the target
-    "D_min": 1e-4,  # R²/τ; below: arrested (the paper's jamming criterion)
-    "tau_star_range": (0.03, 0.08),
+    "phi_target": float(paper.experiment()["packing_fraction"]),
+    "phi_tolerance": float(_CONSTRAINTS["packing_fraction_tolerance"]),  # of the target
+    "D_min": float(_CONSTRAINTS["jamming_D"]),  # R²/τ; below: arrested (the paper's criterion)
+    "tau_star_range": tuple(float(x) for x in _CONSTRAINTS["tau_star_range"]),
     "unstable_fraction": 0.5,  # a point is unstable when at least this fraction of seeds is
 }
-"""The paper's experimental constraints (SI, "Calibrating the model")."""
+"""The paper's experimental constraints (SI, "Calibrating the model"), from paper.py."""
 
-PAPER_BEST_FIT = (
+PAPER_BEST_FIT = tuple(
     {
-        "label": "paper ectoderm",
-        "adhesion": 0.04,
-        "active_force": 0.88,
-        "persistence_time": 0.07,
-        "marker": "o",
-        "color": "red",
-    },
-    {
-        "label": "paper mesendoderm",
-        "adhesion": 0.04,
-        "active_force": 0.88,
-        "persistence_time": 0.08,
-        "marker": "x",
-        "color": "limegreen",
-    },
+        "label": f"paper {tissue}",
+        **{k: paper.best_fit(tissue)[k] for k in ("adhesion", "active_force", "persistence_time")},
+        "marker": marker,
+        "color": color,
+    }
+    for tissue, marker, color in (("ectoderm", "o", "red"), ("mesendoderm", "x", "limegreen"))
 )
 
 

@@ -8,10 +8,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-PAPER_SENSITIVITY = {
-    "D": {"adhesion": 0.95, "active_force": 6.6, "persistence_time": 2.07},
-    "phi": {"adhesion": 0.04, "active_force": 0.36, "persistence_time": -0.17},
-}
+from activetissue import paper
+
+PAPER_SENSITIVITY = paper.sensitivity_table()
 """The paper's SI table: (∂O/∂x)(x/O) at the ectoderm best fit."""
 SYMBOLS = {"adhesion": "Gamma", "active_force": "sigma", "persistence_time": "p_t"}
 GREEK = {"adhesion": "Γ", "active_force": "σ", "persistence_time": "p_t"}

@@ -27,11 +27,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from activetissue import paper
 from activetissue.errors import UserError
 from activetissue.sweep.report import PAPER_SENSITIVITY, format_sensitivity
 from activetissue.sweep.store import write_json
 
-PAPER_POINT = {"adhesion": 0.04, "active_force": 0.88, "persistence_time": 0.07}
+PAPER_POINT = {k: paper.best_fit()[k] for k in ("adhesion", "active_force", "persistence_time")}
 DEFAULT_RUN = {
     "dt": 0.01,
     "duration": 520.0,
