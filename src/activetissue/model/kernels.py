@@ -40,6 +40,7 @@ import numpy as np
 from activetissue.model.neighbors import min_image
 from activetissue.model.random import (
     STREAM_ANGLE,
+    STREAM_CHOICE,
     STREAM_PHASE,
     STREAM_PULLER,
     chi3,
@@ -101,6 +102,7 @@ STATUS_TEXT = {
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _NONE = np.uint64(0xFFFFFFFFFFFFFFFF)
+_CHOICE = np.uint64((STREAM_CHOICE * 0x9E3779B97F4A7C15) % 2**64)
 
 
 @nb.njit(cache=True, inline="always")
@@ -174,6 +176,16 @@ def _in_contact(pos, radii, i, j, periodic, box):
 
 
 @nb.njit(cache=True, inline="always")
+def cell_key(seed_h, cell, epoch):
+    """Key of a cell's draws in one renewal epoch: a hash of (seed, cell, epoch).
+
+    ``seed_h`` is the mixed seed, mix64(seed + golden), computed once per pass.
+    """
+    h = mix64(seed_h ^ (np.uint64(cell) + _GOLDEN))
+    return mix64(h ^ (np.uint64(epoch) + _GOLDEN))
+
+
+@nb.njit(cache=True, inline="always")
 def _choice_hash(base, j_id):
     """Hash of a candidate partner under a cell's renewal (min over contacts wins).
 
@@ -181,7 +193,110 @@ def _choice_hash(base, j_id):
     return mix64(base ^ (np.uint64(j_id) * _GOLDEN)) >> np.uint64(1)
 
 
-@nb.njit(cache=True, parallel=True, fastmath={"contract", "arcp"})
+@nb.njit(cache=True, fastmath={"contract", "arcp"})
+def _cell_block(
+    b,
+    pos,
+    radii,
+    inv_r,
+    ids,
+    blocks,
+    offsets,
+    neighbors,
+    t_offsets,
+    t_sources,
+    cstate,
+    cfstate,
+    pull,
+    status,
+    step,
+    ip,
+    fp,
+):
+    """One block (a contiguous range of cells) of :func:`cell_pass`."""
+    seed = ip[IP_SEED]
+    seed_h = mix64(np.uint64(seed) + _GOLDEN)
+    periodic = ip[IP_PERIODIC] == 1
+    box = fp[FP_BOX]
+    for i in range(blocks[b], blocks[b + 1]):
+        p = cstate[i, 0]
+        if step >= cstate[i, 2]:
+            e = cstate[i, 1] + 1
+            key = cell_key(seed_h, ids[i], e)
+            cstate[i, 1] = e
+            cstate[i, 2] = step + window_steps(key, step, ip, fp)
+            base = mix64(key ^ _CHOICE)
+            p = np.int64(-1)
+            # Branch-free scan: a non-contact gets a hash above every contact's.
+            best_h = _NONE
+            for t in range(t_offsets[i], t_offsets[i + 1]):
+                j = np.int64(t_sources[t])
+                h = _choice_hash(base, ids[j])
+                h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
+                better = h < best_h
+                p = j if better else p
+                best_h = h if better else best_h
+            for k in range(offsets[i], offsets[i + 1]):
+                j = np.int64(neighbors[k])
+                h = _choice_hash(base, ids[j])
+                h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
+                better = h < best_h
+                p = j if better else p
+                best_h = h if better else best_h
+            amp, c, s = _draw(key, fp[FP_AMPLITUDE], False)
+            cfstate[i, 0] = amp
+            cfstate[i, 1] = c
+            cfstate[i, 2] = s
+        p = np.int64(p)
+        px = np.int64(0)
+        py = np.int64(0)
+        pz = np.int64(0)
+        if p >= 0:
+            dx = min_image(pos[p, 0] - pos[i, 0], periodic, box)
+            dy = min_image(pos[p, 1] - pos[i, 1], periodic, box)
+            dz = min_image(pos[p, 2] - pos[i, 2], periodic, box)
+            d2 = dx * dx + dy * dy + dz * dz
+            rs = radii[i] + radii[p]
+            if d2 >= rs * rs:
+                p = -1
+            elif d2 > 0.0:  # coincident centres are flagged by the pair pass
+                # The ring's frame follows n from the lower to the higher original
+                # index, whichever cell pulls.
+                d = math.sqrt(d2)
+                inv_d = 1.0 / d
+                amp = cfstate[i, 0]
+                i_lo = ids[i] < ids[p]
+                sg = 1.0 if i_lo else -1.0
+                ax, ay, az = ring_direction(
+                    sg * (dx * inv_d),
+                    sg * (dy * inv_d),
+                    sg * (dz * inv_d),
+                    d,
+                    inv_d,
+                    radii[i] if i_lo else radii[p],
+                    radii[p] if i_lo else radii[i],
+                    inv_r[i] if i_lo else inv_r[p],
+                    inv_r[p] if i_lo else inv_r[i],
+                    cfstate[i, 1],
+                    cfstate[i, 2],
+                    i_lo,
+                )
+                fx = amp * ax
+                fy = amp * ay
+                fz = amp * az
+                if abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT:
+                    px = _fixed(fx)
+                    py = _fixed(fy)
+                    pz = _fixed(fz)
+                else:
+                    status[i] = NON_FINITE
+        cstate[i, 0] = p
+        pull[i, 0] = px
+        pull[i, 1] = py
+        pull[i, 2] = pz
+
+
+@nb.njit(cache=True, parallel=True)
 def cell_pass(
     pos,
     radii,
@@ -207,89 +322,189 @@ def cell_pass(
     renewal the partner is the current contact j with the smallest hash of (seed, i,
     epoch, j), original indices: uniform over contacts and independent of the order.
     """
+    for b in nb.prange(blocks.shape[0] - 1):
+        _cell_block(
+            b,
+            pos,
+            radii,
+            inv_r,
+            ids,
+            blocks,
+            offsets,
+            neighbors,
+            t_offsets,
+            t_sources,
+            cstate,
+            cfstate,
+            pull,
+            status,
+            step,
+            ip,
+            fp,
+        )
+
+
+@nb.njit(cache=True, fastmath={"contract", "arcp"})
+def _pair_block(
+    b,
+    pos,
+    radii,
+    inv_r,
+    ids,
+    blocks,
+    acc_base,
+    acc,
+    offsets,
+    neighbors,
+    pstate,
+    pfstate,
+    cstate,
+    pull,
+    status,
+    step,
+    ip,
+    fp,
+):
+    """One block (a contiguous range of cells) of :func:`pair_pass`."""
     seed = ip[IP_SEED]
+    scope = ip[IP_SCOPE]
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
-    for b in nb.prange(blocks.shape[0] - 1):
-        for i in range(blocks[b], blocks[b + 1]):
-            p = cstate[i, 0]
-            if step >= cstate[i, 2]:
-                e = cstate[i, 1] + 1
-                key = hash_key(seed, ids[i], -1, e, 0)
-                cstate[i, 1] = e
-                cstate[i, 2] = step + window_steps(key, step, ip, fp)
-                base = hash_key(seed, ids[i], -2, e, 0)
-                p = np.int64(-1)
-                # Branch-free scan: a non-contact gets a hash above every contact's.
-                best_h = _NONE
-                for t in range(t_offsets[i], t_offsets[i + 1]):
-                    j = np.int64(t_sources[t])
-                    h = _choice_hash(base, ids[j])
-                    h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
-                    better = h < best_h
-                    p = j if better else p
-                    best_h = h if better else best_h
-                for k in range(offsets[i], offsets[i + 1]):
-                    j = np.int64(neighbors[k])
-                    h = _choice_hash(base, ids[j])
-                    h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
-                    better = h < best_h
-                    p = j if better else p
-                    best_h = h if better else best_h
-                amp, c, s = _draw(key, fp[FP_AMPLITUDE], False)
-                cfstate[i, 0] = amp
-                cfstate[i, 1] = c
-                cfstate[i, 2] = s
-            p = np.int64(p)
-            px = np.int64(0)
-            py = np.int64(0)
-            pz = np.int64(0)
-            if p >= 0:
-                dx = min_image(pos[p, 0] - pos[i, 0], periodic, box)
-                dy = min_image(pos[p, 1] - pos[i, 1], periodic, box)
-                dz = min_image(pos[p, 2] - pos[i, 2], periodic, box)
-                d2 = dx * dx + dy * dy + dz * dz
-                rs = radii[i] + radii[p]
-                if d2 >= rs * rs:
-                    p = -1
-                elif d2 > 0.0:  # coincident centres are flagged by the pair pass
-                    # The ring's frame follows n from the lower to the higher original
-                    # index, whichever cell pulls.
-                    d = math.sqrt(d2)
-                    inv_d = 1.0 / d
-                    amp = cfstate[i, 0]
-                    i_lo = ids[i] < ids[p]
+    adhesion = fp[FP_ADHESION]
+    amplitude = fp[FP_AMPLITUDE]
+    max_overlap = fp[FP_MAX_OVERLAP]
+    hertz = ip[IP_HERTZ] == 1
+    base = acc_base[b]
+    for i in range(blocks[b], blocks[b + 1]):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        ri = radii[i]
+        partner_i = cstate[i, 0] if scope == 2 else -1
+        si_x = np.int64(0)
+        si_y = np.int64(0)
+        si_z = np.int64(0)
+        for k in range(offsets[i], offsets[i + 1]):
+            j = np.int64(neighbors[k])
+            dx = min_image(pos[j, 0] - xi, periodic, box)
+            dy = min_image(pos[j, 1] - yi, periodic, box)
+            dz = min_image(pos[j, 2] - zi, periodic, box)
+            d2 = dx * dx + dy * dy + dz * dz
+            rj = radii[j]
+            rs = ri + rj
+            touch = d2 < rs * rs
+            if scope == 1 and not touch:
+                pstate[k, 0] = -1
+                continue
+            if d2 == 0.0:
+                status[i] = OVERLAP
+                d2 = 1e-300
+                dx = 1e-150
+            # Branch-free from here for the passive and per_cell scopes: about half
+            # the slots are not contacts and an unpredictable branch costs more than
+            # the square root and division it would save; non-contacts get weight 0.
+            w = 1.0 if touch else 0.0
+            d = math.sqrt(d2)
+            inv_d = 1.0 / d
+            delta = rs - d
+            if delta > max_overlap:
+                status[i] = OVERLAP
+            nx = dx * inv_d
+            ny = dy * inv_d
+            nz = dz * inv_d
+            # DMT contact: F on i = −(δ − Γ) n (harmonic) or −(δ^{3/2} − Γ) n (Hertz).
+            if hertz:
+                dp = max(delta, 0.0)
+                fc = w * (adhesion - dp * math.sqrt(dp))
+            else:
+                fc = w * (adhesion - delta)
+            fx = fc * nx
+            fy = fc * ny
+            fz = fc * nz
+            if not (abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT):
+                status[i] = NON_FINITE
+                fx = 0.0
+                fy = 0.0
+                fz = 0.0
+            gx = _fixed(fx)
+            gy = _fixed(fy)
+            gz = _fixed(fz)
+            if scope == 2:
+                # a pull acts on a contact only (the cell pass drops broken ones)
+                mi = np.int64(partner_i == j)  # i pulls j
+                mj = np.int64(cstate[j, 0] == i)  # j pulls i: the reaction on i
+                gx += mi * pull[i, 0] - mj * pull[j, 0]
+                gy += mi * pull[i, 1] - mj * pull[j, 1]
+                gz += mi * pull[i, 2] - mj * pull[j, 2]
+            elif scope == 1:
+                i_lo = ids[i] < ids[j]
+                lo_id = ids[i] if i_lo else ids[j]
+                hi_id = ids[j] if i_lo else ids[i]
+                if pstate[k, 0] < 0:
+                    pstate[k, 0] = step
+                    pstate[k, 1] = 0
+                    renew = True
+                else:
+                    renew = step >= pstate[k, 2]
+                    if renew:
+                        pstate[k, 1] += 1
+                if renew:
+                    key = hash_key(seed, lo_id, hi_id, pstate[k, 0], pstate[k, 1])
+                    pstate[k, 2] = step + window_steps(key, step, ip, fp)
+                    amp, c, s = _draw(key, amplitude, True)
+                    pfstate[k, 0] = amp
+                    pfstate[k, 1] = c
+                    pfstate[k, 2] = s
+                amp = pfstate[k, 0]
+                if amp != 0.0:
+                    # Pull on the lower original index (n from lo to hi): amp > 0, lo
+                    # pulls, +σξ â_lo on lo; amp < 0, hi pulls, −σξ â_hi on hi and
+                    # its negative on lo, which is amp·â_hi.
                     sg = 1.0 if i_lo else -1.0
+                    r_lo = ri if i_lo else rj
+                    r_hi = rj if i_lo else ri
+                    ir_lo = inv_r[i] if i_lo else inv_r[j]
+                    ir_hi = inv_r[j] if i_lo else inv_r[i]
                     ax, ay, az = ring_direction(
-                        sg * (dx * inv_d),
-                        sg * (dy * inv_d),
-                        sg * (dz * inv_d),
+                        sg * nx,
+                        sg * ny,
+                        sg * nz,
                         d,
                         inv_d,
-                        radii[i] if i_lo else radii[p],
-                        radii[p] if i_lo else radii[i],
-                        inv_r[i] if i_lo else inv_r[p],
-                        inv_r[p] if i_lo else inv_r[i],
-                        cfstate[i, 1],
-                        cfstate[i, 2],
-                        i_lo,
+                        r_lo,
+                        r_hi,
+                        ir_lo,
+                        ir_hi,
+                        pfstate[k, 1],
+                        pfstate[k, 2],
+                        amp > 0.0,
                     )
-                    fx = amp * ax
-                    fy = amp * ay
-                    fz = amp * az
-                    if abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT:
-                        px = _fixed(fx)
-                        py = _fixed(fy)
-                        pz = _fixed(fz)
+                    qx = amp * ax
+                    qy = amp * ay
+                    qz = amp * az
+                    if abs(qx) < FIXED_LIMIT and abs(qy) < FIXED_LIMIT and abs(qz) < FIXED_LIMIT:
+                        if i_lo:
+                            gx += _fixed(qx)
+                            gy += _fixed(qy)
+                            gz += _fixed(qz)
+                        else:
+                            gx -= _fixed(qx)
+                            gy -= _fixed(qy)
+                            gz -= _fixed(qz)
                     else:
                         status[i] = NON_FINITE
-            cstate[i, 0] = p
-            pull[i, 0] = px
-            pull[i, 1] = py
-            pull[i, 2] = pz
+            si_x += gx
+            si_y += gy
+            si_z += gz
+            acc[base + j, 0] -= gx
+            acc[base + j, 1] -= gy
+            acc[base + j, 2] -= gz
+        acc[base + i, 0] += si_x
+        acc[base + i, 1] += si_y
+        acc[base + i, 2] += si_z
 
 
-@nb.njit(cache=True, parallel=True, fastmath={"contract", "arcp"})
+@nb.njit(cache=True, parallel=True)
 def pair_pass(
     pos,
     radii,
@@ -316,147 +531,140 @@ def pair_pass(
     pfstate[k] = (±σξ, cos, sin), the sign saying whether the lower or the higher
     original index pulls.
     """
-    seed = ip[IP_SEED]
-    scope = ip[IP_SCOPE]
-    periodic = ip[IP_PERIODIC] == 1
-    box = fp[FP_BOX]
-    adhesion = fp[FP_ADHESION]
-    amplitude = fp[FP_AMPLITUDE]
-    max_overlap = fp[FP_MAX_OVERLAP]
-    hertz = ip[IP_HERTZ] == 1
     for b in nb.prange(blocks.shape[0] - 1):
-        base = acc_base[b]
-        for i in range(blocks[b], blocks[b + 1]):
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
-            ri = radii[i]
-            partner_i = cstate[i, 0] if scope == 2 else -1
-            si_x = np.int64(0)
-            si_y = np.int64(0)
-            si_z = np.int64(0)
-            for k in range(offsets[i], offsets[i + 1]):
-                j = np.int64(neighbors[k])
-                dx = min_image(pos[j, 0] - xi, periodic, box)
-                dy = min_image(pos[j, 1] - yi, periodic, box)
-                dz = min_image(pos[j, 2] - zi, periodic, box)
-                d2 = dx * dx + dy * dy + dz * dz
-                rj = radii[j]
-                rs = ri + rj
-                touch = d2 < rs * rs
-                if scope == 1 and not touch:
-                    pstate[k, 0] = -1
-                    continue
-                if d2 == 0.0:
-                    status[i] = OVERLAP
-                    d2 = 1e-300
-                    dx = 1e-150
-                # Branch-free from here for the passive and per_cell scopes: about half
-                # the slots are not contacts and an unpredictable branch costs more than
-                # the square root and division it would save; non-contacts get weight 0.
-                w = 1.0 if touch else 0.0
-                d = math.sqrt(d2)
-                inv_d = 1.0 / d
-                delta = rs - d
-                if delta > max_overlap:
-                    status[i] = OVERLAP
-                nx = dx * inv_d
-                ny = dy * inv_d
-                nz = dz * inv_d
-                # DMT contact: F on i = −(δ − Γ) n (harmonic) or −(δ^{3/2} − Γ) n (Hertz).
-                if hertz:
-                    dp = max(delta, 0.0)
-                    fc = w * (adhesion - dp * math.sqrt(dp))
-                else:
-                    fc = w * (adhesion - delta)
-                fx = fc * nx
-                fy = fc * ny
-                fz = fc * nz
-                if not (abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT):
-                    status[i] = NON_FINITE
-                    fx = 0.0
-                    fy = 0.0
-                    fz = 0.0
-                gx = _fixed(fx)
-                gy = _fixed(fy)
-                gz = _fixed(fz)
-                if scope == 2:
-                    # a pull acts on a contact only (the cell pass drops broken ones)
-                    mi = np.int64(partner_i == j)  # i pulls j
-                    mj = np.int64(cstate[j, 0] == i)  # j pulls i: the reaction on i
-                    gx += mi * pull[i, 0] - mj * pull[j, 0]
-                    gy += mi * pull[i, 1] - mj * pull[j, 1]
-                    gz += mi * pull[i, 2] - mj * pull[j, 2]
-                elif scope == 1:
-                    i_lo = ids[i] < ids[j]
-                    lo_id = ids[i] if i_lo else ids[j]
-                    hi_id = ids[j] if i_lo else ids[i]
-                    if pstate[k, 0] < 0:
-                        pstate[k, 0] = step
-                        pstate[k, 1] = 0
-                        renew = True
-                    else:
-                        renew = step >= pstate[k, 2]
-                        if renew:
-                            pstate[k, 1] += 1
-                    if renew:
-                        key = hash_key(seed, lo_id, hi_id, pstate[k, 0], pstate[k, 1])
-                        pstate[k, 2] = step + window_steps(key, step, ip, fp)
-                        amp, c, s = _draw(key, amplitude, True)
-                        pfstate[k, 0] = amp
-                        pfstate[k, 1] = c
-                        pfstate[k, 2] = s
-                    amp = pfstate[k, 0]
-                    if amp != 0.0:
-                        # Pull on the lower original index (n from lo to hi): amp > 0, lo
-                        # pulls, +σξ â_lo on lo; amp < 0, hi pulls, −σξ â_hi on hi and
-                        # its negative on lo, which is amp·â_hi.
-                        sg = 1.0 if i_lo else -1.0
-                        r_lo = ri if i_lo else rj
-                        r_hi = rj if i_lo else ri
-                        ir_lo = inv_r[i] if i_lo else inv_r[j]
-                        ir_hi = inv_r[j] if i_lo else inv_r[i]
-                        ax, ay, az = ring_direction(
-                            sg * nx,
-                            sg * ny,
-                            sg * nz,
-                            d,
-                            inv_d,
-                            r_lo,
-                            r_hi,
-                            ir_lo,
-                            ir_hi,
-                            pfstate[k, 1],
-                            pfstate[k, 2],
-                            amp > 0.0,
-                        )
-                        qx = amp * ax
-                        qy = amp * ay
-                        qz = amp * az
-                        if (
-                            abs(qx) < FIXED_LIMIT
-                            and abs(qy) < FIXED_LIMIT
-                            and abs(qz) < FIXED_LIMIT
-                        ):
-                            if i_lo:
-                                gx += _fixed(qx)
-                                gy += _fixed(qy)
-                                gz += _fixed(qz)
-                            else:
-                                gx -= _fixed(qx)
-                                gy -= _fixed(qy)
-                                gz -= _fixed(qz)
-                        else:
-                            status[i] = NON_FINITE
-                si_x += gx
-                si_y += gy
-                si_z += gz
-                acc[base + j, 0] -= gx
-                acc[base + j, 1] -= gy
-                acc[base + j, 2] -= gz
-            acc[base + i, 0] += si_x
-            acc[base + i, 1] += si_y
-            acc[base + i, 2] += si_z
+        _pair_block(
+            b,
+            pos,
+            radii,
+            inv_r,
+            ids,
+            blocks,
+            acc_base,
+            acc,
+            offsets,
+            neighbors,
+            pstate,
+            pfstate,
+            cstate,
+            pull,
+            status,
+            step,
+            ip,
+            fp,
+        )
+
+
+@nb.njit(cache=True)
+def _gather_block(
+    b,
+    pos,
+    ref_pos,
+    radii,
+    blocks,
+    acc_base,
+    acc_top,
+    cover,
+    acc,
+    force,
+    disp2,
+    status,
+    wall_fz,
+    bstats,
+    ip,
+    fp,
+    dt,
+):
+    """One block (a contiguous range of cells) of :func:`gather_pass`."""
+    walls = ip[IP_WALLS] == 1
+    law = ip[IP_WALL_LAW]
+    max_disp2 = fp[FP_MAX_DISP] * fp[FP_MAX_DISP]
+    first = 0.0
+    second = 0.0
+    bad = -1
+    w_bot = np.int64(0)
+    w_top = np.int64(0)
+    for i in range(blocks[b], blocks[b + 1]):
+        sx = np.int64(0)
+        sy = np.int64(0)
+        sz = np.int64(0)
+        for c in range(cover[b], b + 1):
+            if i < acc_top[c]:
+                m = acc_base[c] + i
+                sx += acc[m, 0]
+                sy += acc[m, 1]
+                sz += acc[m, 2]
+                acc[m, 0] = 0
+                acc[m, 1] = 0
+                acc[m, 2] = 0
+        fx = sx * FIXED_INV
+        fy = sy * FIXED_INV
+        fz = sz * FIXED_INV
+        if walls:
+            x = pos[i, 0]
+            y = pos[i, 1]
+            z = pos[i, 2]
+            bx, by, bz = wall_force_on_cell(
+                x,
+                y,
+                z,
+                radii[i],
+                fp[FP_WALL_BOTTOM],
+                fp[FP_WALL_RADIUS],
+                fp[FP_WALL_SPACING],
+                fp[FP_WALL_STIFFNESS],
+                law,
+            )
+            tx, ty, tz = wall_force_on_cell(
+                x,
+                y,
+                z,
+                radii[i],
+                fp[FP_WALL_TOP],
+                fp[FP_WALL_RADIUS],
+                fp[FP_WALL_SPACING],
+                fp[FP_WALL_STIFFNESS],
+                law,
+            )
+            fx += bx + tx
+            fy += by + ty
+            fz += bz + tz
+            wall_fz[i, 0] = bz
+            wall_fz[i, 1] = tz
+            if abs(bz) < WALL_LIMIT and abs(tz) < WALL_LIMIT:
+                w_bot += np.int64(bz * WALL_SCALE)
+                w_top += np.int64(tz * WALL_SCALE)
+        force[i, 0] = fx
+        force[i, 1] = fy
+        force[i, 2] = fz
+        mx = dt * fx
+        my = dt * fy
+        mz = dt * fz
+        m2 = mx * mx + my * my + mz * mz
+        if not math.isfinite(m2):
+            status[i] = NON_FINITE
+        elif m2 > max_disp2:
+            status[i] = DISPLACEMENT
+        if status[i] != OK and bad < 0:
+            bad = i
+        pos[i, 0] += mx
+        pos[i, 1] += my
+        pos[i, 2] += mz
+        ex = pos[i, 0] - ref_pos[i, 0]
+        ey = pos[i, 1] - ref_pos[i, 1]
+        ez = pos[i, 2] - ref_pos[i, 2]
+        e2 = ex * ex + ey * ey + ez * ez
+        disp2[i] = e2
+        if e2 > second:
+            if e2 > first:
+                second = first
+                first = e2
+            else:
+                second = e2
+    bstats[b, 0] = first
+    bstats[b, 1] = second
+    bstats[b, 2] = bad
+    bstats[b, 3] = w_bot * WALL_INV
+    bstats[b, 4] = w_top * WALL_INV
 
 
 @nb.njit(cache=True, parallel=True)
@@ -484,97 +692,26 @@ def gather_pass(
     build, first cell with a bad status or -1, Σ bottom-wall z force, Σ top-wall z force),
     the wall sums in fixed point (order-independent).
     """
-    walls = ip[IP_WALLS] == 1
-    law = ip[IP_WALL_LAW]
-    max_disp2 = fp[FP_MAX_DISP] * fp[FP_MAX_DISP]
     for b in nb.prange(blocks.shape[0] - 1):
-        first = 0.0
-        second = 0.0
-        bad = -1
-        w_bot = np.int64(0)
-        w_top = np.int64(0)
-        for i in range(blocks[b], blocks[b + 1]):
-            sx = np.int64(0)
-            sy = np.int64(0)
-            sz = np.int64(0)
-            for c in range(cover[b], b + 1):
-                if i < acc_top[c]:
-                    m = acc_base[c] + i
-                    sx += acc[m, 0]
-                    sy += acc[m, 1]
-                    sz += acc[m, 2]
-                    acc[m, 0] = 0
-                    acc[m, 1] = 0
-                    acc[m, 2] = 0
-            fx = sx * FIXED_INV
-            fy = sy * FIXED_INV
-            fz = sz * FIXED_INV
-            if walls:
-                x = pos[i, 0]
-                y = pos[i, 1]
-                z = pos[i, 2]
-                bx, by, bz = wall_force_on_cell(
-                    x,
-                    y,
-                    z,
-                    radii[i],
-                    fp[FP_WALL_BOTTOM],
-                    fp[FP_WALL_RADIUS],
-                    fp[FP_WALL_SPACING],
-                    fp[FP_WALL_STIFFNESS],
-                    law,
-                )
-                tx, ty, tz = wall_force_on_cell(
-                    x,
-                    y,
-                    z,
-                    radii[i],
-                    fp[FP_WALL_TOP],
-                    fp[FP_WALL_RADIUS],
-                    fp[FP_WALL_SPACING],
-                    fp[FP_WALL_STIFFNESS],
-                    law,
-                )
-                fx += bx + tx
-                fy += by + ty
-                fz += bz + tz
-                wall_fz[i, 0] = bz
-                wall_fz[i, 1] = tz
-                if abs(bz) < WALL_LIMIT and abs(tz) < WALL_LIMIT:
-                    w_bot += np.int64(bz * WALL_SCALE)
-                    w_top += np.int64(tz * WALL_SCALE)
-            force[i, 0] = fx
-            force[i, 1] = fy
-            force[i, 2] = fz
-            mx = dt * fx
-            my = dt * fy
-            mz = dt * fz
-            m2 = mx * mx + my * my + mz * mz
-            if not math.isfinite(m2):
-                status[i] = NON_FINITE
-            elif m2 > max_disp2:
-                status[i] = DISPLACEMENT
-            if status[i] != OK and bad < 0:
-                bad = i
-            pos[i, 0] += mx
-            pos[i, 1] += my
-            pos[i, 2] += mz
-            ex = pos[i, 0] - ref_pos[i, 0]
-            ey = pos[i, 1] - ref_pos[i, 1]
-            ez = pos[i, 2] - ref_pos[i, 2]
-            e2 = ex * ex + ey * ey + ez * ez
-            disp2[i] = e2
-            if e2 > second:
-                if e2 > first:
-                    second = first
-                    first = e2
-                else:
-                    second = e2
-        bstats[b, 0] = first
-        bstats[b, 1] = second
-        bstats[b, 2] = bad
-        bstats[b, 3] = w_bot * WALL_INV
-        bstats[b, 4] = w_top * WALL_INV
+        _gather_block(
+            b,
+            pos,
+            ref_pos,
+            radii,
+            blocks,
+            acc_base,
+            acc_top,
+            cover,
+            acc,
+            force,
+            disp2,
+            status,
+            wall_fz,
+            bstats,
+            ip,
+            fp,
+            dt,
+        )
 
 
 @nb.njit(cache=True)
