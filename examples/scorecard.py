@@ -16,6 +16,11 @@ evidence sweeps (``examples/sweeps/evidence/*.toml``) and the sensitivities from
   and the fraction of cells on the other droplet's side, every 20 τ;
 * the dynamics with the Hertz contact law at the same point (``--hertz``).
 
+The centres, neck radius and crossed fraction are
+:func:`activetissue.analysis.shape.fusion_geometry`; the g(r) peaks
+:func:`activetissue.protocols.reproduce.gofr_peaks`. ``activetissue reproduce`` runs the
+same claims end to end and tabulates them.
+
     python examples/scorecard.py --reading per_cell --sigma 0.7 --pt 0.04 --out out/score-pc
 
 Writes ``OUT/scorecard.json`` (every number, the seed and the parameters) and figures; the
@@ -33,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from activetissue.analysis.contacts import contact_network
-from activetissue.analysis.shape import hull_aspect_ratio
+from activetissue.analysis.shape import fusion_geometry, hull_aspect_ratio
 from activetissue.analysis.structure import pair_correlation
 from activetissue.io.jsonio import json_clean, write_json
 from activetissue.model.integrator import Simulation
@@ -42,6 +47,7 @@ from activetissue.model.state import Tissue
 from activetissue.protocols.compression import run_compression
 from activetissue.protocols.droplet import hull_shape, prepare_droplet, rounding_parameters
 from activetissue.protocols.fusion import place_droplets
+from activetissue.protocols.reproduce import gofr_peaks
 from activetissue.sweep.observables import measure, simulate
 from activetissue.sweep.spec import PointRun
 
@@ -73,49 +79,7 @@ def gofr_summary(tissue: Tissue, params: ModelParameters, seed: int) -> dict:
         gs.append(g.g)
     g = np.nanmean(gs, axis=0)
     r = pair_correlation(sim.positions, 4.6, dr=0.05).r
-    return {"r": r.tolist(), "g": g.tolist(), **peaks(r, g)}
-
-
-def peaks(r: np.ndarray, g: np.ndarray) -> dict:
-    """First peak, and the maxima of the second shell (r in [1.55, 2.2] × the first peak's r).
-
-    g is smoothed over 5 bins; a split second peak is two maxima above 1 at least 0.15 × the
-    first peak's r apart (a jammed packing's √3·d and 2·d are 0.27·d apart).
-    """
-    r, g = np.asarray(r), np.nan_to_num(np.asarray(g, float))
-    first = int(np.argmax(np.where(r < 2.6, g, -np.inf)))
-    d1 = float(r[first])
-    smooth = np.convolve(g, np.ones(5) / 5, mode="same")
-    idx = np.flatnonzero((r > 1.55 * d1) & (r < 2.2 * d1))
-    maxima = [
-        float(r[k])
-        for k in idx[1:-1]
-        if smooth[k] > smooth[k - 1] and smooth[k] >= smooth[k + 1] and smooth[k] > 1.0
-    ]
-    split = len(maxima) >= 2 and (max(maxima) - min(maxima)) >= 0.15 * d1
-    return {
-        "first_peak": {"r": d1, "g": float(g[first])},
-        "second_shell_maxima": maxima,
-        "split_second_peak": bool(split),
-    }
-
-
-def neck_radius(pos: np.ndarray, axis_point_a: np.ndarray, axis_point_b: np.ndarray) -> float:
-    """Radius (R) of the union's cross-section at the mid-plane between the two centres.
-
-    Cells within 1 R of the plane; the 90th percentile of their distance from the axis,
-    plus one cell radius (the surface lies a radius beyond the outermost centres).
-    """
-    axis = axis_point_b - axis_point_a
-    length = np.linalg.norm(axis)
-    u = axis / length
-    mid = 0.5 * (axis_point_a + axis_point_b)
-    along = (pos - mid) @ u
-    near = np.abs(along) < 1.0
-    if near.sum() < 3:
-        return 0.0
-    radial = np.linalg.norm((pos[near] - mid) - np.outer(along[near], u), axis=1)
-    return float(np.percentile(radial, 90) + 1.0)
+    return {"r": r.tolist(), "g": g.tolist(), **gofr_peaks(r, g)}
 
 
 def fusion(a: Tissue, b: Tissue, params: ModelParameters, t_total: float, seed: int) -> dict:
@@ -128,21 +92,12 @@ def fusion(a: Tissue, b: Tissue, params: ModelParameters, t_total: float, seed: 
         if k:
             sim.advance(round(every / 0.01))
         pos = sim.positions
-        ca, cb = pos[labels == 0].mean(axis=0), pos[labels == 1].mean(axis=0)
-        u = (cb - ca) / np.linalg.norm(cb - ca)
-        mid = 0.5 * (ca + cb)
-        side = (pos - mid) @ u
-        crossed = float(((side > 0) & (labels == 0)).sum() + ((side < 0) & (labels == 1)).sum())
-        h = hull_aspect_ratio(pos)
-        ev = np.linalg.eigvalsh(np.cov((pos - pos.mean(axis=0)).T))
+        geo = fusion_geometry(pos, labels)
         rows.append(
             {
                 "time": sim.time,
-                "aspect_ratio": h.aspect_ratio,
-                "gyration_aspect_ratio": float(np.sqrt(ev[-1] / ev[0])),
-                "centre_distance": float(np.linalg.norm(cb - ca)),
-                "neck_radius": neck_radius(pos, ca, cb),
-                "crossed_fraction": crossed / len(pos),
+                "aspect_ratio": hull_aspect_ratio(pos).aspect_ratio,
+                **geo.to_dict(),
                 "clusters": contact_network(pos, sim.radii).clusters,
             }
         )

@@ -194,3 +194,41 @@ def test_cap_heights_and_rest_orientation():
         return cap_heights(p, radii)[1] - (p[:, 2] - radii).min()
 
     assert poke(pts @ rot.T) < 0.5 < poke(pts)
+
+
+def _ball_at(n: int, radius: float, centre, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    return np.asarray(centre) + u * radius * rng.uniform(0, 1, (n, 1)) ** (1 / 3)
+
+
+def test_fusion_geometry_of_two_touching_balls():
+    from activetissue.analysis.shape import fusion_geometry, neck_radius
+
+    a = _ball_at(2000, 5.0, [-5.0, 0, 0], 1)
+    b = _ball_at(2000, 5.0, [5.0, 0, 0], 2)
+    pos = np.concatenate([a, b])
+    labels = np.repeat([0, 1], 2000)
+    g = fusion_geometry(pos, labels)
+    assert g.centre_distance == pytest.approx(10.0, abs=0.2)
+    assert g.crossed_fraction == 0.0
+    assert g.gyration_aspect_ratio > 1.5
+    # touching balls: the mid-plane cuts only their tips, a small neck
+    assert g.neck_radius < 4.5  # tips cut by the ±1 R band, plus one cell radius
+    one = _ball_at(4000, 6.3, [0, 0, 0], 3)
+    assert neck_radius(one, np.array([-3.0, 0, 0]), np.array([3.0, 0, 0])) > 5.0
+    with pytest.raises(UserError):
+        fusion_geometry(pos, np.zeros(len(pos)))
+
+
+def test_classify_fusion_tells_rounding_from_inter_diffusion():
+    from activetissue.analysis.shape import classify_fusion
+
+    t = np.linspace(0, 1, 50)
+    fused = classify_fusion(2.0 - 0.8 * t, 10 - 4 * t, 3 + 3 * t, 0.2 * t)
+    assert fused.verdict == "fusion" and fused.aspect_ratio_change < 0
+    mixed = classify_fusion(np.full(50, 2.8), 10 - 1 * t, np.full(50, 5.0), 0.1 * t)
+    assert mixed.verdict == "inter-diffusion"
+    still = classify_fusion(np.full(50, 2.8), np.full(50, 10.0), np.full(50, 5.0), np.zeros(50))
+    assert still.verdict == "neither" and "hull AR" in still.reason

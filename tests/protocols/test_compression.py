@@ -245,3 +245,39 @@ def test_paper_size_compression(tmp_path):
     assert f[(t >= t_stop) & (t < t_stop + 1)].mean() > f[t > t_stop + 250].mean()
     keys = ("relaxation_time", "F_eq", "R1", "R2", "R3", "surface_tension")
     print(json.dumps({k: s[k] for k in keys}, indent=1))
+
+
+def test_reanalysis_of_a_run_matches_and_adds_the_new_measurements(tmp_path, droplet300):
+    from activetissue.protocols.compression import analyze_compression_run, combine_seeds
+
+    s = run_compression(droplet300, tmp_path, parameters=PARAMS, hold_time=30.0, bootstrap=0,
+                        output_every=2.0, seed=2, quiet=True)  # fmt: skip
+    for key in ("relaxation", "plateau", "preferred_model", "relaxation_time_fast",
+                "relaxation_time_slow", "surface_tension_R3", "young_modulus"):  # fmt: skip
+        assert key in s
+    assert s["relaxation"]["comparison"]["preferred"] in ("single", "double", "none")
+    assert "criterion" in s["plateau"] and isinstance(s["plateau"]["reached"], bool)
+    assert s["young_modulus"]["unit"] == "K/R" and s["young_modulus"]["physical"]["unit"] == "Pa"
+    r = analyze_compression_run(tmp_path, bootstrap=0)
+    r.pop("_fit")
+    # the geometry rebuilt from the trajectory is the one sampled during the run
+    for key in ("R1", "R2", "R3"):
+        assert r[key]["value"] == pytest.approx(s[key]["value"], rel=1e-6, nan_ok=True)
+    assert r["F_eq"]["value"] == pytest.approx(s["F_eq"]["value"], rel=1e-9)
+    assert r["seed"] == 2 and r["cells"] == 300
+    both = combine_seeds([r, r])
+    assert both["runs"] == 2 and both["R3"]["n"] == 2 and both["R3"]["error"] == 0.0
+    assert both["R3"]["physical"]["unit"] == "um"
+
+
+def test_r1_r2_fitted_says_why_not():
+    from activetissue.protocols.compression import r1_r2_fitted
+
+    ok, why = r1_r2_fitted({"R1": 9.0, "R2": 8.0, "circle_points": 12, "errors": {"R2": 0.5}})
+    assert ok and why == ""
+    ok, why = r1_r2_fitted({"R1": 9.0, "R2": 80.0, "circle_points": 12, "errors": {}})
+    assert not ok and "nearly flat" in why and "80" in why
+    ok, why = r1_r2_fitted({"R1": 9.0, "R2": 8.0, "circle_points": 3, "errors": {}})
+    assert not ok and "3 profile bins" in why
+    ok, why = r1_r2_fitted({"R1": 9.0, "R2": 8.0, "circle_points": 9, "errors": {"R2": 6.0}})
+    assert not ok and "not determined" in why

@@ -193,3 +193,41 @@ def test_long_fusion_under_the_model(tmp_path):
     assert s["fit"]["converged"] or s["decay_time"]["note"]
     print(table.iloc[::10].to_string())
     print(json.dumps(s["decay_time"]))
+
+
+def test_analysis_of_a_run_and_young_rescaling(tmp_path, pair150):
+    from activetissue.analysis.tensiometry import SimulationUnits
+    from activetissue.protocols.fusion import analyze_fusion_run, young_rescaling
+
+    a, b = pair150
+    run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=20.0,
+               measure_every=0.5, output_every=2.0, checkpoint_every=10.0, bootstrap=0,
+               quiet=True, figures=False)  # fmt: skip
+    r = analyze_fusion_run(tmp_path, gamma_sim=0.01, gamma_sim_error=0.002, bootstrap=20)
+    assert r["finished"] and r["measurements"] == 41
+    g = r["geometry"]
+    assert len(g["time"]) == 11 and g["neck_radius"][-1] > g["neck_radius"][0]
+    # pushed 2 R into each other, the passive pair widens its neck: the AR falls
+    assert r["classification"]["aspect_ratio_change"] < 0
+    q = r["rescaled_decay_time"]
+    assert q["unit"] == "min" and q["value"] is not None and q["error"] > 0
+    # τ_exp = τ_f τ (R_exp/R_sim) / (γ_exp/γ_sim), γ_exp = 0.8 dyn/cm
+    units = SimulationUnits(8.0, 86.0, 2.8e-4)
+    y = young_rescaling(100.0, 0.0, units, gamma_sim=0.01, gamma_sim_error=0.0, radius_sim=8.0)
+    ratio = 0.8 / (0.01 * units.tension_dyn_per_cm)
+    assert y["value"] == pytest.approx(100 * 86 / 60 * (160.0 / 64.0) / ratio)
+    none = young_rescaling(100.0, 0.0, units, gamma_sim=None, gamma_sim_error=None, radius_sim=8.0)
+    assert none["value"] is None and "surface tension" in none["note"]
+
+
+def test_analysis_of_a_run_still_in_progress(tmp_path, pair150):
+    from activetissue.protocols.fusion import analyze_fusion_run
+
+    a, b = pair150
+    run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=10.0,
+               measure_every=0.5, checkpoint_every=5.0, bootstrap=0, quiet=True,
+               figures=False)  # fmt: skip
+    (tmp_path / "summary.json").unlink()  # as if still running: checkpoint and table only
+    r = analyze_fusion_run(tmp_path, bootstrap=0)
+    assert not r["finished"] and r["cells"] == [150, 150]
+    assert r["aspect_ratio"]["final"] < r["aspect_ratio"]["initial"]

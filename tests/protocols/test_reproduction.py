@@ -21,7 +21,9 @@ def test_readings_table(tmp_path, small_droplet):
         "per_cell-chi-deterministic",
     ]
     for r in rows:
-        assert r["stable"] and r["D"] is not None and r["contacts_per_cell"] > 0
+        assert r["stable"] and r["contacts_per_cell"] > 0
+        # a 13 τ record may leave D unresolved: then the row says why
+        assert r["D"] is not None or r["D_note"]
     # contracting every pair packs cells much more densely than one pull per cell
     assert rows[0]["contacts_per_cell"] > rows[1]["contacts_per_cell"]
     table = format_table(rows)

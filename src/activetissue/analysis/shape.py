@@ -25,6 +25,18 @@ z bins; r(z) is the mean over sectors of the largest cylindrical radius in each 
 cells") the radius of each cell centre is used; with ``mode="envelope"`` the outer surface
 of the cell spheres, r_i + √(R_i² − (z − z_i)²). Circles are fitted to (z, r(z)).
 
+Fusion: union or inter-diffusion (:func:`fusion_geometry`, :func:`classify_fusion`)
+-----------------------------------------------------------------------------------
+Of two droplets A and B (labels 0 and 1) at one time: the distance between their centres
+of mass; the neck radius, the radius of the union's cross-section at the mid-plane
+between the centres (cells within 1 R of the plane, 90th percentile of their distance from
+the line of centres, plus one cell radius); the fraction of cells on the other droplet's
+side of that plane; and the gyration aspect ratio √(λ_max/λ_min) of the union. Over a run,
+*fusion* is the union rounding up — the hull aspect ratio falls and the centres approach —
+while *inter-diffusion* is cells wandering across the contact plane without the union's
+shape changing: the crossed fraction grows but the aspect ratio does not fall. The
+classification compares the means of the first and last tenth of the series.
+
 Image segmentation (fusion movies)
 ----------------------------------
 Each frame is smoothed with a Gaussian (``sigma`` pixels), thresholded with Otsu's method,
@@ -49,7 +61,7 @@ from scipy.optimize import least_squares
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.distance import pdist, squareform
 
-from activetissue.analysis.tensiometry import RelaxationFit, fit_relaxation
+from activetissue.analysis.relaxation import RelaxationFit, fit_relaxation
 from activetissue.errors import UserError
 
 POLARITIES = ("auto", "bright", "dark")
@@ -417,6 +429,17 @@ class CompressionGeometry:
             raise UserError("geometry_window: no frames in the plateau window (lower output_every)")
         z_top = float(_nanmean(np.array(self.z_contact_top), axis=0))
         z_bot = float(_nanmean(np.array(self.z_contact_bottom), axis=0))
+        # A plate that no cell touches: the profile is bounded by the cell centres a cell
+        # radius inside the outermost occupied bin instead (``contact_layer_fallback``).
+        fallback = []
+        occupied = np.isfinite(_nanmean(np.array(self.profiles), axis=0))
+        zc_all = 0.5 * (self.z_edges[1:] + self.z_edges[:-1])
+        if not math.isfinite(z_bot) and occupied.any():
+            z_bot = float(zc_all[occupied][0])
+            fallback.append("bottom")
+        if not math.isfinite(z_top) and occupied.any():
+            z_top = float(zc_all[occupied][-1])
+            fallback.append("top")
         lo, hi = z_bot + margin, z_top - margin
         circle = self._fit(self.profiles, lo, hi)
         r3 = float(_nanmean(np.array(self.R3), axis=0))
@@ -426,7 +449,14 @@ class CompressionGeometry:
             "z_contact_bottom": z_bot,
             "R3": r3,
             "contacts_top_mean": float(np.mean(self.n_contacts)),
+            "contact_layer_fallback": fallback,
         }
+        zc = 0.5 * (self.z_edges[1:] + self.z_edges[:-1])
+        mean_prof = _nanmean(np.array(self.profiles), axis=0)
+        inner = (zc >= lo) & (zc <= hi) & np.isfinite(mean_prof)
+        out["profile_z"] = zc[np.isfinite(mean_prof)].tolist()
+        out["profile_r"] = mean_prof[np.isfinite(mean_prof)].tolist()
+        out["profile_max"] = float(mean_prof[inner].max()) if inner.any() else math.nan
         if circle is not None:
             out.update(
                 R1=circle.R1,
@@ -455,6 +485,111 @@ class CompressionGeometry:
                 errs["R3"] = float(np.std(r3b, ddof=1) / math.sqrt(len(r3b)))
         out["errors"] = errs
         return out
+
+
+# -- fusion geometry ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class FusionGeometry:
+    """Geometry of two droplets at one time (lengths in the units of the positions)."""
+
+    centre_distance: float
+    neck_radius: float
+    crossed_fraction: float
+    gyration_aspect_ratio: float
+
+    def to_dict(self) -> dict[str, float]:
+        return dict(self.__dict__)
+
+
+def neck_radius(positions: np.ndarray, centre_a: np.ndarray, centre_b: np.ndarray) -> float:
+    """Radius of the union's cross-section at the mid-plane between two centres (R).
+
+    Cells within 1 R of the plane; the 90th percentile of their distance from the line of
+    centres, plus one cell radius (the surface lies a radius beyond the outermost centres).
+    0 when fewer than 3 cells are near the plane.
+    """
+    pos = np.asarray(positions, float)
+    axis = np.asarray(centre_b, float) - np.asarray(centre_a, float)
+    u = axis / np.linalg.norm(axis)
+    mid = 0.5 * (np.asarray(centre_a, float) + np.asarray(centre_b, float))
+    along = (pos - mid) @ u
+    near = np.abs(along) < 1.0
+    if near.sum() < 3:
+        return 0.0
+    radial = np.linalg.norm((pos[near] - mid) - np.outer(along[near], u), axis=1)
+    return float(np.percentile(radial, 90) + 1.0)
+
+
+def fusion_geometry(positions: np.ndarray, labels: np.ndarray) -> FusionGeometry:
+    """Centre distance, neck radius, crossed fraction and gyration AR (module notes)."""
+    pos = np.asarray(positions, float)
+    lab = np.asarray(labels)
+    if pos.ndim != 2 or pos.shape[1] != 3 or len(lab) != len(pos):
+        raise UserError("positions, labels: expected (N, 3) positions and N labels")
+    if not (lab == 0).any() or not (lab == 1).any():
+        raise UserError("labels: both droplets (0 and 1) need cells")
+    ca, cb = pos[lab == 0].mean(axis=0), pos[lab == 1].mean(axis=0)
+    dist = float(np.linalg.norm(cb - ca))
+    u = (cb - ca) / dist
+    side = (pos - 0.5 * (ca + cb)) @ u
+    crossed = float(((side > 0) & (lab == 0)).sum() + ((side < 0) & (lab == 1)).sum())
+    ev = np.linalg.eigvalsh(np.cov((pos - pos.mean(axis=0)).T))
+    return FusionGeometry(
+        dist, neck_radius(pos, ca, cb), crossed / len(pos), float(np.sqrt(ev[-1] / ev[0]))
+    )
+
+
+@dataclass(frozen=True)
+class FusionClassification:
+    """Fusion, inter-diffusion or neither, from series of a run (module notes)."""
+
+    verdict: str
+    aspect_ratio_change: float
+    centre_distance_change: float
+    neck_radius_change: float
+    crossed_fraction_change: float
+    reason: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def classify_fusion(
+    aspect_ratio: np.ndarray,
+    centre_distance: np.ndarray,
+    neck: np.ndarray,
+    crossed_fraction: np.ndarray,
+    *,
+    ar_drop: float = 0.05,
+) -> FusionClassification:
+    """Tell fusion from inter-diffusion (first against last tenth of each series).
+
+    ``fusion`` when the hull aspect ratio falls by more than ``ar_drop`` (relative) and the
+    centres approach; ``inter-diffusion`` when the aspect ratio does not fall that much but
+    the crossed fraction grows by more than 0.02; else ``neither``.
+    """
+
+    def change(x: np.ndarray) -> tuple[float, float, float]:
+        x = np.asarray(x, float)
+        k = max(1, len(x) // 10)
+        a, b = float(np.nanmean(x[:k])), float(np.nanmean(x[-k:]))
+        return a, b, b - a
+
+    ar0, ar1, dar = change(aspect_ratio)
+    d0, d1, dd = change(centre_distance)
+    _, _, dn = change(neck)
+    c0, c1, dc = change(crossed_fraction)
+    text = (
+        f"hull AR {ar0:.3g} -> {ar1:.3g}, centres {d0:.3g} -> {d1:.3g} R, "
+        f"crossed fraction {c0:.2f} -> {c1:.2f}"
+    )
+    if dar < -ar_drop * ar0 and dd < 0:
+        verdict = "fusion"
+    elif dc > 0.02:
+        verdict = "inter-diffusion"
+    else:
+        verdict = "neither"
+    return FusionClassification(verdict, dar, dd, dn, dc, text)
 
 
 # -- images ---------------------------------------------------------------------------

@@ -56,14 +56,19 @@ paper's ectoderm conversion is R = 8 µm, τ = 4 s, K·R = 3e-4 dyn, so the tens
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import OptimizeWarning, curve_fit
+from scipy.optimize import curve_fit
 
+from activetissue.analysis.relaxation import (  # noqa: F401  (re-exported: older imports)
+    FitFailed,
+    RelaxationFit,
+    fit_relaxation,
+    integrated_autocorrelation_time,
+)
 from activetissue.analysis.units import quantity_dict
 from activetissue.errors import UserError
 
@@ -71,10 +76,6 @@ from activetissue.errors import UserError
 FORCE_UNITS = {"dyn": 1.0, "N": 1e5, "mN": 1e2, "uN": 0.1, "nN": 1e-4, "mg": 0.980665}
 DYN_PER_CM2_TO_PA = 0.1
 HERTZ_GEOMETRIES = ("two_plates", "sphere_on_plate")
-
-
-class FitFailed(UserError):
-    """A fit did not converge; the message says why (one line)."""
 
 
 # -- units ------------------------------------------------------------------------------
@@ -167,289 +168,6 @@ def force_to_dyn(value: np.ndarray | float, unit: str) -> np.ndarray | float:
         raise UserError(f"force_unit: {unit!r} is not one of {', '.join(FORCE_UNITS)}")
     out = np.asarray(value, dtype=float) * FORCE_UNITS[key]
     return float(out) if out.ndim == 0 else out
-
-
-# -- relaxation fit ---------------------------------------------------------------------
-def _model(t: np.ndarray, plateau: float, amplitude: float, tau: float) -> np.ndarray:
-    return plateau + amplitude * np.exp(-t / tau)
-
-
-def _linear_given_tau(t: np.ndarray, y: np.ndarray, tau: float) -> tuple[float, float, float]:
-    """Best (plateau, amplitude) at fixed τ and the residual sum of squares."""
-    e = np.exp(-t / tau)
-    design = np.column_stack([np.ones_like(t), e])
-    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
-    r = y - design @ coef
-    return float(coef[0]), float(coef[1]), float(r @ r)
-
-
-def integrated_autocorrelation_time(x: np.ndarray, c: float = 5.0) -> float:
-    """τ_int = 1 + 2 Σ_{k<=M} ρ_k in samples, with Sokal's window: the least M >= c τ_int(M)."""
-    x = np.asarray(x, float) - np.mean(x)
-    n = len(x)
-    if n < 4 or not np.any(x):
-        return 1.0
-    f = np.fft.rfft(x, 2 * n)
-    acf = np.fft.irfft(f * np.conj(f))[:n]
-    acf /= acf[0]
-    taus = 1.0 + 2.0 * np.cumsum(acf[1:])
-    ok = np.nonzero(np.arange(1, n) >= c * taus)[0]
-    tau = taus[ok[0]] if len(ok) else taus[-1]
-    return float(max(1.0, tau))
-
-
-@dataclass(frozen=True)
-class RelaxationFit:
-    """Fit of y(t) = plateau + amplitude · exp(−(t − t0)/tau).
-
-    Attributes
-    ----------
-    plateau, amplitude, tau : float
-        Best-fit values (units of y, y, t).
-    plateau_error, amplitude_error, tau_error : float
-        Quoted uncertainties: the block bootstrap's standard deviation when a bootstrap
-        was run, else the covariance errors.
-    covariance_errors : tuple of 3 floats
-        √diag of the least-squares covariance (independent residuals assumed).
-    bootstrap_errors : tuple of 3 floats or None
-    t0 : float
-        Start of the fitted window (t units).
-    window : float
-        Length of the fitted window (t units).
-    n_points, block_length, n_bootstrap : int
-    residual_rms : float
-    converged : bool
-    message : str
-        Why the fit is not converged ("" when it is).
-    """
-
-    plateau: float
-    amplitude: float
-    tau: float
-    plateau_error: float
-    amplitude_error: float
-    tau_error: float
-    covariance_errors: tuple[float, float, float]
-    bootstrap_errors: tuple[float, float, float] | None
-    t0: float
-    window: float
-    n_points: int
-    block_length: int
-    n_bootstrap: int
-    residual_rms: float
-    converged: bool
-    message: str = ""
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    def predict(self, t: np.ndarray) -> np.ndarray:
-        """The fitted curve at times ``t`` (same units as the fitted data)."""
-        return _model(np.asarray(t, float) - self.t0, self.plateau, self.amplitude, self.tau)
-
-    def require(self) -> RelaxationFit:
-        """Return self, or raise :class:`FitFailed` if the fit did not converge."""
-        if not self.converged:
-            raise FitFailed(f"relaxation fit: {self.message}")
-        return self
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-able record of the fit (NaN → None)."""
-
-        def clean(x: float) -> float | None:
-            return float(x) if x is not None and math.isfinite(x) else None
-
-        return {
-            "converged": bool(self.converged),
-            "message": self.message,
-            "plateau": clean(self.plateau),
-            "amplitude": clean(self.amplitude),
-            "tau": clean(self.tau),
-            "errors": [
-                clean(self.plateau_error),
-                clean(self.amplitude_error),
-                clean(self.tau_error),
-            ],
-            "covariance_errors": [clean(x) for x in self.covariance_errors],
-            "bootstrap_errors": None
-            if self.bootstrap_errors is None
-            else [clean(x) for x in self.bootstrap_errors],
-            "t0": clean(self.t0),
-            "window": clean(self.window),
-            "n_points": int(self.n_points),
-            "block_length": int(self.block_length),
-            "n_bootstrap": int(self.n_bootstrap),
-            "residual_rms": clean(self.residual_rms),
-        }
-
-
-def _refine(t: np.ndarray, y: np.ndarray, p0: tuple[float, float, float], tau_max: float):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", OptimizeWarning)
-        popt, pcov = curve_fit(
-            _model,
-            t,
-            y,
-            p0=p0,
-            bounds=([-np.inf, -np.inf, 1e-12], [np.inf, np.inf, tau_max]),
-            method="trf",
-            x_scale="jac",
-            maxfev=2000,
-        )
-    return popt, pcov
-
-
-def _grid_tau(t: np.ndarray, y: np.ndarray, tau_lo: float, tau_hi: float) -> float:
-    grid = np.geomspace(tau_lo, tau_hi, 60)
-    rss = [_linear_given_tau(t, y, tau)[2] for tau in grid]
-    return float(grid[int(np.argmin(rss))])
-
-
-def fit_relaxation(
-    t: np.ndarray,
-    y: np.ndarray,
-    *,
-    t0: float | None = None,
-    t_end: float | None = None,
-    bootstrap: int = 200,
-    block_length: int | None = None,
-    seed: int = 0,
-    max_tau_factor: float = 1.0,
-    max_points: int = 5000,
-) -> RelaxationFit:
-    """Fit y(t) = plateau + A exp(−(t − t0)/τ) with covariance and block-bootstrap errors.
-
-    Parameters
-    ----------
-    t, y : array_like (n,)
-        Times (any unit, increasing) and values (any unit), e.g. τ and K·R, or s and dyn.
-    t0 : float, optional
-        Start of the fitted window (default: the first time).
-    t_end : float, optional
-        End of the fitted window (default: the last time).
-    bootstrap : int
-        Number of block-bootstrap refits (0: covariance errors only).
-    block_length : int, optional
-        Bootstrap block length in (fitted) samples; default max(n^(1/3), 4 τ_int).
-    seed : int
-        Seed of the bootstrap resampling.
-    max_tau_factor : float
-        A τ beyond this multiple of the window length is reported as not converged.
-    max_points : int
-        Longer windows are averaged in consecutive bins down to this many points (cost;
-        an exponential is unchanged by bins much shorter than τ).
-
-    Returns
-    -------
-    RelaxationFit
-        Check ``converged`` (or call ``.require()``) before using the values.
-    """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if t.shape != y.shape or t.ndim != 1:
-        raise UserError("fit: time and value arrays must be 1-D of the same length")
-    keep = np.isfinite(t) & np.isfinite(y)
-    start = float(t[keep].min()) if t0 is None and keep.any() else t0
-    if t_end is not None:
-        keep &= t <= t_end
-    if start is not None:
-        keep &= t >= start
-    t, y = t[keep], y[keep]
-    nan3 = (math.nan, math.nan, math.nan)
-
-    def failed(msg: str, p=nan3, n: int = len(t)) -> RelaxationFit:
-        window = float(t[-1] - t[0]) if len(t) > 1 else 0.0
-        return RelaxationFit(
-            *p, *nan3, nan3, None, float(start or 0.0), window, n, 0, 0, math.nan, False, msg
-        )
-
-    if len(t) < 6:
-        return failed(f"only {len(t)} points in the fit window (need >= 6)")
-    order = np.argsort(t, kind="stable")
-    t, y = t[order], y[order]
-    if len(t) > max_points:  # bin-average consecutive samples
-        nb = int(math.ceil(len(t) / max_points))
-        m = len(t) // nb * nb
-        t = t[:m].reshape(-1, nb).mean(axis=1)
-        y = y[:m].reshape(-1, nb).mean(axis=1)
-    x = t - float(start)
-    window = float(x[-1] - x[0])
-    dx = float(np.median(np.diff(x)))
-    if not window > 0 or not dx > 0:
-        return failed("the fit window has zero length")
-    tau_hi = 20.0 * window
-    tau0 = _grid_tau(x, y, dx, tau_hi)
-    c0, a0, _ = _linear_given_tau(x, y, tau0)
-    try:
-        popt, pcov = _refine(x, y, (c0, a0, tau0), tau_hi)
-    except (RuntimeError, ValueError) as exc:
-        return failed(f"optimiser did not converge ({exc})")
-    resid = y - _model(x, *popt)
-    rms = float(np.sqrt(np.mean(resid**2)))
-    cov_err = tuple(float(v) for v in np.sqrt(np.abs(np.diag(pcov))))
-    if not np.all(np.isfinite(pcov)):
-        cov_err = nan3
-    p = tuple(float(v) for v in popt)
-    tau_int = integrated_autocorrelation_time(resid)
-    if block_length is None:
-        block_length = int(math.ceil(max(len(x) ** (1 / 3), 4.0 * tau_int)))
-    block_length = int(max(1, min(block_length, len(x) // 4)))
-    boot = None
-    if bootstrap > 0 and all(math.isfinite(v) for v in cov_err):
-        boot = _block_bootstrap(x, y - resid, resid, p, tau_hi, bootstrap, block_length, seed)
-    errs = boot if boot is not None else cov_err
-    msg = ""
-    if p[2] >= max_tau_factor * window:
-        msg = (
-            f"tau = {p[2]:.4g} exceeds {max_tau_factor:g} x the fit window ({window:.4g}): "
-            "the plateau is not reached; fit a longer record"
-        )
-    elif p[2] <= dx:
-        msg = f"tau = {p[2]:.4g} is below the sampling interval ({dx:.4g})"
-    elif not all(math.isfinite(v) for v in cov_err):
-        msg = "the fit covariance is not finite (parameters not determined)"
-    elif abs(p[1]) < 2.0 * errs[1]:
-        msg = (
-            f"the decay amplitude {p[1]:.3g} is not resolved from the noise "
-            f"(error {errs[1]:.3g}); no relaxation detected"
-        )
-    elif not errs[2] < p[2]:
-        msg = f"tau = {p[2]:.4g} is not determined (error {errs[2]:.3g} >= tau)"
-    return RelaxationFit(
-        p[0],
-        p[1],
-        p[2],
-        *errs,
-        cov_err,
-        boot,
-        float(start),
-        window,
-        len(x),
-        block_length,
-        bootstrap if boot is not None else 0,
-        rms,
-        msg == "",
-        msg,
-        {"tau_int_samples": tau_int},
-    )
-
-
-def _block_bootstrap(x, fitted, resid, p, tau_hi, n_boot, block, seed):
-    """Moving-block bootstrap of residuals; returns the standard deviations of the refits."""
-    rng = np.random.default_rng([seed, 0x7E5])
-    n = len(x)
-    n_blocks = int(math.ceil(n / block))
-    out = []
-    for _ in range(n_boot):
-        starts = rng.integers(0, n - block + 1, size=n_blocks)
-        idx = (starts[:, None] + np.arange(block)[None, :]).ravel()[:n]
-        yb = fitted + resid[idx]
-        try:
-            popt, _ = _refine(x, yb, p, tau_hi)
-        except (RuntimeError, ValueError):
-            continue
-        out.append(popt)
-    if len(out) < max(10, n_boot // 2):
-        return None
-    return tuple(float(v) for v in np.std(np.asarray(out), axis=0, ddof=1))
 
 
 # -- Laplace's law ----------------------------------------------------------------------

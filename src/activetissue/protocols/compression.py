@@ -50,6 +50,7 @@ tensiometer curve, with the modified Laplace law and a Hertz fit of the loading.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from collections.abc import Callable
@@ -60,10 +61,11 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from activetissue.analysis.relaxation import analyze_relaxation, fit_relaxation
 from activetissue.analysis.shape import CompressionGeometry, cap_heights, rest_orientation
 from activetissue.analysis.tensiometry import (
     SimulationUnits,
-    fit_relaxation,
+    fit_hertz,
     preset_units,
     propagate_error,
     quantity_with_physical,
@@ -73,12 +75,13 @@ from activetissue.analysis.tensiometry import (
 from activetissue.analysis.units import quantity_dict
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.io.jsonio import write_json
-from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame
+from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame, read_trajectory
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.model.walls import WALL_LAWS, Walls
 
+logger = logging.getLogger(__name__)
 PAPER_COMPRESSION = {
     "relaxation_time_tau": [98.0, 14.0],
     "relaxation_time_min": [6.7, 1.0],
@@ -113,12 +116,16 @@ def write_csv_atomic(path: Path, frame: pd.DataFrame) -> None:
     os.replace(tmp, path)
 
 
-def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+def positive_number(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """``value`` as a float, or a :class:`UserError` naming ``name`` if not finite and > 0."""
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise UserError(f"{name}: expected a finite number, got {value!r}")
     if value < 0 or (value == 0 and not allow_zero):
         raise UserError(f"{name}: {value} must be {'>=' if allow_zero else '>'} 0")
     return float(value)
+
+
+_positive = positive_number
 
 
 # -- wall forces by brute force (reference and contact detection) ---------------------------
@@ -287,8 +294,6 @@ def run_compression(
         The summary written to ``summary.json``.
     """
     arguments = dict(locals())  # first: only the call's arguments
-    import sys
-
     params = parameters if parameters is not None else ModelParameters()
     _positive("wall_speed", wall_speed)
     _positive("hold_time", hold_time)
@@ -413,13 +418,22 @@ def run_compression(
     }
     fit = None
     if i_stop is not None and status == "complete":
-        fit = fit_relaxation(
-            time[i_stop:], log[i_stop:done, 1], t0=t_stop + fit_delay, bootstrap=bootstrap,
+        res = compression_measurements(
+            time[:done],
+            log[:done, 1],
+            log[:done, 0],
+            t_stop,
+            sampler.result(profile_margin),
+            units,
+            setup=setup,
+            fit_delay=fit_delay,
+            bootstrap=bootstrap,
             seed=seed,
-        )  # fmt: skip
-        summary.update(_measurements(fit, sampler.result(profile_margin), units))
+        )
+        fit = res.pop("_fit")
+        summary.update(res)
         if not fit.converged and not quiet:
-            print(f"note: compression fit not converged: {fit.message}", file=sys.stderr)
+            logger.warning("compression fit not converged: %s", fit.message)
     from activetissue.plots.assays import plot_force_curve
 
     plot_force_curve(
@@ -437,21 +451,167 @@ def run_compression(
     return summary
 
 
-def _measurements(fit, geo: dict[str, Any], units: SimulationUnits) -> dict[str, Any]:
-    """Summary fields from the relaxation fit and the plateau geometry."""
+def r1_r2_fitted(geo: dict[str, Any]) -> tuple[bool, str]:
+    """Whether the profile circle determines R1 and R2, and if not why (with the numbers).
+
+    Fitted: a circle through >= 4 profile bins, 0 < R2 <= 3 R1 (a flatter side profile has
+    no curvature to measure) and R2's block error below half of R2.
+    """
+    r1, r2 = geo.get("R1", math.nan), geo.get("R2", math.nan)
+    err = (geo.get("errors") or {}).get("R2")
+    points = geo.get("circle_points", 0) or 0
+    if not (math.isfinite(r1) and math.isfinite(r2)):
+        return False, (
+            "no circle: fewer than 3 profile bins between the contact layers "
+            f"(z {geo.get('z_contact_bottom', math.nan):.3g} to "
+            f"{geo.get('z_contact_top', math.nan):.3g} R)"
+        )
+    if points < 4:
+        return False, f"the circle rests on only {points} profile bins"
+    if not 0 < r2 <= 3 * r1:
+        return False, (
+            f"the side profile is nearly flat: R2 = {r2:.3g} R against R1 = {r1:.3g} R "
+            "(R2 > 3 R1), no curvature at the equator to measure"
+        )
+    if err is not None and math.isfinite(err) and err > 0.5 * r2:
+        return False, f"R2 = {r2:.3g} ± {err:.2g} R is not determined (error > R2/2)"
+    return True, ""
+
+
+def hertz_from_loading(
+    time: np.ndarray,
+    force: np.ndarray,
+    wall_z: np.ndarray,
+    t_stop: float,
+    radius: float,
+    units: SimulationUnits,
+    *,
+    poisson_ratio: float = 0.5,
+    max_points: int = 2000,
+) -> dict[str, Any]:
+    """Young's modulus from the loading (plate travel to the stop) by Hertz, K/R and Pa.
+
+    d is the top plate's travel from its start; the contact point d0 is fitted
+    (:func:`activetissue.analysis.tensiometry.fit_hertz`, two plates, ν = 0.5, R the
+    droplet's initial z-radius). The loading is viscous as well as elastic (the plate moves
+    at ``wall_speed`` through an overdamped tissue), so this is an upper bound of the
+    elastic modulus. Pa: E (K/R) × force unit / (length unit)², since 1 dyn/cm² = 0.1 Pa.
+    """
+    t = np.asarray(time, float)
+    f = np.asarray(force, float)
+    z = np.asarray(wall_z, float)
+    load = (t <= t_stop) & np.isfinite(f)
+    touched = np.nonzero(load & (f > 0))[0]
+    to_pa = units.force_dyn / (units.length_um * 1e-4) ** 2 * 0.1
+    convention = "F = (4/3) E/(1 - nu^2) sqrt(R) (d/2)^(3/2), nu = 0.5, d0 fitted"
+    if len(touched) < 4:
+        return quantity_with_physical(
+            None,
+            None,
+            "K/R",
+            to_pa,
+            "Pa",
+            convention=convention,
+            note=f"only {len(touched)} loading samples in contact",
+        )
+    i0 = max(int(touched[0]) - 20, 0)
+    idx = np.arange(i0, int(np.nonzero(load)[0][-1]) + 1)
+    if len(idx) > max_points:
+        idx = idx[np.linspace(0, len(idx) - 1, max_points).astype(int)]
+    travel = z[0] - z[idx]
+    hz = fit_hertz(travel, f[idx], radius, poisson_ratio=poisson_ratio, geometry="two_plates")
+    ok = hz.converged
+    return quantity_with_physical(
+        hz.young_modulus if ok else None,
+        hz.young_modulus_error if ok else None,
+        "K/R",
+        to_pa,
+        "Pa",
+        convention=convention,
+        points=hz.n_points,
+        contact_offset=hz.contact_offset if ok else None,
+        note="" if ok else hz.message,
+    )
+
+
+def compression_measurements(
+    time: np.ndarray,
+    force: np.ndarray,
+    wall_z: np.ndarray,
+    t_stop: float,
+    geo: dict[str, Any],
+    units: SimulationUnits,
+    *,
+    setup: dict[str, Any] | None = None,
+    fit_delay: float = 0.0,
+    bootstrap: int = 200,
+    seed: int = 0,
+    aic_threshold: float = 10.0,
+) -> dict[str, Any]:
+    """Every measurement of one compression from its force curve and plateau geometry.
+
+    τ_r of the single exponential + constant (the paper's); the two-exponential fit and
+    the AIC comparison (:mod:`activetissue.analysis.relaxation`); F_eq of the preferred
+    model; the plateau check; R1, R2, R3 and γ by both Laplace forms (and, when R1, R2 are
+    not fitted, the contact form with R1 = R2 = the largest radius of the profile); the
+    Hertz modulus of the loading. Returns summary fields (the single fit under ``_fit``).
+    """
+    t = np.asarray(time, float)
+    f = np.asarray(force, float)
+    ana = analyze_relaxation(t, f, t0=t_stop + fit_delay, bootstrap=bootstrap, seed=seed,
+                             threshold=aic_threshold)  # fmt: skip
+    fit, double = ana.single, ana.double
+    best = ana.preferred
+    res = _measurements(fit, best, geo, units)
+    res["_fit"] = fit
+    res["relaxation"] = ana.to_dict()
+    res["preferred_model"] = ana.comparison.preferred
+    res["plateau"] = ana.plateau.to_dict()
+    tmin = units.time_s / 60
+    for key, tau, err in (
+        ("relaxation_time_fast", double.tau_fast, double.errors[2]),
+        ("relaxation_time_slow", double.tau_slow, double.errors[4]),
+    ):
+        ok = double.converged
+        res[key] = quantity_with_physical(
+            tau if ok else None, err if ok else None, "tau", tmin, "min",
+            note="" if ok else double.message,
+        )  # fmt: skip
+    res["F_eq_single"] = quantity_with_physical(
+        fit.plateau if fit.converged else None,
+        fit.plateau_error if fit.converged else None,
+        "K*R",
+        units.force_dyn,
+        "dyn",
+    )
+    radius = (setup or {}).get("initial_z_radius")
+    if radius:
+        res["young_modulus"] = hertz_from_loading(t, f, wall_z, t_stop, radius, units)
+    return res
+
+
+def _measurements(fit, best, geo: dict[str, Any], units: SimulationUnits) -> dict[str, Any]:
+    """Summary fields from the relaxation fit and the plateau geometry.
+
+    ``fit`` is the single exponential (τ_r), ``best`` the preferred model (F_eq, γ).
+    """
     ok = fit.converged
-    F = fit.plateau if ok else None
-    F_err = fit.plateau_error if ok else None
     tau = fit.tau if ok else None
     tau_err = fit.tau_error if ok else None
+    okb = best is not None and best.converged
+    F = best.plateau if okb else None
+    F_err = best.plateau_error if okb else None
     e = geo["errors"]
     L = units.length_um
+    fitted, why = r1_r2_fitted(geo)
     res: dict[str, Any] = {
         "fit": fit.to_dict(),
-        "relaxation_time": quantity_with_physical(tau, tau_err, "tau", units.time_s / 60, "min"),
+        "relaxation_time": quantity_with_physical(
+            tau, tau_err, "tau", units.time_s / 60, "min", note="" if ok else fit.message
+        ),
         "F_eq": quantity_with_physical(F, F_err, "K*R", units.force_dyn, "dyn"),
-        "R1": quantity_with_physical(geo["R1"], e["R1"], "R", L, "um"),
-        "R2": quantity_with_physical(geo["R2"], e["R2"], "R", L, "um"),
+        "R1": quantity_with_physical(geo["R1"], e["R1"], "R", L, "um", fitted=fitted, note=why),
+        "R2": quantity_with_physical(geo["R2"], e["R2"], "R", L, "um", fitted=fitted, note=why),
         "R3": quantity_with_physical(
             geo["R3"],
             e["R3"],
@@ -465,36 +625,204 @@ def _measurements(fit, geo: dict[str, Any], units: SimulationUnits) -> dict[str,
                 "R3 (mean over frames with contacts) is poorly determined"
             ),
         ),
-        "R3_circle": quantity_with_physical(geo["R3_circle"], None, "R", L, "um"),
+        "R3_circle": quantity_with_physical(geo.get("R3_circle"), None, "R", L, "um"),
         "geometry": {k: v for k, v in geo.items() if k != "errors"},
     }
     if ok:
         res["relaxation_time"]["covariance_error"] = fit.covariance_errors[2]
-        res["F_eq"]["covariance_error"] = fit.covariance_errors[0]
-    values = {"F_eq": fit.plateau, "R1": geo["R1"], "R2": geo["R2"], "R3": geo["R3"]}
-    errors = {"F_eq": fit.plateau_error, "R1": e["R1"], "R2": e["R2"], "R3": e["R3"]}
+    R_max = geo.get("profile_max", math.nan)
+    values = {"F_eq": F if okb else math.nan, "R1": geo["R1"], "R2": geo["R2"], "R3": geo["R3"]}
+    errors = {"F_eq": F_err, "R1": e["R1"], "R2": e["R2"], "R3": e["R3"]}
     laws = (
         ("surface_tension", surface_tension_contact, "F_eq R1 R2 R3",
-         "F_eq/(pi R3^2) = (1/R2 + 1/R1) gamma"),
+         "F_eq/(pi R3^2) = (1/R2 + 1/R1) gamma", values),
         ("surface_tension_equatorial", surface_tension_equatorial, "F_eq R1 R2",
-         "F_eq/(pi R1^2) = (1/R2 - 1/R1) gamma"),
+         "F_eq/(pi R1^2) = (1/R2 - 1/R1) gamma", values),
+        ("surface_tension_R3", surface_tension_contact, "F_eq R1 R2 R3",
+         "F_eq/(pi R3^2) = (2/R_max) gamma, R1 = R2 = R_max the largest profile radius",
+         {**values, "R1": R_max, "R2": R_max}),
     )  # fmt: skip
-    for key, law, names, text in laws:
-        args = {k: values[k] for k in names.split()}
+    for key, law, names, text, vals in laws:
+        args = {k: vals[k] for k in names.split()}
         gamma = gamma_err = None
-        note = "" if ok else f"not computed: {fit.message}"
-        if ok and not all(math.isfinite(v) for v in args.values()):
+        note = "" if okb else "not computed: no converged relaxation fit"
+        if key != "surface_tension_R3" and okb and not fitted:
+            note = f"not computed: R1, R2 not fitted ({why})"
+        elif okb and not all(math.isfinite(v) for v in args.values()):
             note = "not computed: geometry undetermined"
-        elif ok:
+        elif okb:
             try:
                 gamma = law(**args)
-                gamma_err = propagate_error(law, args, errors)
+                errs = errors if key != "surface_tension_R3" else {**errors, "R1": 0, "R2": 0}
+                gamma_err = propagate_error(law, args, errs)
             except UserError as exc:  # the equatorial form needs R2 < R1
                 note = str(exc)
         res[key] = quantity_with_physical(
             gamma, gamma_err, "K", units.tension_dyn_per_cm, "dyn/cm", law=text, note=note
         )
     return res
+
+
+# -- analysis of a finished run ------------------------------------------------------------
+def compression_geometry_from_trajectory(
+    run_dir: str | os.PathLike[str],
+    summary: dict[str, Any],
+    force_table: pd.DataFrame,
+) -> dict[str, Any]:
+    """R1, R2, R3 of a finished run from its trajectory's frames in the geometry window.
+
+    The walls are rebuilt from the summary's set-up and options; the top wall's height at
+    each frame is read from the force table.
+    """
+    opts, setup = summary["options"], summary["setup"]
+    hold = float(opts["hold_time"])
+    t_stop = float(setup["stop_time"])
+    t_from = t_stop + (1.0 - float(opts.get("geometry_window", 0.5))) * hold
+    traj = read_trajectory(Path(run_dir) / "trajectory.gsd")
+    walls = Walls(
+        setup["z_bottom"],
+        setup["z_top_initial"],
+        radius=float(opts.get("wall_radius", 0.5)),
+        spacing=opts.get("wall_spacing"),
+        stiffness=float(opts.get("wall_stiffness", 1.0)),
+        law=str(opts.get("wall_law", "inverse_cube")),
+    )
+    bin_w = float(opts.get("profile_bin", 1.0))
+    z_edges = np.arange(setup["z_bottom"], setup["z_top_target"] + bin_w, bin_w)
+    sampler = CompressionGeometry(
+        z_edges, mode=str(opts.get("profile_mode", "centres")), sectors=int(opts.get("sectors", 8))
+    )
+    tt = force_table["time"].to_numpy(float)
+    zz = force_table["top_wall_z"].to_numpy(float)
+    for k in np.nonzero(traj.times >= t_from - 1e-9)[0]:
+        pos = traj.positions[k]
+        z_top = float(np.interp(traj.times[k], tt, zz))
+        top = np.any(cell_wall_forces(pos, traj.radii, walls, z_top) != 0, axis=1)
+        bot = np.any(cell_wall_forces(pos, traj.radii, walls, walls.z_bottom) != 0, axis=1)
+        sampler.sample(pos, traj.radii, top, bot)
+    return sampler.result(float(opts.get("profile_margin", 0.5)))
+
+
+def analyze_compression_run(
+    run_dir: str | os.PathLike[str],
+    *,
+    units: SimulationUnits | None = None,
+    fit_delay: float | None = None,
+    bootstrap: int = 100,
+    geometry: bool = True,
+) -> dict[str, Any]:
+    """Re-analyse a finished compression (``force.csv``, ``trajectory.gsd``, ``summary.json``).
+
+    Returns the measurements of :func:`compression_measurements` beside the run's record
+    (seed, cells, parameters, hold, stop time); ``units`` defaults to the run's own.
+    """
+    d = Path(run_dir)
+    summary_path = d / "summary.json"
+    if not summary_path.is_file():
+        raise UserError(f"{d}: no summary.json (not a finished compression run)")
+    import json
+
+    summary = json.loads(summary_path.read_text())
+    table = pd.read_csv(d / "force.csv")
+    if units is None:
+        u = summary.get("units", {})
+        units = SimulationUnits(u["length_um"], u["time_s"], u["force_dyn"])
+    t_stop = summary["setup"].get("stop_time")
+    if t_stop is None:
+        raise UserError(f"{d}: the plate never reached its target (status {summary['status']})")
+    geo = (
+        compression_geometry_from_trajectory(d, summary, table)
+        if geometry
+        else {k: summary["geometry"].get(k, math.nan) for k in ("R1", "R2", "R3")}
+    )
+    if not geometry:
+        geo.update(summary["geometry"], errors={"R1": None, "R2": None, "R3": None})
+    delay = float(summary["options"].get("fit_delay", 0.0)) if fit_delay is None else fit_delay
+    res = compression_measurements(
+        table["time"].to_numpy(float),
+        table["force_top"].to_numpy(float),
+        table["top_wall_z"].to_numpy(float),
+        float(t_stop),
+        geo,
+        units,
+        setup=summary["setup"],
+        fit_delay=delay,
+        bootstrap=bootstrap,
+        seed=int(summary.get("seed", 0)),
+    )
+    fit = res.pop("_fit")
+    return {
+        "source": str(d),
+        "seed": summary.get("seed"),
+        "cells": summary.get("droplet", {}).get("cells"),
+        "parameters": summary.get("parameters"),
+        "hold_time": summary["options"].get("hold_time"),
+        "strain": summary["options"].get("strain"),
+        "stop_time": t_stop,
+        "duration": float(table["time"].iloc[-1]),
+        "units": units.to_dict(),
+        "status": summary.get("status"),
+        **res,
+        "_fit": fit,
+    }
+
+
+SEED_KEYS = (
+    "relaxation_time",
+    "relaxation_time_fast",
+    "relaxation_time_slow",
+    "F_eq",
+    "F_eq_single",
+    "R1",
+    "R2",
+    "R3",
+    "surface_tension",
+    "surface_tension_equatorial",
+    "surface_tension_R3",
+    "young_modulus",
+)
+
+
+def combine_seeds(runs: list[dict[str, Any]], keys: tuple[str, ...] = SEED_KEYS) -> dict[str, Any]:
+    """Mean ± standard deviation over runs (seeds) of each measurement, sim and physical.
+
+    A run whose value is missing does not count; ``n`` says how many did. The standard
+    deviation (the spread of single runs) is the error; ``sem`` is that over √n.
+    """
+    out: dict[str, Any] = {"runs": len(runs)}
+    for key in keys:
+        vals, phys, unit, punit, notes = [], [], None, None, []
+        for r in runs:
+            q = r.get(key) or {}
+            unit = q.get("unit", unit)
+            if q.get("value") is None:
+                if q.get("note"):
+                    notes.append(q["note"])
+                continue
+            vals.append(float(q["value"]))
+            p = q.get("physical") or {}
+            punit = p.get("unit", punit)
+            if p.get("value") is not None:
+                phys.append(float(p["value"]))
+        entry: dict[str, Any] = {"n": len(vals), "values": vals, "unit": unit}
+
+        def stats(v: list[float]) -> tuple[float | None, float | None, float | None]:
+            if not v:
+                return None, None, None
+            sd = float(np.std(v, ddof=1)) if len(v) > 1 else None
+            return float(np.mean(v)), sd, None if sd is None else sd / math.sqrt(len(v))
+
+        entry["value"], entry["error"], entry["sem"] = stats(vals)
+        if punit is not None:
+            pv, pe, ps = stats(phys)
+            entry["physical"] = {"value": pv, "error": pe, "sem": ps, "unit": punit}
+        if notes:
+            entry["notes"] = sorted(set(notes))
+        out[key] = entry
+    out["plateau_reached"] = sum(bool((r.get("plateau") or {}).get("reached")) for r in runs)
+    out["preferred_model"] = [r.get("preferred_model") for r in runs]
+    out["r1_r2_fitted"] = sum(bool((r.get("R1") or {}).get("fitted")) for r in runs)
+    return out
 
 
 # -- experimental tensiometer curves ----------------------------------------------------------
@@ -614,9 +942,10 @@ def analyze_compression_curve(
     )
     try:
         t = pd.to_numeric(table[tcol]).to_numpy(float)
-        force = force_to_dyn(pd.to_numeric(table[fcol]).to_numpy(float), force_unit)
+        raw_force = pd.to_numeric(table[fcol]).to_numpy(float)
     except (ValueError, TypeError):
         raise UserError(f"{path}: columns {tcol!r}, {fcol!r} must be numeric") from None
+    force = force_to_dyn(raw_force, force_unit)
     if len(t) < 10:
         raise UserError(f"{path}: only {len(t)} rows (need >= 10)")
     sec = conversion_factor(time_unit, "s")

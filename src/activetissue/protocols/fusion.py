@@ -25,16 +25,25 @@ Simulated protocol (MODEL.md, "Fusion")
 
 from __future__ import annotations
 
+import json
+import logging
+import math
 import os
+import shutil
+import tempfile
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from activetissue.analysis.relaxation import plateau_check
 from activetissue.analysis.shape import (
+    classify_fusion,
     fit_aspect_ratio,
+    fusion_geometry,
     hull_aspect_ratio,
     mask_aspect_ratio,
     projected_aspect_ratio,
@@ -55,11 +64,14 @@ from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.protocols.compression import (
-    _positive,
     load_droplet,
     write_csv_atomic,
 )
+from activetissue.protocols.compression import (
+    positive_number as _positive,
+)
 
+logger = logging.getLogger(__name__)
 PAPER_FUSION = {
     "cells_per_droplet": 1000,
     "decay_time_tau": 33500.0,
@@ -219,8 +231,6 @@ def run_fusion(
         The summary written to ``summary.json``.
     """
     arguments = dict(locals())  # first: only the call's arguments
-    import sys
-
     params = parameters if parameters is not None else ModelParameters()
     _positive("duration", duration)
     _positive("measure_every", measure_every)
@@ -325,7 +335,7 @@ def run_fusion(
     fit3 = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=bootstrap, seed=seed)
     fit2 = fit_aspect_ratio(data[:, 0], data[:, 4], t0=0.0, bootstrap=bootstrap, seed=seed)
     if not fit3.converged and not quiet:
-        print(f"note: fusion fit not converged: {fit3.message}", file=sys.stderr)
+        logger.warning("fusion fit not converged: %s", fit3.message)
     if figures:
         from activetissue.plots.assays import plot_aspect_ratio
 
@@ -356,6 +366,7 @@ def run_fusion(
         **_fit_summary(fit3, units, radius_ratio, tension_ratio),
         "projected": _fit_summary(fit2, units, radius_ratio, tension_ratio),
         "paper": PAPER_FUSION,
+        "geometry": fusion_geometry_series(traj_path, setup["cells_a"]),
         "files": {
             "aspect_ratio": "aspect_ratio.csv",
             "figure": "aspect_ratio.png",
@@ -365,6 +376,11 @@ def run_fusion(
             "checkpoint": "checkpoint.npz",
         },
     }
+    g = summary["geometry"]
+    if len(g["time"]) >= 2:
+        summary["classification"] = classify_fusion(
+            data[:, 1], g["centre_distance"], g["neck_radius"], g["crossed_fraction"]
+        ).to_dict()
     write_json(out / "summary.json", summary)
     return summary
 
@@ -375,6 +391,208 @@ def _plateau_reached(rows: list[list[float]], factor: float) -> bool:
         return False
     fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=0)
     return fit.converged and data[-1, 0] >= factor * fit.tau
+
+
+# -- analysis of a (finished or running) fusion -----------------------------------------------
+def fusion_geometry_series(
+    trajectory: str | os.PathLike[str], cells_a: int, *, max_frames: int = 400
+) -> dict[str, list[float]]:
+    """Centre distance, neck radius, crossed fraction and gyration AR at trajectory frames.
+
+    Cells 0 … ``cells_a`` − 1 are droplet A (:func:`place_droplets`). At most
+    ``max_frames`` frames, evenly spread, are read. The file is read from a copy, so a run
+    that is still appending to it is not disturbed. Lengths in R, times in τ.
+    """
+    from activetissue.io.trajectory import read_trajectory
+
+    src = Path(trajectory)
+    out: dict[str, list[float]] = {
+        k: [] for k in ("time", "centre_distance", "neck_radius", "crossed_fraction",
+                        "gyration_aspect_ratio")
+    }  # fmt: skip
+    if not src.is_file():
+        return out
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / "trajectory.gsd"
+        shutil.copyfile(src, copy)
+        try:
+            import gsd.hoomd
+
+            with gsd.hoomd.open(str(copy), mode="r") as f:
+                n = len(f)
+        except Exception:  # a frame cut off mid-write: nothing readable
+            return out
+        if n == 0:
+            return out
+        stride = max(1, int(math.ceil(n / max_frames)))
+        traj = read_trajectory(copy, stride=stride)
+    labels = (np.arange(traj.n_cells) >= cells_a).astype(int)
+    for t, pos in zip(traj.times, traj.positions, strict=True):
+        g = fusion_geometry(pos, labels)
+        out["time"].append(float(t))
+        for k, v in g.to_dict().items():
+            out[k].append(float(v))
+    return out
+
+
+def young_rescaling(
+    tau_f: float | None,
+    tau_f_error: float | None,
+    units: SimulationUnits,
+    *,
+    gamma_sim: float | None,
+    gamma_sim_error: float | None,
+    radius_sim: float,
+    time_unit_error_s: float = 0.0,
+) -> dict[str, Any]:
+    """τ_f in experimental minutes by Young's relation dr_a/dt ∝ γ/(η V^(1/3)).
+
+    τ_exp = τ_f · τ_unit · (R_exp/R_sim) / (γ_exp/γ_sim), with γ_sim the measured tension
+    (K, converted to dyn/cm by the units), R_sim the droplets' outer radius (R, converted
+    to µm) and R_exp = the paper's R_exp/R_sim (≈ 2) × its 1,000-cell droplet's radius
+    (10 R of 8 µm): 160 µm. Relative errors of τ_f, γ_sim, γ_exp and τ_unit are added in
+    quadrature.
+    """
+    from activetissue.paper import paper_values, value
+
+    pv = paper_values()
+    exp = pv["experiment"]["ectoderm"]
+    g_exp = exp["surface_tension_dyn_per_cm"]
+    cells = pv["simulation"]["fusion"]["cells_per_droplet"]
+    r_paper_um = cells ** (1 / 3) * value(
+        pv["simulation"]["best_fit"]["ectoderm"]["length_unit_um"]
+    )
+    r_exp_um = 2.0 * r_paper_um
+    r_sim_um = radius_sim * units.length_um
+    info: dict[str, Any] = {
+        "formula": "tau_f * tau_unit * (R_exp/R_sim) / (gamma_exp/gamma_sim)",
+        "R_exp_um": r_exp_um,
+        "R_exp_note": "the paper's R_exp/R_sim ~ 2 at its 1,000-cell droplets (10 R of 8 um)",
+        "R_sim_um": r_sim_um,
+        "radius_ratio": r_exp_um / r_sim_um,
+        "gamma_exp_dyn_per_cm": value(g_exp),
+        "gamma_sim_dyn_per_cm": None
+        if gamma_sim is None
+        else units.tension_dyn_per_cm_of(gamma_sim),
+    }
+    if gamma_sim is None or not gamma_sim > 0:
+        return quantity_dict(None, None, "min", note="no positive measured surface tension",
+                             **info)  # fmt: skip
+    ratio = value(g_exp) / units.tension_dyn_per_cm_of(gamma_sim)
+    info["tension_ratio"] = ratio
+    if tau_f is None:
+        return quantity_dict(None, None, "min", note="no converged fit of the aspect ratio",
+                             **info)  # fmt: skip
+    t = units.time_min(tau_f) * info["radius_ratio"] / ratio
+    rel = [
+        (tau_f_error or 0.0) / tau_f,
+        (gamma_sim_error or 0.0) / gamma_sim,
+        float(g_exp["error"]) / float(g_exp["value"]) if isinstance(g_exp, dict) else 0.0,
+        time_unit_error_s / units.time_s,
+    ]
+    return quantity_dict(t, t * math.sqrt(sum(r * r for r in rel)), "min", **info)
+
+
+def analyze_fusion_run(
+    run_dir: str | os.PathLike[str],
+    *,
+    gamma_sim: float | None = None,
+    gamma_sim_error: float | None = None,
+    units: SimulationUnits | None = None,
+    time_unit_error_s: float = 0.0,
+    bootstrap: int = 100,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Analyse a fusion run, finished or still running (its checkpointed measurements).
+
+    The aspect ratio (3D hull and 2D projection) from ``aspect_ratio.csv`` fitted with
+    exp + const (and the plateau check); centre distance, neck radius, crossed fraction from
+    the trajectory; fusion against inter-diffusion; τ_f rescaled by Young's relation with
+    the measured ``gamma_sim`` (K). Units default to the run's preset's.
+    """
+    d = Path(run_dir)
+    table_path = d / "aspect_ratio.csv"
+    if not table_path.is_file():
+        raise UserError(f"{d}: no aspect_ratio.csv (not a fusion run)")
+    table = pd.read_csv(table_path)
+    summary = (
+        json.loads((d / "summary.json").read_text()) if (d / "summary.json").is_file() else None
+    )
+    meta: dict[str, Any] = {}
+    if summary is None and (d / "checkpoint.npz").is_file():
+        _, meta = load_checkpoint(d / "checkpoint.npz")
+    run = summary or {**meta.get("run", {}), "setup": meta.get("setup", {})}
+    setup = run.get("setup", {})
+    params = run.get("parameters") or {}
+    if units is None:
+        u = (summary or {}).get("units")
+        if u:
+            units = SimulationUnits(u["length_um"], u["time_s"], u["force_dyn"])
+        else:
+            units = preset_units(ModelParameters.from_dict(params) if params else ModelParameters())
+    t = table["time"].to_numpy(float)
+    ar3 = table["aspect_ratio"].to_numpy(float)
+    ar2 = table["aspect_ratio_2d"].to_numpy(float)
+    fits = {}
+    for key, y in (("3d", ar3), ("2d", ar2)):
+        f = fit_aspect_ratio(t, y, t0=0.0, bootstrap=bootstrap, seed=seed)
+        fits[key] = (f, plateau_check(t, y, f))
+    radius_sim = 0.5 * (
+        float(setup.get("outer_radius_a", math.nan)) + float(setup.get("outer_radius_b", math.nan))
+    )
+    geo = fusion_geometry_series(d / "trajectory.gsd", int(setup.get("cells_a", 0)) or len(t))
+    res: dict[str, Any] = {
+        "source": str(d),
+        "finished": summary is not None,
+        "time": float(t[-1]) if len(t) else 0.0,
+        "duration": float((run.get("options") or {}).get("duration", math.nan))
+        if summary
+        else None,
+        "measurements": len(t),
+        "cells": [setup.get("cells_a"), setup.get("cells_b")],
+        "setup": setup,
+        "units": units.to_dict(),
+        "aspect_ratio": {
+            "initial": float(ar3[0]) if len(t) else None,
+            "final": float(ar3[-1]) if len(t) else None,
+            "initial_2d": float(ar2[0]) if len(t) else None,
+            "final_2d": float(ar2[-1]) if len(t) else None,
+        },
+        "geometry": geo,
+    }
+    for key, (f, plat) in fits.items():
+        if f.converged and f.amplitude <= 0:  # a rising AR is no fusion decay
+            f = replace(
+                f,
+                converged=False,
+                message=(
+                    f"the aspect ratio rises (amplitude {f.amplitude:.3g} < 0, tau {f.tau:.3g}): "
+                    "no fusion decay"
+                ),
+            )
+            fits[key] = (f, plat)
+        part = _fit_summary(f, units, 2.0, 23.0)
+        part.pop("rescaled_decay_time")
+        part["plateau"] = plat.to_dict()
+        res["projected" if key == "2d" else "hull"] = part
+    res["decay_time"] = res["hull"]["decay_time"]
+    f3 = fits["3d"][0]
+    ok = f3.converged
+    res["rescaled_decay_time"] = young_rescaling(
+        f3.tau if ok else None,
+        f3.tau_error if ok else None,
+        units,
+        gamma_sim=gamma_sim,
+        gamma_sim_error=gamma_sim_error,
+        radius_sim=radius_sim,
+        time_unit_error_s=time_unit_error_s,
+    )
+    if len(geo["time"]) >= 2 and len(t) >= 2:
+        res["classification"] = classify_fusion(
+            ar3, geo["centre_distance"], geo["neck_radius"], geo["crossed_fraction"]
+        ).to_dict()
+    res["_fits"] = {"3d": f3, "2d": fits["2d"][0]}
+    return res
 
 
 # -- experimental movies --------------------------------------------------------------------

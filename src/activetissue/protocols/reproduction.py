@@ -121,6 +121,8 @@ def run_readings(
             q = summary.get(key) or {}
             row[key] = q.get("value")
             row[f"{key}_error"] = q.get("error")
+            if q.get("reason"):  # "not resolved": why, instead of a number
+                row[f"{key}_note"] = q["reason"]
         row["fluid"] = bool(row["D"] is not None and row["D"] > 1e-4)
         rows.append(row)
     write_json(out / "readings.json", {"rows": rows, "paper": _paper_row()})

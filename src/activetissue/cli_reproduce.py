@@ -1,0 +1,173 @@
+"""The ``activetissue reproduce`` command: the paper's argument end to end, one report.
+
+``add_parsers(sub)`` registers the command on the main parser's subparsers; the work is
+:func:`activetissue.protocols.reproduce.reproduce`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from activetissue.errors import UserError
+
+UNITS = (
+    "Units: length R (mean cell radius), time τ = b/K, force K·R; physical units from the "
+    "preset (R in µm, τ in s, K·R in dyn)."
+)
+
+
+def _readings(text: str | None) -> bool | list[tuple[str, str]]:
+    if text is None:
+        return False
+    if text == "all":
+        return True
+    out = []
+    for item in text.split(","):
+        parts = tuple(item.strip().split(":", 1))
+        if len(parts) != 2 or not all(parts):
+            raise UserError(f"--readings: {item!r} is not SCOPE:XI (e.g. per_cell:chi)")
+        out.append(parts)
+    return out
+
+
+def _cells(text: str) -> int | dict[str, int]:
+    if "=" not in text:
+        return int(text)
+    out = {}
+    for item in text.split(","):
+        key, _, val = item.partition("=")
+        out[key.strip()] = int(val)
+    return out
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from activetissue.protocols.reproduce import STAGES, reproduce
+
+    stages = None
+    if args.stages:
+        stages = [s.strip() for s in args.stages.split(",") if s.strip()]
+        bad = [s for s in stages if s not in STAGES]
+        if bad:
+            raise UserError(f"--stages: unknown {', '.join(bad)} (from {', '.join(STAGES)})")
+    bar: Any = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=1000, desc="reproduce", unit="‰", delay=1.0, dynamic_ncols=True,
+                   leave=False, file=sys.stderr)  # fmt: skip
+
+    def progress(t: float, total: float, status: dict[str, Any]) -> None:
+        if bar is None:
+            return
+        bar.n = int(1000 * t / total) if total > 0 else 0
+        eta = status.get("eta_s")
+        eta_s = f"{eta / 60:.1f} min" if isinstance(eta, float) and eta == eta else "?"
+        bar.set_postfix_str(f"{status.get('stage', '')}, ETA {eta_s}", refresh=False)
+        bar.refresh()
+
+    try:
+        summary = reproduce(
+            args.out,
+            mode="full" if args.full else "quick",
+            preset=args.preset,
+            reading=args.reading,
+            stages=stages,
+            readings=_readings(args.readings),
+            cells=args.cells,
+            time_scale=args.time_scale,
+            seed=args.seed,
+            compression_runs=args.compression_runs,
+            fusion_run=args.fusion_run,
+            force=args.force,
+            progress=progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    out = Path(args.out)
+    if not args.quiet:
+        from activetissue.protocols.reproduce import table_lines
+
+        print("\n".join(table_lines(summary["rows"])))
+        failed = [k for k, v in summary["stages"].items() if v["status"] == "failed"]
+        if failed:
+            print(f"failed stages: {', '.join(failed)} (reasons in the report)")
+        print(f"wrote {out / 'report.md'}, {out / 'report.html'} and {out / 'summary.json'}")
+    return 0
+
+
+def add_parsers(sub: Any) -> None:
+    """Register ``reproduce`` on the main parser's subparsers (replacing an older one)."""
+    if "reproduce" in sub.choices:  # the former readings-only command of the same name
+        del sub.choices["reproduce"]
+    p = sub.add_parser(
+        "reproduce",
+        help="the paper's argument end to end: tracks, phase slice, sensitivities, "
+        "compression, fusion; one report",
+        description="Run, in order, the track statistics at a preset (MSD, α, α₂, t_c, τ*, φ, "
+        "g(r) against the experiment in µm²/min and min), the phase-diagram slices through the "
+        "preset with the jamming line, the sensitivity table, compression and fusion, and write "
+        "DIR/report.md, a self-contained DIR/report.html and DIR/summary.json with one table of "
+        "claims: paper (simulation), experiment, activetissue, agrees. Each stage is cached in "
+        "DIR/<stage>/ and skipped when its cache matches (resumable). --quick (default) takes "
+        "about 10 minutes on 2 cores at reduced sizes; --full uses the paper's sizes (hours to "
+        "days: the fusion alone is ~10^5 τ of 2,000 cells). " + UNITS,
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="reduced sizes (default)")
+    size.add_argument("--full", action="store_true", help="the paper's sizes")
+    p.add_argument("--preset", default="ectoderm", help="parameter preset (default ectoderm)")
+    p.add_argument(
+        "--reading",
+        choices=["per_cell", "per_pair"],
+        default=None,
+        help="active_scope to run under (default: the preset's)",
+    )
+    p.add_argument(
+        "--readings",
+        nargs="?",
+        const="all",
+        default=None,
+        metavar="SCOPE:XI,...",
+        help="add the paper's best fit under every reading as a section (or the listed ones, "
+        "e.g. per_pair:chi,per_cell:chi)",
+    )
+    p.add_argument(
+        "--stages",
+        default=None,
+        help="comma list of stages to run: tracks, phase, sensitivity, compression, fusion, "
+        "readings (default: all but readings); the others come from their cache or read 'not run'",
+    )
+    p.add_argument(
+        "--cells",
+        type=_cells,
+        default=None,
+        help="droplet size of every stage, or per stage: tracks=1000,phase=300",
+    )
+    p.add_argument(
+        "--time-scale",
+        type=float,
+        default=None,
+        help="multiply every run length (e.g. 0.1 for a toy run)",
+    )
+    p.add_argument("--seed", type=int, default=1, help="first seed (replicate k: seed + k)")
+    p.add_argument(
+        "--compression-runs",
+        nargs="+",
+        default=None,
+        metavar="DIR",
+        help="analyse these finished `activetissue compress` runs instead of simulating",
+    )
+    p.add_argument(
+        "--fusion-run",
+        default=None,
+        metavar="DIR",
+        help="analyse this `activetissue fuse` run (finished or still running) instead",
+    )
+    p.add_argument("--force", action="store_true", help="re-run selected stages despite a cache")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or table")
+    p.set_defaults(func=_cmd_reproduce)
