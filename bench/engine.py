@@ -92,8 +92,13 @@ def passive_packing(n: int) -> tuple[Tissue, float]:
             boundary="periodic",
             box_length=box,
         )
+        t0 = time.perf_counter()
         sim = Simulation(cube, params)
-        minimize_fire(sim)
+        fire = minimize_fire(sim)
+        print(
+            f"  FIRE on the random cube of {n} cells: {fire.iterations} iterations in"
+            f" {time.perf_counter() - t0:.0f} s"
+        )
         np.savez(path, positions=sim.positions, radii=sim.radii, box=box)
     data = np.load(path)
     return Tissue(data["positions"], data["radii"]), float(data["box"])

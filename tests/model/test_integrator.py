@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from activetissue.errors import SimulationUnstable, UserError
+from activetissue.model import integrator
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
@@ -27,7 +28,10 @@ def test_same_seed_identical_other_seed_different(small_droplet):
 
 
 @pytest.mark.parametrize("scope", ["per_pair", "per_cell"])
-def test_thread_count_does_not_change_trajectory(small_droplet, scope):
+def test_thread_count_does_not_change_trajectory(small_droplet, scope, monkeypatch):
+    # One thread runs one block on the calling thread; two threads split the cells into
+    # blocks with their own accumulators (forced here even for a small droplet).
+    monkeypatch.setattr(integrator, "SERIAL_BELOW", 0)
     params = ModelParameters(
         adhesion=0.04, active_force=0.88, persistence_time=0.07, active_scope=scope
     )
@@ -152,14 +156,16 @@ def test_memory_order_does_not_change_trajectory(small_droplet, scope):
         assert np.array_equal(sorted_run.get_state()[key], value), key
 
 
-def test_momentum_exact_with_walls_and_blocks(small_droplet):
+def test_momentum_exact_with_blocks(small_droplet, monkeypatch):
     # Fixed-point sums: the total pair force is exactly zero, whatever the blocks.
+    monkeypatch.setattr(integrator, "SERIAL_BELOW", 0)
     params = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.07)
     before = numba.get_num_threads()
     try:
         numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
         sim = run(small_droplet, params, steps=50)
-        assert sim._nlist[4].shape[0] - 1 >= 1
+        if numba.get_num_threads() > 1:
+            assert sim._nlist[4].shape[0] - 1 > 1  # several blocks
         f = sim.compute_forces()
         fixed = np.round(f * 2.0**44).astype(np.int64)
         assert np.all(fixed.sum(axis=0) == 0)

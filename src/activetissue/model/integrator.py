@@ -46,6 +46,9 @@ from activetissue.model.walls import Walls
 
 BLOCKS_PER_THREAD = 4
 """Parallel tasks per thread in each pass (blocks of cells); results do not depend on it."""
+SERIAL_BELOW = 4096
+"""Below this many cells the passes run on the calling thread, whatever numba's thread
+count: a step is then shorter than waking the other threads is worth."""
 
 
 def quiet_threads(layer: str = "workqueue") -> str:
@@ -245,7 +248,10 @@ class Simulation:
         cutoff = 2.0 * float(self._rad.max()) + p.skin
         use_bins = check_extent(self._pos, cutoff, periodic, box)
         threads = numba.get_num_threads()
-        nblocks = 1 if threads == 1 else min(threads * BLOCKS_PER_THREAD, max(1, n // 16))
+        if threads == 1 or n < SERIAL_BELOW:
+            nblocks = 1
+        else:
+            nblocks = min(threads * BLOCKS_PER_THREAD, max(1, n // 16))
         longest = int(np.diff(self._offsets).max()) if self._neighbors.size else 24
         old = (self._offsets, self._neighbors, self._pstate, self._pfstate)
         if use_bins and self._reorder:

@@ -24,6 +24,11 @@ of its pairs or on which block summed them. A run is bit-identical whatever the 
 threads or blocks, the cells' order in memory, the neighbour-list layout or when the list
 is rebuilt, and the total force on the tissue is exactly zero.
 
+No kernel uses fast-math flags: with floating-point contraction allowed, LLVM decides per
+compiled context whether a·b + c becomes one fused multiply-add, and the one-block path
+(called directly) and the many-block path (inside the parallel loop) would then round
+differently. Without them every pair force is the same IEEE result on every path.
+
 Every pair force is computed in an orientation that depends only on the cells' original
 indices (the contact force is exactly antisymmetric in floating point; the ``per_pair``
 ring pull is computed from the lower original index), and every random number is keyed on
@@ -121,7 +126,7 @@ def window_steps(key, step, ip, fp):
     return w
 
 
-@nb.njit(cache=True, inline="always", fastmath={"contract", "arcp"})
+@nb.njit(cache=True, inline="always")
 def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo):
     """Unit vector from a centre to a point of the pair's contact ring.
 
@@ -193,7 +198,7 @@ def _choice_hash(base, j_id):
     return mix64(base ^ (np.uint64(j_id) * _GOLDEN)) >> np.uint64(1)
 
 
-@nb.njit(cache=True, fastmath={"contract", "arcp"})
+@nb.njit(cache=True)
 def _cell_block(
     b,
     pos,
@@ -344,7 +349,7 @@ def cell_pass(
         )
 
 
-@nb.njit(cache=True, fastmath={"contract", "arcp"})
+@nb.njit(cache=True)
 def _pair_block(
     b,
     pos,
@@ -724,62 +729,127 @@ def compute_forces(st, nlist, pstate, pfstate, cstate, cfstate, step, ip, fp, dt
     """
     pos, ref, radii, inv_r, ids, force, disp2, status, wall_fz, pull = st
     offsets, neighbors, t_offsets, t_sources, blocks, acc_base, acc_top, cover, acc, bstats = nlist
+    serial = blocks.shape[0] == 2  # one block: no thread-pool launch at all
     if ip[IP_SCOPE] == 2:
-        cell_pass(
+        if serial:
+            _cell_block(
+                0,
+                pos,
+                radii,
+                inv_r,
+                ids,
+                blocks,
+                offsets,
+                neighbors,
+                t_offsets,
+                t_sources,
+                cstate,
+                cfstate,
+                pull,
+                status,
+                step,
+                ip,
+                fp,
+            )
+        else:
+            cell_pass(
+                pos,
+                radii,
+                inv_r,
+                ids,
+                blocks,
+                offsets,
+                neighbors,
+                t_offsets,
+                t_sources,
+                cstate,
+                cfstate,
+                pull,
+                status,
+                step,
+                ip,
+                fp,
+            )
+    if serial:
+        _pair_block(
+            0,
             pos,
             radii,
             inv_r,
             ids,
             blocks,
+            acc_base,
+            acc,
             offsets,
             neighbors,
-            t_offsets,
-            t_sources,
+            pstate,
+            pfstate,
             cstate,
-            cfstate,
             pull,
             status,
             step,
             ip,
             fp,
         )
-    pair_pass(
-        pos,
-        radii,
-        inv_r,
-        ids,
-        blocks,
-        acc_base,
-        acc,
-        offsets,
-        neighbors,
-        pstate,
-        pfstate,
-        cstate,
-        pull,
-        status,
-        step,
-        ip,
-        fp,
-    )
-    gather_pass(
-        pos,
-        ref,
-        radii,
-        blocks,
-        acc_base,
-        acc_top,
-        cover,
-        acc,
-        force,
-        disp2,
-        status,
-        wall_fz,
-        bstats,
-        ip,
-        fp,
-        dt,
-    )
+    else:
+        pair_pass(
+            pos,
+            radii,
+            inv_r,
+            ids,
+            blocks,
+            acc_base,
+            acc,
+            offsets,
+            neighbors,
+            pstate,
+            pfstate,
+            cstate,
+            pull,
+            status,
+            step,
+            ip,
+            fp,
+        )
+    if serial:
+        _gather_block(
+            0,
+            pos,
+            ref,
+            radii,
+            blocks,
+            acc_base,
+            acc_top,
+            cover,
+            acc,
+            force,
+            disp2,
+            status,
+            wall_fz,
+            bstats,
+            ip,
+            fp,
+            dt,
+        )
+    else:
+        gather_pass(
+            pos,
+            ref,
+            radii,
+            blocks,
+            acc_base,
+            acc_top,
+            cover,
+            acc,
+            force,
+            disp2,
+            status,
+            wall_fz,
+            bstats,
+            ip,
+            fp,
+            dt,
+        )
 
 
 @nb.njit(cache=True)
