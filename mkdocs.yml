@@ -40,6 +40,7 @@ nav:
       - Sweeps on a laptop and on a cluster: tutorials/sweeps.md
   - Reproducing the paper: reproduction.md
   - Performance: performance.md
+  - Scaling past one machine: scaling.md
   # The module pages under "API reference" are generated from extra.api_modules below
   # (docs/hooks/api_pages.py); api/index.md documents the top-level names.
   - API reference:
