@@ -155,29 +155,26 @@ def plot_force_fits(
 ) -> Figure:
     """Fig. 4F: the force on the upper plate after the stop, with the fitted relaxations.
 
-    ``single`` and ``double`` are fits with ``predict(t)``, ``plateau`` and ``converged``
-    (:mod:`activetissue.analysis.relaxation`), or None.
+    Drawn against the time since the stop on a log axis, so that a fast decay and a long
+    hold show together. ``single`` and ``double`` are fits with ``predict(t)``,
+    ``plateau`` and ``converged`` (:mod:`activetissue.analysis.relaxation`), or None.
     """
     fig, (a,) = _axes(ax, 1, (6.0, 3.8))
     t = np.asarray(time, float)
     f = np.asarray(force, float)
-    a.plot(t, f, color="0.7", lw=0.6, label="force on upper plate")
-    after = t >= t_stop
-    tt = np.linspace(t_stop, t[-1], 400) if after.any() else np.array([])
+    after = t > t_stop
+    x = t[after] - t_stop
+    a.semilogx(x, f[after], color="0.6", lw=0.6, label="force on upper plate (bin means)")
+    xx = np.geomspace(max(x.min(), 1e-3), x.max(), 400) if len(x) else np.array([])
     for fit, color, name in ((single, "C3", "exp + const"), (double, "C0", "two exp + const")):
-        if fit is not None and fit.converged and len(tt):
-            a.plot(tt, fit.predict(tt), color=color, lw=1.8, label=name)
+        if fit is not None and fit.converged and len(xx):
+            a.semilogx(xx, fit.predict(xx + t_stop), color=color, lw=1.8, label=name)
     if single is not None and single.converged:
         a.axhline(single.plateau, color="C3", ls="--", lw=0.8)
-    late = f[t >= t_stop + 0.1 * (t[-1] - t_stop)] if after.any() else f
-    if len(late):
-        lo, hi = np.nanpercentile(late, [0.5, 99.5])
-        peak = float(np.nanmax(f[after])) if after.any() else hi
-        a.set_ylim(min(lo, 0) - 0.1 * (hi - lo), max(hi, 0.3 * peak) + 0.1 * (hi - lo))
-    a.axvline(t_stop, color="k", ls=":", lw=0.8)
-    a.set_xlabel(f"time ({time_unit})")
+    a.axhline(0.0, color="k", lw=0.6)
+    a.set_xlabel(f"time since the plate stopped ({time_unit})")
     a.set_ylabel(f"force ({force_unit})")
-    a.grid(alpha=0.3)
+    a.grid(alpha=0.3, which="both")
     a.legend(fontsize=7, frameon=False)
     a.set_title(title or "tensiometer force (Fig. 4F)", fontsize=9)
     return fig

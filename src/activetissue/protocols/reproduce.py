@@ -671,17 +671,26 @@ def _run_matches(d: Path, want: dict[str, Any]) -> bool:
     )
 
 
-def _force_curve(d: Path, t_stop: float, points: int = 1500) -> dict[str, list[float]]:
-    """The force curve for the figure: bin means, finer before and just after the stop."""
+def _force_curve(d: Path, t_stop: float, points: int = 600) -> dict[str, list[float]]:
+    """The force curve for the figure: means over log-spaced bins of the time since the stop."""
     import pandas as pd
 
     tab = pd.read_csv(d / "force.csv")
     t, f = tab["time"].to_numpy(float), tab["force_top"].to_numpy(float)
-    nb = max(1, len(t) // points)
-    m = len(t) // nb * nb
+    x = t - t_stop
+    keep = x > 0
+    x, f = x[keep], f[keep]
+    if len(x) == 0:
+        return {"time": [], "force": [], "stop_time": t_stop}
+    edges = np.unique(np.geomspace(x.min(), x.max() * (1 + 1e-9), points))
+    idx = np.digitize(x, edges)
+    counts = np.bincount(idx, minlength=len(edges) + 1)
+    sums_t = np.bincount(idx, weights=x, minlength=len(edges) + 1)
+    sums_f = np.bincount(idx, weights=f, minlength=len(edges) + 1)
+    ok = counts > 0
     return {
-        "time": t[:m].reshape(-1, nb).mean(1).tolist(),
-        "force": f[:m].reshape(-1, nb).mean(1).tolist(),
+        "time": (sums_t[ok] / counts[ok] + t_stop).tolist(),
+        "force": (sums_f[ok] / counts[ok]).tolist(),
         "stop_time": t_stop,
     }
 
