@@ -135,6 +135,9 @@ def test_plateau_criterion():
     assert not _plateau_reached(rows[:25], 3.0)  # 240 τ < 300 τ
     flat = [[x, 2.0 + 1e-3 * np.sin(x)] + [0.0] * 5 for x in t]
     assert not _plateau_reached(flat, 3.0)
+    # a rising AR (a dumbbell filling into a cylinder) is no fusion plateau
+    rising = [[x, 3.0 - 0.8 * np.exp(-x / 100.0)] + [0.0] * 5 for x in t]
+    assert not _plateau_reached(rising, 3.0)
 
 
 def test_plateau_stop_ends_the_run(tmp_path, pair150):

@@ -386,11 +386,16 @@ def run_fusion(
 
 
 def _plateau_reached(rows: list[list[float]], factor: float) -> bool:
+    """The AR has decayed (amplitude > 0) for ``factor`` fitted decay times.
+
+    A converged fit of a *rising* aspect ratio (a dumbbell filling into a cylinder, or
+    inter-diffusion) is no plateau of fusion, however long ago its time constant.
+    """
     data = np.asarray(rows, dtype=float)
     if len(data) < 10:
         return False
     fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=0)
-    return fit.converged and data[-1, 0] >= factor * fit.tau
+    return fit.converged and fit.amplitude > 0 and data[-1, 0] >= factor * fit.tau
 
 
 # -- analysis of a (finished or running) fusion -----------------------------------------------
@@ -543,7 +548,8 @@ def analyze_fusion_run(
     geo = fusion_geometry_series(d / "trajectory.gsd", int(setup.get("cells_a", 0)) or len(t))
     res: dict[str, Any] = {
         "source": str(d),
-        "finished": summary is not None,
+        # a summary older than the table: the run was resumed and is running again
+        "finished": summary is not None and float(summary.get("time", -1)) >= float(t[-1]),
         "time": float(t[-1]) if len(t) else 0.0,
         "duration": float((run.get("options") or {}).get("duration", math.nan))
         if summary
