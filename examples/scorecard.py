@@ -18,7 +18,7 @@ evidence sweeps (``examples/sweeps/evidence/*.toml``) and the sensitivities from
 
 The centres, neck radius and crossed fraction are
 :func:`activetissue.analysis.shape.fusion_geometry`; the g(r) peaks
-:func:`activetissue.protocols.reproduce.gofr_peaks`. ``activetissue reproduce`` runs the
+:func:`activetissue.reproduce.gofr_peaks`. ``activetissue reproduce`` runs the
 same claims end to end and tabulates them.
 
     python examples/scorecard.py --reading per_cell --sigma 0.7 --pt 0.04 --out out/score-pc
@@ -47,7 +47,7 @@ from activetissue.model.state import Tissue
 from activetissue.protocols.compression import run_compression
 from activetissue.protocols.droplet import hull_shape, prepare_droplet, rounding_parameters
 from activetissue.protocols.fusion import place_droplets
-from activetissue.protocols.reproduce import gofr_peaks
+from activetissue.reproduce import gofr_peaks
 from activetissue.sweep.observables import measure, simulate
 from activetissue.sweep.spec import PointRun
 

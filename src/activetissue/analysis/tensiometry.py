@@ -69,8 +69,8 @@ from activetissue.analysis.relaxation import (  # noqa: F401  (re-exported: olde
     fit_relaxation,
     integrated_autocorrelation_time,
 )
-from activetissue.analysis.units import quantity_dict
 from activetissue.errors import UserError
+from activetissue.units import quantity_dict
 
 # Forces in dyn per unit (1 dyn = 1e-5 N; a balance reading of 1 mg weighs g·1 mg).
 FORCE_UNITS = {"dyn": 1.0, "N": 1e5, "mN": 1e2, "uN": 0.1, "nN": 1e-4, "mg": 0.980665}

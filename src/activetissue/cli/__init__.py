@@ -5,9 +5,9 @@ Every command states its units in ``--help``. A user mistake prints one line
 unstable exits with status 3 after keeping what it wrote; an interrupt exits with 130.
 
 Each submodule registers its own commands (``add_parsers``) next to their handlers:
-:mod:`.simulate` (droplet, run, demo, readings), :mod:`.analyze`, :mod:`.assays`
-(compress, fuse, analyze-compression, analyze-fusion), :mod:`.sweeps` (sweep, phase,
-calibrate, sensitivity) and :mod:`.imaging` (track, render).
+:mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.assays` (compress,
+fuse, analyze-compression, analyze-fusion), :mod:`.sweeps` (sweep, phase-diagram,
+calibrate, sensitivity), :mod:`.imaging` (track, render) and :mod:`.reproduce`.
 """
 
 from __future__ import annotations
@@ -18,14 +18,14 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from activetissue.cli import analyze, assays, imaging, simulate, sweeps
+from activetissue.cli import analyze, assays, imaging, reproduce, simulate, sweeps
 from activetissue.cli._common import UNITS, Parser
 from activetissue.errors import SimulationUnstable, UserError
 
 EXIT_USER_ERROR = 2
 EXIT_UNSTABLE = 3
 EXIT_INTERRUPTED = 130
-COMMAND_MODULES = (simulate, analyze, assays, sweeps, imaging)
+COMMAND_MODULES = (simulate, analyze, assays, sweeps, imaging, reproduce)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,4 +1,4 @@
-"""Commands that prepare and run droplets: droplet, run, demo, and the readings comparison."""
+"""Commands that prepare and run droplets: droplet, run, demo."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ from activetissue.cli._common import (
     ProgressBar,
     print_run,
 )
-from activetissue.errors import UserError
 
 
 def _cmd_droplet(args: argparse.Namespace) -> int:
@@ -98,58 +97,6 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from activetissue.io.trajectory import read_frame
-    from activetissue.model.state import Tissue
-    from activetissue.protocols.droplet import prepare_droplet, save_droplet
-    from activetissue.protocols.reproduction import READINGS, format_table, run_readings
-
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    if args.droplet:
-        pos, radii, _ = read_frame(args.droplet)
-        droplet: Any = Tissue(pos, radii)
-    else:
-        # each reading rounds its own droplet (σ = 1, p_t = 0.1, Γ = 0.04, same reading)
-        def droplet(params: Any) -> Tissue:
-            from dataclasses import replace
-
-            rounding = replace(params, adhesion=0.04, active_force=1.0, persistence_time=0.1)
-            tissue, report = prepare_droplet(args.cells, args.seed, rounding=rounding)
-            name = f"droplet-{params.active_scope}-{params.xi_normalization}.gsd"
-            save_droplet(out / name, tissue, report)
-            return tissue
-
-    readings = READINGS
-    if args.readings:
-        readings = tuple(tuple(r.split(":", 1)) for r in args.readings.split(","))  # type: ignore[misc]
-        for r in readings:
-            if len(r) != 2:
-                raise UserError(f"--readings: {':'.join(r)!r} is not SCOPE:XI")
-    bar = ProgressBar("readings", args.quiet, unit="reading")
-    names: list[str] = []
-
-    def progress(name: str, step: int, total: int) -> None:
-        if name not in names:
-            names.append(name)
-        bar(len(names) - 1 + step / max(total, 1), len(readings), name)
-
-    with bar:
-        rows = run_readings(
-            droplet,
-            out,
-            readings=readings,
-            duration=args.time,
-            skip=args.skip,
-            seed=args.seed,
-            renewal=args.renewal,
-            progress=progress,
-        )
-    print(format_table(rows), end="")
-    print(f"wrote {out / 'readings.md'} and {out / 'readings.json'}")
-    return 0
-
-
 def add_parsers(sub: Any) -> None:
     p = sub.add_parser(
         "droplet",
@@ -219,27 +166,3 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_demo)
-    p = sub.add_parser(
-        "reproduce",
-        help="run the best fit under every reading of the model, beside the paper",
-        description="Run the paper's ectoderm best fit (Γ 0.04, σ 0.88, p_t 0.07) "
-        "under each reading (active_scope × xi_normalization) from one droplet, "
-        "analyse each like the paper and tabulate D, α, t_c, τ*, φ and the "
-        "structure beside the paper's values. " + UNITS,
-    )
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--droplet", default=None, help="start from this GSD file (default: prepare)")
-    p.add_argument(
-        "--cells", type=int, default=1000, help="droplet size; each reading rounds its own (1000)"
-    )
-    p.add_argument("--time", type=float, default=520.0, help="run length in τ (default 520)")
-    p.add_argument("--skip", type=float, default=20.0, help="transient discarded, in τ (20)")
-    p.add_argument(
-        "--readings",
-        default=None,
-        help="comma-separated SCOPE:XI pairs, e.g. per_pair:chi,per_cell:chi (default: all six)",
-    )
-    p.add_argument("--renewal", choices=["deterministic", "poisson"], default="deterministic")
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_reproduce)

@@ -72,7 +72,6 @@ from activetissue.analysis.tensiometry import (
     surface_tension_contact,
     surface_tension_equatorial,
 )
-from activetissue.analysis.units import quantity_dict
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.io.jsonio import write_json
 from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame, read_trajectory
@@ -80,6 +79,7 @@ from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.model.walls import WALL_LAWS, Walls
+from activetissue.units import quantity_dict
 
 logger = logging.getLogger(__name__)
 PAPER_COMPRESSION = {
@@ -854,7 +854,7 @@ def _pick_column(
 
 
 def _length_um(value: str | float, default_unit: str, what: str) -> float:
-    from activetissue.analysis.units import convert, parse_quantity
+    from activetissue.units import convert, parse_quantity
 
     q = parse_quantity(value, default_unit, kind="length", what=what)
     v = convert(q.value, q.unit, "um")
@@ -925,8 +925,8 @@ def analyze_compression_curve(
     from dataclasses import replace
 
     from activetissue.analysis.tensiometry import fit_hertz, force_to_dyn
-    from activetissue.analysis.units import conversion_factor
     from activetissue.plots.assays import plot_force_curve
+    from activetissue.units import conversion_factor
 
     path = Path(csv_path)
     if not path.is_file():

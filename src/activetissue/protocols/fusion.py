@@ -55,7 +55,6 @@ from activetissue.analysis.tensiometry import (
     preset_units,
     quantity_with_physical,
 )
-from activetissue.analysis.units import quantity_dict, to_unit
 from activetissue.errors import UserError
 from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
 from activetissue.io.jsonio import write_json
@@ -70,6 +69,7 @@ from activetissue.protocols.compression import (
 from activetissue.protocols.compression import (
     positive_number as _positive,
 )
+from activetissue.units import quantity_dict, to_unit
 
 logger = logging.getLogger(__name__)
 PAPER_FUSION = {

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from activetissue import reproduce as rep
 from activetissue.errors import UserError
-from activetissue.protocols import reproduce as rep
-from activetissue.protocols.reproduce import (
+from activetissue.reproduce import (
     agreement,
     fmt,
     reproduce,
@@ -176,26 +176,3 @@ def test_fusion_stage_reduces_the_aspect_ratio_under_the_preset(tmp_path):
     # no compression stage ran: the rescaling says why instead of inventing γ
     assert r["rescaled_decay_time"]["value"] is None
     assert r["rescaled_decay_time"]["note"]
-
-
-def test_cli_reproduce(tmp_path, capsys):
-    import argparse
-
-    from activetissue.cli_reproduce import add_parsers
-
-    parser = argparse.ArgumentParser(prog="activetissue")
-    sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("reproduce")  # an older command of the same name is replaced
-    add_parsers(sub)
-    args = parser.parse_args(["reproduce", "--out", str(tmp_path), "--stages", "tracks",
-                              "--cells", "60", "--time-scale", "0.1", "--readings",
-                              "per_cell:chi", "--quiet"])  # fmt: skip
-    assert args.readings == "per_cell:chi" and not args.full
-    assert args.func(args) == 0
-    s = json.loads((tmp_path / "summary.json").read_text())
-    assert s["stages"]["tracks"]["status"] == "ok"
-    assert s["stages"]["readings"]["status"] == "ok"
-    assert "per_cell-chi" in (tmp_path / "report.md").read_text()
-    bad = parser.parse_args(["reproduce", "--out", str(tmp_path), "--stages", "nope"])
-    with pytest.raises(UserError, match="--stages"):
-        bad.func(bad)

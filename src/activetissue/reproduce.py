@@ -260,36 +260,27 @@ def _snap(p_t: float) -> float:
 def measure_frames(frames: np.ndarray, times: np.ndarray, radii: np.ndarray) -> dict[str, Any]:
     """D, α, t_c, τ*, α₂ max, φ and clusters of recorded frames, as the paper measures them.
 
-    The MSD and α₂ (:class:`~activetissue.analysis.glassy.GlassyDynamics`, rigid rotation
-    removed, R = 1), φ from the hull averaged over 20 frames, clusters of the last frame's
-    contact network; ``curve_*`` are 64 log-spaced lags of the MSD and α₂.
+    The sweeps' observable (:func:`activetissue.sweep.observables.measure`): MSD and α₂ by
+    :class:`~activetissue.analysis.glassy.GlassyDynamics` (rigid rotation removed, R = 1),
+    φ from the hull averaged over 20 frames, clusters of the last frame's contact network;
+    ``curve_*`` are 64 log-spaced lags of the MSD and α₂.
     """
-    from activetissue.analysis.contacts import contact_network
-    from activetissue.analysis.glassy import GlassyDynamics
-    from activetissue.analysis.structure import packing_fraction
-    from activetissue.io.tracks import tracks_from_frames
+    from activetissue.sweep.observables import measure
 
-    gd = GlassyDynamics(radius=1.0, min_lag=0.0, remove_rotation=True).compute(
-        tracks_from_frames(frames, times)
-    )
-    res = gd.msd_result
-    idx = np.unique(np.round(np.geomspace(1, max(len(res.lag) - 1, 1), 64)).astype(np.int64))
-    picks = np.unique(np.linspace(0, len(frames) - 1, 20).astype(int))
-    phi = [packing_fraction(frames[k], radii, "hull").phi for k in picks]
-    return {
-        "D": gd.D,
-        "alpha": gd.alpha,
-        "t_c": gd.t_c,
-        "tau_star": gd.tau_star,
-        "alpha2_max": gd.alpha2_max,
-        "D_resolved": bool(gd.resolved.D),
-        "t_c_resolved": bool(gd.resolved.t_c),
-        "phi": float(np.mean(phi)),
-        "clusters": contact_network(frames[-1], radii).clusters,
-        "curve_lag": res.lag[idx].tolist(),
-        "curve_msd": res.msd[idx].tolist(),
-        "curve_alpha2": res.alpha2[idx].tolist(),
+    config = {
+        "measure": ["D", "alpha", "t_c", "tau_star", "phi", "clusters"],
+        "remove_rotation": True,
+        "t_c_min_lag": 0.0,
+        "phi_frames": 20,
+        "phi_method": "hull",
     }
+    out = measure(frames, times, radii, config, curve_points=64)
+    out["D_resolved"] = bool(out["D_resolved"])
+    out["t_c_resolved"] = bool(out["t_c_resolved"])
+    out.pop("phi_error", None)
+    out.pop("largest_cluster", None)
+    out.pop("D_fit", None)
+    return out
 
 
 def _run_and_measure(
@@ -305,21 +296,27 @@ def _run_and_measure(
 ) -> dict[str, Any]:
     """Run a droplet, record a frame every 1 τ after the transient, measure like the paper."""
     from activetissue.model.integrator import Simulation
+    from activetissue.protocols.runner import Every, run_loop
 
     sim = Simulation(tissue, params, dt=DT, seed=seed)
     n_cells = tissue.n_cells
     steps_t = int(round(transient / DT))
-    sim.advance(steps_t)
+    run_loop(sim, steps_t)
     ctx.tracker.add(n_cells * steps_t, message=status)
     n_frames = int(round((duration - transient) / 1.0)) + 1
     frames = np.empty((n_frames, n_cells, 3))
     frames[0] = sim.positions
     every = int(round(1.0 / DT))
-    for k in range(1, n_frames):
-        sim.advance(every)
-        frames[k] = sim.positions
+    k_frame = [1]
+
+    def record(s: Simulation) -> None:
+        k = k_frame[0]
+        frames[k] = s.positions
+        k_frame[0] += 1
         if k % 20 == 0 or k == n_frames - 1:
             ctx.tracker.add(n_cells * every * (k - (k - 1) // 20 * 20), message=status)
+
+    run_loop(sim, (n_frames - 1) * every, [Every(every, record, phase=steps_t)])
     out = measure_frames(frames, np.arange(n_frames) * 1.0, sim.radii)
     if gofr_frames:
         out["gofr"] = _gofr(frames[-gofr_frames:])

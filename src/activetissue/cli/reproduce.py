@@ -1,16 +1,16 @@
 """The ``activetissue reproduce`` command: the paper's argument end to end, one report.
 
 ``add_parsers(sub)`` registers the command on the main parser's subparsers; the work is
-:func:`activetissue.protocols.reproduce.reproduce`.
+:func:`activetissue.reproduce.reproduce`.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
+from activetissue.cli._common import ProgressBar
 from activetissue.errors import UserError
 
 UNITS = (
@@ -44,7 +44,7 @@ def _cells(text: str) -> int | dict[str, int]:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from activetissue.protocols.reproduce import STAGES, reproduce
+    from activetissue.reproduce import STAGES, reproduce
 
     stages = None
     if args.stages:
@@ -52,23 +52,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         bad = [s for s in stages if s not in STAGES]
         if bad:
             raise UserError(f"--stages: unknown {', '.join(bad)} (from {', '.join(STAGES)})")
-    bar: Any = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        bar = tqdm(total=1000, desc="reproduce", unit="‰", delay=1.0, dynamic_ncols=True,
-                   leave=False, file=sys.stderr)  # fmt: skip
-
-    def progress(t: float, total: float, status: dict[str, Any]) -> None:
-        if bar is None:
-            return
-        bar.n = int(1000 * t / total) if total > 0 else 0
-        eta = status.get("eta_s")
-        eta_s = f"{eta / 60:.1f} min" if isinstance(eta, float) and eta == eta else "?"
-        bar.set_postfix_str(f"{status.get('stage', '')}, ETA {eta_s}", refresh=False)
-        bar.refresh()
-
-    try:
+    with ProgressBar("reproduce", args.quiet, unit="work") as progress:
         summary = reproduce(
             args.out,
             mode="full" if args.full else "quick",
@@ -84,12 +68,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             force=args.force,
             progress=progress,
         )
-    finally:
-        if bar is not None:
-            bar.close()
     out = Path(args.out)
     if not args.quiet:
-        from activetissue.protocols.reproduce import table_lines
+        from activetissue.reproduce import table_lines
 
         print("\n".join(table_lines(summary["rows"])))
         failed = [k for k, v in summary["stages"].items() if v["status"] == "failed"]
@@ -100,9 +81,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def add_parsers(sub: Any) -> None:
-    """Register ``reproduce`` on the main parser's subparsers (replacing an older one)."""
-    if "reproduce" in sub.choices:  # the former readings-only command of the same name
-        del sub.choices["reproduce"]
+    """Register ``reproduce`` on the main parser's subparsers."""
     p = sub.add_parser(
         "reproduce",
         help="the paper's argument end to end: tracks, phase slice, sensitivities, "
