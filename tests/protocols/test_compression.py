@@ -15,10 +15,9 @@ from activetissue.errors import UserError
 from activetissue.io.trajectory import read_frame
 from activetissue.model.integrator import Simulation
 from activetissue.model.state import Tissue
-from activetissue.model.walls import Walls, wall_force_on_cell
+from activetissue.model.walls import Walls, cell_wall_forces, wall_force_on_cell
 from activetissue.protocols.compression import (
     analyze_compression_curve,
-    cell_wall_forces,
     plate_setup,
     run_compression,
 )

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+from scipy.spatial import cKDTree
 
 from activetissue.errors import UserError
 
@@ -122,3 +123,37 @@ def wall_force_on_cell(x, y, z, r_cell, z_wall, r_wall, spacing, stiffness, law)
             fy += mag * dy / d
             fz += mag * h / d
     return fx, fy, fz
+
+
+def cell_wall_forces(
+    positions: np.ndarray, radii: np.ndarray, walls: Walls, z_wall: float
+) -> np.ndarray:
+    """Force (N, 3) of the wall at height ``z_wall`` on each cell, summed over explicit sites.
+
+    The brute-force reference for the engine's wall kernel: the cell–wall law over the wall
+    particles of :meth:`Walls.sites` (a k-d tree finds the sites in reach), one cell at a
+    time. The tests compare the kernel with it; protocols use it only to tell which cells
+    touch a plate in a recorded frame. Units: K·R.
+    """
+    pos = np.asarray(positions, float)
+    rad = np.asarray(radii, float)
+    out = np.zeros_like(pos)
+    reach = rad + walls.radius
+    near = np.abs(pos[:, 2] - z_wall) < reach
+    if not near.any():
+        return out
+    extent = float(np.abs(pos[near, :2]).max() + reach.max() + 2 * walls.lattice_spacing)
+    sites = walls.sites(z_wall, extent)
+    tree = cKDTree(sites)
+    for i in np.nonzero(near)[0]:
+        for k in tree.query_ball_point(pos[i], reach[i]):
+            d_vec = pos[i] - sites[k]
+            d = float(np.sqrt(d_vec @ d_vec))
+            if d == 0.0 or d >= reach[i]:
+                continue
+            if walls.law == "inverse_cube":
+                mag = walls.stiffness * ((d / reach[i]) ** -3 - 1.0)
+            else:
+                mag = walls.stiffness * (reach[i] - d)
+            out[i] += mag * d_vec / d
+    return out

@@ -59,7 +59,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 
 from activetissue.analysis.relaxation import analyze_relaxation, fit_relaxation
 from activetissue.analysis.shape import CompressionGeometry, cap_heights, rest_orientation
@@ -78,7 +77,7 @@ from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame,
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.model.walls import WALL_LAWS, Walls
+from activetissue.model.walls import WALL_LAWS, Walls, cell_wall_forces
 from activetissue.units import quantity_dict
 
 logger = logging.getLogger(__name__)
@@ -126,40 +125,6 @@ def positive_number(name: str, value: Any, *, allow_zero: bool = False) -> float
 
 
 _positive = positive_number
-
-
-# -- wall forces by brute force (reference and contact detection) ---------------------------
-def cell_wall_forces(
-    positions: np.ndarray, radii: np.ndarray, walls: Walls, z_wall: float
-) -> np.ndarray:
-    """Force (N, 3) of the wall at height ``z_wall`` on each cell, summed over explicit sites.
-
-    An independent implementation of the cell–wall law of :mod:`activetissue.model.walls`
-    over the wall particles of :meth:`Walls.sites` (a k-d tree finds the sites in reach).
-    Units: K·R.
-    """
-    pos = np.asarray(positions, float)
-    rad = np.asarray(radii, float)
-    out = np.zeros_like(pos)
-    reach = rad + walls.radius
-    near = np.abs(pos[:, 2] - z_wall) < reach
-    if not near.any():
-        return out
-    extent = float(np.abs(pos[near, :2]).max() + reach.max() + 2 * walls.lattice_spacing)
-    sites = walls.sites(z_wall, extent)
-    tree = cKDTree(sites)
-    for i in np.nonzero(near)[0]:
-        for k in tree.query_ball_point(pos[i], reach[i]):
-            d_vec = pos[i] - sites[k]
-            d = float(np.sqrt(d_vec @ d_vec))
-            if d == 0.0 or d >= reach[i]:
-                continue
-            if walls.law == "inverse_cube":
-                mag = walls.stiffness * ((d / reach[i]) ** -3 - 1.0)
-            else:
-                mag = walls.stiffness * (reach[i] - d)
-            out[i] += mag * d_vec / d
-    return out
 
 
 # -- set-up ------------------------------------------------------------------------------
