@@ -58,7 +58,7 @@ from activetissue.analysis.tensiometry import (
 from activetissue.errors import UserError
 from activetissue.io.checkpoint import load_checkpoint, save_checkpoint
 from activetissue.io.jsonio import write_json
-from activetissue.io.trajectory import TrajectoryWriter, make_frame, truncate_after_step
+from activetissue.io.trajectory import truncate_after_step
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
@@ -69,6 +69,7 @@ from activetissue.protocols.compression import (
 from activetissue.protocols.compression import (
     positive_number as _positive,
 )
+from activetissue.protocols.runner import Every, GSDWriter, run_loop
 from activetissue.units import quantity_dict, to_unit
 
 logger = logging.getLogger(__name__)
@@ -293,10 +294,6 @@ def run_fusion(
         save_checkpoint(ckpt_path, state, {"run": run, "setup": setup})
         write_csv_atomic(out / "aspect_ratio.csv", pd.DataFrame(rows, columns=COLUMNS))
 
-    def frame():
-        return make_frame(sim.positions, sim.radii, step=sim.step, time=sim.time,
-                          parameters=record)  # fmt: skip
-
     def snapshot(name: str) -> None:
         if figures:
             from activetissue.plots.assays import plot_hull_snapshot
@@ -307,28 +304,38 @@ def run_fusion(
     if not resume:
         snapshot("start.png")
     stopped = "duration"
-    with TrajectoryWriter(traj_path, mode=mode) as traj:
-        if mode == "w":
-            traj.append(frame())
-        try:
-            while sim.step < n_total:
-                sim.advance(min((sim.step // m + 1) * m, n_total) - sim.step)
-                measured = sim.step % m == 0 or sim.step == n_total
-                if measured:
-                    rows.append(measure(sim.positions, sim.time, view_axis))
-                if sim.step % o == 0:
-                    traj.append(frame())
-                if sim.step % c == 0:
-                    checkpoint()
-                    if plateau_stop and _plateau_reached(rows, plateau_factor):
-                        stopped = "plateau"
-                        break
-                if measured and progress is not None:  # last: an interrupt here loses nothing
-                    status = {"aspect_ratio": rows[-1][1], "aspect_ratio_2d": rows[-1][4]}
-                    progress(sim.time, n_total * dt, status)
-        except KeyboardInterrupt:
-            checkpoint()
-            raise
+
+    def measure_now(_sim: Simulation) -> None:
+        rows.append(measure(sim.positions, sim.time, view_axis))
+
+    def checkpoint_and_check(_sim: Simulation) -> bool:
+        nonlocal stopped
+        checkpoint()
+        if plateau_stop and _plateau_reached(rows, plateau_factor):
+            stopped = "plateau"
+            return True
+        return False
+
+    writer = GSDWriter(traj_path, o, record, mode=mode)
+    if mode == "w":
+        writer(sim)
+    # One run loop (protocols.runner): measure, write a frame, checkpoint, in that order.
+    actions = [Every(m, measure_now), writer, Every(c, checkpoint_and_check)]
+    try:
+        stop = run_loop(
+            sim,
+            max(0, n_total - sim.step),
+            actions,
+            progress=progress,
+            status=lambda: {"aspect_ratio": rows[-1][1], "aspect_ratio_2d": rows[-1][4]},
+        )
+        if not stop and sim.step % m:
+            measure_now(sim)  # the last step, when the run does not end on a measurement
+    except KeyboardInterrupt:
+        checkpoint()
+        raise
+    finally:
+        writer.close()
     checkpoint()
 
     data = np.asarray(rows, dtype=float)

@@ -197,7 +197,7 @@ def run_loop(
     actions: Sequence[Action] = (),
     *,
     progress: Progress | None = None,
-    status: Callable[[], str] | None = None,
+    status: Callable[[], Any] | None = None,
     fire_at_start: bool = False,
 ) -> bool:
     """Advance ``sim`` by ``steps``, firing each action whenever ``sim.step`` is a multiple
@@ -212,8 +212,9 @@ def run_loop(
         Fired in the order given, after the step at which they are due.
     progress : callable(t, total, status), optional
         After every chunk; times in τ from the start of this call's target.
-    status : callable() -> str, optional
-        The status line passed to ``progress``.
+    status : callable() -> str or dict, optional
+        The status passed to ``progress`` (a line, or named values such as
+        ``{"aspect_ratio": 2.1}``).
     fire_at_start : bool
         Also fire every action once before the first step (the frame at step 0).
 
