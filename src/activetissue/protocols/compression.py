@@ -78,6 +78,7 @@ from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.model.walls import WALL_LAWS, Walls, cell_wall_forces
+from activetissue.protocols.runner import Every, run_loop
 from activetissue.units import quantity_dict
 
 logger = logging.getLogger(__name__)
@@ -337,25 +338,42 @@ def run_compression(
     status = "complete"
     failure: SimulationUnstable | None = None
     done = 0
+
+    def keep_log(values: np.ndarray | None, first: int) -> None:
+        nonlocal done
+        if values is not None:
+            log[first : first + len(values)] = values
+            done = first + len(values)
+
     with TrajectoryWriter(out / "trajectory.gsd", mode="w") as traj:
-        traj.append(_wall_frame(sim, walls, run_record))
+
+        def write_frame(s: Simulation) -> None:
+            traj.append(_wall_frame(s, walls, run_record))
+
+        def sample_geometry(s: Simulation) -> None:
+            if s.step - 1 >= geometry_from:
+                pos, rad = s.positions, s.radii
+                top = np.any(cell_wall_forces(pos, rad, walls, s.top_wall) != 0, axis=1)
+                bot = np.any(cell_wall_forces(pos, rad, walls, walls.z_bottom) != 0, axis=1)
+                sampler.sample(pos, rad, top, bot)
+
+        write_frame(sim)
         try:
-            while done < n_total:
-                k = min(chunk, n_total - done)
-                log[done : done + k] = sim.advance(k)
-                done += k
-                traj.append(_wall_frame(sim, walls, run_record))
-                if done - 1 >= geometry_from:
-                    pos, rad = sim.positions, sim.radii
-                    top = np.any(cell_wall_forces(pos, rad, walls, sim.top_wall) != 0, axis=1)
-                    bot = np.any(cell_wall_forces(pos, rad, walls, walls.z_bottom) != 0, axis=1)
-                    sampler.sample(pos, rad, top, bot)
-                if progress is not None:
-                    progress(
-                        sim.time,
-                        n_total * dt,
-                        {"force": float(log[done - k : done, 1].mean()), "wall_z": sim.top_wall},
-                    )
+            # One run loop (protocols.runner); the engine's per-step wall forces go to `log`.
+            run_loop(
+                sim,
+                n_total,
+                [Every(chunk, write_frame), Every(chunk, sample_geometry)],
+                progress=progress,
+                status=lambda: {
+                    "force": float(log[max(done - chunk, 0) : done, 1].mean()),
+                    "wall_z": sim.top_wall,
+                },
+                on_advance=keep_log,
+            )
+            if n_total % chunk:
+                write_frame(sim)  # the last frame, when the run does not end on an output
+                sample_geometry(sim)
         except SimulationUnstable as exc:
             failure = exc
             status = f"unstable: {exc}"

@@ -199,6 +199,7 @@ def run_loop(
     progress: Progress | None = None,
     status: Callable[[], Any] | None = None,
     fire_at_start: bool = False,
+    on_advance: Callable[[Any, int], None] | None = None,
 ) -> bool:
     """Advance ``sim`` by ``steps``, firing each action whenever ``sim.step`` is a multiple
     of its ``every`` (shifted by its ``phase``).
@@ -217,6 +218,9 @@ def run_loop(
         ``{"aspect_ratio": 2.1}``).
     fire_at_start : bool
         Also fire every action once before the first step (the frame at step 0).
+    on_advance : callable(result, first_step), optional
+        Receives what the engine's ``advance`` returns for each chunk (the per-step wall
+        forces of a tensiometer run) and the chunk's first step.
 
     Returns
     -------
@@ -242,7 +246,10 @@ def run_loop(
         for action in actions:
             every, phase = action.every, getattr(action, "phase", 0)
             nxt = min(nxt, phase + ((sim.step - phase) // every + 1) * every)
-        sim.advance(nxt - sim.step)
+        first = sim.step
+        result = sim.advance(nxt - sim.step)
+        if on_advance is not None:
+            on_advance(result, first)
         stop = False
         for action in actions:
             if (sim.step - getattr(action, "phase", 0)) % action.every == 0:
