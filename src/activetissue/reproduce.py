@@ -24,7 +24,7 @@ Stages
     each point (one run each); the jamming line D = 1e-4 R²/τ.
 ``sensitivity``
     (∂O/∂x)(x/O) of D and φ by central differences at ±``step`` (paired seeds,
-    :func:`central_sensitivity`); the −20 % points answer
+    :func:`activetissue.sweep.sensitivity.sensitivity_from_rows`); the −20 % points answer
     the paper's "σ or p_t 20 % lower arrests the tissue".
 ``compression``
     The tensiometer on ``seeds`` droplets (:func:`~activetissue.protocols.compression.
@@ -495,40 +495,6 @@ def _stage_phase(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def central_sensitivity(
-    values: dict[str, list[float]], at: dict[str, float], points: dict[str, float]
-) -> dict[str, Any]:
-    """S = (O₊ − O₋)/(x₊ − x₋) · x₀/O₀ from per-replicate values (the paper's definition).
-
-    ``values[role]`` are the replicates' O at the centre (role ``center``) and at each
-    ``x+``/``x-``; ``points[role]`` the parameter value there. Replicate k shares its
-    droplet and seed across points, so the error is that of the paired differences
-    O₊,k − O₋,k (standard error), with the centre's error added: δS² = (δΔ/(x₊ − x₋))²
-    (x₀/O₀)² + S² (δO₀/O₀)².
-    """
-    c = np.asarray(values["center"], float)
-    c = c[np.isfinite(c)]
-    out: dict[str, Any] = {}
-    if len(c) == 0 or c.mean() == 0:
-        return {x: {"value": None, "error": None, "note": "no centre value"} for x in at}
-    o0, e0 = float(c.mean()), float(c.std(ddof=1) / math.sqrt(len(c))) if len(c) > 1 else 0.0
-    for x, x0 in at.items():
-        plus = np.asarray(values[f"{x}+"], float)
-        minus = np.asarray(values[f"{x}-"], float)
-        ok = np.isfinite(plus) & np.isfinite(minus)
-        if not ok.any():
-            out[x] = {"value": None, "error": None, "note": "missing runs"}
-            continue
-        dx = points[f"{x}+"] - points[f"{x}-"]
-        d = plus[ok] - minus[ok]
-        scale = x0 / o0
-        sv = float(d.mean() / dx * scale)
-        de = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else 0.0
-        err = math.sqrt((de / dx * scale) ** 2 + sv**2 * (e0 / o0) ** 2)
-        out[x] = {"value": sv, "error": err, "replicates": int(ok.sum())}
-    return out
-
-
 def _stage_sensitivity(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
     s = opts["sizes"]
     p = ctx.params
@@ -542,10 +508,12 @@ def _stage_sensitivity(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
     for q in points:
         q["persistence_time"] = _snap(q["persistence_time"])
     vals: dict[str, dict[str, list[float]]] = {"D": {}, "phi": {}}
+    rows = []
     for k in range(s["seeds"]):
         drop = ctx.droplet(s["cells"], ctx.seed + k)
-        for q in points:
+        for i, q in enumerate(points):
             params = replace(p, **{x: q[x] for x in SENSITIVITY_PARAMETERS})
+            status = "ok"
             try:
                 r = _run_and_measure(
                     ctx,
@@ -559,28 +527,19 @@ def _stage_sensitivity(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
                 d, phi = r["D"], r["phi"]
             except Exception:  # an unstable point: a missing replicate
                 d = phi = math.nan
-            vals["D"].setdefault(q["role"], []).append(d if d is not None else math.nan)
+                status = "unstable"
+            d = d if d is not None else math.nan
+            vals["D"].setdefault(q["role"], []).append(d)
             vals["phi"].setdefault(q["role"], []).append(phi)
-    where = {q["role"]: q for q in points}
-    sens = {}
-    for o in ("D", "phi"):
-        sens[o] = central_sensitivity(
-            vals[o],
-            {x: where["center"][x] for x in SENSITIVITY_PARAMETERS},
-            {r: where[r][r.rstrip("+-")] for r in where if r != "center"},
-        )
-    per_point = []
-    for q in points:
-        d = np.asarray(vals["D"][q["role"]], float)
-        d = d[np.isfinite(d)]
-        per_point.append(
-            {
-                **q,
-                "D": float(d.mean()) if len(d) else None,
-                "D_sem": float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else None,
-                "phi": float(np.nanmean(vals["phi"][q["role"]])),
-            }
-        )
+            rows.append({"point": i, "replicate": k, "status": status, "D": d, "phi": phi})
+    # The sweeps' estimator (paired differences over replicates sharing seed and droplet).
+    import pandas as pd
+
+    from activetissue.sweep.sensitivity import sensitivity_from_rows
+
+    sens, _center, per_point = sensitivity_from_rows(
+        pd.DataFrame(rows), points, SENSITIVITY_PARAMETERS
+    )
     return {
         "sensitivity": sens,
         "points": per_point,
