@@ -69,7 +69,7 @@ from activetissue.protocols.compression import (
 from activetissue.protocols.compression import (
     positive_number as _positive,
 )
-from activetissue.protocols.runner import Every, GSDWriter, run_loop
+from activetissue.protocols.runner import Every, GSDWriter, load_resumable, run_loop
 from activetissue.units import quantity_dict, to_unit
 
 logger = logging.getLogger(__name__)
@@ -260,10 +260,7 @@ def run_fusion(
     }
 
     if resume:
-        state, meta = load_checkpoint(ckpt_path)
-        for key, value in run.items():
-            if meta.get("run", {}).get(key) != value:
-                raise UserError(f"{ckpt_path}: '{key}' differs from this run's; cannot resume")
+        state, meta = load_resumable(ckpt_path, run, ignore=(), section="run")
         labels = np.asarray(state.pop("labels"))
         rows = [list(r) for r in np.asarray(state.pop("ar_rows"))]
         setup = meta["setup"]

@@ -161,18 +161,16 @@ class Every:
         return self.fn(sim)
 
 
-def resume_from_checkpoint(
-    sim: integrator.Simulation,
+def load_resumable(
     checkpoint: str | Path,
     meta: dict[str, Any],
-    trajectory: str | Path | None = None,
     ignore: Iterable[str] = ("steps",),
-) -> None:
-    """Continue ``sim`` from ``checkpoint`` if it was written with the same settings.
+    section: str | None = None,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The state and settings of ``checkpoint``, if it was written with the settings ``meta``.
 
-    ``meta`` is compared with the settings saved beside the state (keys in ``ignore`` aside:
-    a resumed run may be asked to go further); frames of ``trajectory`` written after the
-    checkpoint are dropped, to be written again.
+    Keys in ``ignore`` are not compared (a resumed run may be asked to go further); with
+    ``section``, ``meta`` is compared with that table of the saved settings.
 
     Raises
     ------
@@ -181,14 +179,38 @@ def resume_from_checkpoint(
     """
     state, saved = load_checkpoint(Path(checkpoint))
     skip = set(ignore)
-    a = {k: v for k, v in saved.items() if k not in skip}
+    table = saved.get(section, {}) if section is not None else saved
+    a = {k: v for k, v in table.items() if k not in skip}
     b = {k: v for k, v in meta.items() if k not in skip}
     if a != b:
         diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
         raise UserError(f"--resume: checkpoint was written with other settings ({diff})")
+    return state, saved
+
+
+def resume_from_checkpoint(
+    sim: integrator.Simulation,
+    checkpoint: str | Path,
+    meta: dict[str, Any],
+    trajectory: str | Path | None = None,
+    ignore: Iterable[str] = ("steps",),
+) -> dict[str, Any]:
+    """Continue ``sim`` from ``checkpoint`` if it was written with the same settings.
+
+    Frames of ``trajectory`` written after the checkpoint are dropped, to be written again.
+    Returns what the checkpoint holds besides the engine's state (a protocol's own records).
+
+    Raises
+    ------
+    UserError
+        No readable checkpoint, or one written with other settings (names the keys).
+    """
+    state, _ = load_resumable(checkpoint, meta, ignore)
+    extras = {k: state.pop(k) for k in list(state) if k not in sim.get_state()}
     sim.set_state(state)
     if trajectory is not None:
         truncate_after_step(trajectory, sim.step)
+    return extras
 
 
 def run_loop(
