@@ -12,22 +12,19 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from activetissue.analysis.shape import HullAspectRatio
 from activetissue.analysis.tensiometry import RelaxationFit
+from activetissue.plots.dynamics import save_figure as figure_writer
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Path:
-    """Write ``fig`` to ``path`` atomically (format from the suffix)."""
+    """Write ``fig`` to ``path`` atomically, the format from the suffix
+    (:func:`activetissue.plots.dynamics.save_figure`, named by a path)."""
     p = Path(path)
-    tmp = p.with_name(f".{p.stem}.tmp{p.suffix}")
-    FigureCanvasAgg(fig)
-    fig.savefig(tmp, dpi=dpi)
-    os.replace(tmp, p)
-    return p
+    return figure_writer(fig, p.parent, p.stem, [p.suffix.lstrip(".")], dpi=dpi)[0]
 
 
 def _running_mean(y: np.ndarray, width: int) -> np.ndarray:

@@ -178,12 +178,17 @@ def plot_pair_correlation(
 
 
 def save_figure(
-    fig: Figure, out_dir: str | os.PathLike[str], stem: str, formats: Iterable[str] = ("png",)
+    fig: Figure,
+    out_dir: str | os.PathLike[str],
+    stem: str,
+    formats: Iterable[str] = ("png",),
+    dpi: float | None = None,
 ) -> list[Path]:
     """Save ``fig`` as ``out_dir/stem.<format>`` for each format, atomically.
 
     Each file is written to a temporary file in ``out_dir`` and moved into place, so a
-    reader never sees a half-written figure.
+    reader never sees a half-written figure. ``dpi`` defaults to the figure's own. This is
+    the one figure writer of the package.
     """
     out = Path(out_dir)
     written = []
@@ -195,7 +200,7 @@ def save_figure(
         fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{stem}.", suffix=f".{fmt}.tmp")
         try:
             with os.fdopen(fd, "wb") as fh:
-                fig.savefig(fh, format=fmt)
+                fig.savefig(fh, format=fmt, dpi=dpi if dpi is not None else "figure")
             os.replace(tmp, target)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
