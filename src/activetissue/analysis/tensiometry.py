@@ -3,32 +3,9 @@
 Relaxation fit
 --------------
 After the plates stop, the force on the upper plate relaxes as
-
-    F(t) = F_eq + A exp(−(t − t0)/τ_r),     t >= t0,
-
-with t0 the start of the fitted window (the stop), so A is the excess force at the stop.
-The fit is a variable-projection least-squares fit: for a given τ the model is linear in
-(F_eq, A), so τ is first located on a logarithmic grid and then refined together with
-(F_eq, A) by ``scipy.optimize.curve_fit``. Two uncertainties are reported:
-
-- ``covariance``: the square roots of the diagonal of the least-squares covariance (residual
-  variance × (JᵀJ)⁻¹). It assumes independent residuals and so underestimates the error of
-  force curves whose noise is correlated in time (the simulated wall force is);
-- ``bootstrap`` (the one quoted as ``error``): a moving-block bootstrap of the residuals —
-  blocks of consecutive residuals are resampled with replacement, added to the fitted curve
-  and the fit repeated. The block length defaults to max(n^(1/3), 4 τ_int), τ_int the
-  integrated autocorrelation time of the residuals in samples (Sokal's window), so that
-  blocks keep the correlation of the noise. On synthetic curves with AR(1) noise
-  (τ_int ≈ 40 samples of 2,000) the bootstrap error of τ is still about 20 % smaller than
-  the true scatter (2σ covers the truth in ~80 % of curves), while the covariance error is
-  ~7× too small: quote 2–3 bootstrap errors for a conservative interval.
-
-A fit is *not converged* (``converged = False`` with a message; values are kept for
-inspection, never silently reported) when the optimiser fails, when the best τ lies beyond
-``max_tau_factor`` × the window length (the plateau is not reached: F_eq would be an
-extrapolation), when τ is below the sampling interval, when the covariance is not finite,
-when the amplitude is not resolved (|A| < 2 standard errors), or when τ's error
-is as large as τ itself.
+F(t) = F_eq + A exp(−(t − t0)/τ_r); the fit, its two uncertainties (covariance and
+moving-block bootstrap) and when it counts as not converged are described in
+:mod:`activetissue.analysis.relaxation`, whose names this module re-exports.
 
 Laplace's law (force F on the plate, R1 equatorial radius, R2 radius of curvature of the
 profile at the equator, R3 radius of the contact disc with the plate)

@@ -233,6 +233,8 @@ def plot_glassy_dynamics(result: Any, *, ax: Any = None, which: str = "both") ->
     if ax is None:
         fig = Figure(figsize=(10.0 if which == "both" else 5.0, 3.8), layout="constrained")
         ax = tuple(fig.subplots(1, 2)) if which == "both" else fig.add_subplot()
+    if which == "both" and isinstance(ax, Axes):
+        raise UserError("ax: give two Axes for which='both' (or which='msd' / 'alpha2')")
     axes = tuple(ax) if which == "both" else (ax,)
     if len(axes) != (2 if which == "both" else 1):
         raise UserError("ax: give two Axes for which='both', one otherwise")

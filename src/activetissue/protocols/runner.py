@@ -23,7 +23,6 @@ checkpoint is bit-identical to one never interrupted.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -220,7 +219,6 @@ def run_loop(
     *,
     progress: Progress | None = None,
     status: Callable[[], Any] | None = None,
-    fire_at_start: bool = False,
     on_advance: Callable[[Any, int], None] | None = None,
 ) -> bool:
     """Advance ``sim`` by ``steps``, firing each action whenever ``sim.step`` is a multiple
@@ -238,8 +236,6 @@ def run_loop(
     status : callable() -> str or dict, optional
         The status passed to ``progress`` (a line, or named values such as
         ``{"aspect_ratio": 2.1}``).
-    fire_at_start : bool
-        Also fire every action once before the first step (the frame at step 0).
     on_advance : callable(result, first_step), optional
         Receives what the engine's ``advance`` returns for each chunk (the per-step wall
         forces of a tensiometer run) and the chunk's first step.
@@ -260,9 +256,6 @@ def run_loop(
         _period(f"actions[{k}]", getattr(action, "every", None))
     end = sim.step + int(steps)
     total_t = end * sim.dt
-    if fire_at_start:
-        if any(bool(action(sim)) for action in list(actions)):
-            return True
     while sim.step < end:
         nxt = end
         for action in actions:
@@ -333,10 +326,3 @@ class Simulation(integrator.Simulation):
                 raise
             raise exc.with_partial(trajectory=recorder.trajectory(self.radii, params)) from None
         return None if recorder is None else recorder.trajectory(self.radii, params)
-
-
-def steps_of(duration: float, dt: float, what: str = "duration") -> int:
-    """A duration in τ as a whole number of steps of ``dt`` (rounded; at least 1)."""
-    if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
-        raise UserError(f"{what}: expected a duration > 0 in tau, got {duration!r}")
-    return max(1, round(duration / dt))
