@@ -14,7 +14,11 @@ evidence sweeps (``examples/sweeps/evidence/*.toml``) and the sensitivities from
 * fusion: two droplets placed as the paper does (outer radii overlapping by 0.5 R) run for
   ``--fusion-time`` τ: hull aspect ratio, distance of the two centres of mass, neck radius
   and the fraction of cells on the other droplet's side, every 20 τ;
+* release: the droplet squeezed affinely to a gyration axis ratio of ~1.7 (z × 0.7, x and y
+  × 1/√0.7, volume kept) and run ``--release-time`` τ at the point: does it round back?
 * the dynamics with the Hertz contact law at the same point (``--hertz``).
+
+``--ring`` selects the ring-point reading (default: the default reading's).
 
 The centres, neck radius and crossed fraction are
 :func:`activetissue.analysis.shape.fusion_geometry`; the g(r) peaks
@@ -39,10 +43,10 @@ import numpy as np
 
 from activetissue.analysis.contacts import contact_network
 from activetissue.analysis.shape import fusion_geometry, hull_aspect_ratio
-from activetissue.analysis.structure import pair_correlation
+from activetissue.analysis.structure import asphericity, pair_correlation
 from activetissue.io.jsonio import json_clean, write_json
 from activetissue.model.integrator import Simulation
-from activetissue.model.parameters import ModelParameters
+from activetissue.model.parameters import RING_POINTS, ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.protocols.compression import run_compression
 from activetissue.protocols.droplet import hull_shape, prepare_droplet, rounding_parameters
@@ -82,6 +86,24 @@ def gofr_summary(tissue: Tissue, params: ModelParameters, seed: int) -> dict:
     return {"r": r.tolist(), "g": g.tolist(), **gofr_peaks(r, g)}
 
 
+def gyration_ratio(positions: np.ndarray) -> float:
+    """√(λ_max/λ_min) of the gyration tensor: 1 for a ball."""
+    lam = asphericity(positions).eigenvalues
+    return float(np.sqrt(lam[0] / lam[-1]))
+
+
+def release(tissue: Tissue, params: ModelParameters, t_total: float, seed: int) -> dict:
+    """Squeeze affinely (z × 0.7, x, y × 1/√0.7) and run: the gyration axis ratio every 20 τ."""
+    scale = np.array([0.7**-0.5, 0.7**-0.5, 0.7])
+    sim = Simulation(Tissue(tissue.positions * scale, tissue.radii), params, dt=0.01, seed=seed)
+    rows = []
+    for k in range(round(t_total / 20.0) + 1):
+        if k:
+            sim.advance(2000)
+        rows.append({"time": sim.time, "gyration_ratio": gyration_ratio(sim.positions)})
+    return {"squeeze": scale.tolist(), "rows": rows}
+
+
 def fusion(a: Tissue, b: Tissue, params: ModelParameters, t_total: float, seed: int) -> dict:
     tissue, labels, placement = place_droplets(a, b, 0.5)
     sim = Simulation(tissue, params, dt=0.01, seed=seed)
@@ -97,6 +119,7 @@ def fusion(a: Tissue, b: Tissue, params: ModelParameters, t_total: float, seed: 
             {
                 "time": sim.time,
                 "aspect_ratio": hull_aspect_ratio(pos).aspect_ratio,
+                "gyration_ratio": gyration_ratio(pos),
                 **geo.to_dict(),
                 "clusters": contact_network(pos, sim.radii).clusters,
             }
@@ -114,6 +137,8 @@ def main() -> None:
     ap.add_argument("--equilibrate", type=float, default=200.0, help="τ before compression")
     ap.add_argument("--hold", type=float, default=1000.0, help="compression hold (τ)")
     ap.add_argument("--fusion-time", type=float, default=3000.0, help="fusion run (τ)")
+    ap.add_argument("--release-time", type=float, default=600.0, help="release run (τ)")
+    ap.add_argument("--ring", choices=RING_POINTS, default=None, help="ring-point reading")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--hertz", action="store_true", help="also the Hertz-law dynamics")
     ap.add_argument("--skip", default="", help="comma list of stages to skip")
@@ -133,6 +158,7 @@ def main() -> None:
         active_force=args.sigma,
         persistence_time=args.pt,
         active_scope=args.reading,
+        **({"ring_point": args.ring} if args.ring else {}),
     )
     path = out / "scorecard.json"
     card = json.loads(path.read_text()) if path.exists() else {}
@@ -145,7 +171,7 @@ def main() -> None:
         write_json(path, json_clean(card))
 
     t0 = time.perf_counter()
-    rounding = rounding_parameters(args.reading)
+    rounding = rounding_parameters(args.reading, params.ring_point)
     if args.rounding_at_fit:
         rounding = dataclasses.replace(
             params,
@@ -165,6 +191,7 @@ def main() -> None:
         )
     }
     card["rounding"]["parameters"] = report.rounding
+    card["rounding"]["gyration_ratio"] = gyration_ratio(cube.positions)
     drop = equilibrate(cube, params, args.equilibrate, args.seed)
     card["rounding"]["asphericity_after_equilibration"] = 1.0 - hull_shape(drop.positions)[1]
     card["equilibrated"] = contact_network(drop.positions, drop.radii).to_dict()
@@ -176,7 +203,11 @@ def main() -> None:
         card["gofr"] = {"best_fit": gofr_summary(drop, params, args.seed)}
         js, jp = JAMMED[args.reading]
         jammed = ModelParameters(
-            adhesion=args.gamma, active_force=js, persistence_time=jp, active_scope=args.reading
+            adhesion=args.gamma,
+            active_force=js,
+            persistence_time=jp,
+            active_scope=args.reading,
+            ring_point=params.ring_point,
         )
         card["gofr"]["jammed"] = {"sigma": js, "p_t": jp, **gofr_summary(drop, jammed, args.seed)}
         walls["gofr"] = time.perf_counter() - t0
@@ -205,6 +236,12 @@ def main() -> None:
             },
         }
         walls["compression"] = time.perf_counter() - t0
+        save()
+
+    if "release" not in skip:
+        t0 = time.perf_counter()
+        card["release"] = release(drop, params, args.release_time, args.seed)
+        walls["release"] = time.perf_counter() - t0
         save()
 
     if "fusion" not in skip:

@@ -1,8 +1,10 @@
 """Brute-force O(N²) reference of the model's forces, written independently of the kernels.
 
-The active-force draws (amplitude, ring angle, puller) are taken from the simulation:
-they are random numbers, not geometry. Everything else is recomputed here from the
-definitions in the model statement.
+The active-force draws (amplitude, puller, the ring point's angle or isotropic unit
+vector) are taken from the simulation: they are random numbers, not geometry. Everything
+else is recomputed here from the definitions in the model statement: the ring point of a
+held unit vector u is the ring's centre plus ρ times u's normalised projection onto the
+ring's plane; of an angle, the point at that angle in the lab-axes frame below.
 """
 
 from __future__ import annotations
@@ -20,8 +22,11 @@ def frame(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, e2
 
 
-def ring_point(ri, rj, Ri, Rj, c, s, box=None):
-    """Point of the contact ring of spheres (ri, Ri), (rj, Rj) at angle (c, s)."""
+def ring_point(ri, rj, Ri, Rj, c, s=None, box=None):
+    """Point of the contact ring of spheres (ri, Ri), (rj, Rj).
+
+    At angle (c, s) in :func:`frame`, or, with ``s`` None, towards the unit vector ``c``
+    (the point nearest to it)."""
     d = rj - ri
     if box is not None:
         d = d - box * np.rint(d / box)
@@ -29,8 +34,21 @@ def ring_point(ri, rj, Ri, Rj, c, s, box=None):
     n = d / dist
     a = (dist**2 + Ri**2 - Rj**2) / (2 * dist)
     rho = np.sqrt(max(Ri**2 - a**2, 0.0))
-    e1, e2 = frame(n)
-    return ri + a * n + rho * (c * e1 + s * e2), n, dist
+    if s is None:
+        u = np.asarray(c, dtype=float)
+        e = u - np.dot(u, n) * n
+        e /= np.linalg.norm(e)
+    else:
+        e1, e2 = frame(n)
+        e = c * e1 + s * e2
+    return ri + a * n + rho * e, n, dist
+
+
+def _ring_draw(draws, k):
+    """(c, s) of draw k: the unit vector and None, or the angle's cosine and sine."""
+    if "direction" in draws:
+        return draws["direction"][k], None
+    return draws["cos"][k], draws["sin"][k]
 
 
 def forces(pos, radii, adhesion, draws=None, box=None, per_cell=None, law="harmonic"):
@@ -46,8 +64,7 @@ def forces(pos, radii, adhesion, draws=None, box=None, per_cell=None, law="harmo
         for k in range(len(draws["i"])):
             pair_draw[(int(draws["i"][k]), int(draws["j"][k]))] = (
                 draws["amplitude"][k],
-                draws["cos"][k],
-                draws["sin"][k],
+                *_ring_draw(draws, k),
             )
     for i in range(n):
         for j in range(i + 1, n):
@@ -79,7 +96,7 @@ def forces(pos, radii, adhesion, draws=None, box=None, per_cell=None, law="harmo
                     if per_cell["partner"][puller] != other:
                         continue
                     amp = per_cell["amplitude"][puller]
-                    c, s = per_cell["cos"][puller], per_cell["sin"][puller]
+                    c, s = _ring_draw(per_cell, puller)
                     p, _, _ = ring_point(pos[i], pos[i] + d, radii[i], radii[j], c, s)
                     centre = pos[i] if puller == i else pos[i] + d
                     ahat = (p - centre) / np.linalg.norm(p - centre)

@@ -6,7 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from activetissue.model.integrator import Simulation
-from activetissue.model.parameters import ModelParameters
+from activetissue.model.parameters import RING_POINTS, ModelParameters
 from activetissue.model.state import Tissue
 from tests.model.reference import forces as reference_forces
 from tests.model.reference import ring_point
@@ -112,12 +112,17 @@ def test_ring_point_on_both_surfaces_and_unit_direction():
         assert np.linalg.norm(p - rj) == pytest.approx(Rj, abs=1e-12)
 
 
-def test_kernel_active_direction_is_unit_and_on_ring():
+@pytest.mark.parametrize("ring", RING_POINTS)
+def test_kernel_active_direction_is_unit_and_on_ring(ring):
     # One pair; the active force on the puller has magnitude |σξ| and points at the ring.
     pos = np.array([[0.1, -0.2, 0.3], [1.2, 0.5, -0.4]])
     radii = np.array([1.0, 1.04])
     params = ModelParameters(
-        adhesion=0.0, active_force=0.88, persistence_time=0.07, active_scope="per_pair"
+        adhesion=0.0,
+        active_force=0.88,
+        persistence_time=0.07,
+        active_scope="per_pair",
+        ring_point=ring,
     )
     sim = Simulation(Tissue(pos, radii), params, seed=5)
     f = sim.compute_forces()
@@ -128,7 +133,12 @@ def test_kernel_active_direction_is_unit_and_on_ring():
     active = f[0] - contact
     amp = draws["amplitude"][0]
     assert np.linalg.norm(active) == pytest.approx(abs(amp), rel=1e-12)
-    p, _, _ = ring_point(pos[0], pos[1], radii[0], radii[1], draws["cos"][0], draws["sin"][0])
+    if ring == "persistent":
+        u = draws["direction"][0]
+        assert np.linalg.norm(u) == pytest.approx(1.0, abs=1e-12)
+        p, _, _ = ring_point(pos[0], pos[1], radii[0], radii[1], u)
+    else:
+        p, _, _ = ring_point(pos[0], pos[1], radii[0], radii[1], draws["cos"][0], draws["sin"][0])
     centre = pos[0] if amp > 0 else pos[1]
     direction = (p - centre) / np.linalg.norm(p - centre)
     np.testing.assert_allclose(active, amp * direction, atol=1e-12)
@@ -149,8 +159,9 @@ def _random_cluster(seed, n, spread):
     adhesion=st.floats(0.0, 0.2),
     scope=st.sampled_from(["per_pair", "per_cell"]),
     law=st.sampled_from(["harmonic", "hertz"]),
+    ring=st.sampled_from(RING_POINTS),
 )
-def test_cell_list_matches_brute_force_free(seed, n, density, adhesion, scope, law):
+def test_cell_list_matches_brute_force_free(seed, n, density, adhesion, scope, law, ring):
     spread = (4 / 3 * np.pi * n / density) ** (1 / 3)
     pos, radii = _random_cluster(seed, n, spread)
     params = ModelParameters(
@@ -159,6 +170,7 @@ def test_cell_list_matches_brute_force_free(seed, n, density, adhesion, scope, l
         persistence_time=0.07,
         active_scope=scope,
         contact_law=law,
+        ring_point=ring,
     )
     sim = Simulation(Tissue(pos, radii), params, seed=seed)
     f = sim.compute_forces()
@@ -170,9 +182,10 @@ def test_cell_list_matches_brute_force_free(seed, n, density, adhesion, scope, l
     np.testing.assert_allclose(f, ref, rtol=0, atol=1e-12)
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@pytest.mark.parametrize("ring", RING_POINTS)
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31), n=st.integers(10, 80), box=st.floats(6.5, 12.0))
-def test_cell_list_matches_brute_force_periodic(seed, n, box):
+def test_cell_list_matches_brute_force_periodic(ring, seed, n, box):
     rng = np.random.default_rng(seed)
     pos = rng.uniform(-box, 2 * box, size=(n, 3))  # unwrapped images too
     radii = rng.triangular(0.95, 1.0, 1.05, size=n)
@@ -183,6 +196,7 @@ def test_cell_list_matches_brute_force_periodic(seed, n, box):
         active_scope="per_pair",
         boundary="periodic",
         box_length=box,
+        ring_point=ring,
     )
     sim = Simulation(Tissue(pos, radii), params, seed=seed)
     f = sim.compute_forces()

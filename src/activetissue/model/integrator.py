@@ -44,6 +44,12 @@ from activetissue.model.parameters import ModelParameters, xi_scale
 from activetissue.model.state import Tissue
 from activetissue.model.walls import Walls
 
+RING_CODES = {
+    "per_step": K.RING_PER_STEP,
+    "persistent": K.RING_PERSISTENT,
+    "lab_frame": K.RING_LAB_FRAME,
+}
+
 BLOCKS_PER_THREAD = 4
 """Parallel tasks per thread in each pass (blocks of cells); results do not depend on it."""
 SERIAL_BELOW = 4096
@@ -162,11 +168,11 @@ class Simulation:
         self._cstate = np.zeros((n, 3), dtype=np.int64)
         self._cstate[:, 0] = -1
         self._cstate[:, 1] = -1
-        self._cfstate = np.zeros((n, 3))
+        self._cfstate = np.zeros((n, K.N_DRAW))
         self._offsets = np.zeros(n + 1, dtype=np.int64)
         self._neighbors = np.zeros(0, dtype=np.int32)
         self._pstate = np.zeros((0, 3), dtype=np.int64)
-        self._pfstate = np.zeros((0, 3))
+        self._pfstate = np.zeros((0, K.N_DRAW))
         self._rebuild()
 
     # -- parameters -------------------------------------------------------------------
@@ -181,6 +187,7 @@ class Simulation:
         ip[K.IP_POISSON] = 1 if p.renewal == "poisson" else 0
         ip[K.IP_PERIODIC] = 1 if p.boundary == "periodic" else 0
         ip[K.IP_HERTZ] = 1 if p.contact_law == "hertz" else 0
+        ip[K.IP_RING] = RING_CODES[p.ring_point]
         fp[K.FP_ADHESION] = p.adhesion
         fp[K.FP_AMPLITUDE] = p.active_force * xi_scale(p.xi_normalization)
         fp[K.FP_P_RENEW] = self.dt / p.persistence_time
@@ -294,7 +301,7 @@ class Simulation:
             self._pstate, self._pfstate = K.carry_pair_state(*old, where, offsets, neighbors)
         else:
             self._pstate = np.zeros((0, 3), dtype=np.int64)
-            self._pfstate = np.zeros((0, 3))
+            self._pfstate = np.zeros((0, K.N_DRAW))
         if self._ip[K.IP_SCOPE] == 2:
             t_offsets, t_sources = K.transpose(offsets, neighbors, n)
         else:
@@ -464,7 +471,7 @@ class Simulation:
                 "i": empty,
                 "j": empty,
                 "state": np.zeros((0, 3), dtype=np.int64),
-                "draw": np.zeros((0, 3)),
+                "draw": np.zeros((0, K.N_DRAW)),
             }
         order = order[self._pstate[order, 0] >= 0]
         return {
@@ -478,31 +485,45 @@ class Simulation:
         """The current active-force draws, for inspection and tests.
 
         ``per_pair``: arrays ``i``, ``j`` (i < j, pairs in contact), ``amplitude`` (σξ,
-        positive when i pulls, negative when j pulls), ``cos``, ``sin`` (ring angle),
-        ``birth``, ``epoch``, ``next_renewal``. ``per_cell``: ``partner`` (-1 for none),
-        ``amplitude``, ``cos``, ``sin``, ``epoch``, ``next_renewal`` per cell.
+        positive when i pulls, negative when j pulls), ``birth``, ``epoch``,
+        ``next_renewal``. ``per_cell``: ``partner`` (-1 for none), ``amplitude``,
+        ``epoch``, ``next_renewal`` per cell. The ring point, by ``ring_point``:
+        ``direction`` (N, 3), the isotropic unit vector projected onto the ring's plane
+        (``persistent``); ``cos``, ``sin``, the angle in the lab-axes frame (held under
+        ``lab_frame``; under ``per_step`` the one the next step, :attr:`step`, draws).
         """
+        ring = self.parameters.ring_point
         if self.parameters.active_scope == "per_cell":
             cstate, cfstate = self._cell_arrays_public()
-            return {
+            out = {
                 "partner": cstate[:, 0].copy(),
                 "epoch": cstate[:, 1].copy(),
                 "next_renewal": cstate[:, 2].copy(),
                 "amplitude": cfstate[:, 0].copy(),
-                "cos": cfstate[:, 1].copy(),
-                "sin": cfstate[:, 2].copy(),
             }
-        live = self._live_pairs()
-        return {
-            "i": live["i"],
-            "j": live["j"],
-            "birth": live["state"][:, 0].copy(),
-            "epoch": live["state"][:, 1].copy(),
-            "next_renewal": live["state"][:, 2].copy(),
-            "amplitude": live["draw"][:, 0].copy(),
-            "cos": live["draw"][:, 1].copy(),
-            "sin": live["draw"][:, 2].copy(),
-        }
+            draw = cfstate
+            lo = np.arange(self.n_cells, dtype=np.int64)
+            hi = np.full(self.n_cells, -1, dtype=np.int64)
+        else:
+            live = self._live_pairs()
+            out = {
+                "i": live["i"],
+                "j": live["j"],
+                "birth": live["state"][:, 0].copy(),
+                "epoch": live["state"][:, 1].copy(),
+                "next_renewal": live["state"][:, 2].copy(),
+                "amplitude": live["draw"][:, 0].copy(),
+            }
+            draw = live["draw"]
+            lo, hi = live["i"], live["j"]
+        if ring == "persistent":
+            out["direction"] = draw[:, 1:4].copy()
+        elif ring == "lab_frame":
+            out["cos"] = draw[:, 1].copy()
+            out["sin"] = draw[:, 2].copy()
+        else:
+            out["cos"], out["sin"] = K.per_step_angles(self.seed, lo, hi, self.step)
+        return out
 
     # -- checkpoint state -------------------------------------------------------------
     def get_state(self) -> dict[str, Any]:
@@ -542,11 +563,11 @@ class Simulation:
         self._rad = self.radii.copy()
         self._force = np.zeros((n, 3))
         self._cstate = np.asarray(state["cell_state"], dtype=np.int64).copy()
-        self._cfstate = np.asarray(state["cell_draw"], dtype=np.float64).copy()
+        self._cfstate = _draws(state["cell_draw"], "cell_draw")
         self._offsets = np.zeros(n + 1, dtype=np.int64)
         self._neighbors = np.zeros(0, dtype=np.int32)
         self._pstate = np.zeros((0, 3), dtype=np.int64)
-        self._pfstate = np.zeros((0, 3))
+        self._pfstate = np.zeros((0, K.N_DRAW))
         self._rebuild()
         if self._ip[K.IP_SCOPE] == 1:
             pi = np.asarray(state["pair_i"], dtype=np.int64)
@@ -557,8 +578,20 @@ class Simulation:
                 saved_offsets,
                 pj[order],
                 np.asarray(state["pair_state"], dtype=np.int64)[order],
-                np.asarray(state["pair_draw"], dtype=np.float64)[order],
+                _draws(state["pair_draw"], "pair_draw")[order],
                 self._ids,
                 self._offsets,
                 self._neighbors,
             )
+
+
+def _draws(value: Any, name: str) -> np.ndarray:
+    """A saved draw array, refused when it was written by an engine with another layout."""
+    draws = np.asarray(value, dtype=np.float64)
+    if draws.ndim != 2 or draws.shape[1] != K.N_DRAW:
+        raise UserError(
+            f"checkpoint: {name} has {draws.shape[-1]} columns, this engine writes "
+            f"{K.N_DRAW} (a checkpoint from activetissue before the ring-point readings "
+            "cannot be resumed; start the run again)"
+        )
+    return draws.copy()

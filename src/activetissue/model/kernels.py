@@ -45,6 +45,7 @@ import numpy as np
 from activetissue.model.neighbors import min_image
 from activetissue.model.random import (
     STREAM_ANGLE,
+    STREAM_AZIMUTH,
     STREAM_CHOICE,
     STREAM_PHASE,
     STREAM_PULLER,
@@ -65,7 +66,14 @@ IP_PERIODIC = 4
 IP_WALLS = 5
 IP_WALL_LAW = 6
 IP_HERTZ = 7  # contact law: 0 harmonic (δ − Γ), 1 Hertz (δ^{3/2} − Γ)
-N_IP = 8
+IP_RING = 8  # ring-point reading: RING_PER_STEP, RING_PERSISTENT or RING_LAB_FRAME
+N_IP = 9
+
+# Ring-point readings (IP_RING)
+RING_PER_STEP = 0  # a new uniform angle at every step
+RING_PERSISTENT = 1  # an isotropic unit vector held for the window, projected each step
+RING_LAB_FRAME = 2  # an angle held in a lab-axes frame: biased, kept as a diagnostic
+N_DRAW = 4  # floats of a draw: σξ and the ring point's three numbers
 
 # Float parameters (fp); the top wall's height is updated in place.
 FP_ADHESION = 0
@@ -108,6 +116,7 @@ STATUS_TEXT = {
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _NONE = np.uint64(0xFFFFFFFFFFFFFFFF)
 _CHOICE = np.uint64((STREAM_CHOICE * 0x9E3779B97F4A7C15) % 2**64)
+_STEP = np.uint64(0xD1B54A32D192ED03)  # keeps per-step keys apart from epoch keys
 
 
 @nb.njit(cache=True, inline="always")
@@ -127,26 +136,73 @@ def window_steps(key, step, ip, fp):
 
 
 @nb.njit(cache=True, inline="always")
-def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, from_lo):
+def lab_frame(nx, ny, nz):
+    """Orthonormal (e1, e2) perpendicular to n built from the lab axes (Duff et al. 2017).
+
+    Continuous except where n_z changes sign. Used only where the angle in it is uniform
+    and drawn anew (``per_step``), so that the frame cannot bias the tissue, and by the
+    diagnostic ``lab_frame`` reading, which holds an angle in it and is biased.
+    """
+    sgn = 1.0 if nz >= 0.0 else -1.0
+    aa = -1.0 / (sgn + nz)
+    bb = nx * ny * aa
+    return (
+        1.0 + sgn * nx * nx * aa,
+        sgn * bb,
+        -sgn * nx,
+        bb,
+        sgn + ny * ny * aa,
+        -ny,
+    )
+
+
+@nb.njit(cache=True, inline="always")
+def ring_unit(nx, ny, nz, mode, f1, f2, f3, step_key):
+    """Unit vector e perpendicular to n that points from the ring's centre to the ring point.
+
+    ``mode`` is the ring-point reading: ``RING_PER_STEP`` draws a uniform angle from
+    ``step_key`` (a new key every step); ``RING_PERSISTENT`` projects the stored isotropic
+    unit vector (f1, f2, f3) onto the ring's plane (no lab axes enter); ``RING_LAB_FRAME``
+    holds the stored angle (cos, sin) = (f1, f2) in :func:`lab_frame`.
+    """
+    if mode == RING_PERSISTENT:
+        un = f1 * nx + f2 * ny + f3 * nz
+        ex = f1 - un * nx
+        ey = f2 - un * ny
+        ez = f3 - un * nz
+        e2 = ex * ex + ey * ey + ez * ez
+        if e2 > 1e-24:
+            inv = 1.0 / math.sqrt(e2)
+            return ex * inv, ey * inv, ez * inv
+        # u parallel to n (probability zero): any direction of the plane will do
+        c = 1.0
+        s = 0.0
+    elif mode == RING_PER_STEP:
+        theta = 2.0 * math.pi * uniform(step_key, STREAM_ANGLE)
+        c = math.cos(theta)
+        s = math.sin(theta)
+    else:
+        c = f1
+        s = f2
+    e1x, e1y, e1z, e2x, e2y, e2z = lab_frame(nx, ny, nz)
+    return c * e1x + s * e2x, c * e1y + s * e2y, c * e1z + s * e2z
+
+
+@nb.njit(cache=True, inline="always")
+def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, ex, ey, ez, from_lo):
     """Unit vector from a centre to a point of the pair's contact ring.
 
-    The ring centre lies at a = (d² + R_lo² − R_hi²)/(2d) from r_lo along n, its radius is
-    ρ = sqrt(R_lo² − a²); the point is at angle (cos, sin) = (c, s) in a frame (e1, e2)
-    that follows n (Duff et al. 2017, continuous except where n_z changes sign). From lo
-    the vector is (a n + ρ e)/R_lo, from hi ((a − d) n + ρ e)/R_hi.
+    The ring centre lies at a = (d² + R_lo² − R_hi²)/(2d) from r_lo along n (lo to hi), its
+    radius is ρ = sqrt(R_lo² − a²); the point is the ring's centre plus ρ e, with e a unit
+    vector perpendicular to n (:func:`ring_unit`). From lo the vector is
+    (a n + ρ e)/R_lo, from hi ((a − d) n + ρ e)/R_hi.
     """
     a = (d * d + r_lo * r_lo - r_hi * r_hi) * (0.5 * inv_d)
     rho2 = r_lo * r_lo - a * a
     rho = math.sqrt(rho2) if rho2 > 0.0 else 0.0
-    sgn = 1.0 if nz >= 0.0 else -1.0
-    aa = -1.0 / (sgn + nz)
-    bb = nx * ny * aa
-    # q = ρ (c e1 + s e2) with e1 = (1 + sgn nx² aa, sgn bb, −sgn nx), e2 = (bb, sgn + ny² aa, −ny)
-    rc = rho * c
-    rs = rho * s
-    qx = rc * (1.0 + sgn * nx * nx * aa) + rs * bb
-    qy = rc * (sgn * bb) + rs * (sgn + ny * ny * aa)
-    qz = -(rc * sgn * nx + rs * ny)
+    qx = rho * ex
+    qy = rho * ey
+    qz = rho * ez
     if from_lo:
         along = a
         inv_norm = inv_r_lo if rho2 > 0.0 else 1.0 / max(abs(a), 1e-300)
@@ -157,13 +213,49 @@ def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, c, s, f
 
 
 @nb.njit(cache=True, inline="always")
-def _draw(key, amplitude, signed):
-    """Amplitude σξ (signed: its sign says which cell of the pair pulls) and ring angle."""
+def step_key_of(seed_h, lo_id, hi_id, step):
+    """Key of the ``per_step`` ring angle of a pull at one step: a hash of (seed, puller's
+    contact, step). ``lo_id``/``hi_id`` are original indices (a cell and -1 under
+    ``per_cell``, the pair under ``per_pair``)."""
+    h = mix64(seed_h ^ (np.uint64(lo_id) + _GOLDEN))
+    h = mix64(h ^ (np.uint64(hi_id) + _GOLDEN))
+    return mix64(h ^ (np.uint64(step) + _STEP))
+
+
+@nb.njit(cache=True)
+def per_step_angles(seed, lo_ids, hi_ids, step):
+    """(cos, sin) of the ``per_step`` ring angles at ``step`` of the pulls keyed on
+    (lo_ids[k], hi_ids[k]) (for inspection and tests; the kernels draw them inline)."""
+    seed_h = mix64(np.uint64(seed) + _GOLDEN)
+    n = lo_ids.shape[0]
+    c = np.empty(n)
+    s = np.empty(n)
+    for k in range(n):
+        sk = step_key_of(seed_h, lo_ids[k], hi_ids[k], step)
+        theta = 2.0 * math.pi * uniform(sk, STREAM_ANGLE)
+        c[k] = math.cos(theta)
+        s[k] = math.sin(theta)
+    return c, s
+
+
+@nb.njit(cache=True, inline="always")
+def _draw(key, amplitude, signed, mode):
+    """Amplitude σξ (signed: its sign says which cell of the pair pulls) and the ring
+    point's draw: an isotropic unit vector (``persistent``), an angle's (cos, sin, 0)
+    (``lab_frame``) or nothing (``per_step``, drawn at every step)."""
     amp = amplitude * chi3(key)
     if signed and uniform(key, STREAM_PULLER) >= 0.5:
         amp = -amp
-    theta = 2.0 * math.pi * uniform(key, STREAM_ANGLE)
-    return amp, math.cos(theta), math.sin(theta)
+    if mode == RING_PERSISTENT:
+        # uniform on the sphere: z uniform in (−1, 1), azimuth uniform
+        z = 2.0 * uniform(key, STREAM_ANGLE) - 1.0
+        phi = 2.0 * math.pi * uniform(key, STREAM_AZIMUTH)
+        r = math.sqrt(max(0.0, 1.0 - z * z))
+        return amp, r * math.cos(phi), r * math.sin(phi), z
+    if mode == RING_LAB_FRAME:
+        theta = 2.0 * math.pi * uniform(key, STREAM_ANGLE)
+        return amp, math.cos(theta), math.sin(theta), 0.0
+    return amp, 0.0, 0.0, 0.0
 
 
 @nb.njit(cache=True, inline="always")
@@ -223,6 +315,7 @@ def _cell_block(
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
+    ring = ip[IP_RING]
     for i in range(blocks[b], blocks[b + 1]):
         p = cstate[i, 0]
         if step >= cstate[i, 2]:
@@ -248,10 +341,11 @@ def _cell_block(
                 better = h < best_h
                 p = j if better else p
                 best_h = h if better else best_h
-            amp, c, s = _draw(key, fp[FP_AMPLITUDE], False)
+            amp, f1, f2, f3 = _draw(key, fp[FP_AMPLITUDE], False, ring)
             cfstate[i, 0] = amp
-            cfstate[i, 1] = c
-            cfstate[i, 2] = s
+            cfstate[i, 1] = f1
+            cfstate[i, 2] = f2
+            cfstate[i, 3] = f3
         p = np.int64(p)
         px = np.int64(0)
         py = np.int64(0)
@@ -272,18 +366,26 @@ def _cell_block(
                 amp = cfstate[i, 0]
                 i_lo = ids[i] < ids[p]
                 sg = 1.0 if i_lo else -1.0
+                nx = sg * (dx * inv_d)
+                ny = sg * (dy * inv_d)
+                nz = sg * (dz * inv_d)
+                sk = step_key_of(seed_h, ids[i], -1, step) if ring == RING_PER_STEP else _NONE
+                ex, ey, ez = ring_unit(
+                    nx, ny, nz, ring, cfstate[i, 1], cfstate[i, 2], cfstate[i, 3], sk
+                )
                 ax, ay, az = ring_direction(
-                    sg * (dx * inv_d),
-                    sg * (dy * inv_d),
-                    sg * (dz * inv_d),
+                    nx,
+                    ny,
+                    nz,
                     d,
                     inv_d,
                     radii[i] if i_lo else radii[p],
                     radii[p] if i_lo else radii[i],
                     inv_r[i] if i_lo else inv_r[p],
                     inv_r[p] if i_lo else inv_r[i],
-                    cfstate[i, 1],
-                    cfstate[i, 2],
+                    ex,
+                    ey,
+                    ez,
                     i_lo,
                 )
                 fx = amp * ax
@@ -322,7 +424,7 @@ def cell_pass(
 ):
     """``per_cell`` scope: renew pulls, drop a pull whose contact has broken, compute pulls.
 
-    cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, cos, sin);
+    cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, ring-point draw ×3);
     pull[i] = the pull of i on its partner in fixed point (0 without a partner). At a
     renewal the partner is the current contact j with the smallest hash of (seed, i,
     epoch, j), original indices: uniform over contacts and independent of the order.
@@ -372,6 +474,8 @@ def _pair_block(
 ):
     """One block (a contiguous range of cells) of :func:`pair_pass`."""
     seed = ip[IP_SEED]
+    seed_h = mix64(np.uint64(seed) + _GOLDEN)
+    ring = ip[IP_RING]
     scope = ip[IP_SCOPE]
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
@@ -456,10 +560,11 @@ def _pair_block(
                 if renew:
                     key = hash_key(seed, lo_id, hi_id, pstate[k, 0], pstate[k, 1])
                     pstate[k, 2] = step + window_steps(key, step, ip, fp)
-                    amp, c, s = _draw(key, amplitude, True)
+                    amp, f1, f2, f3 = _draw(key, amplitude, True, ring)
                     pfstate[k, 0] = amp
-                    pfstate[k, 1] = c
-                    pfstate[k, 2] = s
+                    pfstate[k, 1] = f1
+                    pfstate[k, 2] = f2
+                    pfstate[k, 3] = f3
                 amp = pfstate[k, 0]
                 if amp != 0.0:
                     # Pull on the lower original index (n from lo to hi): amp > 0, lo
@@ -470,18 +575,26 @@ def _pair_block(
                     r_hi = rj if i_lo else ri
                     ir_lo = inv_r[i] if i_lo else inv_r[j]
                     ir_hi = inv_r[j] if i_lo else inv_r[i]
+                    mx = sg * nx
+                    my = sg * ny
+                    mz = sg * nz
+                    sk = step_key_of(seed_h, lo_id, hi_id, step) if ring == RING_PER_STEP else _NONE
+                    ex, ey, ez = ring_unit(
+                        mx, my, mz, ring, pfstate[k, 1], pfstate[k, 2], pfstate[k, 3], sk
+                    )
                     ax, ay, az = ring_direction(
-                        sg * nx,
-                        sg * ny,
-                        sg * nz,
+                        mx,
+                        my,
+                        mz,
                         d,
                         inv_d,
                         r_lo,
                         r_hi,
                         ir_lo,
                         ir_hi,
-                        pfstate[k, 1],
-                        pfstate[k, 2],
+                        ex,
+                        ey,
+                        ez,
                         amp > 0.0,
                     )
                     qx = amp * ax
@@ -533,7 +646,7 @@ def pair_pass(
 
     Block b adds the force on cell x into ``acc[acc_base[b] + x]``.
     ``per_pair``: pstate[k] = (birth step or -1, epoch, next renewal step),
-    pfstate[k] = (±σξ, cos, sin), the sign saying whether the lower or the higher
+    pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the higher
     original index pulls.
     """
     for b in nb.prange(blocks.shape[0] - 1):
@@ -982,8 +1095,9 @@ def permute_cells(perm, inv, pos, radii, ids, cstate, cfstate, force):
         for c in range(3):
             pos2[k, c] = pos[o, c]
             cstate2[k, c] = cstate[o, c]
-            cfstate2[k, c] = cfstate[o, c]
             force2[k, c] = force[o, c]
+        for c in range(cfstate.shape[1]):
+            cfstate2[k, c] = cfstate[o, c]
         radii2[k] = radii[o]
         ids2[k] = ids[o]
         p = cstate[o, 0]
@@ -1002,7 +1116,7 @@ def carry_pair_state(old_offsets, old_neighbors, old_state, old_fstate, where, o
     """
     n = offsets.shape[0] - 1
     state = np.empty((neighbors.shape[0], 3), dtype=np.int64)
-    fstate = np.zeros((neighbors.shape[0], 3))
+    fstate = np.zeros((neighbors.shape[0], old_fstate.shape[1]))
     for i in nb.prange(n):
         a = where[i]
         for k in range(offsets[i], offsets[i + 1]):
@@ -1025,5 +1139,6 @@ def carry_pair_state(old_offsets, old_neighbors, old_state, old_fstate, where, o
             if s < old_offsets[lo + 1] and old_neighbors[s] == hi and s >= lo_:
                 for c in range(3):
                     state[k, c] = old_state[s, c]
+                for c in range(old_fstate.shape[1]):
                     fstate[k, c] = old_fstate[s, c]
     return state, fstate

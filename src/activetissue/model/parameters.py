@@ -24,6 +24,10 @@ RENEWAL_RULES = ("deterministic", "poisson")
 BOUNDARIES = ("free", "periodic")
 WIDTH_READINGS = ("full", "half")
 CONTACT_LAWS = ("harmonic", "hertz")
+RING_POINTS = ("per_step", "persistent", "lab_frame")
+DEFAULT_RING_POINT = "per_step"
+"""The default ring-point reading: the paper's "at each timestep ... a randomly chosen point
+along that ring" (docs/reproduction.md, the scorecard)."""
 DEFAULT_SCOPE = "per_cell"
 """The default reading of "which contacts are active" (docs/reproduction.md, the scorecard)."""
 
@@ -77,6 +81,16 @@ class ModelParameters:
         ``per_cell`` (default): every cell pulls on one of its contacts, chosen at random
         at each renewal. ``per_pair``: every overlapping pair carries one active force,
         its puller drawn at each renewal.
+    ring_point : {"per_step", "persistent", "lab_frame"}
+        Where on the contact ring an active force acts. ``per_step`` (default, the
+        paper's "at each timestep ... a randomly chosen point along that ring"): a new
+        uniform angle at every step; ξ, the partner and the window are kept for p_t.
+        ``persistent``: the point is kept for the window, carried without lab axes (an
+        isotropic unit vector drawn at renewal, projected onto the ring's plane at every
+        step). ``lab_frame``: an angle held in a frame built from the lab axes, which
+        makes the tissue anisotropic (droplets stretch along x and flatten along z);
+        activetissue ≤ 0.2 ran this way. It is kept only so that the isotropy tests can
+        show they detect the bias: never use it for results.
     contact_law : {"harmonic", "hertz"}
         Repulsion of the DMT contact force: ``harmonic`` (default, the paper's), magnitude
         δ − Γ; ``hertz``, δ^{3/2} − Γ (the same constant DMT adhesion Γ, the same units).
@@ -108,6 +122,7 @@ class ModelParameters:
     active_force: float = field(default_factory=_from_default_preset("active_force"))
     persistence_time: float = field(default_factory=_from_default_preset("persistence_time"))
     active_scope: str = DEFAULT_SCOPE
+    ring_point: str = DEFAULT_RING_POINT
     contact_law: str = "harmonic"
     xi_normalization: str = "unit_variance"
     renewal: str = "deterministic"
@@ -128,6 +143,7 @@ class ModelParameters:
                 f"model.persistence_time: {self.persistence_time} is shorter than dt = {dt}"
             )
         _checks.choice("model.active_scope", self.active_scope, ACTIVE_SCOPES)
+        _checks.choice("model.ring_point", self.ring_point, RING_POINTS)
         _checks.choice("model.contact_law", self.contact_law, CONTACT_LAWS)
         _checks.choice("model.xi_normalization", self.xi_normalization, XI_NORMALIZATIONS)
         _checks.choice("model.renewal", self.renewal, RENEWAL_RULES)
@@ -154,8 +170,8 @@ class ModelParameters:
     def reading(self) -> str:
         """The reading of the model these parameters select, in words."""
         return (
-            f"{self.active_scope}, {self.xi_normalization} xi, {self.renewal} renewal, "
-            f"{self.contact_law} contacts"
+            f"{self.active_scope}, {self.ring_point} ring point, {self.xi_normalization} xi, "
+            f"{self.renewal} renewal, {self.contact_law} contacts"
         )
 
     def preset(self) -> str | None:

@@ -33,6 +33,7 @@ STREAM_PULLER = 5
 STREAM_WINDOW = 6
 STREAM_PHASE = 7
 STREAM_CHOICE = 8
+STREAM_AZIMUTH = 9
 
 
 @nb.njit(cache=True, inline="always")

@@ -28,7 +28,6 @@ from scipy.spatial import ConvexHull
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
-from activetissue.presets import DEFAULT_PRESET, load_preset
 from activetissue.protocols.runner import Every, Progress, run_loop
 
 
@@ -116,33 +115,37 @@ def ball_asphericity(n_points: int, samples: int = 8, seed: int = 0) -> float:
     return float(np.mean(values))
 
 
-def rounding_parameters(active_scope: str | None = None) -> ModelParameters:
+def rounding_parameters(
+    active_scope: str | None = None, ring_point: str | None = None
+) -> ModelParameters:
     """Parameters of the rounding stage under a reading (default: the default reading).
 
-    The paper rounds at σ = 1, p_t = 0.1: 1/0.88 and 0.1/0.07 times its best fit, a more
-    fluid tissue than the best fit so the cube rounds quickly. Under ``per_cell`` those
-    literal values give so strong shape fluctuations that the droplet stays half round
-    (hull asphericity ≈ 0.075 against 0.02 for a ball of 500 points, docs/reproduction.md),
-    so the same ratios are applied to the ``ectoderm`` preset instead. Under ``per_pair``,
-    σ = 1 collapses the cube into frozen clumps; there σ = 0.12/0.88 ≈ 0.136 (0.12 the
-    largest σ at which that reading stays a tissue) and p_t = 0.1.
+    ``per_cell``: the paper's σ = 1, p_t = 0.1, Γ = 0.04, a more fluid tissue than the best
+    fit so that the cube rounds quickly (with the ring point carried without lab axes a
+    500-cell cube rounds there in ~110 τ to a gyration axis ratio of 1.05–1.07,
+    docs/reproduction.md). ``per_pair``: σ = 1 collapses the cube into frozen clumps;
+    there σ = 0.12/0.88 ≈ 0.136 (0.12 the largest σ at which that reading stays a tissue)
+    and p_t = 0.1. ``ring_point`` is the run's (default: the default reading's).
     """
     from activetissue.paper import paper_values, value
 
     scope = active_scope or ModelParameters().active_scope
+    ring = ring_point or ModelParameters().ring_point
     pv = paper_values()["simulation"]
     fit, rounding = pv["best_fit"]["ectoderm"], pv["setup"]["rounding"]
-    sigma_ratio = value(rounding["active_force"]) / value(fit["active_force"])
-    pt_ratio = value(rounding["persistence_time"]) / value(fit["persistence_time"])
     if scope == "per_cell":
-        preset = load_preset(DEFAULT_PRESET).model
-        sigma = round(preset["active_force"] * sigma_ratio, 3)
-        p_t = round(preset["persistence_time"] * pt_ratio, 3)
-        adhesion = preset["adhesion"]
+        sigma = value(rounding["active_force"])
+        p_t = value(rounding["persistence_time"])
+        adhesion = value(fit["adhesion"])
     else:
+        sigma_ratio = value(rounding["active_force"]) / value(fit["active_force"])
         sigma, p_t, adhesion = round(0.12 * sigma_ratio, 3), 0.1, 0.04
     return ModelParameters(
-        adhesion=adhesion, active_force=sigma, persistence_time=p_t, active_scope=scope
+        adhesion=adhesion,
+        active_force=sigma,
+        persistence_time=p_t,
+        active_scope=scope,
+        ring_point=ring,
     )
 
 
@@ -203,18 +206,26 @@ def prepare_droplet(
 
     Parameters
     ----------
-    n_cells, seed : int
-    radius_width, radius_width_reading
-        Radius distribution, see :func:`activetissue.model.parameters.sample_radii`.
+    n_cells : int
+        Number of cells.
+    seed : int
+        Seed of the random cube and of the rounding run.
+    radius_width : float
+        Width of the triangular distribution of cell radii, in R (see
+        :func:`activetissue.model.parameters.sample_radii`).
+    radius_width_reading : {"full", "half"}
+        Whether ``radius_width`` is the distribution's full width or its half-width.
     rounding : ModelParameters or None
         Parameters of the rounding stage; default :func:`rounding_parameters` of the
         default reading.
     dt : float
         Time step (τ) of the rounding stage.
-    min_rounding_time, max_rounding_time : float
-        Bounds on the rounding stage (τ). The minimum (100 τ) is there because the shape
-        creeps: a 1,000-cell cube under ``per_cell`` changes its asphericity by less than
-        0.01 per 20 τ after ~50 τ while still far from round.
+    min_rounding_time : float
+        Shortest rounding stage (τ). It is there because the shape creeps: a 1,000-cell
+        cube under ``per_cell`` changes its asphericity by less than 0.01 per 20 τ after
+        ~50 τ while still far from round.
+    max_rounding_time : float
+        Longest rounding stage (τ); the stage stops earlier once the droplet is stationary.
     check_every : float
         Interval (τ) of the stationarity check.
     window : float
@@ -223,6 +234,7 @@ def prepare_droplet(
         Stationary when the linear trends over the last ``window`` τ change the hull
         volume by less than this fraction and the asphericity by less than this amount.
     progress : callable(t, total, status) or None
+        Called with the time rounded so far and the longest rounding time (τ).
 
     Returns
     -------

@@ -57,7 +57,7 @@ PAPER_EXPERIMENT = {t: paper.experiment_targets(t) for t in ("ectoderm", "mesend
 """Experimental values of the paper (D in µm²/min, t_c in min, R in µm), from paper.py."""
 PAPER_TABLE1 = {t: paper.best_fit(t) for t in ("ectoderm", "mesendoderm")}
 """The paper's Table 1 (best-fit parameters and conversion factors), from paper.py."""
-MODEL_READING_KEYS = ("active_scope", "xi_normalization", "renewal")
+MODEL_READING_KEYS = ("active_scope", "ring_point", "xi_normalization", "renewal")
 
 
 def _quantity(value: Any, unit: str, what: str) -> float:

@@ -297,7 +297,10 @@ def sensitivity(
             )
             rows = read_store(target)
         sens, center, per_point = sensitivity_from_rows(rows, points, params, observables)
-    reading = {k: spec.tasks()[0].model[k] for k in ("active_scope", "xi_normalization", "renewal")}
+    reading = {
+        k: spec.tasks()[0].model[k]
+        for k in ("active_scope", "ring_point", "xi_normalization", "renewal")
+    }
     result = {
         "at": at,
         "parameters": params,

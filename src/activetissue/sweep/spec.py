@@ -418,7 +418,7 @@ def _rounding(table: Any, model: dict[str, Any]) -> dict[str, Any]:
 
     if not isinstance(table, dict):
         raise UserError("droplet.rounding: expected a table of model keys")
-    base = rounding_parameters(model.get("active_scope")).to_dict()
+    base = rounding_parameters(model.get("active_scope"), model.get("ring_point")).to_dict()
     for key in table:
         if key not in base:
             raise UserError(f"droplet.rounding.{key}: unknown key")

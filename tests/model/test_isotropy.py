@@ -1,0 +1,167 @@
+"""Rotational symmetry: the model must not know where the lab's axes are.
+
+Statistical tests (see :mod:`tests.model.isotropy`): random rotations of one droplet give
+an isotropic mean shape, long axes that keep to no lab axis and equal per-axis MSDs; in a
+periodic bulk, symmetries of the cube applied to one packing give an isotropic mean active
+stress. Every ring-point reading and contact law must pass. The ``lab_frame`` reading, an
+angle held in a frame built from the lab axes (the engine's behaviour before the readings
+existed), must fail, which shows that each test can.
+"""
+
+import numpy as np
+import pytest
+
+from activetissue.model.integrator import Simulation
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
+from activetissue.protocols.droplet import minimize_fire, prepare_droplet, random_cube
+from tests.model.isotropy import (
+    LONG_AXIS_LIMIT,
+    active_virial,
+    cube_rotations,
+    droplet_runs,
+    shared_anisotropy,
+)
+
+RUNS = 8
+# Fluid points of each scope, where the lab-frame bias is strongest: the paper's rounding
+# point (per_cell) and a fluid per_pair tissue (σ = 1 collapses per_pair into clumps).
+FLUID = {
+    "per_cell": {"active_force": 1.0, "persistence_time": 0.1},
+    "per_pair": {"active_force": 0.15, "persistence_time": 0.5},
+}
+DROPLET_STEPS = {"per_cell": 5000, "per_pair": 10000}
+READINGS = [
+    (scope, ring, law)
+    for scope in ("per_cell", "per_pair")
+    for ring in ("per_step", "persistent")
+    for law in ("harmonic", "hertz")
+]
+# The suite runs the harmonic law and the per_cell bulk; ``pytest -m slow`` the rest.
+SLOW = pytest.mark.slow
+
+
+def marked(cases, slow):
+    return [pytest.param(*c, marks=SLOW) if slow(*c) else c for c in cases]
+
+
+def params(scope, ring, law="harmonic", **kw):
+    return ModelParameters(
+        adhesion=0.04, active_scope=scope, ring_point=ring, contact_law=law, **FLUID[scope], **kw
+    )
+
+
+@pytest.fixture(scope="module")
+def droplet():
+    tissue, _ = prepare_droplet(300, seed=1, min_rounding_time=50.0, max_rounding_time=100.0)
+    return tissue
+
+
+@pytest.fixture(scope="module")
+def packing():
+    """400 cells at packing fraction 1 in a periodic cube (minimised, no activity)."""
+    cube, box = random_cube(400, 3)
+    passive = ModelParameters(
+        adhesion=0.0, active_force=0.0, persistence_time=1.0, boundary="periodic", box_length=box
+    )
+    sim = Simulation(cube, passive, seed=3)
+    minimize_fire(sim)
+    return Tissue(np.mod(sim.positions, box), cube.radii), box
+
+
+def droplet_verdict(runs):
+    """Shared anisotropies of the shape and the per-axis MSD, and the long axes' mean
+    alignment with the lab axes."""
+    return (
+        shared_anisotropy(runs["gyration"]),
+        shared_anisotropy(runs["msd"]),
+        runs["long_axis"].mean(axis=0),
+    )
+
+
+@pytest.mark.parametrize(
+    ("scope", "ring", "law"), marked(READINGS, lambda s, r, law: law == "hertz")
+)
+def test_droplet_shape_and_msd_are_isotropic(droplet, scope, ring, law):
+    runs = droplet_runs(droplet, params(scope, ring, law), RUNS, DROPLET_STEPS[scope])
+    shape, msd, alignment = droplet_verdict(runs)
+    assert shape == {}, f"mean gyration tensor has a lab-frame part (t: {shape})"
+    assert msd == {}, f"per-axis MSDs differ (t: {msd})"
+    assert alignment.max() < LONG_AXIS_LIMIT, f"long axes keep to a lab axis: {alignment}"
+
+
+@pytest.mark.parametrize("scope", ["per_cell", "per_pair"])
+def test_lab_frame_ring_point_fails_the_droplet_test(droplet, scope):
+    runs = droplet_runs(droplet, params(scope, "lab_frame"), RUNS, DROPLET_STEPS[scope])
+    shape, _, alignment = droplet_verdict(runs)
+    assert "xx" in shape and shape["xx"] > 0  # stretched along x
+    assert "zz" in shape and shape["zz"] < 0  # flattened along z
+    assert alignment[0] > LONG_AXIS_LIMIT  # the long axis is x
+    # The per-axis MSDs see the bias only weakly at this length (per_cell: t = 4.4 on xx,
+    # -5.0 on zz, under the limit of 6), so they are not asserted here.
+
+
+def bulk_runs(packing, p, runs=RUNS, steps=5000, every=50):
+    """Per run, for a cube symmetry of the packing: the time-mean active virial stress and
+    the displacement tensor Σ Δr ⊗ Δr / N at the end (unwrapped, drift removed)."""
+    tissue, box = packing
+    rotations = cube_rotations()
+    order = np.random.default_rng(7).permutation(len(rotations))
+    centre = box / 2.0
+    stress, msd = [], []
+    for k in range(runs):
+        rot = rotations[order[k % len(rotations)]]
+        start = np.mod((tissue.positions - centre) @ rot.T + centre, box)
+        sim = Simulation(Tissue(start, tissue.radii), p, seed=k + 1)
+        samples = []
+        disp = np.zeros_like(start)
+        last = start.copy()
+        for _ in range(steps // every):
+            sim.advance(every)
+            samples.append(active_virial(sim, box))
+            step = sim.positions - last
+            disp += step - box * np.rint(step / box)
+            last = sim.positions.copy()
+        disp -= disp.mean(axis=0)
+        stress.append(np.mean(samples, axis=0))
+        msd.append(disp.T @ disp / len(disp))
+    return np.array(stress), np.array(msd)
+
+
+@pytest.mark.parametrize(
+    ("scope", "ring"),
+    marked([(s, r) for s, r, law in READINGS if law == "harmonic"], lambda s, r: s == "per_pair"),
+)
+def test_bulk_active_stress_is_isotropic(packing, scope, ring):
+    box = packing[1]
+    p = params(scope, ring, boundary="periodic", box_length=box)
+    stress, msd = bulk_runs(packing, p)
+    assert np.all(np.trace(stress, axis1=1, axis2=2) < 0)  # contractile: tension
+    found = shared_anisotropy(stress)
+    assert found == {}, f"mean active stress has a lab-frame part (t: {found})"
+    found = shared_anisotropy(msd)
+    assert found == {}, f"per-axis MSDs differ (t: {found})"
+
+
+def test_lab_frame_ring_point_fails_the_bulk_stress_test(packing):
+    box = packing[1]
+    p = params("per_cell", "lab_frame", boundary="periodic", box_length=box)
+    stress, _ = bulk_runs(packing, p)
+    assert shared_anisotropy(stress)  # t = -13 on xx, 8.6 on yy
+
+
+def test_cube_rotations_are_the_24_proper_symmetries():
+    rots = cube_rotations()
+    assert len(rots) == 24
+    assert len({tuple(r.ravel()) for r in rots}) == 24
+    for r in rots:
+        np.testing.assert_allclose(r @ r.T, np.eye(3))
+        assert np.linalg.det(r) == pytest.approx(1.0)
+
+
+def test_shared_anisotropy_detects_a_common_part_and_not_noise():
+    rng = np.random.default_rng(0)
+    noise = np.array([np.eye(3) + 0.05 * (a + a.T) for a in rng.normal(size=(RUNS, 3, 3))])
+    assert shared_anisotropy(noise) == {}
+    biased = noise + np.diag([0.4, 0.0, -0.4])
+    assert set(shared_anisotropy(biased)) >= {"xx", "zz"}
