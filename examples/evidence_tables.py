@@ -37,7 +37,7 @@ def table(store: str) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for key, g in df.groupby(axes):
         key = key if isinstance(key, tuple) else (key,)
-        cells = [f"{v:g}" for v in key]
+        cells = [v if isinstance(v, str) else f"{v:g}" for v in key]
         for col, _, fmt in COLUMNS:
             v = float(np.nanmean(g[col])) if col in g and g[col].notna().any() else float("nan")
             text = fmt.format(v) if np.isfinite(v) else "—"

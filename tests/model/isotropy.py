@@ -96,8 +96,10 @@ def cube_rotations() -> list[np.ndarray]:
     return out
 
 
-def active_virial(sim: Simulation, box: float) -> np.ndarray:
+def active_virial(sim: Simulation, box: float | None) -> np.ndarray:
     """Σ over active pulls of (r_i − r_j) ⊗ f_i / V (the pulls' virial stress, force on i).
+
+    ``box`` None: free boundaries, and V = 1 (the virial itself).
 
     Recomputed from the engine's draws (partner, σξ, ring point) and the geometry, as
     the next step applies them; independent of the kernels.
@@ -113,7 +115,8 @@ def active_virial(sim: Simulation, box: float) -> np.ndarray:
         i, j, amp = dr["i"], dr["j"], dr["amplitude"]
         rows = np.arange(len(i))
     d = pos[j] - pos[i]
-    d -= box * np.rint(d / box)
+    if box is not None:
+        d -= box * np.rint(d / box)
     dist = np.linalg.norm(d, axis=1)
     n = d / dist[:, None]
     if "direction" in dr:
@@ -121,7 +124,9 @@ def active_virial(sim: Simulation, box: float) -> np.ndarray:
         e = u - np.einsum("ka,ka->k", u, n)[:, None] * n
         e /= np.linalg.norm(e, axis=1)[:, None]
     else:
-        e1, e2 = np.transpose([frame(v) for v in n], (1, 0, 2))
+        # the angle lives in the frame of n from the lower to the higher index
+        lo_to_hi = np.where((i < j)[:, None], n, -n)
+        e1, e2 = np.transpose([frame(v) for v in lo_to_hi], (1, 0, 2))
         e = dr["cos"][rows][:, None] * e1 + dr["sin"][rows][:, None] * e2
     a = (dist**2 + radii[i] ** 2 - radii[j] ** 2) / (2 * dist)
     rho = np.sqrt(np.maximum(radii[i] ** 2 - a**2, 0.0))
@@ -131,4 +136,4 @@ def active_virial(sim: Simulation, box: float) -> np.ndarray:
     ahat = point - centre
     ahat /= np.linalg.norm(ahat, axis=1)[:, None]
     f_i = np.where(pulls_i[:, None], 1.0, -1.0) * np.abs(amp)[:, None] * ahat
-    return np.einsum("ka,kb->ab", -d, f_i) / box**3
+    return np.einsum("ka,kb->ab", -d, f_i) / (1.0 if box is None else box**3)

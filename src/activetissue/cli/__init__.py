@@ -6,7 +6,7 @@ unstable exits with status 3 after keeping what it wrote; an interrupt exits wit
 
 Each submodule registers its own commands (``add_parsers``) next to their handlers:
 :mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.assays` (compress,
-fuse, analyze-compression, analyze-fusion), :mod:`.sweeps` (sweep, phase-diagram,
+fuse, analyze-compression, analyze-fusion), :mod:`.tension`, :mod:`.sweeps` (sweep, phase-diagram,
 calibrate, sensitivity), :mod:`.imaging` (track, render) and :mod:`.reproduce`.
 """
 
@@ -18,14 +18,14 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from activetissue.cli import analyze, assays, imaging, reproduce, simulate, sweeps
+from activetissue.cli import analyze, assays, imaging, reproduce, simulate, sweeps, tension
 from activetissue.cli._common import UNITS, Parser
 from activetissue.errors import SimulationUnstable, UserError
 
 EXIT_USER_ERROR = 2
 EXIT_UNSTABLE = 3
 EXIT_INTERRUPTED = 130
-COMMAND_MODULES = (simulate, analyze, assays, sweeps, imaging, reproduce)
+COMMAND_MODULES = (simulate, analyze, assays, tension, sweeps, imaging, reproduce)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -34,10 +34,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = Parser(
         prog="activetissue",
-        description="Active adhesive sphere model of 3D embryonic tissue. " + UNITS,
+        description="Active adhesive sphere model of 3D embryonic tissue. New here? Start "
+        "with `activetissue demo --out demo` (a droplet run at the calibrated ectoderm preset "
+        "and compared with the experiment), then see each command's --help. " + UNITS,
     )
     parser.add_argument("--version", action="version", version=f"activetissue {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    sub = parser.add_subparsers(
+        dest="command", required=True, parser_class=Parser, metavar="COMMAND", title="commands"
+    )
     for module in COMMAND_MODULES:
         module.add_parsers(sub)
     return parser

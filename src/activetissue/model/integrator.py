@@ -398,6 +398,8 @@ class Simulation:
         step would make), so calling this does not change the trajectory.
         """
         self._pull_public()
+        if self._list_expired():  # the last step may have left the list stale
+            self._rebuild()
         K.compute_forces(
             self._cell_order_arrays(),
             self._nlist,
@@ -413,6 +415,60 @@ class Simulation:
         self._status[:] = 0
         self._push_public()
         return self.force.copy()
+
+    def virial(self, cell_bins: np.ndarray | None = None, n_bins: int = 1) -> dict[str, np.ndarray]:
+        """The pair forces' virial Σ (r_i − r_j) ⊗ f_i at the current positions (K·R²).
+
+        f_i is the force of the pair on i; every pair force is equal and opposite, active
+        pulls included, so −virial/V is the tissue's mechanical stress (no kinetic term in
+        overdamped dynamics). The draws are those the next step uses (the renewal state is
+        updated as by :meth:`compute_forces`, which this calls, so the trajectory does not
+        change).
+
+        Parameters
+        ----------
+        cell_bins : ndarray of int or None
+            A bin in [0, n_bins) for every cell (original order), e.g. its slab of z: each
+            pair's term is split equally between its two cells' bins.
+        n_bins : int
+            Number of bins.
+
+        Returns
+        -------
+        dict
+            ``contact`` and ``active``: (3, 3) totals, and with ``cell_bins`` also
+            ``contact_profile`` and ``active_profile``, (n_bins, 3, 3).
+        """
+        self.compute_forces()
+        if cell_bins is None:
+            zbin = np.zeros(self.n_cells, dtype=np.int64)
+            n_bins = 1
+        else:
+            bins = np.asarray(cell_bins, dtype=np.int64)
+            if bins.shape != (self.n_cells,) or bins.min() < 0 or bins.max() >= n_bins:
+                raise UserError(f"cell_bins: need one bin in [0, {n_bins}) per cell")
+            zbin = bins[self._ids]
+        w = K.pair_virial(
+            self._pos,
+            self._rad,
+            self._inv_r,
+            self._ids,
+            self._offsets,
+            self._neighbors,
+            self._pfstate,
+            self._cstate,
+            self._pull,
+            zbin,
+            n_bins,
+            self.step,
+            self._ip,
+            self._fp,
+        )
+        out = {"contact": w[0].sum(axis=0), "active": w[1].sum(axis=0)}
+        if cell_bins is not None:
+            out["contact_profile"] = w[0]
+            out["active_profile"] = w[1]
+        return out
 
     def contact_energy(self) -> float:
         """Σ over contacts of ½δ² − Γδ (Hertz: ⅖δ^{5/2} − Γδ), energy K·R²."""

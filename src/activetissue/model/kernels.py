@@ -259,6 +259,39 @@ def _draw(key, amplitude, signed, mode):
 
 
 @nb.njit(cache=True, inline="always")
+def pair_pull(nx, ny, nz, d, inv_d, ri, rj, inv_ri, inv_rj, i_lo, lo_id, hi_id, amp, f1, f2, f3,
+              ring, seed_h, step):  # fmt: skip
+    """``per_pair`` active force on the lower original index of a pair, n from i to j.
+
+    amp > 0: lo pulls, +σξ â_lo on lo; amp < 0: hi pulls, −σξ â_hi on hi, so amp·â_hi on
+    lo. The ring's frame follows n from lo to hi whichever of i, j is lo. Used by the step
+    and by :func:`pair_virial`.
+    """
+    sg = 1.0 if i_lo else -1.0
+    mx = sg * nx
+    my = sg * ny
+    mz = sg * nz
+    sk = step_key_of(seed_h, lo_id, hi_id, step) if ring == RING_PER_STEP else _NONE
+    ex, ey, ez = ring_unit(mx, my, mz, ring, f1, f2, f3, sk)
+    ax, ay, az = ring_direction(
+        mx,
+        my,
+        mz,
+        d,
+        inv_d,
+        ri if i_lo else rj,
+        rj if i_lo else ri,
+        inv_ri if i_lo else inv_rj,
+        inv_rj if i_lo else inv_ri,
+        ex,
+        ey,
+        ez,
+        amp > 0.0,
+    )
+    return amp * ax, amp * ay, amp * az
+
+
+@nb.njit(cache=True, inline="always")
 def _fixed(x):
     return np.int64(x * FIXED_SCALE)
 
@@ -567,40 +600,13 @@ def _pair_block(
                     pfstate[k, 3] = f3
                 amp = pfstate[k, 0]
                 if amp != 0.0:
-                    # Pull on the lower original index (n from lo to hi): amp > 0, lo
-                    # pulls, +σξ â_lo on lo; amp < 0, hi pulls, −σξ â_hi on hi and
-                    # its negative on lo, which is amp·â_hi.
-                    sg = 1.0 if i_lo else -1.0
-                    r_lo = ri if i_lo else rj
-                    r_hi = rj if i_lo else ri
-                    ir_lo = inv_r[i] if i_lo else inv_r[j]
-                    ir_hi = inv_r[j] if i_lo else inv_r[i]
-                    mx = sg * nx
-                    my = sg * ny
-                    mz = sg * nz
-                    sk = step_key_of(seed_h, lo_id, hi_id, step) if ring == RING_PER_STEP else _NONE
-                    ex, ey, ez = ring_unit(
-                        mx, my, mz, ring, pfstate[k, 1], pfstate[k, 2], pfstate[k, 3], sk
-                    )
-                    ax, ay, az = ring_direction(
-                        mx,
-                        my,
-                        mz,
-                        d,
-                        inv_d,
-                        r_lo,
-                        r_hi,
-                        ir_lo,
-                        ir_hi,
-                        ex,
-                        ey,
-                        ez,
-                        amp > 0.0,
-                    )
-                    qx = amp * ax
-                    qy = amp * ay
-                    qz = amp * az
+                    qx, qy, qz = pair_pull(
+                        nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], i_lo, lo_id, hi_id,
+                        pfstate[k, 0], pfstate[k, 1], pfstate[k, 2], pfstate[k, 3],
+                        ring, seed_h, step,
+                    )  # fmt: skip
                     if abs(qx) < FIXED_LIMIT and abs(qy) < FIXED_LIMIT and abs(qz) < FIXED_LIMIT:
+                        # the same integer, negated, whichever cell is lo: int64(−x) = −int64(x)
                         if i_lo:
                             gx += _fixed(qx)
                             gy += _fixed(qy)
@@ -1009,6 +1015,86 @@ def run_steps(st, nlist, pstate, pfstate, cstate, cfstate, step0, nsteps, ip, fp
         if math.sqrt(first) + math.sqrt(second) > skin:
             return t + 1, OK, -1
     return nsteps, OK, -1
+
+
+@nb.njit(cache=True)
+def pair_virial(pos, radii, inv_r, ids, offsets, neighbors, pfstate, cstate, pull, zbin, nbins,
+                step, ip, fp):  # fmt: skip
+    """Σ over pair forces of (r_i − r_j) ⊗ f_i (f_i the force on i; K·R²), by z bin.
+
+    Returns W (2, nbins, 3, 3): [0] contact forces, [1] active pulls. Each pair's term is
+    split equally between the bins ``zbin`` of its two cells. The draws must be those of
+    ``step`` (call after a force evaluation at the current positions, as the step would
+    make it); ``per_cell`` pulls are read from ``pull`` as the last evaluation left them.
+    """
+    w = np.zeros((2, nbins, 3, 3))
+    seed_h = mix64(np.uint64(ip[IP_SEED]) + _GOLDEN)
+    ring = ip[IP_RING]
+    scope = ip[IP_SCOPE]
+    periodic = ip[IP_PERIODIC] == 1
+    box = fp[FP_BOX]
+    adhesion = fp[FP_ADHESION]
+    hertz = ip[IP_HERTZ] == 1
+    n = pos.shape[0]
+    for i in range(n):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = np.int64(neighbors[k])
+            dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
+            dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
+            dz = min_image(pos[j, 2] - pos[i, 2], periodic, box)
+            d2 = dx * dx + dy * dy + dz * dz
+            rs = radii[i] + radii[j]
+            if d2 >= rs * rs or d2 == 0.0:
+                continue
+            d = math.sqrt(d2)
+            inv_d = 1.0 / d
+            nx = dx * inv_d
+            ny = dy * inv_d
+            nz = dz * inv_d
+            delta = rs - d
+            if hertz:
+                fc = adhesion - delta * math.sqrt(delta)
+            else:
+                fc = adhesion - delta
+            r = (-dx, -dy, -dz)  # r_i − r_j
+            f = (fc * nx, fc * ny, fc * nz)
+            for a in range(3):
+                for b in range(3):
+                    h = 0.5 * r[a] * f[b]
+                    w[0, zbin[i], a, b] += h
+                    w[0, zbin[j], a, b] += h
+            if scope == 1 and pfstate[k, 0] != 0.0:
+                i_lo = ids[i] < ids[j]
+                qx, qy, qz = pair_pull(
+                    nx, ny, nz, d, inv_d, radii[i], radii[j], inv_r[i], inv_r[j], i_lo,
+                    ids[i] if i_lo else ids[j], ids[j] if i_lo else ids[i],
+                    pfstate[k, 0], pfstate[k, 1], pfstate[k, 2], pfstate[k, 3],
+                    ring, seed_h, step,
+                )  # fmt: skip
+                sg = 1.0 if i_lo else -1.0
+                q = (sg * qx, sg * qy, sg * qz)
+                for a in range(3):
+                    for b in range(3):
+                        h = 0.5 * r[a] * q[b]
+                        w[1, zbin[i], a, b] += h
+                        w[1, zbin[j], a, b] += h
+    if scope == 2:
+        for i in range(n):
+            p = cstate[i, 0]
+            if p < 0:
+                continue
+            r = (
+                -min_image(pos[p, 0] - pos[i, 0], periodic, box),
+                -min_image(pos[p, 1] - pos[i, 1], periodic, box),
+                -min_image(pos[p, 2] - pos[i, 2], periodic, box),
+            )
+            q = (pull[i, 0] * FIXED_INV, pull[i, 1] * FIXED_INV, pull[i, 2] * FIXED_INV)
+            for a in range(3):
+                for b in range(3):
+                    h = 0.5 * r[a] * q[b]
+                    w[1, zbin[i], a, b] += h
+                    w[1, zbin[p], a, b] += h
+    return w
 
 
 @nb.njit(cache=True)
