@@ -60,8 +60,10 @@ hooks:
 
 plugins:
   - search
-  # offline: the site works when its pages are opened as files from site/ (search from
-  # file:// pages also loads a small shim from unpkg.com when online)
+  # offline: the site works when its pages are opened as files from site/. Nothing comes
+  # from a CDN: the plugin's iframe-worker shim (search from file:// pages) and KaTeX (math)
+  # are in docs/assets/vendor/ (python docs/hooks/vendor_assets.py fetches them from npm),
+  # named in extra.polyfills, extra_javascript and extra_css below.
   - offline
   - mkdocstrings:
       default_handler: python
@@ -75,7 +77,9 @@ plugins:
             show_root_heading: true
             show_root_full_path: true
             show_signature_annotations: true
+            # one parameter a line, formatted by ruff (the docs extra installs it)
             separate_signature: true
+            line_length: 72
             signature_crossrefs: true
             members_order: source
             filters: ["!^_"]
@@ -97,8 +101,23 @@ markdown_extensions:
       anchor_linenums: true
   - pymdownx.inlinehilite
   - pymdownx.superfences
+  # $...$ and $$...$$ become math, drawn by the vendored KaTeX (docs/javascripts/math.js)
+  - pymdownx.arithmatex:
+      generic: true
+
+extra_javascript:
+  - assets/vendor/katex/katex.min.js
+  - javascripts/math.js
+
+extra_css:
+  - assets/vendor/katex/katex.min.css
+  - stylesheets/extra.css
 
 extra:
+  # Loaded in every page's <head>. Naming an iframe-worker script here keeps the offline
+  # plugin from adding its own from unpkg.com.
+  polyfills:
+    - assets/vendor/iframe-worker/index.js
   # The one list of modules documented under "API reference", one page each, grouped by
   # section. When a module moves, fix its dotted path here (and nowhere else).
   api_modules:

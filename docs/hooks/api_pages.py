@@ -114,7 +114,10 @@ def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
     rows = ["| name | what it is | defined in |", "|---|---|---|"]
     for name, module, doc in top_level_names():
         doc = doc.replace("|", "\\|")
-        rows.append(f"| [`at.{name}`][{module}.{name}] | {doc} | [`{module}`]({module}.md) |")
+        # A module path may break at its dots, never inside a name (<wbr>); the names of the
+        # first column do not break at all (docs/stylesheets/extra.css).
+        shown = "<code>" + ".<wbr>".join(module.split(".")) + "</code>"
+        rows.append(f"| [`at.{name}`][{module}.{name}] | {doc} | [{shown}]({module}.md) |")
     return markdown.replace(MARKER, "\n".join(rows))
 
 

@@ -142,9 +142,45 @@ def render_parser(name: str, summary: str, parser: argparse.ArgumentParser) -> s
         lines += ["| argument | meaning | notes |", "|---|---|---|"]
         lines += [f"| {n} | {_cell(h)} | {_cell(d)} |" for n, h, d in rows]
         lines.append("")
-    if parser.epilog:
-        lines += [html.escape(" ".join(parser.epilog.split()), quote=False), ""]
+    epilog = parser.resolved_epilog() if hasattr(parser, "resolved_epilog") else parser.epilog
+    if epilog and "\n" in epilog:  # laid out by hand (the --set keys): a table
+        lines += _epilog_table(epilog)
+    elif epilog:
+        lines += [html.escape(" ".join(epilog.split()), quote=False), ""]
     return "\n".join(lines)
+
+
+def _epilog_table(text: str) -> list[str]:
+    """An epilog laid out as ``  KEY  description`` lines (continued deeper) as a table.
+
+    Unindented lines are paragraphs; a line indented by two spaces starts a row, its key
+    and text split at the first run of two spaces; deeper lines continue the row's text.
+    """
+    before: list[str] = []
+    rows: list[list[str]] = []
+    after: list[str] = []
+    for line in text.splitlines():
+        indent = len(line) - len(line.lstrip())
+        if not line.strip():
+            continue
+        if indent == 0:
+            (after if rows else before).append(line.strip())
+        elif indent == 2 and not line.strip().startswith("("):
+            key, _, rest = line.strip().partition("  ")
+            if not rest and ": " in key:  # "model.KEY=VALUE: any model parameter; ..."
+                key, _, rest = key.partition(": ")
+            rows.append([key.strip(), rest.strip()])
+        elif indent == 2:
+            after.append(line.strip())
+        elif rows:
+            rows[-1][1] = f"{rows[-1][1]} {line.strip()}".strip()
+    out = [_cell(" ".join(before)), ""] if before else []
+    out += ["| key=default | meaning |", "|---|---|"]
+    out += [f"| `{key}` | {_cell(meaning)} |" for key, meaning in rows]
+    out.append("")
+    if after:
+        out += [_cell(" ".join(after)), ""]
+    return out
 
 
 def render_reference() -> str:

@@ -27,7 +27,12 @@ class Preset:
 
     Attributes
     ----------
-    name, description, source : str
+    name : str
+        The preset's name (``"ectoderm"``).
+    description : str
+        One line on what it is.
+    source : str
+        Where its values come from.
     model : dict
         Model keys and values (natural units).
     error : dict

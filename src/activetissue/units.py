@@ -122,8 +122,8 @@ def parse_quantity(
         A number, optionally followed by a unit. A bare number takes ``default_unit``.
     default_unit : str
         Unit of a bare number.
-    kind : {"time", "length"}, optional
-        If given, the unit must be of this kind.
+    kind : str, optional
+        ``"time"`` or ``"length"``: if given, the unit must be of this kind.
     what : str
         Name of the option, used in error messages.
 

@@ -125,9 +125,17 @@ def shell_commands(code: str) -> list[list[str]]:
 def _run_python(block: Block, namespace: dict, page: str) -> None:
     import matplotlib.pyplot as plt
 
+    from tests.plots.layout import layout_problems
+
     error = None
     try:
         exec(compile(block.code, f"<{page} {block.where}>", "exec"), namespace)
+        # The page's own figures read well too: nothing cut off, no tick labels overlap.
+        problems = [
+            p for n in plt.get_fignums() for p in layout_problems(plt.figure(n), f"figure {n}")
+        ]
+        if problems:
+            error = "its figures do not read well:\n" + "\n".join(problems)
     except Exception:
         error = traceback.format_exc()
     finally:

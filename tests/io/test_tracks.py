@@ -74,6 +74,9 @@ def test_2d_parquet_and_defaults(tmp_path):
     assert (tr.time_unit, tr.length_unit) == ("frame", "px")
     assert any("length unit not given" in n for n in tr.notes)
     assert any("frame interval not given" in n for n in tr.notes)
+    assert tr.units_assumed == ("length", "time")
+    assert tr.skip(2.0).drop_short(5).units_assumed == ("length", "time")  # kept on the way
+    assert read_tracks(path, frame_interval="2min", length_unit="um").units_assumed == ()
 
 
 def test_gaps_are_nan_and_short_tracks_are_dropped(tmp_path):
@@ -167,6 +170,7 @@ def test_trackmate_csv_with_units_rows(tmp_path):
     pos = trackmate_csv(path)
     tr = read_tracks(path)
     assert (tr.time_unit, tr.length_unit, tr.frame_interval) == ("s", "um", 120.0)
+    assert tr.units_assumed == ()  # the file carries them
     np.testing.assert_allclose(tr.positions, pos)
     assert any("no track" in n for n in tr.notes)
     # A frame interval the user gives must agree with the file's.
@@ -188,6 +192,8 @@ def test_trackmate_csv_single_header(tmp_path):
     with pytest.raises(UserError) as exc:
         read_tracks(path, frame_interval=2.0)  # no unit anywhere
     assert "unit" in one_line_error(exc)
+    # POSITION_T without a unit: time in frames, like the positions' px, is only assumed.
+    assert read_tracks(path).units_assumed == ("length", "time")
 
 
 def trackmate_xml(path, timeinterval=True):

@@ -11,7 +11,7 @@ from activetissue.analysis.glassy import format_summary
 from activetissue.analysis.structure import packing_fraction
 from activetissue.errors import UserError
 from activetissue.io.trajectory import TrajectoryWriter, make_frame
-from activetissue.protocols.analyze import analyze_path
+from activetissue.protocols.analyze import UnitsNotGiven, analyze_path
 from tests.analysis.walkers import caged_walkers
 
 
@@ -123,6 +123,25 @@ def test_gsd_trajectory(tmp_path):
     assert "phi" in format_summary(summary)
 
 
+def test_unresolved_D_is_not_arrested(tmp_path):
+    """Cells jittering in place: D is not resolved, so the verdict is "not decided"."""
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(-4, 4, size=(120, 3))
+    radii = np.ones(len(pts))
+    path = tmp_path / "caged.gsd"
+    with TrajectoryWriter(path) as w:
+        for k in range(60):
+            jitter = rng.normal(0, 0.05, size=pts.shape)
+            w.append(make_frame(pts + jitter, radii, step=100 * k, time=1.0 * k, parameters={}))
+    summary = analyze_path(path, tmp_path / "out", n_bootstrap=0, formats=["png"])
+    assert summary["D"]["resolved"] is False
+    assert summary["arrested"] is None
+    assert summary["D"]["reason"] in summary["arrested_reason"]
+    line = format_summary(summary).splitlines()[-1]
+    assert line.startswith("arrested (D < 1e-4 R^2/tau): not decided: D not resolved (")
+    assert "yes" not in line
+
+
 def test_pipeline_errors(tmp_path, track_csv):
     gsd_path = tmp_path / "run.gsd"
     write_gsd(gsd_path, n=50, frames=30)
@@ -132,7 +151,14 @@ def test_pipeline_errors(tmp_path, track_csv):
         analyze_path(gsd_path, tmp_path / "o", length_unit="um")
     with pytest.raises(UserError, match="unknown file type"):
         analyze_path(tmp_path / "x.txt", tmp_path / "o")
+    units = {"frame_interval": "2min", "length_unit": "um"}
     with pytest.raises(UserError, match="leaves no frames"):
-        analyze_path(track_csv, tmp_path / "o", frame_interval="2min", skip="10h")
+        analyze_path(track_csv, tmp_path / "o", **units, skip="10h")
     with pytest.raises(UserError, match="format"):
-        analyze_path(track_csv, tmp_path / "o", frame_interval="2min", formats="gif")
+        analyze_path(track_csv, tmp_path / "o", **units, formats="gif")
+    # A table without units in the file: refused, naming what to pass, unless assumed.
+    with pytest.raises(UnitsNotGiven) as exc:
+        analyze_path(track_csv, tmp_path / "refused", frame_interval="2min")
+    assert "length_unit='um'" in str(exc.value) and "frame_interval" not in str(exc.value)
+    assert "--length-unit um" in exc.value.cli_message()
+    assert not (tmp_path / "refused").exists()

@@ -87,8 +87,10 @@ class WindowEstimate:
         Mean of d log MSD / d log t over the window (dimensionless).
     D : float
         Mean of (1/(2 dim)) dMSD/dt over the window, in L²/T.
-    lag_min, lag_max : float
-        First and last lag of the window, in T.
+    lag_min : float
+        First lag of the window, in T.
+    lag_max : float
+        Last lag of the window, in T.
     window : ndarray of bool
         Which lags are in the window.
     """
@@ -151,8 +153,10 @@ def fit_diffusion(
 
     Parameters
     ----------
-    lag, msd : ndarray
-        Lags in T, MSD in L².
+    lag : ndarray
+        Lags in T.
+    msd : ndarray
+        MSD in L².
     dim : int
         Spatial dimension.
     ranks : (float, float)
@@ -224,12 +228,26 @@ def bootstrap_over_cells(
     ----------
     lag : ndarray (n_lags,)
         Lags in T.
-    n_pairs, sum2, sum4 : ndarray (n_tracks, n_lags)
-        Per-track pair counts and sums of |Δr|², |Δr|⁴ (:class:`PerTrackSums`).
+    n_pairs : ndarray (n_tracks, n_lags)
+        Per-track pair counts (:class:`~activetissue.analysis.msd.PerTrackSums`).
+    sum2 : ndarray (n_tracks, n_lags)
+        Per-track sums of |Δr|², in L².
+    sum4 : ndarray (n_tracks, n_lags)
+        Per-track sums of |Δr|⁴, in L⁴.
+    dim : int
+        Spatial dimension.
     n_boot : int
         Replicates.
     seed : int
         Seed of the resampling.
+    ranks : (float, float)
+        Rank window of the paper's estimator of α and D.
+    fit_ranks : (float, float)
+        Rank window of the linear fit of D.
+    min_lag : float
+        Smallest lag (T) at which t_c may lie.
+    radius : float
+        Cell radius R (L), for τ*.
 
     Returns
     -------
@@ -278,8 +296,10 @@ class Resolution:
     t_c : bool
         False when the maximum of α₂ lies at ≥ :data:`END_FRACTION` of the longest lag
         (α₂ still rising at the end of the data), or α₂ is undefined.
-    D_reason, t_c_reason : str
-        Empty when resolved.
+    D_reason : str
+        Why D is not resolved; empty when it is.
+    t_c_reason : str
+        Why t_c is not resolved; empty when it is.
     D_upper_bound : float
         MSD(longest lag) / (2 d · longest lag): an upper bound on D (L²/T), reported in
         place of D when D is not resolved.

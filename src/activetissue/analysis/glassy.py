@@ -86,27 +86,43 @@ class GlassyDynamics:
         peak of noisy data).
     max_lag : int, optional
         Largest lag in frames (default: all).
-    remove_drift, remove_rotation : bool
-        Subtract the centre-of-mass drift / the rigid rotation of the droplet before the
-        MSD (:func:`~activetissue.analysis.msd.mean_squared_displacement`). Pair forces of
-        the model are not central, so droplets rotate slowly: remove it for simulations.
+    remove_drift : bool
+        Subtract the centre-of-mass drift before the MSD
+        (:func:`~activetissue.analysis.msd.mean_squared_displacement`).
+    remove_rotation : bool
+        Also subtract the rigid rotation of the droplet. Pair forces of the model are not
+        central, so droplets rotate slowly: remove it for simulations.
     n_bootstrap : int
         Bootstrap replicates over cells for the errors (0: no errors, fastest).
     seed : int
         Seed of the bootstrap.
-    window_ranks, fit_ranks : (float, float)
-        Rank windows of the paper's estimator and of the linear fit of D.
+    window_ranks : (float, float)
+        Rank window of the paper's estimator of α and D (by default the MSD ranks
+        80–90 %).
+    fit_ranks : (float, float)
+        Rank window of the least-squares fit of D (by default the MSD ranks 50–90 %).
     fft_workers : int
-        Threads of the MSD's FFTs.
+        Threads of the MSD's FFTs (-1: all cores).
 
-    Attributes (after :meth:`compute`)
-    ----------------------------------
+    Attributes
+    ----------
     msd_result : MSDResult
-        Lags (time unit), MSD (length unit²), fourth moment and α₂.
+        Lags (time unit), MSD (length unit²), fourth moment and α₂. This and the
+        attributes below are set by :meth:`compute`.
     window : WindowEstimate
         The paper's window estimate (D in length²/time, α).
-    D, D_fit, alpha, t_c, tau_star, alpha2_max : float
-        D (length²/time), the least-squares D, α, t_c (time unit), τ* = D t_c / R², max α₂.
+    D : float
+        Diffusion constant of the paper's window, in length²/time.
+    D_fit : float
+        Diffusion constant of the least-squares fit, in length²/time.
+    alpha : float
+        Mean log–log slope of the MSD over the window (dimensionless).
+    t_c : float
+        Crossover time: the lag of the maximum of α₂, in the time unit.
+    tau_star : float
+        τ* = D t_c / R² (dimensionless; NaN without ``radius``).
+    alpha2_max : float
+        Maximum of α₂ (dimensionless).
     resolved : Resolution
         Whether D and t_c are results or artefacts (plateau, α₂ still rising).
     errors : dict
@@ -473,6 +489,36 @@ def format_quantity(q: dict[str, Any] | None, digits: int = 3) -> str:
     return text + (f" {unit}" if unit and unit != "1" else "")
 
 
+def _sci(x: float) -> str:
+    """1e-4 rather than 0.0001 or 1e-04."""
+    mantissa, exponent = f"{x:.0e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def arrested_verdict(D: dict[str, Any] | None) -> tuple[bool | None, str]:
+    """The paper's glassy criterion D < :data:`JAMMING_D` (R²/τ) applied to a summary's D.
+
+    Parameters
+    ----------
+    D : dict or None
+        The summary's ``D`` (:attr:`GlassyDynamics.summary`), in R²/τ.
+
+    Returns
+    -------
+    (bool or None, str)
+        True (arrested) or False when D is resolved; None ("not decided") when it is not,
+        with the reason: an unresolved D is no measurement, whatever its bound.
+    """
+    if not D or D.get("resolved") is False or D.get("value") is None:
+        reason = (D or {}).get("reason") or "no D"
+        bound = (D or {}).get("upper_bound")
+        text = f"D not resolved ({reason}"
+        if bound is not None:
+            text += f"; D < {bound:.2g} R^2/tau from the longest lag"
+        return None, text + ")"
+    return bool(D["value"] < JAMMING_D), ""
+
+
 def format_summary(summary: dict[str, Any]) -> str:
     """A few human-readable lines: D, α, t_c, τ*, φ with units and errors."""
     inp = summary.get("input", {})
@@ -486,6 +532,13 @@ def format_summary(summary: dict[str, Any]) -> str:
         f"tau*  = {format_quantity(summary.get('tau_star'))}",
         f"phi   = {format_quantity(summary.get('phi'))}",
     ]
+    if inp.get("units_assumed"):
+        assumed = ", ".join(inp["units_assumed"])
+        lines.insert(1, f"units assumed (not in the file, none given): {assumed}")
     if "arrested" in summary:
-        lines.append(f"arrested (D < 1e-4 R^2/tau): {'yes' if summary['arrested'] else 'no'}")
+        verdict = summary["arrested"]
+        text = "not decided" if verdict is None else "yes" if verdict else "no"
+        if verdict is None and summary.get("arrested_reason"):
+            text += f": {summary['arrested_reason']}"
+        lines.append(f"arrested (D < {_sci(JAMMING_D)} R^2/tau): {text}")
     return "\n".join(lines)

@@ -43,8 +43,11 @@ class PerTrackSums:
     Attributes
     ----------
     n_pairs : ndarray (n_tracks, n_lags), int64
-    sum2, sum4 : ndarray (n_tracks, n_lags), float64
-        Σ |Δr|² and Σ |Δr|⁴ over each track's pairs, in length² and length⁴.
+        Number of displacement pairs of each track at each lag.
+    sum2 : ndarray (n_tracks, n_lags), float64
+        Σ |Δr|² over each track's pairs, in length².
+    sum4 : ndarray (n_tracks, n_lags), float64
+        Σ |Δr|⁴ over each track's pairs, in length⁴.
     """
 
     n_pairs: np.ndarray

@@ -608,8 +608,10 @@ class LinkingStats:
     ----------
     n_tracks : int
         Tracks (including single detections).
-    mean_length, median_length : float
-        Detections per track.
+    mean_length : float
+        Mean number of detections per track.
+    median_length : float
+        Median number of detections per track.
     n_single : int
         Detections linked to nothing.
     n_links : int
@@ -622,8 +624,10 @@ class LinkingStats:
         Track ends followed, within ``memory + 1`` frames, by a track start within the
         search range: links the linker left unmade (ambiguous, or cut by the adaptive
         search where crowded).
-    search_range, adaptive_stop : float
-        µm.
+    search_range : float
+        Largest distance a nucleus moves between frames, µm.
+    adaptive_stop : float
+        Smallest search range of the adaptive search where crowded, µm.
     memory : int
         Frames a nucleus may be missed.
     """
@@ -768,8 +772,12 @@ class DetectionScore:
 
     Attributes
     ----------
-    n_true, n_detected, n_matched : int
-        True nuclei, detections, and one-to-one pairs closer than ``max_distance``.
+    n_true : int
+        True nuclei.
+    n_detected : int
+        Detections.
+    n_matched : int
+        One-to-one pairs of a detection and a true nucleus closer than ``max_distance``.
     recall : float
         n_matched / n_true: the share of nuclei found.
     precision : float

@@ -114,21 +114,37 @@ class RelaxationFit:
 
     Attributes
     ----------
-    plateau, amplitude, tau : float
-        Best-fit values (units of y, y, t).
-    plateau_error, amplitude_error, tau_error : float
-        Quoted uncertainties: the block bootstrap's standard deviation when a bootstrap
-        was run, else the covariance errors.
+    plateau : float
+        Best-fit plateau (units of y).
+    amplitude : float
+        Best-fit amplitude (units of y).
+    tau : float
+        Best-fit decay time (units of t).
+    plateau_error : float
+        Quoted uncertainty of ``plateau``: the block bootstrap's standard deviation when a
+        bootstrap was run, else the covariance error.
+    amplitude_error : float
+        Quoted uncertainty of ``amplitude``, likewise.
+    tau_error : float
+        Quoted uncertainty of ``tau``, likewise.
     covariance_errors : tuple of 3 floats
         √diag of the least-squares covariance (independent residuals assumed).
     bootstrap_errors : tuple of 3 floats or None
+        Standard deviations of the bootstrap refits (None without a bootstrap).
     t0 : float
         Start of the fitted window (t units).
     window : float
         Length of the fitted window (t units).
-    n_points, block_length, n_bootstrap : int
+    n_points : int
+        Points fitted (after binning to at most ``max_points``).
+    block_length : int
+        Points per block of the block bootstrap.
+    n_bootstrap : int
+        Bootstrap refits run (0 without a bootstrap).
     residual_rms : float
+        Root-mean-square residual (units of y).
     converged : bool
+        Whether the fit converged.
     message : str
         Why the fit is not converged ("" when it is).
     """
@@ -229,8 +245,10 @@ def fit_relaxation(
 
     Parameters
     ----------
-    t, y : array_like (n,)
-        Times (any unit, increasing) and values (any unit), e.g. τ and K·R, or s and dyn.
+    t : array_like (n,)
+        Times (any unit, increasing), e.g. τ or s.
+    y : array_like (n,)
+        Values (any unit), e.g. K·R or dyn.
     t0 : float, optional
         Start of the fitted window (default: the first time).
     t_end : float, optional

@@ -82,7 +82,12 @@ class HullAspectRatio:
 
     Attributes
     ----------
-    aspect_ratio, major, minor : float
+    aspect_ratio : float
+        major / minor (dimensionless).
+    major : float
+        Major axis: the largest distance between two hull points.
+    minor : float
+        Minor axis: twice the distance from ``centre`` to the nearest facet.
     centre : ndarray (d,)
         Centre of mass used for the minor axis.
     major_ends : ndarray (2, d)

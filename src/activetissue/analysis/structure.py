@@ -350,8 +350,10 @@ class PackingFraction:
         From one mean cell radius of uncertainty in the outer radius: 3 φ R̄ / R_out.
     outer_radius : float
         R_out (L).
-    cell_volume, aggregate_volume : float
-        Σ 4/3 π R_i³ and 4/3 π R_out³ (L³).
+    cell_volume : float
+        Σ 4/3 π R_i³ (L³).
+    aggregate_volume : float
+        4/3 π R_out³ (L³).
     method : str
         Outer-radius estimator.
     """

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import re
+import sys
+import textwrap
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -16,56 +20,255 @@ UNITS = (
 )
 
 
+class _Formatter(argparse.HelpFormatter):
+    """Wraps descriptions as argparse does, but keeps an epilog of several lines as it is."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if "\n" in text:
+            return "".join(indent + line + "\n" for line in text.splitlines())
+        return super()._fill_text(text, width, indent)
+
+
 class Parser(argparse.ArgumentParser):
+    """One-line errors; an epilog that may be computed only when ``--help`` shows it.
+
+    ``epilog_factory`` (a callable returning text) is for an epilog that costs imports or
+    file reads: the parsers are built on every command, the help is printed rarely.
+    """
+
+    def __init__(
+        self, *args: Any, epilog_factory: Callable[[], str] | None = None, **kwargs: Any
+    ) -> None:
+        kwargs.setdefault("formatter_class", _Formatter)
+        super().__init__(*args, **kwargs)
+        self._epilog_factory = epilog_factory
+
     def error(self, message: str) -> NoReturn:  # one line, no usage dump
         self.exit(2, f"{self.prog}: error: {message}\n")
 
+    def resolved_epilog(self) -> str | None:
+        """The epilog, computed from ``epilog_factory`` the first time it is needed."""
+        if self._epilog_factory is not None and self.epilog is None:
+            self.epilog = self._epilog_factory()
+        return self.epilog
+
+    def format_help(self) -> str:
+        self.resolved_epilog()
+        return super().format_help()
+
+
+def _is_terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # no isatty, or a closed stream
+        return False
+
+
+def _status_text(status: Any) -> str:
+    if isinstance(status, dict):
+        return ", ".join(
+            f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
+            for k, v in status.items()
+            if v is not None and not isinstance(v, dict | list)
+        )
+    return str(status or "")
+
+
+def _clock(seconds: float) -> str:
+    m, s = divmod(int(round(seconds)), 60)
+    h, m = divmod(m, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
+
 
 class ProgressBar:
-    """The one progress adapter: a tqdm bar fed by ``progress(done, total, status)``.
+    """The one progress adapter, fed by ``progress(done, total, status)``.
 
     ``done`` and ``total`` are in ``unit`` (τ for runs); ``status`` is a short text or a
-    mapping whose entries are shown beside the bar (``{"force": 1.2}``). Nothing is drawn
-    with ``quiet``, or for runs shorter than two seconds.
+    mapping whose entries are shown beside the bar (``{"force": 1.2}``). On a terminal it is a
+    tqdm bar on stderr. When stderr is not a terminal (a log file, a pipe, a batch job) it
+    writes plain lines instead of carriage-return updates: one each time another
+    :attr:`EVERY_FRACTION` of the total is done, or :attr:`EVERY_SECONDS` have passed,
+    whichever comes first, and one at the end. Nothing is written with ``quiet``, or for
+    runs shorter than :attr:`DELAY` seconds.
     """
 
-    def __init__(self, desc: str, quiet: bool = False, unit: str = "τ") -> None:
-        from tqdm import tqdm
+    DELAY = 2.0
+    EVERY_SECONDS = 10.0
+    EVERY_FRACTION = 0.1
 
-        self.bar = tqdm(
-            total=None,
-            desc=desc,
-            unit=unit,
-            disable=quiet,
-            delay=2.0,
-            dynamic_ncols=True,
-            leave=False,
-        )
+    def __init__(
+        self,
+        desc: str,
+        quiet: bool = False,
+        unit: str = "τ",
+        *,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.desc, self.unit, self.quiet, self.clock = desc, unit, quiet, clock
+        self.plain = not quiet and not _is_terminal(sys.stderr)
+        self.bar: Any = None
+        self.start = clock()
+        self.last_line: float | None = None  # clock time of the last plain line
+        self.last_fraction = 0.0
+        self.done, self.total, self.status = 0.0, 0.0, ""
+        if not self.plain:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=None,
+                desc=desc,
+                unit=unit,
+                disable=quiet,
+                delay=self.DELAY,
+                dynamic_ncols=True,
+                leave=False,
+            )
 
     def __call__(self, done: float, total: float, status: Any = None) -> None:
-        if total and self.bar.total != total:
-            self.bar.total = round(float(total), 6)
-        self.bar.n = round(float(done), 6)
-        if isinstance(status, dict):
-            text = ", ".join(
-                f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
-                for k, v in status.items()
-                if v is not None and not isinstance(v, dict | list)
-            )
+        text = _status_text(status)
+        if self.bar is not None:
+            if total and self.bar.total != total:
+                self.bar.total = round(float(total), 6)
+            self.bar.n = round(float(done), 6)
+            if text:
+                self.bar.set_postfix_str(text, refresh=False)
+            self.bar.refresh()
+            return
+        if self.quiet:
+            return
+        self.done, self.total, self.status = float(done), float(total or 0.0), text
+        now = self.clock()
+        if now - self.start < self.DELAY:
+            return
+        fraction = self.done / self.total if self.total > 0 else 0.0
+        due = self.last_line is None or now - self.last_line >= self.EVERY_SECONDS
+        if due or fraction - self.last_fraction >= self.EVERY_FRACTION - 1e-12:
+            self._line(now)
+
+    def _line(self, now: float) -> None:
+        self.last_line = now
+        if self.total > 0:
+            self.last_fraction = self.done / self.total
+            of = f"/{self.total:g} {self.unit} ({100 * self.last_fraction:.0f} %)"
         else:
-            text = str(status or "")
-        if text:
-            self.bar.set_postfix_str(text, refresh=False)
-        self.bar.refresh()
+            of = f" {self.unit}"
+        status = f", {self.status}" if self.status else ""
+        print(
+            f"{self.desc}: {self.done:g}{of}, {_clock(now - self.start)} elapsed{status}",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def close(self) -> None:
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()
+        elif self.plain and self.last_line is not None and self.last_fraction < 1.0:
+            self._line(self.clock())  # where it ended, if no line said so yet
+        self.quiet, self.plain = True, False  # closed: nothing more
 
     def __enter__(self) -> ProgressBar:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+HELP_WIDTH = 88
+"""Width of the help text laid out by hand (the ``--set`` keys)."""
+NOT_SET_KEYS = ("progress", "parameters", "quiet", "resume")
+"""Keyword-only options of a protocol that ``--set`` does not reach (the command sets them)."""
+_UNIT = re.compile(r"\((τ|R|R/τ|K·R|µm|s|min|dyn)\)")
+_ROLE = re.compile(r":(?:py:)?\w+:`~?([^`]+)`")
+
+
+def _numpydoc_parameters(doc: str) -> dict[str, str]:
+    """Description of each entry of a numpydoc ``Parameters`` section, joined to one line."""
+    lines = doc.splitlines()
+    out: dict[str, str] = {}
+    if "Parameters" not in lines:
+        return out
+    current = None
+    for i in range(lines.index("Parameters") + 2, len(lines)):
+        line = lines[i]
+        if line.strip() and i + 1 < len(lines) and set(lines[i + 1].strip()) == {"-"}:
+            break  # the next section
+        if line.strip() and not line.startswith(" "):
+            current = line.split(" : ")[0].strip()
+            out[current] = ""
+        elif current is not None and line.strip():
+            out[current] = (out[current] + " " + line.strip()).strip()
+    return out
+
+
+def _toml(value: Any) -> str:
+    """A default as it is written after ``--set KEY=`` (TOML)."""
+    if value is None:
+        return "(unset)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, tuple | list):
+        return "[" + ",".join(_toml(v) for v in value) + "]"  # one word, as typed
+    return str(value)
+
+
+def _first_sentence(text: str) -> str:
+    return re.split(r"(?<=[.;])\s", text, maxsplit=1)[0].rstrip(".;")
+
+
+def set_keys_help(module: str, function: str) -> str:
+    """Every ``--set`` key of a protocol, with its default and unit, for ``--help``.
+
+    Read from the source of ``module.function`` (its keyword-only parameters, their
+    defaults and its numpydoc descriptions) without importing it: the help of a command
+    should not cost the seconds its imports take.
+    """
+    import ast
+    import importlib.util
+
+    spec = importlib.util.find_spec(module)
+    if spec is None or spec.origin is None:  # pragma: no cover - an installed package
+        raise RuntimeError(f"{module}: not found")
+    tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
+    node = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == function)
+    docs = _numpydoc_parameters(ast.get_docstring(node) or "")
+    rows = []
+    for arg, default in zip(node.args.kwonlyargs, node.args.kw_defaults, strict=True):
+        if arg.arg in NOT_SET_KEYS:
+            continue
+        description = docs.get(arg.arg, "")
+        try:
+            python = ast.literal_eval(default) if default is not None else None
+            value = _toml(python) if default is not None else "(required)"
+        except ValueError:  # a name or an expression
+            python, value = None, ast.unparse(default)
+        unit = _UNIT.search(description)
+        if unit and isinstance(python, int | float) and not isinstance(python, bool):
+            value += f" {unit[1]}"
+        # What "unset" stands for is in the rest of the description: keep all of it.
+        text = _ROLE.sub(r"\1", description).replace("``", "").rstrip(".")
+        text = text if value == "(unset)" else _first_sentence(text)
+        if text[1:2].islower():  # "Time step", not "R in µm"
+            text = text[:1].lower() + text[1:]
+        rows.append((f"{arg.arg}={value}", text))
+    width = max(len(k) for k, _ in rows) + 2
+    lines = ["--set keys (KEY=VALUE, repeatable), with their defaults:"]
+    for key, text in rows:
+        wrapped = textwrap.wrap(text, max(30, HELP_WIDTH - 2 - width)) or [""]
+        lines.append(f"  {key.ljust(width)}{wrapped[0]}")
+        lines += [" " * (2 + width) + more for more in wrapped[1:]]
+    from activetissue.model.parameters import ModelParameters
+    from activetissue.presets import DEFAULT_PRESET
+
+    model = ModelParameters()
+    values = ", ".join(f"{k}={_toml(getattr(model, k))}" for k in model.to_dict() if k != "preset")
+    lines += [
+        f"  model.KEY=VALUE: any model parameter; default the {DEFAULT_PRESET} preset:",
+        *(f"    {chunk}" for chunk in textwrap.wrap(values, HELP_WIDTH - 4)),
+        "  (units: length R, time τ, force K·R; Γ, σ and p_t dimensionless)",
+    ]
+    return "\n".join(lines)
 
 
 def protocol_kwargs(func: Callable[..., Any], sets: list[str]) -> dict[str, Any]:
@@ -76,8 +279,7 @@ def protocol_kwargs(func: Callable[..., Any], sets: list[str]) -> dict[str, Any]
     allowed = {
         name
         for name, prm in inspect.signature(func).parameters.items()
-        if prm.kind is inspect.Parameter.KEYWORD_ONLY
-        and name not in ("progress", "parameters", "quiet", "resume")
+        if prm.kind is inspect.Parameter.KEYWORD_ONLY and name not in NOT_SET_KEYS
     }
     model: dict[str, Any] = {}
     kwargs: dict[str, Any] = {}

@@ -9,29 +9,34 @@ from typing import Any
 from activetissue.cli._common import (
     UNITS,
 )
+from activetissue.errors import UserError
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from activetissue.analysis.glassy import format_summary
-    from activetissue.protocols.analyze import analyze_path
+    from activetissue.protocols.analyze import UnitsNotGiven, analyze_path
 
     out = Path(args.out) if args.out else Path(args.path).with_suffix("").parent / "analysis"
-    summary = analyze_path(
-        args.path,
-        out,
-        frame_interval=args.frame_interval,
-        length_unit=args.length_unit,
-        radius=args.radius,
-        skip=args.skip,
-        min_track_length=args.min_track_length,
-        min_lag=args.min_lag,
-        formats=args.format,
-        remove_rotation=args.remove_rotation,
-        remove_drift=not args.keep_drift,
-        duplicates=args.duplicates,
-        drop_nan=args.drop_nan,
-        seed=args.seed,
-    )
+    try:
+        summary = analyze_path(
+            args.path,
+            out,
+            frame_interval=args.frame_interval,
+            length_unit=args.length_unit,
+            radius=args.radius,
+            skip=args.skip,
+            min_track_length=args.min_track_length,
+            min_lag=args.min_lag,
+            formats=args.format,
+            remove_rotation=args.remove_rotation,
+            remove_drift=not args.keep_drift,
+            duplicates=args.duplicates,
+            drop_nan=args.drop_nan,
+            seed=args.seed,
+            assume_pixels=args.assume_pixels,
+        )
+    except UnitsNotGiven as exc:
+        raise UserError(exc.cli_message()) from None
     if not args.quiet:
         print(format_summary(summary))
         print(f"wrote {out / 'summary.json'}, {out / 'msd.csv'} and figures")
@@ -47,7 +52,8 @@ def add_parsers(sub: Any) -> None:
         "fraction φ. PATH is a GSD trajectory (units R and τ) or a track table "
         "(CSV/Parquet with trackpy columns particle, frame, x, y[, z]; TrackMate "
         "CSV or XML), whose units are given with --frame-interval and "
-        "--length-unit or read from the file. " + UNITS,
+        "--length-unit or read from the file; a table without them is refused unless "
+        "--assume-pixels. " + UNITS,
     )
     p.add_argument("path", help="trajectory.gsd, tracks.csv, tracks.parquet or TrackMate .xml")
     p.add_argument("--out", default=None, help="output folder (default: PATH's folder/analysis)")
@@ -55,6 +61,12 @@ def add_parsers(sub: Any) -> None:
         "--frame-interval", default=None, help="time between frames of tracks, e.g. 2min"
     )
     p.add_argument("--length-unit", default=None, help="unit of track positions, e.g. um")
+    p.add_argument(
+        "--assume-pixels",
+        action="store_true",
+        help="analyse a track table that carries no units (and none are given) in px and "
+        "frames; summary.json records it under input.units_assumed",
+    )
     p.add_argument(
         "--radius", default=None, help="mean cell radius R for τ*, e.g. 8um (simulations: 1)"
     )

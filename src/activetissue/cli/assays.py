@@ -11,6 +11,7 @@ from activetissue.cli._common import (
     ProgressBar,
     print_summary,
     protocol_kwargs,
+    set_keys_help,
 )
 from activetissue.errors import UserError
 
@@ -92,8 +93,11 @@ def add_parsers(sub: Any) -> None:
         description="Two lattice walls; the top one moves down at wall_speed (R/τ) until the "
         "droplet's z-extent is reduced by strain × its z-radius, then holds for hold_time "
         "(τ). Writes force.csv (force in K·R), trajectory.gsd, summary.json (τ_r, F_eq, R1, "
-        "R2, R3, surface tension, also in min, µm and dyn/cm) and force.png. Options: "
-        "--set strain=0.1, --set hold_time=500, --set wall_law=harmonic, ... " + UNITS,
+        "R2, R3, surface tension, also in min, µm and dyn/cm) and force.png. Every --set key "
+        "is listed below with its default. " + UNITS,
+        epilog_factory=lambda: set_keys_help(
+            "activetissue.protocols.compression", "run_compression"
+        ),
     )
     p.add_argument("--droplet", required=True, help="droplet GSD file")
     p.add_argument("--out", required=True, help="output folder")
@@ -108,8 +112,9 @@ def add_parsers(sub: Any) -> None:
         description="Place two droplets so their outer radii overlap by `overlap` (R), run, "
         "and measure the aspect ratio of the 3D convex hull of the centres (and its 2D "
         "projection) every measure_every τ; fit AR(t) = AR_∞ + A exp(−t/τ_f) and rescale τ_f "
-        "to minutes by Young's relation. Long runs checkpoint; --resume continues. "
-        "Options: --set duration=5000, --set plateau_stop=true, ... " + UNITS,
+        "to minutes by Young's relation. Long runs checkpoint; --resume continues. Every "
+        "--set key is listed below with its default. " + UNITS,
+        epilog_factory=lambda: set_keys_help("activetissue.protocols.fusion", "run_fusion"),
     )
     p.add_argument(
         "--droplets",

@@ -1,8 +1,9 @@
-"""Commands that prepare and run droplets: droplet, run, demo."""
+"""Commands that prepare and run droplets: demo (listed first: the place to start), droplet, run."""
 
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 from typing import Any
 
@@ -11,13 +12,19 @@ from activetissue.cli._common import (
     ProgressBar,
     print_run,
 )
+from activetissue.errors import UserError
 
 
 def _cmd_droplet(args: argparse.Namespace) -> int:
     from activetissue.protocols.droplet import prepare_droplet, save_droplet
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a folder")
+    parent = next(p for p in (out, *out.absolute().parents) if p.exists())
+    if not os.access(parent, os.W_OK):
+        raise UserError(f"--out {out}: {parent} is not writable")
+    # The folder is made once the droplet is: a rejected argument leaves nothing behind.
     with ProgressBar("rounding", args.quiet) as progress:
         tissue, report = prepare_droplet(
             args.cells,
@@ -27,6 +34,7 @@ def _cmd_droplet(args: argparse.Namespace) -> int:
             max_rounding_time=args.max_rounding_time,
             progress=progress,
         )
+    out.mkdir(parents=True, exist_ok=True)
     path = out / "droplet.gsd"
     save_droplet(path, tissue, report)
     if not args.quiet:
@@ -99,6 +107,27 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: Any) -> None:
     p = sub.add_parser(
+        "demo",
+        help="start here: prepare a droplet, run it at the calibrated ectoderm preset and "
+        "compare D, α, t_c, τ* and φ with the experiment",
+        description="Prepare a droplet, run it at a calibrated preset (default ectoderm) and "
+        "print D, α, t_c, τ* and φ in natural and physical units beside the experiment. " + UNITS,
+    )
+    p.add_argument("--out", default="demo", help="output folder (default ./demo)")
+    p.add_argument("--cells", type=int, default=1000, help="number of cells (default 1000)")
+    p.add_argument(
+        "--time", type=float, default=420.0, help="run length in τ, 20 τ transient included (420)"
+    )
+    p.add_argument(
+        "--preset",
+        default="ectoderm",
+        help="parameter preset: ectoderm (default), mesendoderm, paper",
+    )
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser(
         "droplet",
         help="prepare a rounded droplet (DIR/droplet.gsd)",
         description="Random cube at packing fraction 1, FIRE minimisation, "
@@ -148,21 +177,3 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_run)
-
-    p = sub.add_parser(
-        "demo",
-        help="prepare a droplet and run it at the calibrated ectoderm preset",
-        description="Prepare a droplet, run it at a calibrated preset (default ectoderm) and "
-        "print D, α, t_c, τ* and φ in natural and physical units beside the experiment. " + UNITS,
-    )
-    p.add_argument("--out", default="demo", help="output folder (default ./demo)")
-    p.add_argument("--cells", type=int, default=1000, help="number of cells (default 1000)")
-    p.add_argument(
-        "--time", type=float, default=420.0, help="run length in τ, 20 τ transient included (420)"
-    )
-    p.add_argument(
-        "--preset", default="ectoderm", help="parameter preset: ectoderm, mesendoderm, paper"
-    )
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_demo)

@@ -12,6 +12,11 @@ from activetissue.cli._common import (
 )
 from activetissue.errors import UserError
 
+# The defaults of sweep.sensitivity.DEFAULT_RUN, stated in --help without importing it (it
+# costs pandas); tests/cli/test_help.py checks that they agree.
+SENSITIVITY_CELLS = 1000
+SENSITIVITY_DURATION = 520.0
+
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from activetissue.sweep.execute import run_sweep
@@ -71,10 +76,9 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=not args.quiet,
     )
-    if args.quiet:  # the table is the result; --quiet only silences progress
-        from activetissue.sweep.report import format_calibration
+    from activetissue.sweep.report import format_calibration
 
-        print(format_calibration(result))
+    print(format_calibration(result))  # the table is the result; --quiet silences progress
     print(f"calibration: wrote {Path(args.out) / 'calibration.json'}, .txt and .png")
     return 0
 
@@ -105,10 +109,9 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=not args.quiet,
     )
-    if args.quiet:  # the table is the result; --quiet only silences progress
-        from activetissue.sweep.report import format_sensitivity
+    from activetissue.sweep.report import format_sensitivity
 
-        print(format_sensitivity(result))
+    print(format_sensitivity(result))  # the table is the result; --quiet silences progress
     return 0
 
 
@@ -184,20 +187,40 @@ def add_parsers(sub: Any) -> None:
     p = sub.add_parser(
         "sensitivity",
         help="(∂O/∂x)(x/O) of D and φ at a point, beside the paper's SI table",
-        description="Central differences of D and φ in each parameter over several seeds, "
-        "with error bars from the seed scatter.",
+        description="Central differences of D and φ in Γ, σ and p_t at a point, over several "
+        "seeds, with error bars from the seed scatter; by default at the ectoderm preset, "
+        "4 seeds, steps of ±10 %, runs of 1000 cells for 520 τ (20 τ transient included), "
+        "the paper's. " + UNITS,
     )
     p.add_argument(
         "--at",
         default=None,
         help="model.adhesion=0.04,model.active_force=0.7,model.persistence_time=0.04"
-        "[,model.active_scope=per_pair] (default: the ectoderm preset)",
+        "[,model.active_scope=per_pair] (default: Γ, σ and p_t of the ectoderm preset, under "
+        "the default reading)",
     )
-    p.add_argument("--seeds", type=int, default=4, help="seeds per point (4)")
-    p.add_argument("--step", type=float, default=0.1, help="relative step (0.1)")
-    p.add_argument("--cells", type=int, default=None, help="droplet size of the runs")
-    p.add_argument("--duration", type=float, default=None, help="run length of the runs, τ")
-    p.add_argument("--out", default=None, help="output folder")
+    p.add_argument("--seeds", type=int, default=4, help="seeds per point (default 4)")
+    p.add_argument(
+        "--step", type=float, default=0.1, help="relative step h: x(1 ± h) (default 0.1)"
+    )
+    p.add_argument(
+        "--cells",
+        type=int,
+        default=None,
+        help=f"droplet size of the runs (default {SENSITIVITY_CELLS}, the paper's)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help=f"run length, τ (default {SENSITIVITY_DURATION:g}, 20 τ transient included)",
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        help="output folder for the runs, sensitivity.json and .txt (default: a temporary "
+        "folder, deleted afterwards; the table is printed either way)",
+    )
     add_cluster_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sensitivity)

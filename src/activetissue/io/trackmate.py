@@ -32,8 +32,10 @@ class TrackMateXML(NamedTuple):
         POSITION_T of each row (NaN where absent).
     notes : list of str
         Spots ignored, tracks filtered or cut, one line each.
-    spatial_units, time_units : str or None
-        The file's ``<Model spatialunits timeunits>`` as written.
+    spatial_units : str or None
+        The file's ``<Model spatialunits>`` as written.
+    time_units : str or None
+        The file's ``<Model timeunits>`` as written.
     time_interval : float or None
         ``<ImageData timeinterval>`` when positive.
     """

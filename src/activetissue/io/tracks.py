@@ -9,7 +9,10 @@ Accepted tables
 ---------------
 * trackpy (CSV or Parquet): columns ``particle``, ``frame``, ``x``, ``y`` and optionally
   ``z`` (2D data has no ``z``). Positions in the unit the user names (``length_unit``), frames
-  are integers; the frame interval must be given (``frame_interval="2min"``).
+  are integers, the frame interval is the user's (``frame_interval="2min"``). The file
+  carries no units: without them positions are taken as px and time is measured in frames,
+  and ``Tracks.units_assumed`` says so (``activetissue analyze`` refuses such tracks unless
+  told ``--assume-pixels``).
 * TrackMate spot table (CSV): columns ``TRACK_ID``, ``FRAME``, ``POSITION_X/Y/Z`` and
   ``POSITION_T``. Recent TrackMate versions write three more header rows under the column
   names (long names, short names, units); they are recognised and the units row is read.
@@ -77,14 +80,22 @@ class Tracks:
         Track labels as in the source.
     frame_interval : float
         Time between frames in ``time_unit``.
-    time_unit, length_unit : str
-        Canonical unit names (see :mod:`activetissue.units`).
+    time_unit : str
+        Canonical name of the time unit (see :mod:`activetissue.units`); ``"frame"`` when
+        the time between frames is not known.
+    length_unit : str
+        Canonical name of the length unit; ``"px"`` when the positions are in pixels.
     notes : tuple of str
         Repairs and removals applied while reading, one line each.
     n_dropped : int
         Tracks removed (too short, or empty after skipping frames).
     source : str
         Where the tracks came from.
+    units_assumed : tuple of str
+        ``"length"`` and/or ``"time"`` when neither the file nor the caller gave that
+        unit, so that positions are taken as px or time is measured in frames. An analysis
+        refuses such tracks unless told to assume them
+        (:func:`activetissue.protocols.analyze.analyze_path`).
     """
 
     positions: np.ndarray
@@ -97,6 +108,7 @@ class Tracks:
     notes: tuple[str, ...] = ()
     n_dropped: int = 0
     source: str = ""
+    units_assumed: tuple[str, ...] = ()
 
     @property
     def n_tracks(self) -> int:
@@ -142,14 +154,21 @@ class Tracks:
             and optionally ``z``, in ``length_unit``. TrackMate spot tables (``TRACK_ID``,
             ``FRAME``, ``POSITION_X/Y/Z``) are recognised as such.
         frame_interval : str or float, optional
-            Time between frames, e.g. ``"2min"``; without it time is measured in frames
-            (a table from :meth:`to_dataframe` carries its interval and units in ``attrs``).
+            Time between frames, e.g. ``"2min"``; without it time is measured in frames,
+            reported in ``units_assumed`` (a table from :meth:`to_dataframe` carries its
+            interval and units in ``attrs``).
         length_unit : str, optional
-            Unit of the positions, e.g. ``"um"``; without it, pixels (``px``).
+            Unit of the positions, e.g. ``"um"``; without it, pixels (``px``), reported in
+            ``units_assumed``.
         track : str, optional
             Name of the track-label column if it is none of the above.
-        min_track_length, duplicates, drop_nan
-            As for :func:`read_tracks` (default here: keep every track).
+        min_track_length : int
+            Tracks with fewer detected frames are dropped (default here: keep every track).
+        duplicates : {"error", "first", "mean"}
+            What to do with two rows for the same track and frame, as for
+            :func:`read_tracks`.
+        drop_nan : bool
+            Drop rows with a missing position instead of raising.
         source : str
             How messages name the table.
 
@@ -325,13 +344,15 @@ def read_tracks(
     path : path-like
         trackpy CSV/Parquet, TrackMate spot CSV or TrackMate XML (see the module notes).
     frame_interval : str or float, optional
-        Time between frames, e.g. ``"2min"``. Required for trackpy tables; for TrackMate
-        files it is read from the file and, if also given, must agree with it. A bare
-        number is taken in the file's time unit.
+        Time between frames, e.g. ``"2min"``. TrackMate files carry it: it is read from
+        the file and, if also given, must agree with it (a bare number is then taken in
+        the file's time unit). Where neither gives it (trackpy tables), time is measured
+        in frames, which is reported in ``notes`` and ``units_assumed``.
     length_unit : str, optional
-        Unit of the positions (e.g. ``"um"``). For trackpy tables it defaults to ``px``
-        (reported); for TrackMate files it is read from the file and, if also given, the
-        positions are converted to it.
+        Unit of the positions (e.g. ``"um"``). TrackMate files carry it: it is read from
+        the file and, if also given, the positions are converted to it. Where neither
+        gives it (trackpy tables), positions are taken as px, reported in ``notes`` and
+        ``units_assumed``.
     min_track_length : int
         Tracks with fewer detected frames are dropped (reported).
     duplicates : {"error", "first", "mean"}
@@ -388,12 +409,19 @@ def _from_trackmate_xml(path: Path, **opts: Any) -> Tracks:
     time_unit, interval = _user_interval(
         opts["frame_interval"], interval, _try_unit(xml.time_units), path
     )
-    unit, factor = _user_length(opts["length_unit"], _try_unit(xml.spatial_units), path)
+    file_length = _try_unit(xml.spatial_units)
+    unit, factor = _user_length(opts["length_unit"], file_length, path)
+    assumed = []
+    if opts["length_unit"] is None and file_length is None:
+        notes.append("length unit not in the file and not given: positions taken as px")
+        assumed.append("length")
     if opts["frame_interval"] is None and interval == 1.0 and time_unit == "frame":
         notes.append("frame interval not in the file and not given: time measured in frames")
+        assumed.append("time")
     cols = ["POSITION_X", "POSITION_Y", "POSITION_Z"]
     spec = _Spec(path, "TRACK_ID", "FRAME", cols, interval, time_unit, unit, "spot", xml.spot_ids)
-    return _build(xml.table, replace(spec, factor=factor), notes, **opts)
+    spec = replace(spec, factor=factor, assumed=tuple(assumed))
+    return _build(xml.table, spec, notes, **opts)
 
 
 def _from_table(
@@ -411,17 +439,20 @@ def _from_table(
         )
     pos_cols = ["x", "y", "z"] if "z" in cols else ["x", "y"]
     notes: list[str] = []
+    assumed = []
     time_unit, interval = _user_interval(opts["frame_interval"], None, None, path)
     if length_unit := opts["length_unit"]:
         unit = normalize_unit(length_unit)
     else:
         unit = "px"
         notes.append("length unit not given: positions taken as px")
+        assumed.append("length")
     if opts["frame_interval"] is None:
         notes.append("frame interval not given: time measured in frames")
+        assumed.append("time")
     lines = np.arange(len(table)) + first_row
     spec = _Spec(path, "particle", "frame", pos_cols, interval, time_unit, unit, row_label, lines)
-    return _build(table, spec, notes, **opts)
+    return _build(table, replace(spec, assumed=tuple(assumed)), notes, **opts)
 
 
 def _trackmate_table(
@@ -472,12 +503,15 @@ def _trackmate_table(
         opts["frame_interval"], interval_from_file, file_time, path
     )
     unit, factor = _user_length(opts["length_unit"], file_length, path)
+    assumed = []
     if unit == "px" and file_length is None and opts["length_unit"] is None:
         notes.append("length unit not in the file and not given: positions taken as px")
-    if opts["frame_interval"] is None and interval_from_file is None:
+        assumed.append("length")
+    if opts["frame_interval"] is None and time_unit == "frame":
         notes.append("frame interval not in the file and not given: time measured in frames")
+        assumed.append("time")
     spec = _Spec(path, "TRACK_ID", "FRAME", pos_cols, interval, time_unit, unit, row_label, lines)
-    return _build(table, replace(spec, factor=factor), notes, **opts)
+    return _build(table, replace(spec, factor=factor, assumed=tuple(assumed)), notes, **opts)
 
 
 @dataclass(frozen=True)
@@ -494,6 +528,7 @@ class _Spec:
     row_label: str
     lines: np.ndarray
     factor: float = 1.0  # from the file's length unit to ``length_unit``
+    assumed: tuple[str, ...] = ()  # units neither in the file nor given (Tracks.units_assumed)
 
 
 def _build(
@@ -589,6 +624,7 @@ def _build(
         length_unit=spec.length_unit,
         notes=tuple(notes),
         source=str(path),
+        units_assumed=spec.assumed,
     )
     return tracks.drop_short(min_track_length)
 

@@ -148,8 +148,12 @@ def read_trajectory(
     ----------
     path : path-like
         GSD file written by ``activetissue run`` or any HOOMD-schema file.
-    start, stop, stride : int
-        Frame slice to read.
+    start : int
+        First frame read.
+    stop : int, optional
+        Frame at which to stop (not read); default: read to the end.
+    stride : int
+        Read every ``stride``-th frame.
 
     Returns
     -------

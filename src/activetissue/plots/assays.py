@@ -64,8 +64,10 @@ def plot_force_curve(
 
     Parameters
     ----------
-    time, force : ndarray
-        Time (``time_unit``) and force (``force_unit``).
+    time : ndarray
+        Time (``time_unit``).
+    force : ndarray
+        Force on the upper plate (``force_unit``).
     fit : RelaxationFit, optional
         Drawn over its window when given (and converged).
     stop_time : float, optional

@@ -7,8 +7,10 @@ canonical names of :mod:`activetissue.units` and drawn as µm, τ, R, ….
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
+import textwrap
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -16,6 +18,7 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from activetissue.errors import UserError
 
@@ -27,6 +30,73 @@ _PRETTY = {"um": "µm", "tau": "τ", "frame": "frames", "px": "px"}
 def pretty_unit(unit: str) -> str:
     """Unit as drawn on an axis (``um`` → ``µm``, ``tau`` → ``τ``)."""
     return _PRETTY.get(unit, unit)
+
+
+class _ReadableLogLocator(LogLocator):
+    """Major ticks of a log axis that can all be labelled without running together.
+
+    Over many decades, the decades (thinned as matplotlib does); over less than
+    :data:`FEW_DECADES`, 1, 2, 5 × 10ᵏ; over less than one decade, 1, 1.5, 2, 3, 5, 7 × 10ᵏ.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(base=10.0, subs=(1.0,))
+
+    def tick_values(self, vmin: float, vmax: float) -> np.ndarray:
+        lo, hi = sorted((float(vmin), float(vmax)))
+        if not (lo > 0 and math.isfinite(hi)):
+            return super().tick_values(vmin, vmax)
+        decades = math.log10(hi / lo)
+        if decades >= FEW_DECADES:
+            subs: tuple[float, ...] = (1.0,)
+        elif decades >= 1.0:
+            subs = (1.0, 2.0, 5.0)
+        else:
+            subs = (1.0, 1.5, 2.0, 3.0, 5.0, 7.0)
+        return LogLocator(base=10.0, subs=subs, numticks=self.numticks).tick_values(vmin, vmax)
+
+
+FEW_DECADES = 2.5
+"""Below this many decades a log axis is labelled at 1, 2, 5 × 10ᵏ, not only at decades."""
+
+
+def _log_tick_text(x: float, _pos: Any = None) -> str:
+    """0.05, 2, 300 as plain numbers; 10⁻⁴ or 2×10⁵ beyond."""
+    if x <= 0 or not math.isfinite(x):
+        return ""
+    if 1e-3 <= x < 1e4:
+        return f"{x:.4g}"
+    exponent = math.floor(math.log10(x) + 1e-9)
+    mantissa = x / 10.0**exponent
+    if abs(mantissa - 1.0) < 1e-6:
+        return f"$10^{{{exponent}}}$"
+    return f"${mantissa:.3g}\\times10^{{{exponent}}}$"
+
+
+def readable_log_axes(ax: Axes, which: str = "both") -> None:
+    """Label the log axes of ``ax`` so that tick labels never run together.
+
+    Matplotlib labels the minor ticks of a log axis that spans about two decades or less
+    (``2×10⁰3×10⁰4×10⁰``); here only major ticks are labelled, at positions chosen by
+    the span (:class:`_ReadableLogLocator`), and minor ticks stay unlabelled.
+    """
+    axes = {"x": [ax.xaxis], "y": [ax.yaxis], "both": [ax.xaxis, ax.yaxis]}[which]
+    for axis in axes:
+        if axis.get_scale() != "log":
+            continue
+        axis.set_major_locator(_ReadableLogLocator())
+        axis.set_major_formatter(FuncFormatter(_log_tick_text))
+        axis.set_minor_formatter(NullFormatter())
+
+
+def set_wrapped_title(ax: Axes, title: str | None, fontsize: float = 10.0) -> None:
+    """A title wrapped to the width of ``ax``, so that a long one is not cut off."""
+    if not title:
+        return
+    fig = ax.figure
+    width_in = ax.get_position().width * fig.get_figwidth()
+    chars = max(20, int(width_in * 72.0 / (0.58 * fontsize)))
+    ax.set_title(textwrap.fill(title, chars), fontsize=fontsize)
 
 
 def _figure(ax: Axes | None = None) -> tuple[Figure, Axes]:
@@ -64,8 +134,14 @@ def plot_msd(
 
     Parameters
     ----------
-    lag, msd : ndarray
-        Lags (``time_unit``) and MSD (``length_unit``²); lag 0 is left out.
+    lag : ndarray
+        Lags (``time_unit``); lag 0 is left out.
+    msd : ndarray
+        MSD (``length_unit``²).
+    time_unit : str
+        Unit of the lags, a canonical name of :mod:`activetissue.units` (``"min"``, ``"tau"``).
+    length_unit : str
+        Unit of the positions (``"um"``, ``"R"``).
     window : (float, float) or ndarray of bool, optional
         The fit window: first and last lag, or a mask over ``lag`` (the paper's rank window
         need not be contiguous when the MSD is noisy; each run of lags is shaded).
@@ -109,8 +185,8 @@ def plot_msd(
     ax.set_ylabel(f"MSD ({lu}²)")
     ax.legend(frameon=False, loc="upper left")
     ax.grid(True, which="major", alpha=0.3)
-    if title:
-        ax.set_title(title, fontsize=10)
+    readable_log_axes(ax)
+    set_wrapped_title(ax, title)
     return fig
 
 
@@ -143,8 +219,8 @@ def plot_alpha2(
     ax.set_ylabel("non-Gaussian parameter α₂")
     ax.legend(frameon=False, loc="best")
     ax.grid(True, which="major", alpha=0.3)
-    if title:
-        ax.set_title(title, fontsize=10)
+    readable_log_axes(ax, "x")
+    set_wrapped_title(ax, title)
     return fig
 
 
@@ -172,8 +248,7 @@ def plot_pair_correlation(
     ax.grid(True, alpha=0.3)
     if label:
         ax.legend(frameon=False)
-    if title:
-        ax.set_title(title, fontsize=10)
+    set_wrapped_title(ax, title)
     return fig
 
 
@@ -260,7 +335,13 @@ def plot_glassy_dynamics(result: Any, *, ax: Any = None, which: str = "both") ->
             time_unit=T,
             t_c=result.t_c,
             min_lag=result.min_lag,
-            title=f"τ* = {result.tau_star:.3g}" if np.isfinite(result.tau_star) else None,
+            title=f"τ* = {result.tau_star:.3g}"
+            if np.isfinite(result.tau_star) and result.resolved.tau_star
+            else (
+                f"t_c not resolved: {result.resolved.t_c_reason}"
+                if not result.resolved.t_c
+                else None
+            ),
             ax=axes[k],
         )
     return axes if which == "both" else axes[0]

@@ -18,6 +18,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from activetissue.plots.dynamics import readable_log_axes
+
 
 def _axes(ax: Any, n: int = 1, figsize: tuple[float, float] = (5.0, 3.6)) -> tuple[Figure, list]:
     if ax is not None:
@@ -82,6 +84,7 @@ def plot_msd_alpha2(
     for ax in (a, b):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, frameon=False)
+        readable_log_axes(ax)
     return fig
 
 
@@ -176,6 +179,7 @@ def plot_force_fits(
     a.set_ylabel(f"force ({force_unit})")
     a.grid(alpha=0.3, which="both")
     a.legend(fontsize=7, frameon=False)
+    readable_log_axes(a, "x")
     a.set_title(title or "tensiometer force (Fig. 4F)", fontsize=9)
     return fig
 

@@ -23,6 +23,7 @@ from activetissue.analysis.glassy import (
     TRACK_SUFFIXES,
     AnalysisResult,
     analyze_tracks,
+    arrested_verdict,
     structure_summary,
 )
 from activetissue.errors import UserError
@@ -76,6 +77,39 @@ def dynamics_figures(result: AnalysisResult, tracks_time_unit: str, length_unit:
     }
 
 
+_UNIT_OPTIONS = {
+    # what is missing: (its name, the Python argument and example, the CLI option and example)
+    "time": ("frame interval", "frame_interval='2min'", "--frame-interval 2min"),
+    "length": ("length unit", "length_unit='um'", "--length-unit um"),
+}
+
+
+class UnitsNotGiven(UserError):
+    """A track table whose frame interval or length unit neither the file nor the call gives.
+
+    ``str()`` names the Python arguments; :meth:`cli_message` the command-line options.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], missing: Iterable[str]) -> None:
+        self.path = str(path)
+        self.missing = tuple(missing)
+        super().__init__(self._message(python=True))
+
+    def _message(self, *, python: bool) -> str:
+        names = " and no ".join(_UNIT_OPTIONS[m][0] for m in self.missing)
+        options = " and ".join(_UNIT_OPTIONS[m][1 if python else 2] for m in self.missing)
+        assume = "assume_pixels=True" if python else "--assume-pixels"
+        units = " and ".join({"length": "px", "time": "frames"}[m] for m in self.missing)
+        return f"{self.path}: the file gives no {names}; pass {options}, or {assume} to use {units}"
+
+    def cli_message(self) -> str:
+        """The message with the options of ``activetissue analyze``."""
+        return self._message(python=False)
+
+
+ASSUMED_UNITS = {"length": "positions in px", "time": "time in frames"}
+
+
 def _parse_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
     if isinstance(formats, str):
         formats = [f for f in formats.replace(" ", "").split(",") if f]
@@ -101,6 +135,7 @@ def analyze_path(
     duplicates: str = "error",
     drop_nan: bool = False,
     g_r_max: str | float | None = None,
+    assume_pixels: bool = False,
 ) -> dict[str, Any]:
     """Analyse a trajectory or track file and write summary, tables and figures.
 
@@ -131,19 +166,37 @@ def analyze_path(
         Largest lag in frames (default: all).
     formats : str or iterable of str
         Figure formats among png, svg, pdf (``"png,svg"`` works).
-    remove_rotation, remove_drift : bool
-        Remove the rigid rotation (and drift) / the centre-of-mass drift before the MSD.
-    n_bootstrap, seed : int
-        Bootstrap replicates over cells for the errors, and their seed.
-    duplicates, drop_nan :
-        Repairs of bad track tables (:func:`~activetissue.io.tracks.read_tracks`).
+    remove_rotation : bool
+        Remove the rigid rotation (and the drift) of the droplet or explant before the MSD.
+    remove_drift : bool
+        Remove the centre-of-mass drift before the MSD.
+    n_bootstrap : int
+        Bootstrap replicates over cells for the errors (0: no errors).
+    seed : int
+        Seed of the bootstrap.
+    duplicates : {"error", "first", "mean"}
+        Two rows for the same track and frame in a track table: an error, or keep the first,
+        or average (:func:`~activetissue.io.tracks.read_tracks`).
+    drop_nan : bool
+        Drop rows of a track table with a missing position instead of raising.
     g_r_max : str or float, optional
         Largest distance of g(r) (simulations; default 4 R).
+    assume_pixels : bool
+        A track table whose file carries no units (trackpy CSV/Parquet) needs
+        ``frame_interval`` and ``length_unit``; without them it is refused
+        (:class:`UnitsNotGiven`) unless this is True, in which case positions are taken as
+        px and time is measured in frames, and ``summary["input"]["units_assumed"]`` says
+        so.
 
     Returns
     -------
     dict
         The summary, as written to ``summary.json``.
+
+    Raises
+    ------
+    UnitsNotGiven
+        A track table without the units it needs (a :class:`~activetissue.errors.UserError`).
     """
     p = Path(path)
     out = Path(out_dir)
@@ -180,6 +233,14 @@ def analyze_path(
             duplicates=duplicates,
             drop_nan=drop_nan,
         )
+        if tracks.units_assumed and not assume_pixels:
+            raise UnitsNotGiven(p, tracks.units_assumed)
+        if tracks.units_assumed:
+            inputs["units_assumed"] = [ASSUMED_UNITS[u] for u in tracks.units_assumed]
+            notes.append(
+                "units assumed, not read from the file (assume_pixels): "
+                + ", ".join(inputs["units_assumed"])
+            )
         inputs["kind"] = "experiment"
         r_cell = None
         if radius is not None:
@@ -242,9 +303,11 @@ def analyze_path(
         )
         summary.update(struct)
         notes.extend(s_notes)
-        D = summary["D"]["value"]
-        # An unresolved D is an MSD plateau or no growth at all: caged for the whole run.
-        summary["arrested"] = bool(D is None or D < JAMMING_D)
+        # An unresolved D decides nothing: "not decided" (None), with the reason.
+        verdict, why = arrested_verdict(summary["D"])
+        summary["arrested"] = verdict
+        if verdict is None:
+            summary["arrested_reason"] = why
         summary["arrested_criterion"] = f"D < {JAMMING_D:g} R^2/tau (paper)"
         result.gofr = gofr
         if gofr is not None:

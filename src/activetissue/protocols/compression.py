@@ -1,7 +1,7 @@
 """Parallel-plate compression: the tissue surface tensiometer (TST), simulated and measured.
 
-Simulated protocol (MODEL.md, "Compression")
---------------------------------------------
+Simulated protocol (the walls: docs/model.md, "Tensiometer walls")
+------------------------------------------------------------------
 1. The droplet is centred at the origin. Its initial z-radius r_z is half the distance
    between the top and bottom of its surface, each measured robustly as the azimuthal
    average of the highest (lowest) cell surface z_i ± R_i in the central column
@@ -209,17 +209,24 @@ def run_compression(
         Created if needed; receives summary.json, force.csv, trajectory.gsd, force.png.
     parameters : ModelParameters, optional
         Model parameters (default: the paper's ectoderm best fit).
-    dt, seed
-        Time step (τ) and random seed.
+    dt : float
+        Time step (τ).
+    seed : int
+        Random seed of the run.
     wall_speed : float
         Speed of the top wall (R/τ).
     strain : float
         Compression as a fraction of the initial z-radius (0 < strain < 1).
     hold_time : float
         Time the wall is held after it stops (τ).
-    wall_radius, wall_stiffness, wall_law, wall_spacing
-        Wall particles: radius R_w (R), k_w (K·R), ``inverse_cube`` or ``harmonic``, lattice
-        spacing (R; None: area fraction 1).
+    wall_radius : float
+        Radius R_w of the wall particles (R).
+    wall_stiffness : float
+        Stiffness k_w of the wall–cell contact (K·R).
+    wall_law : {"inverse_cube", "harmonic"}
+        Force law of the wall–cell contact.
+    wall_spacing : float, optional
+        Lattice spacing of the wall particles (R); default: area fraction 1.
     initial_gap : float
         Clearance (R) between the top wall and the highest cell at the start.
     bottom_gap : float
@@ -239,15 +246,21 @@ def run_compression(
         which otherwise dominates a single-exponential fit.
     profile_mode : {"centres", "envelope"}
         Profile of the cell centres (paper) or of the cell surfaces.
-    profile_bin, profile_margin : float
-        z-bin width of the profile, and the margin (R) left out next to each contact layer.
+    profile_bin : float
+        z-bin width of the profile (R).
+    profile_margin : float
+        Margin (R) of the profile left out next to each contact layer.
     sectors : int
         Azimuthal sectors of the profile.
     bootstrap : int
         Block-bootstrap refits for the relaxation fit's errors.
-    length_unit_um, time_unit_s, force_unit_dyn : float
-        Physical units of R (µm), τ (s) and K·R (dyn); default: those of the parameters'
-        preset (:mod:`activetissue.presets`), or of the default preset for a custom set.
+    length_unit_um : float, optional
+        R in µm; default: that of the parameters' preset (:mod:`activetissue.presets`), or
+        of the default preset for a custom set.
+    time_unit_s : float, optional
+        τ in s; default as for ``length_unit_um``.
+    force_unit_dyn : float, optional
+        K·R in dyn; default as for ``length_unit_um``.
     progress : callable(t, t_total, status) or None
         Called after every output frame; ``status`` has ``force`` (mean over the last
         interval, K·R) and ``wall_z`` (R).
@@ -283,10 +296,9 @@ def run_compression(
     if wall_law not in WALL_LAWS:
         raise UserError(f"wall_law: {wall_law!r} is not one of {', '.join(WALL_LAWS)}")
     units = preset_units(params, length_unit_um, time_unit_s, force_unit_dyn)
-    out = Path(out_dir)
+    tissue, source = load_droplet(droplet_path_or_tissue)  # before the folder: a bad path
+    out = Path(out_dir)  # leaves no empty folder behind
     out.mkdir(parents=True, exist_ok=True)
-
-    tissue, source = load_droplet(droplet_path_or_tissue)
     centred = tissue.positions - tissue.positions.mean(axis=0)
     rotation = rest_orientation(tissue.positions, tissue.radii) if orient else np.eye(3)
     tissue = Tissue(centred @ rotation.T, tissue.radii)
@@ -876,14 +888,23 @@ def analyze_compression_curve(
         ``force``/``f`` — or the first two columns), optionally a plate displacement.
     out_dir : path
         Receives summary.json and force.png.
-    R1, R2 : str or float, optional
-        Equatorial radius and radius of curvature at the equator (e.g. "180um"; bare
-        numbers in ``length_unit``); with both, γ = F_eq / (π R1² (1/R2 − 1/R1)).
-    length_unit, time_unit, force_unit : str
-        Units of bare lengths, of the time column and of the force column (dyn, N, mN,
-        uN, nN or mg of balance reading).
-    time_column, force_column, displacement_column : str, optional
-        Column names when not found automatically.
+    R1 : str or float, optional
+        Equatorial radius (e.g. "180um"; a bare number in ``length_unit``).
+    R2 : str or float, optional
+        Radius of curvature at the equator (likewise); with both R1 and R2,
+        γ = F_eq / (π R1² (1/R2 − 1/R1)).
+    length_unit : str
+        Unit of bare lengths and of the displacement column.
+    time_unit : str
+        Unit of the time column.
+    force_unit : str
+        Unit of the force column: dyn, N, mN, uN, nN or mg of balance reading.
+    time_column : str, optional
+        Name of the time column when not found automatically.
+    force_column : str, optional
+        Name of the force column when not found automatically.
+    displacement_column : str, optional
+        Name of the plate-displacement column when not found automatically.
     plate_speed : float, optional
         Plate speed (``length_unit`` per ``time_unit``) to build the displacement from the
         start of the record when there is no displacement column.
@@ -893,11 +914,14 @@ def analyze_compression_curve(
         Start the relaxation fit this long (``time_unit``) after the stop.
     aggregate_radius : str or float, optional
         Undeformed radius for the Hertz fit (default R1).
-    poisson_ratio, hertz_geometry
-        Hertz convention: F = (4/3) E* √R δ^(3/2), E = E*(1 − ν²), δ = d/2 for
-        ``two_plates`` (default) or d for ``sphere_on_plate``; d the plate travel.
-    bootstrap, seed
-        Block bootstrap of the relaxation fit.
+    poisson_ratio : float
+        Poisson ratio ν of the Hertz fit: F = (4/3) E* √R δ³ᐟ², E = E* (1 − ν²).
+    hertz_geometry : {"two_plates", "sphere_on_plate"}
+        δ = d/2 between two plates, δ = d for a sphere on a plate (d the plate travel).
+    bootstrap : int
+        Block-bootstrap refits of the relaxation fit (0: covariance errors only).
+    seed : int
+        Seed of the bootstrap.
 
     Returns
     -------

@@ -1,7 +1,7 @@
 """Aggregate fusion: two droplets fuse; the aspect ratio of the pair decays.
 
-Simulated protocol (MODEL.md, "Fusion")
----------------------------------------
+Simulated protocol (the model: docs/model.md)
+---------------------------------------------
 1. Two droplets (files, tissues, or prepared on the fly with different seeds) are centred
    on the x axis, their centres of mass a distance R_a + R_b − ``overlap`` apart, R the
    outer radius of each (:func:`activetissue.analysis.structure.outer_radius`: the
@@ -182,16 +182,20 @@ def run_fusion(
 
     Parameters
     ----------
-    droplet_a, droplet_b : path, Tissue or None
-        The droplets (GSD files: last frame); None prepares one with ``cells`` cells and
-        the matching seed of ``droplet_seeds``.
+    droplet_a : path, Tissue or None
+        The first droplet (a GSD file: its last frame); None prepares one with ``cells``
+        cells and the first seed of ``droplet_seeds``.
+    droplet_b : path, Tissue or None
+        The second droplet, likewise (None: the second seed of ``droplet_seeds``).
     out_dir : path
         Receives summary.json, aspect_ratio.csv, aspect_ratio.png, start.png, end.png,
         trajectory.gsd and checkpoint.npz.
     parameters : ModelParameters, optional
         Model parameters (default: the paper's ectoderm best fit).
-    dt, seed
-        Time step (τ) and random seed of the dynamics.
+    dt : float
+        Time step (τ).
+    seed : int
+        Random seed of the dynamics.
     overlap : float
         Overlap (R) of the droplets' outer radii at the start.
     duration : float
@@ -203,21 +207,31 @@ def run_fusion(
         a multiple of ``measure_every``, as is ``checkpoint_every``.
     checkpoint_every : float
         Interval (τ) between checkpoints.
-    plateau_stop, plateau_factor
-        Stop once the fit has converged and t >= plateau_factor × τ_f.
+    plateau_stop : bool
+        Stop once the fit has converged and t >= ``plateau_factor`` × τ_f.
+    plateau_factor : float
+        How many decay times τ_f to run before ``plateau_stop`` stops the run.
     resume : bool
         Continue from ``out_dir/checkpoint.npz`` (same parameters, seed and set-up).
-    cells, droplet_seeds
-        Size and seeds of droplets prepared on the fly.
+    cells : int
+        Number of cells of each droplet prepared on the fly.
+    droplet_seeds : (int, int)
+        Seeds of the two droplets prepared on the fly.
     view_axis : int
         Axis (0, 1, 2) the 2D projection looks along.
     bootstrap : int
         Block-bootstrap refits for the fit errors.
-    radius_ratio, tension_ratio : float
-        R_exp/R_sim and γ_exp/γ_sim for the rescaled time (paper: 2, 23).
-    length_unit_um, time_unit_s, force_unit_dyn : float
-        Physical units of R (µm), τ (s) and K·R (dyn); default: those of the parameters'
-        preset (:mod:`activetissue.presets`), or of the default preset for a custom set.
+    radius_ratio : float
+        R_exp/R_sim of the aggregates, for the rescaled time (paper: 2).
+    tension_ratio : float
+        γ_exp/γ_sim, for the rescaled time (paper: 23).
+    length_unit_um : float, optional
+        R in µm; default: that of the parameters' preset (:mod:`activetissue.presets`), or
+        of the default preset for a custom set.
+    time_unit_s : float, optional
+        τ in s; default as for ``length_unit_um``.
+    force_unit_dyn : float, optional
+        K·R in dyn; default as for ``length_unit_um``.
     figures : bool
         Draw start.png, end.png and aspect_ratio.png (about a second each).
     progress : callable(t, duration, status) or None
@@ -241,6 +255,9 @@ def run_fusion(
     if view_axis not in (0, 1, 2):
         raise UserError(f"view_axis: {view_axis!r} must be 0, 1 or 2")
     units = preset_units(params, length_unit_um, time_unit_s, force_unit_dyn)
+    for droplet in (droplet_a, droplet_b) if not resume else ():
+        if isinstance(droplet, str | os.PathLike) and not Path(droplet).is_file():
+            raise UserError(f"{droplet}: no such GSD file")  # before the folder is made
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     m = max(1, int(round(measure_every / dt)))
@@ -631,13 +648,18 @@ def analyze_fusion_movie(
         Pixel size, e.g. "0.86um" (a bare number is µm).
     frame_interval : str or float
         Time between frames, e.g. "2min" (a bare number is min).
-    sigma, polarity
-        Segmentation (:func:`activetissue.analysis.shape.segment_aggregate`): Gaussian
-        width in pixels; "auto", "bright" (aggregate brighter than background) or "dark".
+    sigma : float
+        Width (pixels) of the Gaussian smoothing before the segmentation
+        (:func:`activetissue.analysis.shape.segment_aggregate`).
+    polarity : {"auto", "bright", "dark"}
+        Whether the aggregate is brighter or darker than the background ("auto": found from
+        the image).
     first_frame : int
         Frames before this one are ignored (t = 0 at this frame).
-    bootstrap, seed
-        Block bootstrap of the fit.
+    bootstrap : int
+        Block-bootstrap refits of the fit (0: covariance errors only).
+    seed : int
+        Seed of the bootstrap.
 
     Returns
     -------

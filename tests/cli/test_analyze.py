@@ -1,0 +1,118 @@
+"""``activetissue analyze`` on track tables: units are read, given, or refused; verdicts."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from activetissue.cli import main
+
+
+@pytest.fixture
+def trackpy_csv(tmp_path):
+    """Random walkers as trackpy writes them: no units anywhere in the file."""
+    rng = np.random.default_rng(0)
+    pos = np.cumsum(rng.normal(scale=0.5, size=(20, 40, 3)), axis=1)
+    df = pd.DataFrame(
+        {
+            "particle": np.repeat(np.arange(20), 40),
+            "frame": np.tile(np.arange(40), 20),
+            "x": pos[..., 0].ravel(),
+            "y": pos[..., 1].ravel(),
+            "z": pos[..., 2].ravel(),
+        }
+    )
+    path = tmp_path / "tracks.csv"
+    df.to_csv(path, index=False)
+    return path
+
+
+def trackmate_csv(path):
+    """A TrackMate spot table with its units rows (µm and s): the file carries its units."""
+    rng = np.random.default_rng(4)
+    lines = [
+        "LABEL,ID,TRACK_ID,QUALITY,POSITION_X,POSITION_Y,POSITION_Z,POSITION_T,FRAME,RADIUS",
+        "Label,Spot ID,Track ID,Quality,X,Y,Z,T,Frame,Radius",
+        "Label,Spot ID,Track ID,Quality,X,Y,Z,T,Frame,R",
+        ",,,(quality),(micron),(micron),(micron),(sec),,",
+    ]
+    spot = 0
+    for track in range(12):
+        xyz = 10.0 * track + np.cumsum(rng.normal(size=(30, 3)), axis=0)
+        for frame in range(30):
+            x, y, z = xyz[frame]
+            lines.append(f"ID{spot},{spot},{track},1.0,{x},{y},{z},{120.0 * frame},{frame},4.0")
+            spot += 1
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def one_line(capsys, argv):
+    code = main(argv)
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    return code, err
+
+
+def test_table_without_units_is_refused(tmp_path, trackpy_csv, capsys):
+    out = tmp_path / "an"
+    code, err = one_line(capsys, ["analyze", str(trackpy_csv), "--out", str(out)])
+    assert code == 2
+    assert len(err) == 1, err
+    assert err[0].startswith("activetissue: error: ")
+    assert "--frame-interval" in err[0] and "--length-unit" in err[0]
+    assert "--assume-pixels" in err[0]
+    assert not out.exists()  # nothing written
+    # Only the missing unit is asked for.
+    code, err = one_line(
+        capsys, ["analyze", str(trackpy_csv), "--out", str(out), "--length-unit", "um"]
+    )
+    assert code == 2 and len(err) == 1
+    assert "--frame-interval" in err[0] and "--length-unit" not in err[0]
+
+
+def test_console_script_refuses_without_traceback(tmp_path, trackpy_csv):
+    proc = subprocess.run(
+        [sys.executable, "-m", "activetissue.cli", "analyze", str(trackpy_csv)],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "--frame-interval" in proc.stderr and "--length-unit" in proc.stderr
+
+
+def test_assume_pixels_is_recorded(tmp_path, trackpy_csv, capsys):
+    out = tmp_path / "an"
+    argv = ["analyze", str(trackpy_csv), "--out", str(out), "--assume-pixels"]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "units assumed" in text and "positions in px" in text and "time in frames" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["input"]["units_assumed"] == ["positions in px", "time in frames"]
+    assert summary["D"]["unit"] == "px^2/frame"
+    assert any("assume_pixels" in note for note in summary["notes"])
+
+
+def test_given_units_are_not_assumed(tmp_path, trackpy_csv, capsys):
+    out = tmp_path / "an"
+    argv = ["analyze", str(trackpy_csv), "--out", str(out)]
+    assert main([*argv, "--frame-interval", "2min", "--length-unit", "um", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert "units_assumed" not in summary["input"]
+    assert summary["D"]["unit"] == "um^2/min"
+
+
+def test_trackmate_file_carries_its_units(tmp_path, capsys):
+    path = trackmate_csv(tmp_path / "spots.csv")
+    out = tmp_path / "an"
+    assert main(["analyze", str(path), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["input"]["time_unit"] == "s" and summary["input"]["length_unit"] == "um"
+    assert "units_assumed" not in summary["input"]

@@ -1,0 +1,85 @@
+"""What ``--help`` tells a user: where to start, every --set key, the defaults."""
+
+import inspect
+
+import pytest
+
+from activetissue.cli import main
+from activetissue.cli._common import NOT_SET_KEYS, _toml
+
+
+def help_text(capsys, argv):
+    assert main([*argv, "--help"]) == 0
+    return capsys.readouterr().out
+
+
+def test_command_list_starts_with_demo(capsys):
+    text = help_text(capsys, [])
+    assert "Start with `activetissue demo" in " ".join(text.split())
+    commands = text.split("commands:", 1)[1].split()
+    assert commands[1] == "demo" and commands[2] == "start"  # first, and "start here"
+
+
+@pytest.mark.parametrize(
+    ("command", "module", "function"),
+    [
+        ("compress", "activetissue.protocols.compression", "run_compression"),
+        ("fuse", "activetissue.protocols.fusion", "run_fusion"),
+    ],
+)
+def test_every_set_key_is_listed_with_its_default(capsys, command, module, function):
+    import importlib
+
+    func = getattr(importlib.import_module(module), function)
+    text = help_text(capsys, [command])
+    assert "…" not in text and "..." not in text.split("--set keys")[1]
+    listed = {}
+    for line in text.split("--set keys", 1)[1].splitlines()[1:]:
+        word = line.strip().split(" ")[0]
+        if word.startswith("model."):
+            break
+        if "=" in word:
+            key, value = word.split("=", 1)
+            listed[key] = value
+    keys = {
+        name: prm.default
+        for name, prm in inspect.signature(func).parameters.items()
+        if prm.kind is inspect.Parameter.KEYWORD_ONLY and name not in NOT_SET_KEYS
+    }
+    assert set(listed) == set(keys)
+    for key, default in keys.items():
+        assert listed[key] == _toml(default), key
+    assert "hold_time=500 τ" in text or command == "fuse"
+    assert "duration=1000 τ" in text or command == "compress"
+    assert "model.KEY=VALUE" in text and "active_force=" in text
+
+
+def test_sensitivity_states_its_defaults(capsys):
+    from activetissue.sweep.sensitivity import DEFAULT_RUN
+
+    text = " ".join(help_text(capsys, ["sensitivity"]).split())
+    assert f"default {DEFAULT_RUN['cells']}" in text
+    assert f"default {DEFAULT_RUN['duration']:g}, {DEFAULT_RUN['transient']:g} τ" in text
+    assert "seeds per point (default 4)" in text and "(default 0.1)" in text
+    assert "default: Γ, σ and p_t of the ectoderm preset" in text
+    assert "default: a temporary folder" in text
+
+
+def test_failed_commands_leave_no_folder(tmp_path, capsys):
+    out = tmp_path / "prep"
+    assert main(["droplet", "--cells", "-5", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cells" in err[0]
+    assert not out.exists()
+    file = tmp_path / "a_file"
+    file.write_text("")
+    assert main(["droplet", "--cells", "10", "--out", str(file)]) == 2
+    assert "not a folder" in capsys.readouterr().err
+    missing = str(tmp_path / "missing.gsd")
+    for argv in (
+        ["compress", "--droplet", missing, "--out", str(out)],
+        ["fuse", "--droplets", missing, missing, "--out", str(out)],
+    ):
+        assert main(argv) == 2
+        assert "no such GSD file" in capsys.readouterr().err
+        assert not out.exists(), argv
