@@ -180,3 +180,17 @@ def test_unit_round_trips():
         force_to_dyn(1.0, "kg")
     with pytest.raises(UserError, match="length_um"):
         SimulationUnits(length_um=-1.0)
+
+
+def test_force_balance_of_plates():
+    from activetissue.analysis.tensiometry import force_balance
+
+    rng = np.random.default_rng(5)
+    t = np.arange(2000) * 0.1
+    top = 0.5 + 0.05 * rng.normal(size=t.size)
+    balanced = force_balance(t, top, -0.5 + 0.05 * rng.normal(size=t.size), 50.0)
+    assert balanced["balanced"] is True
+    assert balanced["top"]["value"] == pytest.approx(0.5, abs=0.01)
+    floating = force_balance(t, top, np.zeros_like(t), 50.0)  # the bottom plate carries nothing
+    assert floating["balanced"] is False and floating["bottom"]["value"] == 0.0
+    assert force_balance(t, top, -top, 199.5)["balanced"] is None  # too few samples

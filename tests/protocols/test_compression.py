@@ -79,7 +79,9 @@ def test_wall_stops_at_target(tmp_path, droplet300):
         w.append(make_frame(droplet300.positions, droplet300.radii, step=0, time=0.0))
     s = run_compression(droplet, tmp_path, parameters=PARAMS, hold_time=3.0, bootstrap=0,
                         output_every=1.0, quiet=True)  # fmt: skip
-    assert s["droplet"] == {"source": str(droplet), "cells": 300}
+    assert s["droplet"]["source"] == str(droplet) and s["droplet"]["cells"] == 300
+    r = s["droplet"]["roundness"]
+    assert r["ratio"] == pytest.approx(r["asphericity"] / r["ball"]) and r["gyration_ratio"] >= 1
     setup = s["setup"]
     # Strain: the gap between the wall surfaces ends at (2 - strain) r_z.
     gap = setup["z_top_target"] - setup["z_bottom"] - 2 * 0.5

@@ -80,3 +80,15 @@ def test_ball_asphericity_falls_with_the_number_of_points():
 
     small, large = ball_asphericity(100), ball_asphericity(2000)
     assert 0 < large < small < 1 - (np.pi / 6) ** (1 / 3)  # rounder than a cube
+
+
+def test_roundness_of_a_ball_and_of_a_rod():
+    from activetissue.protocols.droplet import roundness
+
+    rng = np.random.default_rng(0)
+    pts = rng.normal(size=(500, 3))
+    pts *= (rng.uniform(size=500) ** (1 / 3) / np.linalg.norm(pts, axis=1))[:, None]
+    ball = roundness(8.0 * pts)
+    assert ball["round"] and ball["gyration_ratio"] < 1.2
+    rod = roundness(8.0 * pts * [2.0, 1.0, 0.7])
+    assert not rod["round"] and rod["gyration_ratio"] > 2.5

@@ -403,6 +403,8 @@ class CompressionGeometry:
         self.z_contact_top: list[float] = []
         self.z_contact_bottom: list[float] = []
         self.n_contacts: list[int] = []
+        self.n_contacts_bottom: list[int] = []
+        self.R3_bottom: list[float] = []
 
     def sample(
         self, positions: np.ndarray, radii: np.ndarray, top: np.ndarray, bottom: np.ndarray
@@ -416,7 +418,9 @@ class CompressionGeometry:
             )
         )
         self.n_contacts.append(int(top.sum()))
+        self.n_contacts_bottom.append(int(bottom.sum()))
         self.R3.append(contact_radius(pos[top, :2], axis) if top.any() else math.nan)
+        self.R3_bottom.append(contact_radius(pos[bottom, :2], axis) if bottom.any() else math.nan)
         self.z_contact_top.append(float(pos[top, 2].mean()) if top.any() else math.nan)
         self.z_contact_bottom.append(float(pos[bottom, 2].mean()) if bottom.any() else math.nan)
 
@@ -454,6 +458,8 @@ class CompressionGeometry:
             "z_contact_bottom": z_bot,
             "R3": r3,
             "contacts_top_mean": float(np.mean(self.n_contacts)),
+            "contacts_bottom_mean": float(np.mean(self.n_contacts_bottom)),
+            "R3_bottom": float(_nanmean(np.array(self.R3_bottom), axis=0)),
             "contact_layer_fallback": fallback,
         }
         zc = 0.5 * (self.z_edges[1:] + self.z_edges[:-1])

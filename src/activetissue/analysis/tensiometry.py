@@ -362,3 +362,38 @@ def preset_units(
         base.time_s if time_s is None else time_s,
         base.force_dyn if force_dyn is None else force_dyn,
     )
+
+
+def force_balance(
+    time: np.ndarray,
+    force_top: np.ndarray,
+    force_bottom: np.ndarray,
+    start: float,
+    *,
+    blocks: int = 10,
+    tolerance: float = 3.0,
+) -> dict[str, Any]:
+    """Whether the two plates carry the same load after ``start`` (τ).
+
+    ``force_top`` is the cells' force on the top plate (≥ 0, pushing up), ``force_bottom``
+    on the bottom plate (≤ 0). In a static squeeze they balance: F_top + F_bottom = 0.
+    Means and their standard errors from ``blocks`` blocks in time; balanced when the
+    difference is within ``tolerance`` combined standard errors. Forces in K·R.
+    """
+    from activetissue.analysis.tension import block_error
+
+    t = np.asarray(time, float)
+    use = t >= start
+    if use.sum() < 2 * blocks:
+        return {"balanced": None, "note": f"fewer than {2 * blocks} samples after {start:g} τ"}
+    top, top_se = block_error(np.asarray(force_top, float)[use], blocks)
+    bot, bot_se = block_error(-np.asarray(force_bottom, float)[use], blocks)
+    se = math.hypot(top_se, bot_se)
+    diff = top - bot
+    return {
+        "top": quantity_dict(top, top_se, "K*R"),
+        "bottom": quantity_dict(bot, bot_se, "K*R"),
+        "difference": quantity_dict(diff, se, "K*R"),
+        "balanced": bool(abs(diff) <= tolerance * se),
+        "window_start": start,
+    }

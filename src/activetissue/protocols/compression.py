@@ -65,6 +65,7 @@ from activetissue.analysis.shape import CompressionGeometry, cap_heights, rest_o
 from activetissue.analysis.tensiometry import (
     SimulationUnits,
     fit_hertz,
+    force_balance,
     preset_units,
     propagate_error,
     quantity_with_physical,
@@ -78,6 +79,7 @@ from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.model.walls import WALL_LAWS, Walls, cell_wall_forces
+from activetissue.protocols.droplet import roundness
 from activetissue.protocols.runner import Every, run_loop
 from activetissue.units import quantity_dict
 
@@ -405,20 +407,53 @@ def run_compression(
         "parameters": params.to_dict(),
         **params.describe(),
         "options": options,
-        "droplet": {"source": source, "cells": tissue.n_cells},
+        "droplet": {
+            "source": source,
+            "cells": tissue.n_cells,
+            "roundness": roundness(tissue.positions),
+        },
         "units": units.to_dict(),
         "setup": {**setup, "stop_time": t_stop, "steps": done, "rotation": rotation.tolist()},
         "paper": PAPER_COMPRESSION,
         "files": {"force": "force.csv", "trajectory": "trajectory.gsd", "figure": "force.png"},
     }
+    if not summary["droplet"]["roundness"]["round"] and not quiet:
+        r = summary["droplet"]["roundness"]
+        logger.warning(
+            "compression: the droplet is not round (hull asphericity %.3g, %.2g x a ball's)",
+            r["asphericity"],
+            r["ratio"],
+        )
     fit = None
     if i_stop is not None and status == "complete":
+        plateau_start = t_stop + (1.0 - geometry_window) * hold_time
+        balance = force_balance(time[:done], log[:done, 1], log[:done, 2], plateau_start)
+        summary["force_balance"] = balance
+        geo = sampler.result(profile_margin)
+        summary["plates"] = {
+            "cells_touching_top": geo.get("contacts_top_mean"),
+            "cells_touching_bottom": geo.get("contacts_bottom_mean"),
+            "R3_top": geo.get("R3"),
+            "R3_bottom": geo.get("R3_bottom"),
+            "R3_paper": PAPER_COMPRESSION["R3"],
+            "unit": "R",
+        }
+        if balance["balanced"] is False and not quiet:
+            d = balance["difference"]
+            logger.warning(
+                "compression: the plates' forces do not balance on the plateau: top %.3g, "
+                "bottom %.3g K·R (difference %.3g ± %.2g)",
+                balance["top"]["value"],
+                balance["bottom"]["value"],
+                d["value"],
+                d["error"],
+            )
         res = compression_measurements(
             time[:done],
             log[:done, 1],
             log[:done, 0],
             t_stop,
-            sampler.result(profile_margin),
+            geo,
             units,
             setup=setup,
             fit_delay=fit_delay,

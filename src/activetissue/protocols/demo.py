@@ -169,8 +169,9 @@ def format_demo(result: dict[str, Any]) -> str:
     tau_s = p["units"]["time_unit_s"]["value"]
     lines = [
         f"preset {p['name']}: Γ {p['model']['adhesion']:g}, σ {p['model']['active_force']:g}, "
-        f"p_t {p['model']['persistence_time']:g} ({p['model'].get('active_scope', 'default')}"
-        f" reading); τ = {tau_s:g} s, R = {p['units']['length_unit_um']['value']:g} µm",
+        f"p_t {p['model']['persistence_time']:g} ({p['model'].get('active_scope', 'default')}, "
+        f"{p['model'].get('ring_point', 'default')} ring point); τ = {tau_s:g} s, "
+        f"R = {p['units']['length_unit_um']['value']:g} µm",
         f"{'':10}{'simulation':>44}  {'physical':>40}  {'experiment':>16}",
     ]
     for row in result["comparison"]:

@@ -115,6 +115,33 @@ def ball_asphericity(n_points: int, samples: int = 8, seed: int = 0) -> float:
     return float(np.mean(values))
 
 
+ROUND_FACTOR = 1.5
+"""A droplet is round when its hull asphericity is within this factor of a ball's."""
+
+
+def roundness(positions: np.ndarray) -> dict:
+    """How round a droplet is: hull asphericity beside that of as many points in a ball.
+
+    Returns ``asphericity`` (1 − sphericity of the centres' hull), ``ball`` (the same for
+    uniform points in a ball, :func:`ball_asphericity`), their ``ratio``, ``round``
+    (ratio <= :data:`ROUND_FACTOR`) and ``gyration_ratio`` (√(λ_max/λ_min) of the
+    gyration tensor, 1 for a ball, which surface roughness does not raise).
+    """
+    pos = np.asarray(positions, dtype=float)
+    a = 1.0 - hull_shape(pos)[1]
+    ball = ball_asphericity(len(pos))
+    q = pos - pos.mean(axis=0)
+    lam = np.linalg.eigvalsh(q.T @ q / len(q))
+    return {
+        "asphericity": a,
+        "ball": ball,
+        "ratio": a / ball,
+        "round": bool(a <= ROUND_FACTOR * ball),
+        "gyration_ratio": float(np.sqrt(lam[-1] / lam[0])),
+        "criterion": f"hull asphericity <= {ROUND_FACTOR} x a ball's",
+    }
+
+
 def rounding_parameters(
     active_scope: str | None = None, ring_point: str | None = None
 ) -> ModelParameters:

@@ -289,13 +289,29 @@ def run_fusion(
         a, src_a = _prepare(droplet_a, cells, droplet_seeds[0])
         b, src_b = _prepare(droplet_b, cells, droplet_seeds[1])
         tissue, labels, placement = place_droplets(a, b, overlap)
+        from activetissue.protocols.droplet import roundness
+
+        shapes = {"a": roundness(a.positions), "b": roundness(b.positions)}
         setup = {
             **placement,
             "droplet_a": src_a,
             "droplet_b": src_b,
             "cells_a": a.n_cells,
             "cells_b": b.n_cells,
+            "roundness": shapes,
+            "droplets_round": all(v["round"] for v in shapes.values()),
         }
+        if not setup["droplets_round"] and not quiet:
+            logger.warning(
+                "fusion: the droplets are not round (hull asphericity %.3g and %.3g, %.2g and "
+                "%.2g x a ball's; gyration axis ratios %.3g and %.3g)",
+                shapes["a"]["asphericity"],
+                shapes["b"]["asphericity"],
+                shapes["a"]["ratio"],
+                shapes["b"]["ratio"],
+                shapes["a"]["gyration_ratio"],
+                shapes["b"]["gyration_ratio"],
+            )
         sim = Simulation(tissue, params, dt=dt, seed=seed)
         rows = [measure(sim.positions, 0.0, view_axis)]
         mode = "w"
