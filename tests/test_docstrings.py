@@ -198,25 +198,6 @@ def problems(package, modules: list[str]) -> list[str]:
     return found
 
 
-KNOWN_ELSEWHERE = {
-    # Docstrings in src/activetissue/model/ and sweep/, edited in another line of work
-    # (issue 19, item 1): tolerated here until they are fixed there, and then removed.
-    "activetissue.model.walls.Walls",
-    "activetissue.sweep.calibrate.calibrate",
-    "activetissue.sweep.execute.SweepSummary",
-    "activetissue.sweep.execute.execute_spec",
-    "activetissue.sweep.execute.run_sweep",
-    "activetissue.sweep.phase.Grid",
-    "activetissue.sweep.phase.phase_diagram",
-    "activetissue.sweep.sensitivity.sensitivity",
-    "activetissue.sweep.spec.spec_from_dict",
-}
-
-
-def _owner(problem: str) -> str:
-    return problem.split(":", 1)[0]
-
-
 def test_modules_are_found() -> None:
     mods = api_modules()
     assert "activetissue.protocols.droplet" in mods and "activetissue.analysis.glassy" in mods
@@ -224,10 +205,7 @@ def test_modules_are_found() -> None:
 
 def test_docstrings_match_signatures(package) -> None:
     found = problems(package, api_modules())
-    new = [p for p in found if _owner(p) not in KNOWN_ELSEWHERE]
-    assert not new, f"{len(new)} problems:\n" + "\n".join(new)
-    fixed = KNOWN_ELSEWHERE - {_owner(p) for p in found}
-    assert not fixed, f"fixed, remove from KNOWN_ELSEWHERE: {sorted(fixed)}"
+    assert not found, f"{len(found)} problems:\n" + "\n".join(found)
 
 
 def test_checker_catches_grouped_and_wrong_defaults(tmp_path, monkeypatch) -> None:

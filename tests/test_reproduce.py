@@ -160,9 +160,10 @@ def test_compression_stage_reaches_a_plateau_and_gives_gamma_with_units(tmp_path
         assert " K = " in row["activetissue"] and row["claim"].endswith("(dyn/cm)")
 
 
-def test_fusion_stage_reduces_the_aspect_ratio_under_the_preset(tmp_path):
-    # Two 50-cell droplets at the ectoderm preset for 600 τ: small droplets fuse fast.
-    s = reproduce(tmp_path, stages=["fusion"], cells=50, time_scale=0.6)
+def test_fusion_stage_reduces_the_aspect_ratio_of_a_fluid_tissue(tmp_path):
+    # Two 50-cell droplets at the paper's Table 1 (13x more mobile than the ectoderm preset,
+    # which sits near the jamming line and fuses slowly) for 600 τ: small droplets fuse fast.
+    s = reproduce(tmp_path, stages=["fusion"], cells=50, time_scale=0.6, preset="paper")
     rec = s["stages"]["fusion"]
     assert rec["status"] == "ok", rec.get("reason")
     r = rec["result"]

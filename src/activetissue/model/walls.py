@@ -37,15 +37,19 @@ class Walls:
 
     Parameters
     ----------
-    z_bottom, z_top : float
-        Heights of the wall planes (R), z_bottom < z_top.
+    z_bottom : float
+        Height of the bottom wall plane (R); the bottom wall does not move.
+    z_top : float
+        Height of the top wall plane (R); must be above ``z_bottom``.
     radius : float
-        Wall particle radius R_w (R). Default 0.5.
-    spacing : float or None
-        Lattice spacing (R); None gives in-plane area fraction 1.
+        Wall particle radius R_w (R), > 0.
+    spacing : float, optional
+        Lattice spacing a (R), > 0; None gives the spacing at which the wall disks cover
+        in-plane area fraction 1 (:func:`unit_area_spacing`).
     stiffness : float
-        k_w (force K·R).
+        Wall stiffness k_w (force, K·R), > 0.
     law : {"inverse_cube", "harmonic"}
+        Cell–wall force law (see the module notes).
     """
 
     z_bottom: float

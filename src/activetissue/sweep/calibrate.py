@@ -262,34 +262,62 @@ def calibrate(
 
     Parameters
     ----------
-    tracks, frame_interval, length_unit : optional
-        A track file and its units (``read_tracks``); D and t_c are measured from it.
-    radius, radius_error : str or float
-        Cell radius R (µm, or with a unit: ``"8um"``) and its error (µm).
-    D, D_error : float, optional
-        Measured diffusion constant and error (µm²/min), when no tracks are given.
-    t_c, t_c_error : str or float, optional
-        Crossover time (min, or ``"20min"``) and error (min).
-    phi, phi_error : float
-        Packing fraction target (default 1, confluent) and its relative tolerance (0.10).
-    t_c_min_lag, skip : optional
-        For tracks: smallest lag of t_c (min) and time discarded at the start (min).
-    tissue : {"ectoderm", "mesendoderm"}, optional
-        Fill in the paper's experimental values (explicit arguments override).
+    tracks : path-like, optional
+        A track file (as :func:`activetissue.io.tracks.read_tracks` reads it); D and t_c
+        (with bootstrap errors) are measured from it.
+    frame_interval : str or float, optional
+        For ``tracks``: time between frames, with a unit (``"2min"``) or in the file's time
+        unit (see :func:`activetissue.io.tracks.read_tracks`).
+    length_unit : str, optional
+        For ``tracks``: unit of the positions (e.g. ``"um"``; see
+        :func:`activetissue.io.tracks.read_tracks`).
+    radius : str or float
+        Cell radius R (µm, or with a unit: ``"8um"``). Required unless ``tissue`` gives it.
+    radius_error : float, optional
+        Error of ``radius`` (µm); None takes the ``tissue`` value, else 0.
+    D : float, optional
+        Measured diffusion constant (µm²/min); required when no ``tracks`` or ``tissue``
+        give it, and overrides theirs.
+    D_error : float, optional
+        Error of an explicit ``D`` (µm²/min); None means 0, or the ``tissue`` value when
+        no ``tracks`` are given. A D measured from ``tracks`` has its bootstrap error.
+    t_c : str or float, optional
+        Measured crossover time (min, or with a unit: ``"20min"``); required when no
+        ``tracks`` or ``tissue`` give it, and overrides theirs.
+    t_c_error : float, optional
+        Error of an explicit ``t_c`` (min); None means 0. A t_c measured from ``tracks``
+        has its bootstrap error.
+    phi : float, optional
+        Packing fraction target (dimensionless); None takes the ``tissue`` value, else 1
+        (confluent tissue).
+    phi_error : float
+        Tolerance of ``phi``, relative to it (default 0.10, i.e. 10 %).
+    t_c_min_lag : str or float, optional
+        For ``tracks``: smallest lag at which t_c is looked for (min, or with a unit).
+    skip : str or float, optional
+        For ``tracks``: time discarded at the start of the tracks (min, or with a unit).
+    tissue : str, optional
+        ``"ectoderm"`` or ``"mesendoderm"``: fill in the paper's experimental values
+        (explicit arguments override them).
     time_unit : float, optional
-        τ in seconds if known (adds the target D_sim = D_exp τ / R², as the paper does for
-        mesendoderm).
+        τ (s) if known: adds the target D_sim = D_exp τ / R² (R²/τ), as the paper does for
+        mesendoderm.
     sweep_dir : path-like
         Out dir of a sweep over the fitted parameters (its rows, configuration, droplets).
+        Required (None raises).
     out_dir : path-like
         Where ``calibration.json``, ``calibration.png`` and the refinement runs are written.
     fit : list of str, optional
-        Parameters to fit (default: the sweep's axes); the others stay at ``fixed`` or the
-        sweep's values.
+        Parameters to fit (model keys); None fits the sweep's varying parameters not in
+        ``fixed``. The others stay at ``fixed`` or the sweep's values.
+    fixed : dict, optional
+        Values of other varying parameters of the sweep to hold (model keys), selecting
+        the sweep's rows at those values.
     constraints : dict, optional
-        ``D_min`` (default 1e-4) and ``unstable_fraction`` (see :mod:`activetissue.sweep.phase`).
+        Overrides of :data:`activetissue.sweep.phase.DEFAULT_CONSTRAINTS`, e.g. ``D_min``
+        (R²/τ; the paper's 1e-4) and ``unstable_fraction``.
     alpha_range : (float, float), optional
-        Also require α within this range.
+        Also require the exponent α (dimensionless) within this range.
     refine : bool
         Run the response-surface refinement near the grid optimum.
     seeds : int
@@ -298,8 +326,14 @@ def calibrate(
         Refinement rounds at most (a round whose optimum is on the box edge re-centres).
     verify : bool
         Run ``seeds`` simulations at the optimum and report their observables.
-    scheduler, workers, progress
-        Execution of the refinement runs (:func:`activetissue.sweep.execute.run_sweep`).
+    scheduler : str, optional
+        Scheduler of the refinement and verification runs (as in
+        :func:`activetissue.sweep.execute.run_sweep`).
+    workers : int, optional
+        Workers of the local cluster or SLURM jobs (as in
+        :func:`activetissue.sweep.execute.run_sweep`).
+    progress : bool
+        Print progress of the runs on stderr.
     evaluate : callable, optional
         Replaces the simulations: ``evaluate(points, name) -> rows`` (for tests).
 

@@ -55,16 +55,21 @@ class SweepSummary:
     Attributes
     ----------
     out_dir : Path
+        The sweep's out dir (the store).
     total : int
         Runs in the sweep (points × replicates).
     skipped : int
         Runs already finished in the store (``resume``).
     executed : int
         Runs finished in this execution.
-    ok, unstable, errors : int
-        Statuses of the runs finished in this execution.
+    ok : int
+        Runs of this execution that finished with status ``ok``.
+    unstable : int
+        Runs of this execution that finished with status ``unstable``.
+    errors : int
+        Runs of this execution that finished with status ``error``.
     wall_time : float
-        Seconds of this execution.
+        Wall-clock duration of this execution (s, not τ).
     workers : int
         Workers of the cluster (1 for ``serial``).
     """
@@ -348,8 +353,13 @@ def execute_spec(
     spec : SweepSpec
     out_dir : path-like
         The sweep's out dir (created).
-    scheduler, workers
-        See the module notes; default a local cluster with one worker per core.
+    scheduler : str, optional
+        ``"serial"``, ``"slurm"``, ``"local"`` or a scheduler address
+        ``"tcp://host:8786"`` (see the module notes); None takes the sweep's
+        ``[execution]`` table, else a local cluster.
+    workers : int, optional
+        Workers of the local cluster or SLURM jobs; None takes the sweep's
+        ``[execution]`` table, else one worker per core.
     resume : bool
         Keep the rows already in ``out_dir`` and run only the missing ones (and the ones
         that ended in ``error``). Without it, an out dir with rows is refused.
@@ -514,8 +524,9 @@ def run_sweep(
         Continue a killed or extended sweep: finished rows are kept and not run again.
     progress : bool
         Print progress (runs done / total, failures, ETA) on stderr.
-    resolution : {"coarse", "full"}, optional
-        Overrides the file's ``resolution`` switch.
+    resolution : str, optional
+        ``"coarse"`` or ``"full"``: overrides the file's ``resolution`` switch; None keeps
+        the file's (``"coarse"`` if it has none).
 
     Returns
     -------

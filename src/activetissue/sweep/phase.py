@@ -92,11 +92,17 @@ class Grid:
         Model keys of the grid axes.
     values : list of ndarray
         Sorted values of each axis.
-    mean, sem : dict of ndarray
-        Mean and standard error over the stable seeds of each point, per observable
-        (NaN where no seed is stable or the point is not in the store).
-    count : ndarray
-        Stable seeds per point; ``runs``: runs per point; ``unstable``: fraction unstable.
+    mean : dict of ndarray
+        Mean over the stable seeds of each point, per observable, in the observable's
+        units (NaN where no seed is stable or the point is not in the store).
+    sem : dict of ndarray
+        Standard error of ``mean``, per observable, in the same units (NaN as ``mean``).
+    count : ndarray, optional
+        Stable seeds per point.
+    runs : ndarray, optional
+        Runs per point.
+    unstable : ndarray, optional
+        Fraction of the runs of each point that ended unstable.
     fixed : dict
         Values of the other model parameters (constant in the selected rows).
     """
@@ -385,9 +391,11 @@ def phase_diagram(
     ----------
     out_dir : path-like
         The sweep's out dir (or its ``results.parquet``).
-    x, y : str
-        Model keys of the axes (``active_force``, ``adhesion``, ``persistence_time``, or
-        ``sigma``, ``Gamma``, ``p_t``, or ``model.<key>``).
+    x : str
+        Model key of the horizontal axis (``active_force``, ``adhesion``,
+        ``persistence_time``, or ``sigma``, ``Gamma``, ``p_t``, or ``model.<key>``).
+    y : str
+        Model key of the vertical axis (the same keys as ``x``).
     color : str or list of str
         Observable(s) of the colour map: ``D`` (log10 D), ``phi``, ``tau_star``, ``alpha``,
         ``t_c``, ``max_overlap``, ``contacts_per_cell``; ``"D,phi"`` or ``"both"`` for two figures.

@@ -234,15 +234,25 @@ def sensitivity(
         Parameters to differentiate (default adhesion, active_force, persistence_time).
     observables : sequence of str
         Observables (default D and φ).
-    sweep_toml, sweep_dir : optional
-        Take the run configuration, base model and droplets from a sweep file or a sweep's
-        out dir (its axes are ignored); default the paper's run (1,000 cells, 520 τ).
+    sweep_toml : path-like, optional
+        A sweep file to take the run configuration, base model and droplets from (its
+        axes and points are ignored). Give at most one of ``sweep_toml`` and
+        ``sweep_dir``; with neither, the paper's run (1,000 cells, 520 τ).
+    sweep_dir : path-like, optional
+        A finished sweep's out dir to take the run configuration, base model and droplets
+        from (its axes are ignored).
     run : dict, optional
-        Overrides of the run configuration (e.g. ``{"cells": 200, "duration": 220}``).
+        Overrides of the run configuration (e.g. ``{"cells": 200, "duration": 220}``;
+        times in τ).
     droplets : int, optional
         Number of prepared droplets the replicates cycle through (default one per seed).
-    scheduler, workers, progress
-        Execution (:func:`activetissue.sweep.execute.run_sweep`).
+    scheduler : str, optional
+        Scheduler of the runs (as in :func:`activetissue.sweep.execute.run_sweep`).
+    workers : int, optional
+        Workers of the local cluster or SLURM jobs (as in
+        :func:`activetissue.sweep.execute.run_sweep`).
+    progress : bool
+        Print progress of the runs on stderr.
     evaluate : callable, optional
         Replaces the simulations: ``evaluate(spec, out_dir) -> rows`` (for tests).
 

@@ -512,8 +512,9 @@ def spec_from_dict(
         Directory that relative droplet paths are taken from.
     source : str
         Name of the file, for messages.
-    resolution : {"coarse", "full"}, optional
-        Overrides the file's ``resolution``.
+    resolution : str, optional
+        ``"coarse"`` or ``"full"``: overrides the file's ``resolution``; None keeps the
+        file's (``"coarse"`` if it has none).
     """
     where = source or "sweep"
     _checks.known_keys(data, _TOP_KEYS, "")

@@ -1,0 +1,254 @@
+"""The tables of docs/reproduction.md, generated from the evidence's files.
+
+    python examples/ring_point_report.py out/ring > ring_point_tables.md
+
+Reads, under the folder given (each part is optional; a missing one reads "not run"):
+
+* ``isotropy.json`` (``examples/isotropy_evidence.py``);
+* the sweeps ``per_cell_per_step``, ``per_cell_persistent``, ``per_pair``
+  (``examples/sweeps/ring_point/*.toml``), tabulated by ``examples/evidence_tables.py``;
+* ``calib-<reading>/calibration.json`` (``activetissue calibrate``);
+* ``score-<reading>/scorecard.json`` (``examples/scorecard.py``);
+* ``tension-<reading>/summary.json`` (``activetissue tension``);
+* ``sens-<reading>/sensitivity.json`` (``activetissue sensitivity``).
+
+Every number on the page comes from these files, so prose and tables cannot disagree.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+READINGS = {
+    "per_cell-per_step": "`per_cell`, `per_step` (default)",
+    "per_cell-persistent": "`per_cell`, `persistent`",
+    "per_pair-per_step": "`per_pair`, `per_step`",
+    "per_pair-persistent": "`per_pair`, `persistent`",
+}
+PAPER_D = 2.1e-4
+BALL_FACTOR = 1.5
+
+
+def load(path: Path) -> dict[str, Any] | None:
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def fmt(x: float | None, err: float | None = None, digits: int = 2) -> str:
+    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+        return "—"
+    s = f"{x:.{digits}g}"
+    return s if err is None else f"{s} ± {err:.{max(digits - 1, 1)}g}"
+
+
+def isotropy_table(root: Path) -> str:
+    data = load(root / "isotropy.json")
+    if data is None:
+        return "isotropy: not run\n"
+    lines = [
+        "| scope | ring point | run (τ) | mean axis ratio | t(shape xx) | t(shape zz) "
+        "| t(MSD xx) | ⟨(long axis · x)²⟩ |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in data["rows"]:
+        lines.append(
+            f"| `{r['active_scope']}` | `{r['ring_point']}` | {r['time']:g} | "
+            f"{r['axis_ratio']:.2f} | {r['shape_t']['xx']:.1f} | {r['shape_t']['zz']:.1f} | "
+            f"{r['msd_t']['xx']:.1f} | {r['long_axis_x2']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def calibration_row(c: dict[str, Any] | None) -> dict[str, str]:
+    if c is None:
+        return {}
+    p, v, tau = c["parameters"], c["verification"], c.get("time_unit_s") or {}
+    d = v["D"]["value"]
+    return {
+        "point": f"σ {p['active_force']['value']:g}, p_t {p['persistence_time']['value']:g}",
+        "tau": fmt(tau.get("value"), tau.get("error")),
+        "tau_ok": "yes" if tau.get("value") and 1.0 <= tau["value"] <= 10.0 else "no",
+        "D": fmt(d, v["D"]["error"]),
+        "D_ok": "yes" if PAPER_D / 2 <= d <= 2 * PAPER_D else f"no ({d / PAPER_D:.2g}×)",
+        "tau_star": fmt(v["tau_star"]["value"], v["tau_star"]["error"]),
+        "phi": fmt(v["phi"]["value"], v["phi"]["error"], 3),
+        "alpha": fmt(v["alpha"]["value"], v["alpha"]["error"]),
+        "t_c": fmt(v["t_c"]["value"], v["t_c"]["error"], 3),
+    }
+
+
+SWEEPS = {
+    "per_cell-per_step": ("per_cell_per_step", None),
+    "per_cell-persistent": ("per_cell-persistent-low", None),
+    "per_pair-per_step": ("per_pair", "per_step"),
+    "per_pair-persistent": ("per_pair", "persistent"),
+}
+D_EXP_UM2_MIN, R_UM = 0.22, 8.0
+
+
+def grid_row(root: Path, reading: str) -> dict[str, str]:
+    """For a reading without a calibration: the grid point whose D is nearest the paper's
+    2.1e-4 among those that are tissues (D > 1e-4, φ within 10 % of 1), τ from D_exp."""
+    from activetissue.errors import UserError
+    from activetissue.sweep.store import read_store
+
+    name, ring = SWEEPS[reading]
+    try:
+        df = read_store(str(root / name))
+    except UserError:
+        return {}
+    df = df[df.status == "ok"]
+    if ring is not None:
+        df = df[df["model.ring_point"] == ring]
+    ok = df[(df.D > 1e-4) & ((df.phi - 1.0).abs() <= 0.1)]
+    if ok.empty:
+        d_max = df.D.max()
+        return {"point": f"none: no grid point is a fluid tissue (largest D {d_max:.2g} R²/τ)"}
+    r = ok.iloc[int(np.argmin(np.abs(np.log(ok.D / PAPER_D))))]
+    tau_s = r.D * R_UM**2 / D_EXP_UM2_MIN * 60.0
+    return {
+        "point": f"σ {r['model.active_force']:g}, p_t {r['model.persistence_time']:g} "
+        "(grid point nearest the paper's D; not calibrated)",
+        "tau": fmt(tau_s),
+        "tau_ok": "yes" if 1.0 <= tau_s <= 10.0 else "no",
+        "D": fmt(r.D),
+        "D_ok": "yes" if PAPER_D / 2 <= r.D <= 2 * PAPER_D else f"no ({r.D / PAPER_D:.2g}×)",
+        "tau_star": fmt(r.tau_star),
+        "phi": fmt(r.phi, None, 3),
+        "alpha": fmt(r.alpha),
+        "t_c": fmt(r.t_c, None, 3),
+    }
+
+
+def score_rows(s: dict[str, Any] | None) -> dict[str, str]:
+    if s is None:
+        return {}
+    out: dict[str, str] = {}
+    r = s.get("rounding")
+    if r:
+        ratio = r["asphericity_final"] / r["asphericity_ball"]
+        out["rounding"] = (
+            f"{'yes' if ratio <= BALL_FACTOR else 'no'}: asphericity "
+            f"{r['asphericity_initial']:.3f} → {r['asphericity_final']:.3f} in "
+            f"{r['rounding_time']:.0f} τ ({ratio:.2g}× a ball's {r['asphericity_ball']:.3f}); "
+            f"gyration axis ratio {r.get('gyration_ratio', float('nan')):.3f}"
+        )
+    rel = s.get("release")
+    if rel:
+        g = [row["gyration_ratio"] for row in rel["rows"]]
+        k = max(1, len(g) // 10)
+        end = float(np.mean(g[-k:]))
+        back = (g[0] - end) / (g[0] - 1.0)
+        out["release"] = (
+            f"{'yes' if back > 0.5 else 'partly' if back > 0.2 else 'no'}: gyration axis "
+            f"ratio {g[0]:.2f} → {end:.2f} in {rel['rows'][-1]['time']:.0f} τ "
+            f"({100 * back:.0f} % of the way back to 1)"
+        )
+    c = s.get("compression")
+    if c:
+        top, bot = c["plateau_force_top"], c["plateau_force_bottom"]
+        summ = c.get("summary") or {}
+        gam = summ.get("surface_tension") or {}
+        tr = summ.get("relaxation_time") or {}
+        phys = tr.get("physical") or {}
+        out["compression"] = (
+            f"top {fmt(top['value'], top['error'])}, bottom {fmt(-bot['value'], bot['error'])} "
+            f"K·R; γ (Laplace) {fmt(gam.get('value'), gam.get('error'))} K; τ_r "
+            f"{fmt(tr.get('value'), tr.get('error'))} τ = "
+            f"{fmt(phys.get('value'), phys.get('error'))} min"
+        )
+    f = s.get("fusion")
+    if f:
+        rows = f["rows"]
+        k = max(1, len(rows) // 10)
+        g0 = np.mean([x["gyration_ratio"] for x in rows[:k]])
+        g1 = np.mean([x["gyration_ratio"] for x in rows[-k:]])
+        h0 = np.mean([x["aspect_ratio"] for x in rows[:k]])
+        h1 = np.mean([x["aspect_ratio"] for x in rows[-k:]])
+        d0, d1 = rows[0]["centre_distance"], rows[-1]["centre_distance"]
+        crossed = rows[-1].get("crossed_fraction", float("nan"))
+        out["fusion"] = (
+            f"{'yes' if g1 < g0 - 0.05 else 'no'} in {rows[-1]['time']:.0f} τ: gyration AR "
+            f"{g0:.2f} → {g1:.2f}, hull AR {h0:.2f} → {h1:.2f}; centres {d0:.1f} → {d1:.1f} R; "
+            f"{100 * crossed:.0f} % of cells across the mid-plane"
+        )
+    return out
+
+
+def tension_row(t: dict[str, Any] | None) -> str:
+    if t is None:
+        return "not run"
+    g = t["surface_tension"]
+    p = g["physical"]
+    sign = "yes" if g["value"] > 2 * g["error"] else "no"
+    return (
+        f"{sign}: γ = {fmt(g['value'], g['error'])} K = {fmt(p['value'], p['error'])} dyn/cm "
+        f"(contacts {g['contact']:.3g}, pulls {g['active']:.3g}; {t['cells']} cells, "
+        f"{t['duration']:g} τ)"
+    )
+
+
+def sensitivity_rows(s: dict[str, Any] | None) -> dict[str, str]:
+    if s is None:
+        return {}
+    out = {}
+    for name, pts in (s.get("points") or {}).items():
+        lo = pts.get("minus") or {}
+        d = (lo.get("D") or {}).get("value")
+        if d is not None:
+            out[name] = f"D = {fmt(d)}: {'yes' if d < 1e-4 else 'no'}"
+    return out
+
+
+def scorecard(root: Path) -> str:
+    cols = list(READINGS)
+    cal = {
+        r: calibration_row(load(root / f"calib-{r}" / "calibration.json")) or grid_row(root, r)
+        for r in cols
+    }
+    score = {r: score_rows(load(root / f"score-{r}" / "scorecard.json")) for r in cols}
+    tens = {r: tension_row(load(root / f"tension-{r}" / "summary.json")) for r in cols}
+    sens = {r: sensitivity_rows(load(root / f"sens-{r}" / "sensitivity.json")) for r in cols}
+    claims = [
+        ("calibrated point (Γ 0.04)", lambda r: cal[r].get("point", "none")),
+        ("τ inside the paper's 1–10 s", lambda r: _j(cal[r], "tau_ok", "tau")),
+        ("D within 2× of 2.1e-4 R²/τ", lambda r: _j(cal[r], "D_ok", "D")),
+        ("τ* inside 0.03–0.08 (tissue 0.069)", lambda r: cal[r].get("tau_star", "—")),
+        ("φ within 10 % of 1", lambda r: cal[r].get("phi", "—")),
+        ("α ≈ 1 above t_c", lambda r: cal[r].get("alpha", "—")),
+        ("σ − 20 % arrests (D < 1e-4)", lambda r: sens[r].get("active_force", "not run")),
+        ("p_t − 20 % arrests (D < 1e-4)", lambda r: sens[r].get("persistence_time", "not run")),
+        (
+            "a cube rounds at σ 1, p_t 0.1 (≤ 1.5× a ball)",
+            lambda r: score[r].get("rounding", "not run"),
+        ),
+        ("a squeezed droplet rounds back", lambda r: score[r].get("release", "not run")),
+        ("plates balance; γ from the plates", lambda r: score[r].get("compression", "not run")),
+        ("positive surface tension (slab)", lambda r: tens[r]),
+        ("two droplets fuse (AR falls)", lambda r: score[r].get("fusion", "not run")),
+    ]
+    lines = ["| claim of the paper | " + " | ".join(READINGS[r] for r in cols) + " |"]
+    lines.append("|---|" + "---|" * len(cols))
+    for claim, get in claims:
+        lines.append(f"| {claim} | " + " | ".join(get(r) for r in cols) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _j(row: dict[str, str], verdict: str, value: str) -> str:
+    return f"{row[verdict]}: {row[value]}" if verdict in row else "—"
+
+
+def main() -> None:
+    root = Path(sys.argv[1] if len(sys.argv) > 1 else "out/ring")
+    print("## Isotropy\n")
+    print(isotropy_table(root))
+    print("## Scorecard\n")
+    print(scorecard(root))
+
+
+if __name__ == "__main__":
+    main()
