@@ -1,6 +1,11 @@
 """The tables of docs/reproduction.md, generated from the evidence's files.
 
-    python examples/ring_point_report.py out/ring > ring_point_tables.md
+    python examples/ring_point_report.py out/ring                       # print the tables
+    python examples/ring_point_report.py out/ring --update docs/reproduction.md
+
+``--update`` replaces each block between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` in
+the page with the table of that name (``isotropy``, ``scorecard``, ``sweep:<folder>``,
+``calibrations``), so the page's numbers are regenerated from the files.
 
 Reads, under the folder given (each part is optional; a missing one reads "not run"):
 
@@ -10,7 +15,7 @@ Reads, under the folder given (each part is optional; a missing one reads "not r
 * ``calib-<reading>/calibration.json`` (``activetissue calibrate``);
 * ``score-<reading>/scorecard.json`` (``examples/scorecard.py``);
 * ``tension-<reading>/summary.json`` (``activetissue tension``);
-* ``sens-<reading>/sensitivity.json`` (``activetissue sensitivity``).
+* ``sens-<reading>/`` (the runs of ``activetissue sensitivity --step 0.2``).
 
 Every number on the page comes from these files, so prose and tables cannot disagree.
 """
@@ -192,15 +197,37 @@ def tension_row(t: dict[str, Any] | None) -> str:
     )
 
 
-def sensitivity_rows(s: dict[str, Any] | None) -> dict[str, str]:
-    if s is None:
+def sensitivity_rows(root: Path, reading: str) -> dict[str, str]:
+    """D at −20 % of σ and of p_t from the finished runs of ``sens-<reading>``
+    (``activetissue sensitivity --step 0.2``), each the mean over its seeds."""
+    from activetissue.errors import UserError
+    from activetissue.sweep.store import read_store
+
+    try:
+        df = read_store(str(root / f"sens-{reading}"))
+    except UserError:
         return {}
+    df = df[df.status == "ok"]
+    keys = ["model.adhesion", "model.active_force", "model.persistence_time"]
+    first = load(root / f"sens-{reading}" / "sweep.json")["points"][0]  # the point itself
+    centre = {k: float(first[k.split(".", 1)[1]]) for k in keys}
     out = {}
-    for name, pts in (s.get("points") or {}).items():
-        lo = pts.get("minus") or {}
-        d = (lo.get("D") or {}).get("value")
-        if d is not None:
-            out[name] = f"D = {fmt(d)}: {'yes' if d < 1e-4 else 'no'}"
+    for name in ("active_force", "persistence_time"):
+        col = f"model.{name}"
+        others = [k for k in keys if k != col]
+        low = df[
+            (df[col] < 0.9 * centre[col])
+            & np.all([np.isclose(df[k], centre[k]) for k in others], axis=0)
+        ]
+        mid = df[np.all([np.isclose(df[k], centre[k]) for k in keys], axis=0)]
+        if low.empty:
+            out[name] = "not run"
+            continue
+        d, d0 = float(low.D.mean()), float(mid.D.mean()) if not mid.empty else float("nan")
+        out[name] = (
+            f"{'yes' if d < 1e-4 else 'no'}: D = {fmt(d)} at {low[col].iloc[0]:g} "
+            f"({len(low)} seed{'s' if len(low) > 1 else ''}; {fmt(d0)} at the point)"
+        )
     return out
 
 
@@ -212,7 +239,7 @@ def scorecard(root: Path) -> str:
     }
     score = {r: score_rows(load(root / f"score-{r}" / "scorecard.json")) for r in cols}
     tens = {r: tension_row(load(root / f"tension-{r}" / "summary.json")) for r in cols}
-    sens = {r: sensitivity_rows(load(root / f"sens-{r}" / "sensitivity.json")) for r in cols}
+    sens = {r: sensitivity_rows(root, r) for r in cols}
     claims = [
         ("calibrated point (Γ 0.04)", lambda r: cal[r].get("point", "none")),
         ("τ inside the paper's 1–10 s", lambda r: _j(cal[r], "tau_ok", "tau")),
@@ -242,12 +269,58 @@ def _j(row: dict[str, str], verdict: str, value: str) -> str:
     return f"{row[verdict]}: {row[value]}" if verdict in row else "—"
 
 
+def calibrations(root: Path) -> str:
+    lines = [
+        "| calibration | σ | p_t | τ (s) | D (R²/τ) | t_c (τ) | τ* | φ | α |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for folder in sorted(root.glob("calib-*")):
+        c = load(folder / "calibration.json")
+        if c is None:
+            continue
+        r = calibration_row(c)
+        sig, pt = c["parameters"]["active_force"], c["parameters"]["persistence_time"]
+        lines.append(
+            f"| `{folder.name}` ({c['tissue']}) | {fmt(sig['value'], sig['error'])} "
+            f"| {fmt(pt['value'], pt['error'])} | {r['tau']} "
+            f"| {r['D']} | {r['t_c']} | {r['tau_star']} | {r['phi']} | {r['alpha']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def block(root: Path, name: str) -> str:
+    if name == "isotropy":
+        return isotropy_table(root)
+    if name == "scorecard":
+        return scorecard(root)
+    if name == "calibrations":
+        return calibrations(root)
+    if name.startswith("sweep:"):
+        from evidence_tables import table
+
+        return table(str(root / name.split(":", 1)[1])).split("\n", 2)[2]
+    raise SystemExit(f"unknown block {name!r}")
+
+
+def update(page: Path, root: Path) -> None:
+    import re
+
+    text = page.read_text()
+    pattern = re.compile(r"(<!-- BEGIN (\S+) -->\n).*?(<!-- END \2 -->)", re.S)
+    new = pattern.sub(lambda m: m.group(1) + block(root, m.group(2)) + m.group(3), text)
+    tmp = page.with_name(page.name + ".tmp")
+    tmp.write_text(new)
+    tmp.replace(page)
+
+
 def main() -> None:
     root = Path(sys.argv[1] if len(sys.argv) > 1 else "out/ring")
-    print("## Isotropy\n")
-    print(isotropy_table(root))
-    print("## Scorecard\n")
-    print(scorecard(root))
+    if len(sys.argv) > 3 and sys.argv[2] == "--update":
+        update(Path(sys.argv[3]), root)
+        return
+    for name in ("isotropy", "calibrations", "scorecard"):
+        print(f"## {name}\n")
+        print(block(root, name))
 
 
 if __name__ == "__main__":

@@ -123,6 +123,9 @@ def test_agreement_rule():
     assert not ok and text == "no (2×)"
     assert agreement(0.05, 0.0, None, ref_range=(0.03, 0.08))[0] is True
     assert agreement(None, None, 1.0) == (None, "—")
+    # agreeing only through an error as large as the value decides nothing
+    ok, text = agreement(128.0, 160.0, 20.0)
+    assert ok is None and text.startswith("not decided")
 
 
 def test_stage_sizes_scale_and_check():

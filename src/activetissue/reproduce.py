@@ -1013,9 +1013,15 @@ def agreement(
     k: float = 2.0,
     ref_range: tuple[float, float] | None = None,
 ) -> tuple[bool | None, str]:
-    """Within ``k`` combined standard errors (or inside ``ref_range``), else the ratio."""
+    """Within ``k`` combined standard errors (or inside ``ref_range``), else the ratio.
+
+    A value whose own error is as large as itself decides nothing: it reads
+    "not decided" (e.g. t_c = 128 ± 160 min against ~20 would agree only through its error).
+    """
     if ours is None or (ref is None and ref_range is None):
         return None, "—"
+    if ours_err is not None and math.isfinite(ours_err) and ours_err >= abs(ours) > 0:
+        return None, f"not decided (error {ours_err:.2g} as large as the value {ours:.2g})"
     e = math.hypot(ours_err or 0.0, ref_err or 0.0)
     if ref_range is not None:
         lo, hi = ref_range
