@@ -5,7 +5,7 @@
 
 ``--update`` replaces each block between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` in
 the page with the table of that name (``isotropy``, ``scorecard``, ``sweep:<folder>``,
-``calibrations``), so the page's numbers are regenerated from the files.
+``calibrations``, ``sensitivity``), so the page's numbers are regenerated from the files.
 
 Reads, under the folder given (each part is optional; a missing one reads "not run"):
 
@@ -176,8 +176,11 @@ def score_rows(s: dict[str, Any] | None) -> dict[str, str]:
         h1 = np.mean([x["aspect_ratio"] for x in rows[-k:]])
         d0, d1 = rows[0]["centre_distance"], rows[-1]["centre_distance"]
         crossed = rows[-1].get("crossed_fraction", float("nan"))
+        back = (g0 - g1) / (g0 - 1.0)
+        verdict = "yes" if back > 0.5 else "begins" if back > 0.03 else "no"
         out["fusion"] = (
-            f"{'yes' if g1 < g0 - 0.05 else 'no'} in {rows[-1]['time']:.0f} τ: gyration AR "
+            f"{verdict} in {rows[-1]['time']:.0f} τ ({100 * back:.0f} % of the way to 1): "
+            "gyration AR "
             f"{g0:.2f} → {g1:.2f}, hull AR {h0:.2f} → {h1:.2f}; centres {d0:.1f} → {d1:.1f} R; "
             f"{100 * crossed:.0f} % of cells across the mid-plane"
         )
@@ -288,6 +291,32 @@ def calibrations(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def sensitivity_table(root: Path) -> str:
+    """(∂O/∂x)(x/O) at each reading's point beside the paper's: "agrees" when the sign is the
+    same and the size within 2× (allowing 2 standard errors); "not decided" when the error
+    is as large as the value."""
+    lines = [
+        "| reading | observable | x | activetissue | paper | agrees? |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r, label in READINGS.items():
+        s = load(root / f"sens-{r}" / "sensitivity.json")
+        if s is None:
+            continue
+        for obs, per in s["sensitivity"].items():
+            for x, q in per.items():
+                ref = s["paper"][obs][x]
+                v, e = q["value"], q["error"]
+                if e >= abs(v):
+                    verdict = "not decided"
+                else:
+                    lo, hi = abs(v) - 2 * e, abs(v) + 2 * e
+                    same = np.sign(v) == np.sign(ref)
+                    verdict = "yes" if same and hi >= abs(ref) / 2 and lo <= 2 * abs(ref) else "no"
+                lines.append(f"| {label} | {obs} | {x} | {fmt(v, e)} | {ref:g} | {verdict} |")
+    return "\n".join(lines) + "\n"
+
+
 def block(root: Path, name: str) -> str:
     if name == "isotropy":
         return isotropy_table(root)
@@ -295,6 +324,8 @@ def block(root: Path, name: str) -> str:
         return scorecard(root)
     if name == "calibrations":
         return calibrations(root)
+    if name == "sensitivity":
+        return sensitivity_table(root)
     if name.startswith("sweep:"):
         from evidence_tables import table
 
