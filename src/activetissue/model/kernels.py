@@ -1017,6 +1017,16 @@ def run_steps(st, nlist, pstate, pfstate, cstate, cfstate, step0, nsteps, ip, fp
     return nsteps, OK, -1
 
 
+@nb.njit(cache=True, inline="always")
+def _add_virial(w, kind, bin_i, bin_j, r, f):
+    """Add r ⊗ f, half to each cell's bin."""
+    for a in range(3):
+        for b in range(3):
+            h = 0.5 * r[a] * f[b]
+            w[kind, bin_i, a, b] += h
+            w[kind, bin_j, a, b] += h
+
+
 @nb.njit(cache=True)
 def pair_virial(pos, radii, inv_r, ids, offsets, neighbors, pfstate, cstate, pull, zbin, nbins,
                 step, ip, fp):  # fmt: skip
@@ -1057,12 +1067,7 @@ def pair_virial(pos, radii, inv_r, ids, offsets, neighbors, pfstate, cstate, pul
             else:
                 fc = adhesion - delta
             r = (-dx, -dy, -dz)  # r_i − r_j
-            f = (fc * nx, fc * ny, fc * nz)
-            for a in range(3):
-                for b in range(3):
-                    h = 0.5 * r[a] * f[b]
-                    w[0, zbin[i], a, b] += h
-                    w[0, zbin[j], a, b] += h
+            _add_virial(w, 0, zbin[i], zbin[j], r, (fc * nx, fc * ny, fc * nz))
             if scope == 1 and pfstate[k, 0] != 0.0:
                 i_lo = ids[i] < ids[j]
                 qx, qy, qz = pair_pull(
@@ -1072,12 +1077,7 @@ def pair_virial(pos, radii, inv_r, ids, offsets, neighbors, pfstate, cstate, pul
                     ring, seed_h, step,
                 )  # fmt: skip
                 sg = 1.0 if i_lo else -1.0
-                q = (sg * qx, sg * qy, sg * qz)
-                for a in range(3):
-                    for b in range(3):
-                        h = 0.5 * r[a] * q[b]
-                        w[1, zbin[i], a, b] += h
-                        w[1, zbin[j], a, b] += h
+                _add_virial(w, 1, zbin[i], zbin[j], r, (sg * qx, sg * qy, sg * qz))
     if scope == 2:
         for i in range(n):
             p = cstate[i, 0]
@@ -1089,11 +1089,7 @@ def pair_virial(pos, radii, inv_r, ids, offsets, neighbors, pfstate, cstate, pul
                 -min_image(pos[p, 2] - pos[i, 2], periodic, box),
             )
             q = (pull[i, 0] * FIXED_INV, pull[i, 1] * FIXED_INV, pull[i, 2] * FIXED_INV)
-            for a in range(3):
-                for b in range(3):
-                    h = 0.5 * r[a] * q[b]
-                    w[1, zbin[i], a, b] += h
-                    w[1, zbin[p], a, b] += h
+            _add_virial(w, 1, zbin[i], zbin[p], r, q)
     return w
 
 
