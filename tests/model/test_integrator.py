@@ -27,13 +27,14 @@ def test_same_seed_identical_other_seed_different(small_droplet):
     assert not np.allclose(a, c)
 
 
+@pytest.mark.parametrize("ring", ["per_step", "persistent"])
 @pytest.mark.parametrize("scope", ["per_pair", "per_cell"])
-def test_thread_count_does_not_change_trajectory(small_droplet, scope, monkeypatch):
+def test_thread_count_does_not_change_trajectory(small_droplet, scope, ring, monkeypatch):
     # One thread runs one block on the calling thread; two threads split the cells into
     # blocks with their own accumulators (forced here even for a small droplet).
     monkeypatch.setattr(integrator, "SERIAL_BELOW", 0)
     params = ModelParameters(
-        adhesion=0.04, active_force=0.88, persistence_time=0.07, active_scope=scope
+        adhesion=0.04, active_force=0.88, persistence_time=0.07, active_scope=scope, ring_point=ring
     )
     before = numba.get_num_threads()
     try:
@@ -53,11 +54,19 @@ def test_neighbour_list_skin_does_not_change_trajectory(small_droplet):
     assert np.array_equal(a, b)
 
 
-@pytest.mark.parametrize("renewal", ["deterministic", "poisson"])
+@pytest.mark.parametrize(
+    ("renewal", "ring"),
+    [("deterministic", "per_step"), ("poisson", "per_step"), ("deterministic", "persistent")],
+)
 @pytest.mark.parametrize("scope", ["per_pair", "per_cell"])
-def test_resume_from_state_is_bit_identical(small_droplet, renewal, scope):
+def test_resume_from_state_is_bit_identical(small_droplet, renewal, ring, scope):
     params = ModelParameters(
-        adhesion=0.04, active_force=0.88, persistence_time=0.07, renewal=renewal, active_scope=scope
+        adhesion=0.04,
+        active_force=0.88,
+        persistence_time=0.07,
+        renewal=renewal,
+        active_scope=scope,
+        ring_point=ring,
     )
     full = run(small_droplet, params, steps=400)
     half = run(small_droplet, params, steps=173)
