@@ -5,9 +5,8 @@
 2. FIRE minimisation of the repulsive energy Σ ½δ² (Γ = 0, no activity).
 3. Periodicity removed (centres wrapped into the cube, cross-boundary contacts cut),
    then evolved freely under the reading's rounding parameters (:func:`rounding_parameters`:
-   the paper's ratios of rounding to best-fit σ and p_t, applied to the reading's own fit)
-   until shape and volume are
-   stationary: no trend in the hull volume or asphericity over a window of 20 τ.
+   the paper's σ 1, p_t 0.1 under ``per_cell``) until shape and volume are stationary: no
+   trend in the hull volume or asphericity over a window of 20 τ.
    ``rounded`` additionally asks that the asphericity has come at least half way from the
    cube's towards that of a ball of the same number of points (:func:`ball_asphericity`),
    so a cube that is stuck is reported as such.
