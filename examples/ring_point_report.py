@@ -3,9 +3,10 @@
     python examples/ring_point_report.py out/ring                       # print the tables
     python examples/ring_point_report.py out/ring --update docs/reproduction.md
 
-``--update`` replaces each block between ``<!-- BEGIN name -->`` and ``<!-- END name -->`` in
-the page with the table of that name (``isotropy``, ``scorecard``, ``sweep:<folder>``,
-``calibrations``, ``sensitivity``), so the page's numbers are regenerated from the files.
+``--update`` replaces each block between ``<!-- BEGIN name -->`` and ``<!-- END name -->``
+in the page with the table of that name (``isotropy``, ``scorecard``, ``sweep:<folder>``,
+``calibrations``, ``sensitivity``, ``two_ways``), so the page's numbers are regenerated
+from the files.
 
 Reads, under the folder given (each part is optional; a missing one reads "not run"):
 
@@ -317,6 +318,63 @@ def sensitivity_table(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+TWO_WAYS = [
+    ("`per_cell`, `per_step`, Γ 0.04 (preset), straight from rounding", "compress-default",
+     "tension-per_cell-per_step"),
+    ("`per_cell`, `per_step`, Γ 0.04 (preset), after 200 τ at the point",
+     "score-per_cell-per_step/compression", "tension-per_cell-per_step"),
+    ("`per_cell`, `per_step`, Γ 0.1, after 200 τ at the point", "score-gamma0.1/compression",
+     "tension-gamma0.1"),
+    ("`per_cell`, `persistent` (σ 0.6, p_t 0.02)", "score-per_cell-persistent/compression",
+     "tension-per_cell-persistent"),
+    ("`per_pair`, `persistent` (σ 0.12, p_t 0.3)", "score-per_pair-persistent/compression",
+     "tension-per_pair-persistent"),
+]  # fmt: skip
+
+
+def two_ways(root: Path) -> str:
+    """γ from the slab beside γ from the plates (Laplace, simulation form), with the plates'
+    balance and contacts where the compression recorded them."""
+    lines = [
+        "| tissue | γ slab (K) | γ plates (K) | difference (σ) | plates: top / bottom force (K·R) "
+        "| cells on top / bottom | R3 (R; paper 5.3) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, comp, slab in TWO_WAYS:
+        c = load(root / comp / "summary.json")
+        t = load(root / slab / "summary.json")
+        if c is None or t is None:
+            lines.append(f"| {label} | not run | | | | | |")
+            continue
+        gs, gp = t["surface_tension"], c.get("surface_tension") or {}
+        if gp.get("value") is not None:
+            z = (gp["value"] - gs["value"]) / np.hypot(gp["error"], gs["error"])
+            diff = f"{z:+.1f}"
+        else:
+            diff = "—"
+        fb = c.get("force_balance")
+        if fb and fb.get("balanced") is not None:
+            bal = (
+                f"{fmt(fb['top']['value'], fb['top']['error'])} / "
+                f"{fmt(fb['bottom']['value'], fb['bottom']['error'])} "
+                f"({'balanced' if fb['balanced'] else 'not balanced'})"
+            )
+        else:
+            bal = "not recorded"
+        pl = c.get("plates") or {}
+        cells = (
+            f"{pl['cells_touching_top']:.1f} / {pl['cells_touching_bottom']:.1f}"
+            if pl.get("cells_touching_top") is not None
+            else "not recorded"
+        )
+        r3 = (c.get("R3") or {}).get("value")
+        lines.append(
+            f"| {label} | {fmt(gs['value'], gs['error'])} | "
+            f"{fmt(gp.get('value'), gp.get('error'))} | {diff} | {bal} | {cells} | {fmt(r3)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def block(root: Path, name: str) -> str:
     if name == "isotropy":
         return isotropy_table(root)
@@ -326,6 +384,8 @@ def block(root: Path, name: str) -> str:
         return calibrations(root)
     if name == "sensitivity":
         return sensitivity_table(root)
+    if name == "two_ways":
+        return two_ways(root)
     if name.startswith("sweep:"):
         from evidence_tables import table
 
