@@ -47,7 +47,7 @@ def test_toy_quick_report_has_every_row_filled_or_not_run(toy):
     assert summary["stages"]["readings"]["status"] == "not run"
     rows = summary["rows"]
     sections = {r["section"] for r in rows}
-    assert sections == {"tracks", "phase", "sensitivity", "compression", "fusion"}
+    assert sections == {"tracks", "phase", "sensitivity", "tension", "compression", "fusion"}
     for r in rows:
         text = r["activetissue"]
         assert text and text != "—", r["claim"]
@@ -180,3 +180,13 @@ def test_fusion_stage_reduces_the_aspect_ratio_of_a_fluid_tissue(tmp_path):
     # no compression stage ran: the rescaling says why instead of inventing γ
     assert r["rescaled_decay_time"]["value"] is None
     assert r["rescaled_decay_time"]["note"]
+
+
+def test_tension_stage_reports_the_slab_gamma_with_units(tmp_path):
+    s = reproduce(tmp_path, stages=["tension"], cells=200, time_scale=0.2)
+    rec = s["stages"]["tension"]
+    assert rec["status"] == "ok", rec.get("reason")
+    g = rec["result"]["surface_tension"]
+    assert g["unit"] == "K" and g["physical"]["unit"] == "dyn/cm" and g["error"] > 0
+    row = next(r for r in s["rows"] if r["claim"].startswith("γ, slab"))
+    assert " K = " in row["activetissue"] and row["section"] == "tension"

@@ -76,7 +76,7 @@ from activetissue.paper import paper_values, value
 logger = logging.getLogger(__name__)
 
 Progress = Callable[[float, float, dict[str, Any]], None]
-STAGES = ("tracks", "phase", "sensitivity", "compression", "fusion", "readings")
+STAGES = ("tracks", "phase", "sensitivity", "tension", "compression", "fusion", "readings")
 DEFAULT_STAGES = STAGES[:-1]
 MODES = ("quick", "full")
 DT = 0.01
@@ -109,6 +109,7 @@ SIZES: dict[str, dict[str, dict[str, Any]]] = {
             "seeds": 2,
             "step": 0.2,
         },
+        "tension": {"cells": 250, "equilibrate": 50.0, "duration": 150.0},
         "compression": {"cells": 200, "hold_time": 200.0, "seeds": 3, "output_every": 5.0},
         "fusion": {"cells": 150, "duration": 1000.0, "measure_every": 10.0},
         "readings": {"cells": 200, "duration": 120.0},
@@ -137,6 +138,7 @@ SIZES: dict[str, dict[str, dict[str, Any]]] = {
             "seeds": 4,
             "step": 0.2,
         },
+        "tension": {"cells": 1000, "equilibrate": 100.0, "duration": 1000.0},
         "compression": {"cells": 1000, "hold_time": 3000.0, "seeds": 3, "output_every": 5.0},
         "fusion": {
             "cells": 1000,
@@ -614,6 +616,39 @@ def _stage_compression(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
     return {"runs": runs, "combined": combined, "sources": [str(d) for d in dirs]}
 
 
+TENSION_MIN_CELLS = 200
+"""A slab of 2 × 2 tiles needs about 180 cells to leave a gap in z (protocols.tension)."""
+
+
+def _stage_tension(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
+    """γ of a periodic slab by the virial of every pair force (no plates, no fit)."""
+    from activetissue.protocols.tension import run_tension
+
+    s = opts["sizes"]
+    cells = max(int(s["cells"]), TENSION_MIN_CELLS)
+    summary = run_tension(
+        ctx.out / "tension" / "run",
+        parameters=ctx.params,
+        cells=cells,
+        seed=ctx.seed,
+        equilibrate=s["equilibrate"],
+        duration=s["duration"],
+        quiet=True,
+    )
+    ctx.tracker.add(cells * (s["equilibrate"] + s["duration"]) / DT, message="tension slab")
+    return {
+        key: summary[key]
+        for key in (
+            "surface_tension",
+            "cells",
+            "slab_thickness",
+            "cells_outside_slab",
+            "duration",
+            "samples",
+        )
+    }
+
+
 def _run_matches(d: Path, want: dict[str, Any]) -> bool:
     p = d / "summary.json"
     if not p.is_file():
@@ -782,6 +817,7 @@ _STAGE_FUNCS = {
     "tracks": _stage_tracks,
     "phase": _stage_phase,
     "sensitivity": _stage_sensitivity,
+    "tension": _stage_tension,
     "compression": _stage_compression,
     "fusion": _stage_fusion,
     "readings": _stage_readings,
@@ -798,6 +834,8 @@ def _work(stage: str, s: dict[str, Any], opts: dict[str, Any]) -> float:
         return n * s["cells"] * steps
     if stage == "sensitivity":
         return 7 * s["seeds"] * s["cells"] * steps
+    if stage == "tension":
+        return max(s["cells"], TENSION_MIN_CELLS) * (s["equilibrate"] + s["duration"]) / DT
     if stage == "compression":
         return 0.0 if opts.get("runs") else s["seeds"] * s["cells"] * (s["hold_time"] + 5) / DT
     if stage == "fusion":
@@ -898,6 +936,7 @@ def reproduce(
         },
         "phase": {**common, "sizes": {**sizes["phase"], "droplet": sizes["droplet"]}},
         "sensitivity": {**common, "sizes": {**sizes["sensitivity"], "droplet": sizes["droplet"]}},
+        "tension": {**common, "sizes": sizes["tension"]},
         "compression": {
             **common,
             "sizes": {**sizes["compression"], "droplet": sizes["droplet"]},
@@ -1356,6 +1395,40 @@ def report_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
         ("γ, R3 alternative R1 = R2 = R_max (dyn/cm)", "—", fmt(g_exp["value"], g_exp["error"])),
         ("Young's modulus, Hertz at 10 % strain (Pa)", "—", fmt(y_exp["value"], y_exp["error"])),
     ]
+    tension_claim = (
+        "γ, slab by the virial, no plates (Kirkwood–Buff) (dyn/cm)",
+        f"{cs['surface_tension_dyn_per_cm']:g} (plates)",
+        fmt(g_exp["value"], g_exp["error"]),
+    )
+    te = st.get("tension", {})
+    if te.get("status") == "ok":
+        q = te["result"]["surface_tension"]
+        qp = q.get("physical") or {}
+        ag, _ = _agree_text(
+            [
+                (
+                    "experiment",
+                    agreement(qp.get("value"), qp.get("error"), g_exp["value"], g_exp["error"]),
+                ),
+                (
+                    "paper",
+                    agreement(qp.get("value"), qp.get("error"), cs["surface_tension_dyn_per_cm"]),
+                ),
+            ]
+        )
+        rows.append(
+            _row(
+                "tension",
+                *tension_claim,
+                f"{fmt(q['value'], q['error'])} K = {fmt(qp.get('value'), qp.get('error'))} "
+                f"(contacts {q['contact']:.2g}, pulls {q['active']:.2g} K; "
+                f"{te['result']['cells']} cells, {te['result']['duration']:g} τ)",
+                ag,
+                {"activetissue": q},
+            )
+        )
+    else:
+        not_run("tension", [tension_claim])
     co = st.get("compression", {})
     if co.get("status") == "ok":
         c = co["result"]["combined"]
