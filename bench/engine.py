@@ -104,13 +104,8 @@ def passive_packing(n: int) -> tuple[Tissue, float]:
     return Tissue(data["positions"], data["radii"]), float(data["box"])
 
 
-def engine_rate(
-    tissue: Tissue, steps: int, threads: int, params=BEST_FIT, repeats: int = 3
-) -> tuple[float, dict]:
-    """Best of ``repeats`` timed stretches of ``steps`` steps (and the spread)."""
-    numba.set_num_threads(threads)
-    sim = Simulation(tissue, params, seed=2)
-    sim.advance(20)  # compile, settle the list capacity
+def count_rebuilds(sim: Simulation) -> list[int]:
+    """Wrap ``sim``'s list rebuild so each call is counted in the returned one-item list."""
     rebuilds = [0]
     build = sim._rebuild
 
@@ -119,6 +114,17 @@ def engine_rate(
         build()
 
     sim._rebuild = counted  # type: ignore[method-assign]
+    return rebuilds
+
+
+def engine_rate(
+    tissue: Tissue, steps: int, threads: int, params=BEST_FIT, repeats: int = 3
+) -> tuple[float, dict]:
+    """Best of ``repeats`` timed stretches of ``steps`` steps (and the spread)."""
+    numba.set_num_threads(threads)
+    sim = Simulation(tissue, params, seed=2)
+    sim.advance(20)  # compile, settle the list capacity
+    rebuilds = count_rebuilds(sim)
     rates = []
     for _ in range(repeats):
         t0 = time.perf_counter()

@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from activetissue.model import kernels as K
 from activetissue.model.integrator import Simulation, quiet_threads
 from activetissue.model.parameters import ModelParameters
-from engine import droplet
+from engine import count_rebuilds, droplet
 
 
 def best(fn, repeats: int = 3) -> float:
@@ -51,14 +51,8 @@ def best(fn, repeats: int = 3) -> float:
 def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]:
     sim = Simulation(droplet(cells), params, seed=2)
     sim.advance(200)  # compile and settle the list capacity
-    rebuilds = [0]
     build = sim._rebuild
-
-    def counted() -> None:
-        rebuilds[0] += 1
-        build()
-
-    sim._rebuild = counted  # type: ignore[method-assign]
+    rebuilds = count_rebuilds(sim)
     n = sim.n_cells
     t_run = best(lambda: sim.advance(steps))
     per_rebuild = 3 * steps / max(1, rebuilds[0])

@@ -58,7 +58,7 @@ def main() -> None:
                 }
             )
             print(rows[-1]["active_scope"], ring, round(rows[-1]["axis_ratio"], 3), flush=True)
-    write_json(Path(args.out), json_clean({"initial_axis_ratio": None, "rows": rows}))
+    write_json(Path(args.out), json_clean({"rows": rows}))
 
 
 if __name__ == "__main__":

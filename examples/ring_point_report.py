@@ -5,8 +5,8 @@
 
 ``--update`` replaces each block between ``<!-- BEGIN name -->`` and ``<!-- END name -->``
 in the page with the table of that name (``isotropy``, ``scorecard``, ``sweep:<folder>``,
-``calibrations``, ``sensitivity``, ``two_ways``), so the page's numbers are regenerated
-from the files.
+``calibrations``, ``sensitivity``, ``two_ways``, ``headline``), so the page's numbers are
+regenerated from the files.
 
 Reads, under the folder given (each part is optional; a missing one reads "not run"):
 
@@ -375,6 +375,69 @@ def two_ways(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def headline(root: Path) -> str:
+    """The page's summary bullets, their numbers read from the same files as the tables."""
+    from activetissue.sweep.store import read_store
+
+    cal = load(root / "calib-per_cell-per_step" / "calibration.json")
+    per = load(root / "calib-per_cell-persistent" / "calibration.json")
+    p, v, tau = cal["parameters"], cal["verification"], cal["time_unit_s"]
+    grid = read_store(str(root / "per_cell_per_step"))
+    paper = grid[np.isclose(grid["model.active_force"], 0.88)
+                 & np.isclose(grid["model.persistence_time"], 0.07)]  # fmt: skip
+    d_paper = float(paper.D.mean())
+    pp = read_store(str(root / "per_pair"))
+    pp_step = pp[pp["model.ring_point"] == "per_step"]
+    collapse = pp_step[pp_step.phi >= 1.1]
+    sens = sensitivity_rows(root, "per_cell-per_step")
+    score = load(root / "score-per_cell-per_step" / "scorecard.json")
+    comp = score["compression"]["summary"]["relaxation_time"]
+    slab = load(root / "tension-per_cell-per_step" / "summary.json")["surface_tension"]
+    plates = [
+        (load(root / d / "summary.json") or {}).get("surface_tension", {}).get("value")
+        for d in ("compress-default", "score-per_cell-per_step/compression")
+    ]
+    plates = [x for x in plates if x is not None]
+    rows = score_rows(score)
+    sigma, pt = p["active_force"], p["persistence_time"]
+    lines = [
+        "* It is the one reading that has a fluid phase and a jamming line in the range of the "
+        "paper's parameters and calibrates to the ectoderm's tracks with the paper's chain of "
+        "units: with τ held at the paper's 4 s (so that D_sim = D_exp τ/R² is a target, as the "
+        f"paper's D_sim = {PAPER_D:g} R²/τ is), the fit is "
+        f"σ = {fmt(sigma['value'], sigma['error'])}, "
+        f"p_t = {pt['value']:g}, τ = {fmt(tau['value'], tau['error'])} s, with "
+        f"D = {fmt(v['D']['value'], v['D']['error'])} R²/τ, "
+        f"τ* = {fmt(v['tau_star']['value'], v['tau_star']['error'])} and "
+        f"φ = {v['phi']['value']:.2f} (section 4).",
+        "* `per_cell` with the `persistent` point is far more mobile: at the paper's σ 0.88, "
+        "p_t 0.07 the cells' MSDs reach the droplet's size within the run, and it calibrates "
+        f"only at σ = {per['parameters']['active_force']['value']:g}, "
+        f"p_t = {per['parameters']['persistence_time']['value']:g} "
+        f"(τ = {per['time_unit_s']['value']:.2g} s), the edge of its grid. `per_pair` with "
+        f"`per_step` is arrested (largest D {pp_step.D.max():.2g} R²/τ) everywhere below its "
+        f"collapse (φ ≥ {collapse.phi.min():.2f} from σ = "
+        f"{collapse['model.active_force'].min():g}): it has no fluid tissue to calibrate "
+        "(section 3).",
+        "",
+        "**What the default does not reproduce, with the numbers** (scorecard, section 5):",
+        "",
+        f"* The paper's own point (σ 0.88, p_t 0.07) is {d_paper / PAPER_D:.0f}× more mobile "
+        f"than the paper reports (D = {d_paper:.2g} against {PAPER_D:g} R²/τ).",
+        f'* "20 % less σ or p_t arrests the tissue": σ − 20 %: {sens["active_force"]}; '
+        f"p_t − 20 %: {sens['persistence_time']}.",
+        f"* The tensiometer relaxes in {fmt(comp['value'], comp['error'])} τ = "
+        f"{fmt(comp['physical']['value'], comp['physical']['error'])} min (experiment "
+        "4.5 ± 0.8 min, the paper's model 98 τ); the surface tension is "
+        f"{fmt(slab['value'], slab['error'])} K from the slab and "
+        f"{min(plates):.2g}–{max(plates):.2g} K from the plates (the paper's model 0.077 K, the "
+        "experiment 0.8 dyn/cm); a squeezed droplet rounds back "
+        f"{rows['release'].split(': ', 1)[0]} ({rows['release'].split('(')[-1].rstrip(')')}); "
+        f"two droplets at the preset fuse: {rows['fusion'].split(':')[0]}.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def block(root: Path, name: str) -> str:
     if name == "isotropy":
         return isotropy_table(root)
@@ -386,6 +449,8 @@ def block(root: Path, name: str) -> str:
         return sensitivity_table(root)
     if name == "two_ways":
         return two_ways(root)
+    if name == "headline":
+        return headline(root)
     if name.startswith("sweep:"):
         from evidence_tables import table
 

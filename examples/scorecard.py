@@ -44,6 +44,7 @@ import numpy as np
 from activetissue.analysis.contacts import contact_network
 from activetissue.analysis.shape import fusion_geometry, hull_aspect_ratio
 from activetissue.analysis.structure import asphericity, pair_correlation
+from activetissue.analysis.tension import block_error
 from activetissue.io.jsonio import json_clean, write_json
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import RING_POINTS, ModelParameters
@@ -56,13 +57,6 @@ from activetissue.sweep.observables import measure, simulate
 from activetissue.sweep.spec import PointRun
 
 JAMMED = {"per_cell": (0.3, 0.02), "per_pair": (0.06, 0.07)}
-
-
-def block_mean(x: np.ndarray, blocks: int = 10) -> tuple[float, float]:
-    """Mean and its standard error from ``blocks`` consecutive blocks (correlated data)."""
-    parts = np.array_split(np.asarray(x, float), blocks)
-    means = np.array([p.mean() for p in parts])
-    return float(means.mean()), float(means.std(ddof=1) / np.sqrt(blocks))
 
 
 def equilibrate(tissue: Tissue, params: ModelParameters, t: float, seed: int) -> Tissue:
@@ -224,8 +218,8 @@ def main() -> None:
         f = pd.read_csv(out / "compression" / "force.csv")
         t_stop = summ["setup"]["stop_time"]
         hold = f[f.time > t_stop + 0.5 * args.hold]
-        top = block_mean(hold.force_top.to_numpy())
-        bottom = block_mean(hold.force_bottom.to_numpy())
+        top = block_error(hold.force_top.to_numpy())
+        bottom = block_error(hold.force_bottom.to_numpy())
         card["compression"] = {
             "plateau_force_top": {"value": top[0], "error": top[1], "unit": "K*R"},
             "plateau_force_bottom": {"value": bottom[0], "error": bottom[1], "unit": "K*R"},

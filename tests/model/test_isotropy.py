@@ -17,7 +17,6 @@ from activetissue.model.state import Tissue
 from activetissue.protocols.droplet import minimize_fire, prepare_droplet, random_cube
 from tests.model.isotropy import (
     LONG_AXIS_LIMIT,
-    active_virial,
     cube_rotations,
     droplet_runs,
     shared_anisotropy,
@@ -101,16 +100,20 @@ def test_lab_frame_ring_point_fails_the_droplet_test(droplet, scope):
     # -5.0 on zz, under the limit of 6), so they are not asserted here.
 
 
-def bulk_runs(packing, p, runs=RUNS, steps=5000, every=50):
-    """Per run, for a cube symmetry of the packing: the time-mean active virial stress and
-    the displacement tensor Σ Δr ⊗ Δr / N at the end (unwrapped, drift removed)."""
+def bulk_runs(packing, p, steps=5000, every=50):
+    """One run for each of the 24 symmetries of the cube applied to the packing: the
+    time-mean active virial stress and the displacement tensor Σ Δr ⊗ Δr / N at the end
+    (unwrapped, drift removed).
+
+    The stress is sampled as the step applies it (the engine's virial, after the step's
+    renewals). Draws that have just expired, read before their renewal, would add a
+    spurious share of the old pulls: with them 8 runs showed the lab-frame bias at
+    t = −10, without them at t = −3.4; all 24 symmetries resolve it (t = −8).
+    """
     tissue, box = packing
-    rotations = cube_rotations()
-    order = np.random.default_rng(7).permutation(len(rotations))
     centre = box / 2.0
     stress, msd = [], []
-    for k in range(runs):
-        rot = rotations[order[k % len(rotations)]]
+    for k, rot in enumerate(cube_rotations()):
         start = np.mod((tissue.positions - centre) @ rot.T + centre, box)
         sim = Simulation(Tissue(start, tissue.radii), p, seed=k + 1)
         samples = []
@@ -118,7 +121,8 @@ def bulk_runs(packing, p, runs=RUNS, steps=5000, every=50):
         last = start.copy()
         for _ in range(steps // every):
             sim.advance(every)
-            samples.append(active_virial(sim, box))
+            # the engine's virial, checked against tests/model/isotropy.active_virial
+            samples.append(sim.virial()["active"] / box**3)
             step = sim.positions - last
             disp += step - box * np.rint(step / box)
             last = sim.positions.copy()
@@ -147,7 +151,7 @@ def test_lab_frame_ring_point_fails_the_bulk_stress_test(packing):
     box = packing[1]
     p = params("per_cell", "lab_frame", boundary="periodic", box_length=box)
     stress, _ = bulk_runs(packing, p)
-    assert shared_anisotropy(stress)  # t = -13 on xx, 8.6 on yy
+    assert shared_anisotropy(stress)  # t = -8.0 on xx, 5.4 on zz
 
 
 def test_cube_rotations_are_the_24_proper_symmetries():

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from activetissue.analysis.structure import asphericity
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
@@ -129,14 +130,13 @@ def roundness(positions: np.ndarray) -> dict:
     pos = np.asarray(positions, dtype=float)
     a = 1.0 - hull_shape(pos)[1]
     ball = ball_asphericity(len(pos))
-    q = pos - pos.mean(axis=0)
-    lam = np.linalg.eigvalsh(q.T @ q / len(q))
+    lam = asphericity(pos).eigenvalues  # decreasing
     return {
         "asphericity": a,
         "ball": ball,
         "ratio": a / ball,
         "round": bool(a <= ROUND_FACTOR * ball),
-        "gyration_ratio": float(np.sqrt(lam[-1] / lam[0])),
+        "gyration_ratio": float(np.sqrt(lam[0] / lam[-1])),
         "criterion": f"hull asphericity <= {ROUND_FACTOR} x a ball's",
     }
 
