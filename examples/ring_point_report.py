@@ -5,8 +5,8 @@
 
 ``--update`` replaces each block between ``<!-- BEGIN name -->`` and ``<!-- END name -->``
 in the page with the table of that name (``isotropy``, ``scorecard``, ``sweep:<folder>``,
-``calibrations``, ``sensitivity``, ``two_ways``, ``headline``), so the page's numbers are
-regenerated from the files.
+``calibrations``, ``sensitivity``, ``two_ways``, ``plates``, ``fusion``, ``headline``),
+so the page's numbers are regenerated from the files.
 
 Reads, under the folder given (each part is optional; a missing one reads "not run"):
 
@@ -16,6 +16,8 @@ Reads, under the folder given (each part is optional; a missing one reads "not r
 * ``calib-<reading>/calibration.json`` (``activetissue calibrate``);
 * ``score-<reading>/scorecard.json`` (``examples/scorecard.py``);
 * ``tension-<reading>/summary.json`` (``activetissue tension``);
+* ``plates/<run>/summary.json`` (``activetissue compress`` of a 1,000-cell ball droplet);
+* ``fusion-paper/summary.json`` (``activetissue fuse`` of 2 × 1,000 cells, up to 50,000 τ);
 * ``sens-<reading>/`` (the runs of ``activetissue sensitivity --step 0.2``).
 
 Every number on the page comes from these files, so prose and tables cannot disagree.
@@ -375,6 +377,118 @@ def two_ways(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+SLABS = {0.04: "tension-per_cell-per_step", 0.1: "tension-gamma0.1"}
+"""The slab measured at each adhesion of the default reading (500 cells)."""
+
+
+def plates(root: Path) -> str:
+    """The tensiometer runs under ``plates/`` (1,000-cell ball droplets at the default
+    reading), one row each, beside the slab's γ at the same adhesion."""
+    lines = [
+        "| Γ | strain | hold (τ) | closing | seed | top / bottom force (K·R) | cells on top / "
+        "bottom | R3 (R) | τ_r (τ) | F_eq (K·R) | γ plates (K) | γ slab (K) | difference (σ) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    runs = sorted((root / "plates").glob("*/summary.json")) if (root / "plates").is_dir() else []
+    for path in runs:
+        c = load(path)
+        if c is None or "force_balance" not in c:
+            continue
+        o, adhesion = c["options"], c["parameters"]["adhesion"]
+        fb, pl = c["force_balance"], c["plates"]
+        bal = (
+            f"{fmt(fb['top']['value'], fb['top']['error'])} / "
+            f"{fmt(fb['bottom']['value'], fb['bottom']['error'])} "
+            f"({'balanced' if fb['balanced'] else 'not balanced'})"
+        )
+        gp = c.get("surface_tension") or {}
+        slab = load(root / SLABS.get(round(adhesion, 3), "none") / "summary.json")
+        gs = slab["surface_tension"] if slab else {}
+        diff = "—"
+        if gp.get("value") is not None and gs.get("value") is not None:
+            diff = f"{(gp['value'] - gs['value']) / np.hypot(gp['error'], gs['error']):+.1f}"
+        tau = c.get("relaxation_time") or {}
+        f_eq = c.get("F_eq") or {}
+        lines.append(
+            f"| {adhesion:g} | {o['strain']:g} | {o['hold_time']:g} | {o.get('closing', 'top')} "
+            f"| {c['seed']} | {bal} | {pl['cells_touching_top']:.1f} / "
+            f"{pl['cells_touching_bottom']:.1f} | {fmt((c.get('R3') or {}).get('value'))} | "
+            f"{fmt(tau.get('value'), tau.get('error'))} | "
+            f"{fmt(f_eq.get('value'), f_eq.get('error'))} | "
+            f"{fmt(gp.get('value'), gp.get('error'))} | "
+            f"{fmt(gs.get('value'), gs.get('error'))} | {diff} |"
+        )
+    if len(lines) == 2:
+        lines.append("| not run | | | | | | | | | | | | |")
+    return "\n".join(lines) + "\n"
+
+
+GAMMA_EXP = 0.8
+"""The experiment's surface tension (dyn/cm), for Young's rescaling."""
+
+
+def fusion_table(root: Path) -> str:
+    """The paper-length fusion (``fusion-paper/``): its fit, geometry and rescaled τ_f."""
+    f = load(root / "fusion-paper" / "summary.json")
+    if f is None:
+        return "Not run yet (`fusion-paper/summary.json` is missing).\n"
+    setup, ar, geo = f["setup"], f["aspect_ratio"], f["geometry"]
+    rnd = setup.get("roundness") or {}
+    shape = ", ".join(
+        f"{v['ratio']:.2g}× a ball's" for k, v in sorted(rnd.items()) if isinstance(v, dict)
+    )
+    tau, ar_inf = f["decay_time"], f["AR_inf"]
+    fit = f["fit"]
+    lines = [
+        "| quantity | activetissue | paper | experiment |",
+        "|---|---|---|---|",
+        f"| droplets | {setup['cells_a']} + {setup['cells_b']} cells, "
+        f"{setup['droplet_a'].split('initial_shape=')[-1].rstrip(')')}; hull asphericity "
+        f"{shape} | 2 × 1,000 rounded cubes | — |",
+        f"| run | {f['time']:g} τ ({f['stopped']}) | ~50,000 τ | — |",
+        f"| 3D hull aspect ratio | {ar['initial']:.3g} → {ar['final']:.3g} | ≈ 2.3 → plateau "
+        "| ≈ 2 → 1 |",
+    ]
+    if fit.get("converged"):
+        lines.append(
+            f"| τ_f, AR_∞ + A exp(−t/τ_f) | {fmt(tau['value'], tau['error'])} τ, AR_∞ "
+            f"{fmt(ar_inf['value'], ar_inf['error'], 3)} | 33,500 τ | — |"
+        )
+    else:
+        lines.append(f"| τ_f | not fitted: {fit.get('message', '')} | 33,500 τ | — |")
+    if geo.get("time"):
+        lines.append(
+            f"| centres of mass, neck radius | {geo['centre_distance'][0]:.3g} → "
+            f"{geo['centre_distance'][-1]:.3g} R; {geo['neck_radius'][0]:.3g} → "
+            f"{geo['neck_radius'][-1]:.3g} R | — | — |"
+        )
+        lines.append(
+            f"| mixing: cells across the mid-plane | {100 * geo['crossed_fraction'][-1]:.0f} % "
+            "| — | — |"
+        )
+    slab = load(root / "tension-per_cell-per_step" / "summary.json")
+    if fit.get("converged") and slab:
+        g = slab["surface_tension"]["physical"]
+        ratio = GAMMA_EXP / g["value"]
+        ratio_err = ratio * g["error"] / g["value"]
+        minutes = tau["value"] * f["units"]["time_s"] / 60
+        radius = f["rescaled_decay_time"]["radius_ratio"]
+        scaled = minutes * radius / ratio
+        err = scaled * float(np.hypot(tau["error"] / tau["value"], ratio_err / ratio))
+        lines.append(
+            f"| τ_f rescaled, measured γ (slab {fmt(g['value'], g['error'])} dyn/cm, "
+            f"γ_exp/γ_sim = {ratio:.3g}, R_exp/R_sim = {radius:g}) | {fmt(scaled, err)} min "
+            "| 195 min | 207 ± 23 min |"
+        )
+        paper_scaled = f["rescaled_decay_time"]
+        lines.append(
+            f"| τ_f rescaled as the paper did (γ_exp/γ_sim = {paper_scaled['tension_ratio']:g}) "
+            f"| {fmt(paper_scaled['value'], paper_scaled['error'])} min | 195 min "
+            "| 207 ± 23 min |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def headline(root: Path) -> str:
     """The page's summary bullets, their numbers read from the same files as the tables."""
     from activetissue.sweep.store import read_store
@@ -449,6 +563,10 @@ def block(root: Path, name: str) -> str:
         return sensitivity_table(root)
     if name == "two_ways":
         return two_ways(root)
+    if name == "plates":
+        return plates(root)
+    if name == "fusion":
+        return fusion_table(root)
     if name == "headline":
         return headline(root)
     if name.startswith("sweep:"):

@@ -232,13 +232,15 @@ class _Context:
         self.units = SimulationUnits(p.length_unit_um, p.time_unit_s, p.force_unit_dyn)
         self.unit_errors = {k: float(v.get("error", 0.0)) for k, v in p.units.items()}
 
-    def droplet(self, cells: int, seed: int) -> Tissue:
-        """A rounded droplet (cached in DIR/droplets/)."""
+    def droplet(self, cells: int, seed: int, shape: str = "cube") -> Tissue:
+        """A rounded droplet (cached in DIR/droplets/): the paper's rounded cube, or a ball
+        carved from a packing and settled under the preset (``shape="ball"``)."""
         from activetissue.io.trajectory import read_frame
         from activetissue.protocols.droplet import prepare_droplet, save_droplet
 
         d = self.sizes["droplet"]
-        name = f"n{cells}-s{seed}-r{d['max_rounding_time']:g}.gsd"
+        tag = "" if shape == "cube" else f"-{shape}"
+        name = f"n{cells}-s{seed}-r{d['max_rounding_time']:g}{tag}.gsd"
         path = self.out / "droplets" / name
         if path.is_file():
             pos, radii, _ = read_frame(path)
@@ -247,6 +249,8 @@ class _Context:
         tissue, report = prepare_droplet(
             cells,
             seed,
+            initial_shape=shape,
+            rounding=self.params if shape == "ball" else None,
             min_rounding_time=d["min_rounding_time"],
             max_rounding_time=d["max_rounding_time"],
         )
@@ -564,10 +568,9 @@ def _stage_compression(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
         for k in range(s["seeds"]):
             seed = ctx.seed + k
             d = ctx.out / "compression" / f"seed{seed}"
-            if not _run_matches(
-                d, {"hold_time": s["hold_time"], "seed": seed, "cells": s["cells"]}
-            ):
-                drop = ctx.droplet(s["cells"], seed)
+            want = {"hold_time": s["hold_time"], "seed": seed, "cells": s["cells"]}
+            if not _run_matches(d, want):
+                drop = ctx.droplet(s["cells"], seed, shape="ball")  # round from the start
                 last = {"t": 0.0}
 
                 def prog(t: float, _n: float, _s: dict[str, Any], last=last, seed=seed) -> None:
@@ -608,10 +611,14 @@ def _stage_compression(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
             "lost": geo.get("contact_layer_fallback", []),
             "profile_z": geo.get("profile_z"),
             "profile_r": geo.get("profile_r"),
+            "bottom_mean": geo.get("contacts_bottom_mean"),
         }
         runs.append(r)
     combined = combine_seeds(runs)
     combined["contacts_top_mean"] = [r["contacts"]["top_mean"] for r in runs]
+    combined["contacts_bottom_mean"] = [r["contacts"]["bottom_mean"] for r in runs]
+    combined["force_balance"] = [r["force_balance"] for r in runs]
+    combined["closing"] = sorted({r["closing"] for r in runs})
     combined["contact_lost"] = [r["contacts"]["lost"] for r in runs]
     return {"runs": runs, "combined": combined, "sources": [str(d) for d in dirs]}
 
@@ -659,6 +666,8 @@ def _run_matches(d: Path, want: dict[str, Any]) -> bool:
         and s.get("seed") == want["seed"]
         and s.get("options", {}).get("hold_time") == want["hold_time"]
         and s.get("droplet", {}).get("cells") == want["cells"]
+        # A run made before both plates closed is not the protocol measured now.
+        and s.get("options", {}).get("closing", "top") == want.get("closing", "both")
     )
 
 
@@ -693,14 +702,10 @@ def _stage_fusion(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
     d = Path(opts["run"]) if opts.get("run") else ctx.out / "fusion" / "run"
     if not opts.get("run"):
         done = d / "summary.json"
-        want = {"duration": s["duration"], "cells": s["cells"]}
-        fresh = (
-            not done.is_file()
-            or json.loads(done.read_text()).get("options", {}).get("duration") != want["duration"]
-        )
+        want = {"duration": s["duration"], "cells": s["cells"], "droplet_shape": "ball"}
+        made = json.loads(done.read_text()).get("options", {}) if done.is_file() else None
+        fresh = made is None or any(made.get(k) != v for k, v in want.items())
         if fresh:
-            a = ctx.droplet(s["cells"], ctx.seed)
-            b = ctx.droplet(s["cells"], ctx.seed + 1)
             last = {"t": 0.0}
 
             def prog(t: float, _total: float, status: dict[str, Any]) -> None:
@@ -713,11 +718,16 @@ def _stage_fusion(ctx: _Context, opts: dict[str, Any]) -> dict[str, Any]:
 
             extra = {k: s[k] for k in ("plateau_stop", "checkpoint_every") if k in s}
             resume = (d / "checkpoint.npz").is_file() and not done.is_file()
+            # Balls carved from a packing, settled under the preset: round droplets
+            # (protocols.fusion, ``droplet_shape``).
             run_fusion(
-                a,
-                b,
+                None,
+                None,
                 d,
                 parameters=ctx.params,
+                cells=s["cells"],
+                droplet_seeds=(ctx.seed, ctx.seed + 1),
+                droplet_shape="ball",
                 seed=ctx.seed,
                 duration=s["duration"],
                 measure_every=s["measure_every"],
@@ -962,7 +972,7 @@ def reproduce(
     for stage in STAGES:
         o = opts[stage]
         if stage == "fusion":  # Young's rescaling uses the measured tension
-            o["gamma_sim"] = _measured_gamma(results.get("compression"))
+            o["gamma_sim"] = _measured_gamma(results.get("compression"), results.get("tension"))
         cache = out / stage / "result.json"
         cached = json.loads(cache.read_text()) if cache.is_file() else None
         same = cached is not None and cached.get("options") == json_clean(o)
@@ -1017,8 +1027,15 @@ def reproduce(
     return summary
 
 
-def _measured_gamma(comp: dict[str, Any] | None) -> dict[str, Any] | None:
-    """The compression stage's γ (K): the contact form, else its R3 alternative."""
+def _measured_gamma(
+    comp: dict[str, Any] | None, tension: dict[str, Any] | None = None
+) -> dict[str, Any] | None:
+    """The measured γ (K) for Young's rescaling: the slab's (no plates, no fit) when the
+    tension stage ran, else the compression stage's contact form, else its R3 alternative."""
+    if tension and tension.get("status") == "ok":
+        q = tension["result"]["surface_tension"]
+        if q.get("value") is not None and q["value"] > 0:
+            return {"value": q["value"], "error": q.get("error"), "law": "slab", "n": 1}
     if not comp or comp.get("status") != "ok":
         return None
     c = comp["result"]["combined"]
@@ -1097,6 +1114,41 @@ def _agree_text(parts: list[tuple[str, tuple[bool | None, str]]]) -> tuple[str, 
     if len(shown) == 1:
         text = f"{text} (vs {shown[0][0]})"
     return text, [{"against": n, "agrees": r[0], "text": r[1]} for n, r in shown]
+
+
+def _plate_rows(c: dict[str, Any], te: dict[str, Any]) -> list[dict[str, Any]]:
+    """Rows of the plates' force balance and of γ from the plates against the slab's."""
+    rows = []
+    balances = [b for b in c.get("force_balance") or [] if b.get("balanced") is not None]
+    n = len(balances)
+    closing = ", ".join(c.get("closing") or ["top"])
+    claim = ("the plates' forces balance on the plateau (K·R)", "— (not reported)", "—")
+    if n:
+        ok = sum(bool(b["balanced"]) for b in balances)
+        top = np.mean([b["top"]["value"] for b in balances])
+        bottom = np.mean([b["bottom"]["value"] for b in balances])
+        bots = [x for x in c.get("contacts_bottom_mean") or [] if x is not None]
+        cells = f"; {np.mean(bots):.2g} cells touch the lower plate" if bots else ""
+        text = (
+            f"{ok}/{n} runs within 3 SE; top {top:.3g}, bottom {bottom:.3g} "
+            f"(closing: {closing}){cells}"
+        )
+        rows.append(_row("compression", *claim, text, "yes" if ok == n else "no", {}))
+    else:
+        rows.append(_row("compression", *claim, "not measured", "—", {}))
+    claim = ("γ from the plates = γ of the slab (K)", "—", "—")
+    q = c.get("surface_tension") or {}
+    slab = (te.get("result") or {}).get("surface_tension") if te.get("status") == "ok" else None
+    if q.get("value") is not None and slab and slab.get("value") is not None:
+        ag = agreement(q["value"], q.get("error"), slab["value"], slab.get("error"))
+        plates, slab_text = fmt(q["value"], q.get("error")), fmt(slab["value"], slab.get("error"))
+        text = f"plates {plates}, slab {slab_text}: ratio {q['value'] / slab['value']:.2g}"
+        rows.append(_row("compression", *claim, text, ag[1], {"plates": q, "slab": slab}))
+    else:
+        rows.append(
+            _row("compression", *claim, "needs both the tension and compression stages", "—", {})
+        )
+    return rows
 
 
 def report_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
@@ -1554,6 +1606,7 @@ def report_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
                         {"activetissue": qp, "sim": q},
                     )
                 )
+        rows.extend(_plate_rows(c, te))
         q = c["young_modulus"]
         qp = q.get("physical") or {}
         ag, _ = _agree_text(

@@ -70,7 +70,8 @@ def test_engine_wall_forces_equal_and_opposite_to_brute_force():
     assert log[0, 1] > 0 > log[0, 2]
 
 
-def test_wall_stops_at_target(tmp_path, droplet300):
+@pytest.mark.parametrize("closing", ["top", "both"])
+def test_wall_stops_at_target(tmp_path, droplet300, closing):
     # The droplet comes from a GSD file, as from `activetissue droplet`.
     from activetissue.io.trajectory import TrajectoryWriter, make_frame
 
@@ -78,22 +79,37 @@ def test_wall_stops_at_target(tmp_path, droplet300):
     with TrajectoryWriter(droplet) as w:
         w.append(make_frame(droplet300.positions, droplet300.radii, step=0, time=0.0))
     s = run_compression(droplet, tmp_path, parameters=PARAMS, hold_time=3.0, bootstrap=0,
-                        output_every=1.0, quiet=True)  # fmt: skip
+                        output_every=1.0, closing=closing, quiet=True)  # fmt: skip
     assert s["droplet"]["source"] == str(droplet) and s["droplet"]["cells"] == 300
     r = s["droplet"]["roundness"]
     assert r["ratio"] == pytest.approx(r["asphericity"] / r["ball"]) and r["gyration_ratio"] >= 1
     setup = s["setup"]
+    assert setup["closing"] == closing and s["options"]["closing"] == closing
     # Strain: the gap between the wall surfaces ends at (2 - strain) r_z.
-    gap = setup["z_top_target"] - setup["z_bottom"] - 2 * 0.5
+    gap = setup["z_top_target"] - setup["z_bottom_target"] - 2 * 0.5
     assert gap == pytest.approx(1.9 * setup["initial_z_radius"])
     table = pd.read_csv(tmp_path / "force.csv")
-    z = table["top_wall_z"].to_numpy()
-    assert z[0] == pytest.approx(setup["z_top_initial"])
-    assert np.all(np.diff(z) <= 1e-12)
+    z, zb = table["top_wall_z"].to_numpy(), table["bottom_wall_z"].to_numpy()
+    assert z[0] == pytest.approx(setup["z_top_initial"]) and zb[0] == pytest.approx(
+        setup["z_bottom"]
+    )
+    assert np.all(np.diff(z) <= 1e-12) and np.all(np.diff(zb) >= -1e-12)
+    speed = 1.0 if closing == "top" else 0.5  # R/τ: the gap closes at 1 R/τ either way
     travel = setup["z_top_initial"] - setup["z_top_target"]
-    n_approach = math.ceil(travel / 0.01 - 1e-9)  # 1 R/τ, dt = 0.01
-    assert np.allclose(z[n_approach:], setup["z_top_target"], rtol=0, atol=1e-9)
-    assert z[n_approach - 1] > setup["z_top_target"] + 1e-9
+    n_top = math.ceil(travel / (speed * 0.01) - 1e-9)  # dt = 0.01
+    assert np.allclose(z[n_top:], setup["z_top_target"], rtol=0, atol=1e-9)
+    assert z[n_top - 1] > setup["z_top_target"] + 1e-9
+    rise = setup["z_bottom_target"] - setup["z_bottom"]
+    if closing == "top":
+        assert rise == 0.0 and np.allclose(zb, setup["z_bottom"], rtol=0, atol=1e-9)
+        n_bottom = 0
+    else:  # the bottom wall rises as far below the middle as the top one falls above it
+        middle = 0.5 * (setup["surface_top"] + setup["surface_bottom"])
+        assert setup["z_top_target"] - middle == pytest.approx(middle - setup["z_bottom_target"])
+        n_bottom = math.ceil(rise / (speed * 0.01) - 1e-9)
+        assert np.allclose(zb[n_bottom:], setup["z_bottom_target"], rtol=0, atol=1e-9)
+        assert zb[n_bottom - 1] < setup["z_bottom_target"] - 1e-9
+    n_approach = max(n_top, n_bottom)
     assert setup["stop_time"] == pytest.approx(n_approach * 0.01)
     assert table["time"].iloc[-1] == pytest.approx((n_approach + 300) * 0.01)
     # Neither wall touches the droplet at the start; walls are in the trajectory.
@@ -107,7 +123,34 @@ def test_wall_stops_at_target(tmp_path, droplet300):
         assert f.particles.types == ["cell", "wall"]
         wz = f.particles.position[f.particles.typeid == 1, 2].astype(float)
         levels = np.unique(np.round(wz, 3))
-        assert levels == pytest.approx([setup["z_bottom"], setup["z_top_target"]], abs=1e-3)
+        want = [setup["z_bottom_target"], setup["z_top_target"]]
+        assert levels == pytest.approx(want, abs=1e-3)
+
+
+@pytest.mark.parametrize("closing", ["top", "both"])
+def test_walls_move_the_droplet_by_their_net_force(tmp_path, droplet300, closing):
+    # Conservation law: cell-cell forces, active pulls included, are pairwise, so with unit
+    # friction N dz_cm/dt is the walls' net force on the cells. Closing the top wall alone
+    # pushes the droplet down through the background; closing both leaves it in place.
+    s = run_compression(droplet300, tmp_path, parameters=PARAMS, hold_time=20.0, bootstrap=0,
+                        output_every=1.0, closing=closing, seed=3, quiet=True)  # fmt: skip
+    table = pd.read_csv(tmp_path / "force.csv")
+    net = table["force_top"].to_numpy() + table["force_bottom"].to_numpy()  # on the walls
+    import gsd.hoomd
+
+    with gsd.hoomd.open(str(tmp_path / "trajectory.gsd")) as traj:
+        z = [f.particles.position[f.particles.typeid == 0, 2].astype(float) for f in traj]
+        steps = [int(f.configuration.step) for f in traj]
+    drift = z[-1].mean() - z[0].mean()
+    assert steps[-1] == len(net)
+    assert drift == pytest.approx(-0.01 * net.sum() / 300, abs=2e-4)
+    # Seeds 3-5: top only, drifts of -0.15 to -0.17 R with a net force 0.90-0.97 of the top
+    # wall's on the plateau; both walls, drifts of -0.010 to 0.014 R.
+    if closing == "top":
+        plateau = table["time"] >= s["setup"]["stop_time"] + 5.0
+        assert drift < -0.07 and net[plateau].mean() > 0.5 * table["force_top"][plateau].mean()
+    else:
+        assert abs(drift) < 0.05
 
 
 def test_small_compression_relaxes_to_positive_plateau(tmp_path, droplet300):
@@ -150,6 +193,8 @@ def test_bad_input_is_a_user_error(tmp_path, droplet300):
         run_compression(droplet300, tmp_path, parameters=PARAMS, wall_law="soft")
     with pytest.raises(UserError, match="record_every"):
         run_compression(droplet300, tmp_path, parameters=PARAMS, record_every=0)
+    with pytest.raises(UserError, match="closing: 'bottom' is not one of both, top"):
+        run_compression(droplet300, tmp_path, parameters=PARAMS, closing="bottom")
     with pytest.raises(UserError, match="no such GSD"):
         run_compression(tmp_path / "missing.gsd", tmp_path, parameters=PARAMS)
 

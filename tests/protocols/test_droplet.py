@@ -10,6 +10,7 @@ from activetissue.protocols.droplet import (
     minimize_fire,
     prepare_droplet,
     random_cube,
+    roundness,
 )
 
 
@@ -92,3 +93,18 @@ def test_roundness_of_a_ball_and_of_a_rod():
     assert ball["round"] and ball["gyration_ratio"] < 1.2
     rod = roundness(8.0 * pts * [2.0, 1.0, 0.7])
     assert not rod["round"] and rod["gyration_ratio"] > 2.5
+
+
+def test_a_carved_ball_is_round_where_a_cube_is_not():
+    # With no activity nothing rounds the droplet: only the preparation decides its shape.
+    frozen = ModelParameters(adhesion=0.04, active_force=0.0, persistence_time=0.1)
+    kw = {"rounding": frozen, "min_rounding_time": 5.0, "max_rounding_time": 60.0}
+    ball, rb = prepare_droplet(400, seed=3, initial_shape="ball", **kw)
+    cube, rc = prepare_droplet(400, seed=3, initial_shape="cube", **kw)
+    assert ball.n_cells == cube.n_cells == 400 and rb.initial_shape == "ball"
+    assert roundness(ball.positions)["round"] and rb.rounded
+    assert not roundness(cube.positions)["round"] and not rc.rounded
+    # One compact piece, packed as densely as the cube: the same hull volume.
+    assert hull_shape(ball.positions)[0] == pytest.approx(hull_shape(cube.positions)[0], rel=0.1)
+    with pytest.raises(ValueError, match="initial_shape"):
+        prepare_droplet(10, initial_shape="sphere")

@@ -80,12 +80,16 @@ def test_fusion_under_the_model_runs(tmp_path):
                    duration=4.0, measure_every=1.0, bootstrap=0, quiet=True, figures=False,
                    progress=lambda t, tmax, st: seen.append((t, st["aspect_ratio"])))  # fmt: skip
     assert [t for t, _ in seen] == pytest.approx([1, 2, 3, 4])
-    # (Prepared droplets under this reading are a few collapsed clumps, so the hull AR can be
-    # far from 2; only its being a finite ratio >= 1 is checked.)
+    # (An 80-cell pair is small: only the hull AR's being a finite ratio >= 1 is checked.)
     assert all(1.0 <= ar < np.inf for _, ar in seen)
     assert s["aspect_ratio"]["measurements"] == 5
     assert s["setup"]["cells_a"] == s["setup"]["cells_b"] == 80
     assert "seed=4" in s["setup"]["droplet_a"] and "seed=5" in s["setup"]["droplet_b"]
+    # Droplets prepared on the fly are carved balls: round, and the summary says so.
+    assert "initial_shape=ball" in s["setup"]["droplet_a"] and s["setup"]["droplets_round"]
+    assert all(s["setup"]["roundness"][k]["ratio"] <= 1.5 for k in ("a", "b"))
+    with pytest.raises(UserError, match="droplet_shape"):
+        run_fusion(None, None, tmp_path / "x", parameters=PARAMS, droplet_shape="disc")
     # A 4 τ record cannot determine τ_f: the summary says so instead of giving numbers.
     if not s["fit"]["converged"]:
         assert s["decay_time"]["value"] is None and s["decay_time"]["note"]

@@ -214,6 +214,17 @@ class Simulation:
         """Current height of the top wall (R)."""
         return float(self._fp[K.FP_WALL_TOP])
 
+    @property
+    def bottom_wall(self) -> float:
+        """Current height of the bottom wall (R)."""
+        return float(self._fp[K.FP_WALL_BOTTOM])
+
+    def set_bottom_wall(self, z: float) -> None:
+        """Put the bottom wall at height ``z`` (R); the engine itself never moves it."""
+        if self.walls is None:
+            raise ValueError("set_bottom_wall: this simulation has no walls")
+        self._fp[K.FP_WALL_BOTTOM] = z
+
     def set_wall_motion(self, speed: float, target: float) -> None:
         """Move the top wall down at ``speed`` (R/τ) until it reaches ``target``."""
         self._fp[K.FP_WALL_SPEED] = speed
@@ -601,6 +612,7 @@ class Simulation:
             "cell_state": cstate,
             "cell_draw": cfstate,
             "wall_top": np.float64(self._fp[K.FP_WALL_TOP]),
+            "wall_bottom": np.float64(self._fp[K.FP_WALL_BOTTOM]),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -613,6 +625,8 @@ class Simulation:
         self.radii = np.asarray(state["radii"], dtype=np.float64).copy()
         self.step = int(state["step"])
         self._fp[K.FP_WALL_TOP] = float(state["wall_top"])
+        if "wall_bottom" in state:  # older checkpoints: the bottom wall never moved
+            self._fp[K.FP_WALL_BOTTOM] = float(state["wall_bottom"])
         # Start from the original order, then let the rebuild sort the cells.
         self._ids = np.arange(n, dtype=np.int64)
         self._pos = self.positions.copy()

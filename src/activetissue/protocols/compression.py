@@ -16,10 +16,17 @@ Simulated protocol (the walls: docs/model.md, "Tensiometer walls")
    at F/N. So that the bottom wall meets the droplet's bulk and not a protruding cell, the
    droplet is first turned onto its flattest bottom (``orient``; the model is isotropic).
    ``setup.bottom_clearance`` reports how far the bottom surface starts above the wall.
-2. The bottom wall stays fixed; the top wall moves down at ``wall_speed`` (R/τ) until the
-   gap between the wall surfaces (the planes z_w ± R_w) is the initial extent less
-   ``strain`` × r_z, i.e. the droplet is compressed in z by ``strain`` of its initial
-   z-radius; the wall then stays there for ``hold_time`` (τ).
+   With ``closing="both"`` (the default) the bottom wall starts ``initial_gap`` below the
+   lowest cell surface instead, as the top one starts above the highest.
+2. ``closing="top"`` (the paper's): the bottom wall stays fixed; the top wall moves down at
+   ``wall_speed`` (R/τ) until the gap between the wall surfaces (the planes z_w ± R_w) is
+   the initial extent less ``strain`` × r_z, i.e. the droplet is compressed in z by
+   ``strain`` of its initial z-radius; the wall then stays there for ``hold_time`` (τ).
+   ``closing="both"``: both walls move at ``wall_speed``/2 towards the middle of the
+   droplet's surfaces until the same gap is reached. Under ``"top"`` the top wall pushes
+   the whole droplet down through the fixed background, so its force is part drag until
+   the droplet rests on the bottom wall; closing both walls leaves no net push, and the
+   two walls' forces balance at the plateau (``force_balance`` in the summary).
    Cell–wall force (engine): k_w [(d/(R_i + R_w))⁻³ − 1] for d < R_i + R_w, the paper's
    "δ⁻³ − 1" read with δ the distance over the contact distance; ``wall_law="harmonic"``
    gives k_w (R_i + R_w − d).
@@ -131,22 +138,43 @@ _positive = positive_number
 
 
 # -- set-up ------------------------------------------------------------------------------
+CLOSINGS = ("both", "top")
+"""How the plates close: both towards the droplet's middle, or the top one only (paper)."""
+
+
 def plate_setup(
-    tissue: Tissue, *, strain: float, wall_radius: float, initial_gap: float, bottom_gap: float
+    tissue: Tissue,
+    *,
+    strain: float,
+    wall_radius: float,
+    initial_gap: float,
+    bottom_gap: float,
+    closing: str = "top",
 ) -> dict[str, float]:
-    """Initial wall heights and the top wall's target (lengths R); see the module notes."""
+    """Initial wall heights and both walls' targets (lengths R); see the module notes."""
     z = tissue.positions[:, 2]
     z_top_s, z_bot_s = cap_heights(tissue.positions, tissue.radii)
     r_z = 0.5 * (z_top_s - z_bot_s)
-    z_bottom = float((z - tissue.radii).min()) - wall_radius - bottom_gap
     z_top = float((z + tissue.radii).max()) + wall_radius + initial_gap
-    target = z_bottom + 2.0 * wall_radius + (2.0 - strain) * r_z
+    if closing == "both":
+        # Symmetric about the middle of the surfaces; each wall starts as far from the
+        # droplet as the top one does.
+        z_bottom = float((z - tissue.radii).min()) - wall_radius - initial_gap
+        half = (1.0 - 0.5 * strain) * r_z + wall_radius
+        middle = 0.5 * (z_top_s + z_bot_s)
+        target, bottom_target = middle + half, middle - half
+    else:
+        z_bottom = float((z - tissue.radii).min()) - wall_radius - bottom_gap
+        target = z_bottom + 2.0 * wall_radius + (2.0 - strain) * r_z
+        bottom_target = z_bottom
     return {
+        "closing": closing,
         "initial_z_radius": r_z,
         "surface_top": z_top_s,
         "surface_bottom": z_bot_s,
         "bottom_clearance": z_bot_s - (z_bottom + wall_radius),
         "z_bottom": z_bottom,
+        "z_bottom_target": bottom_target,
         "z_top_initial": z_top,
         "z_top_target": target,
         "compression": strain * r_z,
@@ -155,7 +183,9 @@ def plate_setup(
 
 def _wall_frame(sim: Simulation, walls: Walls, run_record: dict[str, Any]):
     extent = float(np.abs(sim.positions[:, :2]).max() + 2.0)
-    sites = np.concatenate([walls.sites(walls.z_bottom, extent), walls.sites(sim.top_wall, extent)])
+    sites = np.concatenate(
+        [walls.sites(sim.bottom_wall, extent), walls.sites(sim.top_wall, extent)]
+    )
     return make_frame(
         sim.positions,
         sim.radii,
@@ -177,6 +207,7 @@ def run_compression(
     dt: float = 0.01,
     seed: int = 1,
     wall_speed: float = 1.0,
+    closing: str = "both",
     strain: float = 0.10,
     hold_time: float = 500.0,
     wall_radius: float = 0.5,
@@ -216,7 +247,15 @@ def run_compression(
     seed : int
         Random seed of the run.
     wall_speed : float
-        Speed of the top wall (R/τ).
+        Speed (R/τ) at which the gap between the walls closes: of the top wall alone, or
+        half of it for each wall when both close.
+    closing : {"both", "top"}
+        ``"both"`` (default): both walls close towards the middle of the droplet at
+        ``wall_speed``/2 each, so no net force pushes the droplet through the fixed
+        background and at the plateau the two walls' forces balance. ``"top"``: the
+        paper's protocol, the bottom wall fixed just below the droplet and the top wall
+        moving at ``wall_speed``; the droplet is then pushed down at F/N against the
+        background until it rests on the bottom wall.
     strain : float
         Compression as a fraction of the initial z-radius (0 < strain < 1).
     hold_time : float
@@ -297,6 +336,8 @@ def run_compression(
         raise UserError(f"record_every: expected an integer >= 1, got {record_every!r}")
     if wall_law not in WALL_LAWS:
         raise UserError(f"wall_law: {wall_law!r} is not one of {', '.join(WALL_LAWS)}")
+    if closing not in CLOSINGS:
+        raise UserError(f"closing: {closing!r} is not one of {', '.join(CLOSINGS)}")
     units = preset_units(params, length_unit_um, time_unit_s, force_unit_dyn)
     tissue, source = load_droplet(droplet_path_or_tissue)  # before the folder: a bad path
     out = Path(out_dir)  # leaves no empty folder behind
@@ -310,6 +351,7 @@ def run_compression(
         wall_radius=wall_radius,
         initial_gap=initial_gap,
         bottom_gap=bottom_gap,
+        closing=closing,
     )
     walls = Walls(
         setup["z_bottom"],
@@ -319,17 +361,20 @@ def run_compression(
         stiffness=wall_stiffness,
         law=wall_law,
     )
+    speed = wall_speed if closing == "top" else 0.5 * wall_speed
     sim = Simulation(
         tissue,
         params,
         dt=dt,
         seed=seed,
         walls=walls,
-        wall_speed=wall_speed,
+        wall_speed=speed,
         wall_target=setup["z_top_target"],
     )
     travel = setup["z_top_initial"] - setup["z_top_target"]
-    n_approach = int(math.ceil(travel / (wall_speed * dt) - 1e-9))
+    travel_bottom = setup["z_bottom_target"] - setup["z_bottom"]
+    n_bottom = int(math.ceil(travel_bottom / (speed * dt) - 1e-9)) if travel_bottom > 0 else 0
+    n_approach = max(int(math.ceil(travel / (speed * dt) - 1e-9)), n_bottom)
     n_hold = int(round(hold_time / dt))
     n_total = n_approach + n_hold + 1
     # Every keyword option, as given (the droplet, paths and callbacks excluded).
@@ -345,9 +390,13 @@ def run_compression(
     }
 
     log = np.zeros((n_total, 3))
+    bottom_z = np.full(n_total, setup["z_bottom_target"])
+    bottom_z[:n_bottom] = np.minimum(
+        setup["z_bottom"] + speed * dt * np.arange(n_bottom), setup["z_bottom_target"]
+    )
     chunk = max(1, int(round(output_every / dt)))
     geometry_from = n_approach + int(round((1.0 - geometry_window) * n_hold))
-    z_edges = np.arange(setup["z_bottom"], setup["z_top_target"] + profile_bin, profile_bin)
+    z_edges = np.arange(setup["z_bottom_target"], setup["z_top_target"] + profile_bin, profile_bin)
     sampler = CompressionGeometry(z_edges, mode=profile_mode, sectors=sectors)
     status = "complete"
     failure: SimulationUnstable | None = None
@@ -368,23 +417,30 @@ def run_compression(
             if s.step - 1 >= geometry_from:
                 pos, rad = s.positions, s.radii
                 top = np.any(cell_wall_forces(pos, rad, walls, s.top_wall) != 0, axis=1)
-                bot = np.any(cell_wall_forces(pos, rad, walls, walls.z_bottom) != 0, axis=1)
+                bot = np.any(cell_wall_forces(pos, rad, walls, s.bottom_wall) != 0, axis=1)
                 sampler.sample(pos, rad, top, bot)
+
+        def move_bottom(s: Simulation) -> None:
+            # The engine moves only the top wall; the bottom one follows step by step.
+            s.set_bottom_wall(bottom_z[min(s.step, n_total - 1)])
 
         write_frame(sim)
         try:
             # One run loop (protocols.runner); the engine's per-step wall forces go to `log`.
-            run_loop(
-                sim,
-                n_total,
-                [Every(chunk, write_frame), Every(chunk, sample_geometry)],
-                progress=progress,
-                status=lambda: {
-                    "force": float(log[max(done - chunk, 0) : done, 1].mean()),
-                    "wall_z": sim.top_wall,
-                },
-                on_advance=keep_log,
-            )
+            # While the bottom wall moves the loop goes step by step (a few hundred steps).
+            actions = [Every(chunk, write_frame), Every(chunk, sample_geometry)]
+            for steps, extra in ((n_bottom, [Every(1, move_bottom)]), (n_total - n_bottom, [])):
+                run_loop(
+                    sim,
+                    steps,
+                    actions + extra,
+                    progress=progress,
+                    status=lambda: {
+                        "force": float(log[max(done - chunk, 0) : done, 1].mean()),
+                        "wall_z": sim.top_wall,
+                    },
+                    on_advance=keep_log,
+                )
             if n_total % chunk:
                 write_frame(sim)  # the last frame, when the run does not end on an output
                 sample_geometry(sim)
@@ -392,10 +448,13 @@ def run_compression(
             failure = exc
             status = f"unstable: {exc}"
     time = np.arange(done) * dt
-    columns = ["time", "top_wall_z", "force_top", "force_bottom"]
-    table = np.column_stack([time, log[:done]])[::record_every]
+    columns = ["time", "top_wall_z", "force_top", "force_bottom", "bottom_wall_z"]
+    table = np.column_stack([time, log[:done], bottom_z[:done]])[::record_every]
     write_csv_atomic(out / "force.csv", pd.DataFrame(table, columns=columns))
-    reached = np.nonzero(log[:done, 0] <= setup["z_top_target"] + 1e-12)[0]
+    reached = np.nonzero(
+        (log[:done, 0] <= setup["z_top_target"] + 1e-12)
+        & (bottom_z[:done] >= setup["z_bottom_target"] - 1e-12)
+    )[0]
     i_stop = int(reached[0]) if len(reached) else None
     t_stop = None if i_stop is None else float(time[i_stop])
 
@@ -709,8 +768,9 @@ def compression_geometry_from_trajectory(
     t_stop = float(setup["stop_time"])
     t_from = t_stop + (1.0 - float(opts.get("geometry_window", 0.5))) * hold
     traj = read_trajectory(Path(run_dir) / "trajectory.gsd")
+    z_bottom = float(setup.get("z_bottom_target", setup["z_bottom"]))  # the hold's
     walls = Walls(
-        setup["z_bottom"],
+        z_bottom,
         setup["z_top_initial"],
         radius=float(opts.get("wall_radius", 0.5)),
         spacing=opts.get("wall_spacing"),
@@ -718,7 +778,7 @@ def compression_geometry_from_trajectory(
         law=str(opts.get("wall_law", "inverse_cube")),
     )
     bin_w = float(opts.get("profile_bin", 1.0))
-    z_edges = np.arange(setup["z_bottom"], setup["z_top_target"] + bin_w, bin_w)
+    z_edges = np.arange(z_bottom, setup["z_top_target"] + bin_w, bin_w)
     sampler = CompressionGeometry(
         z_edges, mode=str(opts.get("profile_mode", "centres")), sectors=int(opts.get("sectors", 8))
     )
@@ -781,8 +841,18 @@ def analyze_compression_run(
         seed=int(summary.get("seed", 0)),
     )
     fit = res.pop("_fit")
+    window = float(summary["options"].get("geometry_window", 0.5))
+    plateau_start = float(t_stop) + (1.0 - window) * float(summary["options"]["hold_time"])
+    balance = force_balance(
+        table["time"].to_numpy(float),
+        table["force_top"].to_numpy(float),
+        table["force_bottom"].to_numpy(float),
+        plateau_start,
+    )
     return {
         "source": str(d),
+        "closing": summary["options"].get("closing", "top"),  # older runs: the paper's
+        "force_balance": balance,
         "seed": summary.get("seed"),
         "cells": summary.get("droplet", {}).get("cells"),
         "parameters": summary.get("parameters"),

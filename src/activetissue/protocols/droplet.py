@@ -10,6 +10,13 @@
    ``rounded`` additionally asks that the asphericity has come at least half way from the
    cube's towards that of a ball of the same number of points (:func:`ball_asphericity`),
    so a cube that is stuck is reported as such.
+``initial_shape="ball"`` replaces steps 1–3's cube by a ball: a periodic packing of
+about 1.25 × 6/π × N cells is made and minimised as in 1–2, and the N cells nearest its
+centre are kept. Such a droplet is round from the start, so the rounding stage only lets
+its surface settle under the given parameters. A cube rounded under the paper's rounding
+parameters keeps a hull asphericity ~1.8× a ball's, set by the surface roughness the
+activity makes (a carved ball run at the same parameters reaches the same), so fusion
+starts from balls by default (docs/reproduction.md).
 4. The droplet is saved (GSD) with its cells sorted spatially, so that neighbours are
    near in memory; later runs start from it.
 """
@@ -183,6 +190,7 @@ class DropletReport:
     seed: int
     box_length: float
     minimisation: dict = field(default_factory=dict)
+    initial_shape: str = "cube"
     rounding_time: float = 0.0
     rounded: bool = False
     stationary: bool = False
@@ -195,6 +203,13 @@ class DropletReport:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+INITIAL_SHAPES = ("cube", "ball")
+"""Shapes a droplet is prepared from: the paper's cube, or a ball carved from a packing."""
+
+BALL_MARGIN = 1.25
+"""A carved ball is cut from a cube of this many times 6/π × N cells (the ball's volume)."""
 
 
 def random_cube(
@@ -220,6 +235,7 @@ def prepare_droplet(
     radius_width: float = 0.1,
     radius_width_reading: str = "full",
     rounding: ModelParameters | None = None,
+    initial_shape: str = "cube",
     dt: float = 0.01,
     min_rounding_time: float = 100.0,
     max_rounding_time: float = 300.0,
@@ -244,6 +260,10 @@ def prepare_droplet(
     rounding : ModelParameters or None
         Parameters of the rounding stage; default :func:`rounding_parameters` of the
         default reading.
+    initial_shape : {"cube", "ball"}
+        ``"cube"``: the paper's random cube; ``"ball"``: the N cells nearest the centre of
+        a minimised periodic packing of about :data:`BALL_MARGIN` × 6/π × N cells, round
+        before the rounding stage starts.
     dt : float
         Time step (τ) of the rounding stage.
     min_rounding_time : float
@@ -267,18 +287,28 @@ def prepare_droplet(
     (Tissue, DropletReport)
         Centres recentred on the centre of mass and sorted spatially.
     """
-    cube, box = random_cube(n_cells, seed, radius_width, radius_width_reading)
+    if initial_shape not in INITIAL_SHAPES:
+        raise ValueError(f"initial_shape: {initial_shape!r} is not one of {INITIAL_SHAPES}")
+    ball = initial_shape == "ball"
+    n_packed = math.ceil(BALL_MARGIN * 6.0 / math.pi * n_cells) if ball else n_cells
+    cube, box = random_cube(n_packed, seed, radius_width, radius_width_reading)
     passive = ModelParameters(
         adhesion=0.0, active_force=0.0, persistence_time=1.0, boundary="periodic", box_length=box
     )
     sim = Simulation(cube, passive, dt=dt, seed=seed)
     fire = minimize_fire(sim)
-    report = DropletReport(n_cells, seed, box, minimisation=asdict(fire))
+    report = DropletReport(n_cells, seed, box, asdict(fire), initial_shape)
     # Remove periodicity: wrap into the cube so it is one piece, then free boundaries.
     wrapped = np.mod(sim.positions, box)
+    radii = cube.radii
+    if ball:
+        # The ball is cut from the middle of the cube, away from the wrapped faces.
+        dist = np.linalg.norm(wrapped - 0.5 * box, axis=1)
+        keep = np.sort(np.argsort(dist, kind="stable")[:n_cells])
+        wrapped, radii = wrapped[keep], radii[keep]
     params = rounding or rounding_parameters()
     report.rounding = params.to_dict()
-    free = Simulation(Tissue(wrapped, cube.radii), params, dt=dt, seed=seed)
+    free = Simulation(Tissue(wrapped, radii), params, dt=dt, seed=seed)
     vol0, sph0 = hull_shape(free.positions)
     report.asphericity_initial = 1.0 - sph0
     history = [(0.0, vol0, 1.0 - sph0)]
@@ -305,7 +335,10 @@ def prepare_droplet(
     report.asphericity_final = history[-1][2]
     report.asphericity_ball = ball_asphericity(n_cells)
     halfway = 0.5 * (report.asphericity_initial + report.asphericity_ball)
-    report.rounded = report.stationary and report.asphericity_final <= halfway
+    # A carved ball starts round: "rounded" then asks only that it stays within the
+    # roundness criterion.
+    limit = ROUND_FACTOR * report.asphericity_ball if ball else halfway
+    report.rounded = report.stationary and report.asphericity_final <= limit
     report.hull_volume_final = history[-1][1]
     report.history = [list(h) for h in history]
     pos = free.positions - free.positions.mean(axis=0)

@@ -114,12 +114,21 @@ def measure(positions: np.ndarray, time: float, view_axis: int = 2) -> list[floa
     return [time, h3.aspect_ratio, h3.major, h3.minor, h2.aspect_ratio, h2.major, h2.minor]
 
 
-def _prepare(source, cells: int, seed: int) -> tuple[Tissue, str]:
+def _prepare(
+    source, cells: int, seed: int, shape: str, params: ModelParameters
+) -> tuple[Tissue, str]:
     if source is None:
         from activetissue.protocols.droplet import prepare_droplet
 
-        tissue, _ = prepare_droplet(cells, seed)
-        return tissue, f"prepared (cells={cells}, seed={seed})"
+        # A carved ball settles under the fusion's own parameters; a cube is rounded under
+        # the paper's rounding parameters of the reading.
+        rounding = params if shape == "ball" else None
+        if rounding is None:
+            from activetissue.protocols.droplet import rounding_parameters
+
+            rounding = rounding_parameters(params.active_scope, params.ring_point)
+        tissue, _ = prepare_droplet(cells, seed, initial_shape=shape, rounding=rounding)
+        return tissue, f"prepared (cells={cells}, seed={seed}, initial_shape={shape})"
     return load_droplet(source)
 
 
@@ -167,6 +176,7 @@ def run_fusion(
     resume: bool = False,
     cells: int = 1000,
     droplet_seeds: tuple[int, int] = (1, 2),
+    droplet_shape: str = "ball",
     view_axis: int = 2,
     bootstrap: int = 200,
     radius_ratio: float = 2.0,
@@ -217,6 +227,12 @@ def run_fusion(
         Number of cells of each droplet prepared on the fly.
     droplet_seeds : (int, int)
         Seeds of the two droplets prepared on the fly.
+    droplet_shape : {"ball", "cube"}
+        How droplets prepared on the fly start: ``"ball"`` (default) carves each from a
+        packing and lets its surface settle for 100 τ under ``parameters``; ``"cube"`` is
+        the paper's cube rounded under the reading's rounding parameters, which keeps a
+        hull asphericity ~1.8× a ball's (:func:`activetissue.protocols.droplet.prepare_droplet`).
+        The summary's ``setup.roundness`` says how round both droplets were.
     view_axis : int
         Axis (0, 1, 2) the 2D projection looks along.
     bootstrap : int
@@ -286,8 +302,10 @@ def run_fusion(
         truncate_after_step(traj_path, sim.step)
         mode = "a" if traj_path.exists() else "w"
     else:
-        a, src_a = _prepare(droplet_a, cells, droplet_seeds[0])
-        b, src_b = _prepare(droplet_b, cells, droplet_seeds[1])
+        if droplet_shape not in ("ball", "cube"):
+            raise UserError(f"droplet_shape: {droplet_shape!r} must be 'ball' or 'cube'")
+        a, src_a = _prepare(droplet_a, cells, droplet_seeds[0], droplet_shape, params)
+        b, src_b = _prepare(droplet_b, cells, droplet_seeds[1], droplet_shape, params)
         tissue, labels, placement = place_droplets(a, b, overlap)
         from activetissue.protocols.droplet import roundness
 
