@@ -144,6 +144,24 @@ def test_plateau_criterion():
     assert not _plateau_reached(rising, 3.0)
 
 
+def test_plateau_criterion_takes_correlated_noise_into_account():
+    # A small slow decay in noise correlated over ~1,000 τ, shaped like a 2 x 1,000-cell
+    # fusion's hull AR at the preset: covariance errors call τ_f ≈ 5,300 determined and would
+    # stop the run at 19,500 τ; block-bootstrap errors say it is not determined yet.
+    t = np.arange(0.0, 19520.0, 20.0)
+    rng = np.random.default_rng(1)
+    rho = 0.98
+    kicks = rng.normal(0.0, 0.03 * np.sqrt(1 - rho**2), len(t))
+    noise = np.zeros(len(t))
+    noise[0] = rng.normal(0.0, 0.03)
+    for k in range(1, len(t)):
+        noise[k] = rho * noise[k - 1] + kicks[k]
+    y = 1.98 + 0.19 * np.exp(-t / 6094.0) + noise
+    rows = [[x, v] + [0.0] * 5 for x, v in zip(t, y, strict=True)]
+    assert _plateau_reached(rows, 3.0, bootstrap=0)  # the old criterion stops here
+    assert not _plateau_reached(rows, 3.0)
+
+
 def test_plateau_stop_ends_the_run(tmp_path, pair150):
     s = run_fusion(*pair150, tmp_path, parameters=PASSIVE, overlap=2.0, duration=200.0,
                    measure_every=0.5, checkpoint_every=5.0, plateau_stop=True, bootstrap=0,

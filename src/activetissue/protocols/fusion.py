@@ -440,17 +440,31 @@ def run_fusion(
     return summary
 
 
-def _plateau_reached(rows: list[list[float]], factor: float) -> bool:
+PLATEAU_PRECISION = 3.0
+"""A run stops at its plateau only once τ_f and the decay's amplitude are each at least this
+many block-bootstrap errors from zero."""
+
+
+def _plateau_reached(rows: list[list[float]], factor: float, bootstrap: int = 50) -> bool:
     """The AR has decayed (amplitude > 0) for ``factor`` fitted decay times.
 
     A converged fit of a *rising* aspect ratio (a dumbbell filling into a cylinder, or
-    inter-diffusion) is no plateau of fusion, however long ago its time constant.
+    inter-diffusion) is no plateau of fusion, however long ago its time constant. The fit's
+    errors are block-bootstrap ones, as in the final fit: the covariance errors ignore that
+    the AR's noise is correlated over hundreds of τ and call a decay time determined that
+    the final fit then finds undetermined. A fit that only just converges does not stop
+    the run either (:data:`PLATEAU_PRECISION`): another bootstrap could undo it.
     """
     data = np.asarray(rows, dtype=float)
     if len(data) < 10:
         return False
-    fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=0)
-    return fit.converged and fit.amplitude > 0 and data[-1, 0] >= factor * fit.tau
+    fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=bootstrap, seed=0)
+    if not (fit.converged and fit.amplitude > 0 and data[-1, 0] >= factor * fit.tau):
+        return False
+    return bool(
+        fit.tau >= PLATEAU_PRECISION * fit.tau_error
+        and fit.amplitude >= PLATEAU_PRECISION * fit.amplitude_error
+    )
 
 
 # -- analysis of a (finished or running) fusion -----------------------------------------------
