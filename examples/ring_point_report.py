@@ -390,6 +390,7 @@ def plates(root: Path) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     runs = sorted((root / "plates").glob("*/summary.json")) if (root / "plates").is_dir() else []
+    groups: dict[tuple, list[float]] = {}
     for path in runs:
         c = load(path)
         if c is None or "force_balance" not in c:
@@ -409,6 +410,9 @@ def plates(root: Path) -> str:
             diff = f"{(gp['value'] - gs['value']) / np.hypot(gp['error'], gs['error']):+.1f}"
         tau = c.get("relaxation_time") or {}
         f_eq = c.get("F_eq") or {}
+        key = (adhesion, o["strain"], o["hold_time"], o.get("closing", "top"))
+        if gp.get("value") is not None:
+            groups.setdefault(key, []).append(gp["value"])
         lines.append(
             f"| {adhesion:g} | {o['strain']:g} | {o['hold_time']:g} | {o.get('closing', 'top')} "
             f"| {c['seed']} | {bal} | {pl['cells_touching_top']:.1f} / "
@@ -420,6 +424,21 @@ def plates(root: Path) -> str:
         )
     if len(lines) == 2:
         lines.append("| not run | | | | | | | | | | | | |")
+    for (adhesion, strain, hold, closing), values in sorted(groups.items()):
+        if len(values) < 2:
+            continue
+        slab = load(root / SLABS.get(round(adhesion, 3), "none") / "summary.json")
+        gs = slab["surface_tension"] if slab else {}
+        mean = float(np.mean(values))
+        se = float(np.std(values, ddof=1) / np.sqrt(len(values)))
+        diff = "—"
+        if gs.get("value") is not None:
+            diff = f"{(mean - gs['value']) / np.hypot(se, gs['error']):+.1f}"
+        lines.append(
+            f"| **{adhesion:g}** | **{strain:g}** | **{hold:g}** | **{closing}** | "
+            f"**mean of {len(values)}** | | | | | | **{fmt(mean, se)}** (SE over seeds) | "
+            f"{fmt(gs.get('value'), gs.get('error'))} | **{diff}** |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -456,6 +475,18 @@ def fusion_table(root: Path) -> str:
         )
     else:
         lines.append(f"| τ_f | not fitted: {fit.get('message', '')} | 33,500 τ | — |")
+    proj = f["projected"]
+    fit2 = proj["fit"]
+    tau2 = proj["decay_time"]
+    fitted2 = (
+        f"τ_f {fmt(tau2['value'], tau2['error'])} τ"
+        if fit2.get("converged")
+        else f"τ_f not fitted: {fit2.get('message', '')}"
+    )
+    lines.append(
+        f"| 2D projected aspect ratio (along z) | {ar['initial_2d']:.3g} → {ar['final_2d']:.3g};"
+        f" {fitted2} | — | ≈ 2 → 1 |"
+    )
     if geo.get("time"):
         lines.append(
             f"| centres of mass, neck radius | {geo['centre_distance'][0]:.3g} → "
