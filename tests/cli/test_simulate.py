@@ -169,3 +169,16 @@ def test_analyze_tracks_and_bad_table(tmp_path, capsys):
         ],
     )
     assert "frame" in line
+
+
+def test_droplet_from_a_ball(tmp_path, capsys):
+    out = tmp_path / "ball"
+    argv = ["droplet", "--cells", "150", "--shape", "ball", "--max-rounding-time", "5"]
+    assert main([*argv, "--seed", "2", "--out", str(out), "--quiet"]) == 0
+    from activetissue.io.trajectory import read_frame
+    from activetissue.protocols.droplet import roundness
+
+    pos, radii, log = read_frame(out / "droplet.gsd", 0)
+    assert len(pos) == 150 and log["initial_shape"] == "ball"
+    assert roundness(pos)["round"]
+    assert "invalid choice" in one_line_error(capsys, ["droplet", "--shape", "disc", "--out", "x"])

@@ -25,12 +25,19 @@ def _cmd_droplet(args: argparse.Namespace) -> int:
     if not os.access(parent, os.W_OK):
         raise UserError(f"--out {out}: {parent} is not writable")
     # The folder is made once the droplet is: a rejected argument leaves nothing behind.
+    rounding = None
+    if args.shape == "ball":  # round already: its surface settles under the default preset
+        from activetissue.model.parameters import ModelParameters
+
+        rounding = ModelParameters()
     with ProgressBar("rounding", args.quiet) as progress:
         tissue, report = prepare_droplet(
             args.cells,
             args.seed,
             radius_width=args.radius_width,
             radius_width_reading=args.radius_width_reading,
+            initial_shape=args.shape,
+            rounding=rounding,
             max_rounding_time=args.max_rounding_time,
             progress=progress,
         )
@@ -131,7 +138,16 @@ def add_parsers(sub: Any) -> None:
         "droplet",
         help="prepare a rounded droplet (DIR/droplet.gsd)",
         description="Random cube at packing fraction 1, FIRE minimisation, "
-        "rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary). " + UNITS,
+        "rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary); or, with --shape ball, the "
+        "cells nearest the middle of a minimised packing, settled under the default preset. "
+        + UNITS,
+    )
+    p.add_argument(
+        "--shape",
+        choices=["cube", "ball"],
+        default="cube",
+        help="start from the paper's cube (default) or from a ball carved from a packing, "
+        "round from the start",
     )
     p.add_argument("--cells", type=int, default=1000, help="number of cells N (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
