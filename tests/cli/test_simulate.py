@@ -178,7 +178,7 @@ def test_droplet_from_a_ball(tmp_path, capsys):
     from activetissue.io.trajectory import read_frame
     from activetissue.protocols.droplet import roundness
 
-    pos, radii, log = read_frame(out / "droplet.gsd", 0)
+    pos, _, log = read_frame(out / "droplet.gsd", 0)
     assert len(pos) == 150 and log["initial_shape"] == "ball"
     assert roundness(pos)["round"]
     assert "invalid choice" in one_line_error(capsys, ["droplet", "--shape", "disc", "--out", "x"])
