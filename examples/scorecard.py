@@ -22,7 +22,7 @@ evidence sweeps (``examples/sweeps/evidence/*.toml``) and the sensitivities from
 
 The centres, neck radius and crossed fraction are
 :func:`activetissue.analysis.shape.fusion_geometry`; the g(r) peaks
-:func:`activetissue.reproduce.gofr_peaks`. ``activetissue reproduce`` runs the
+:func:`activetissue.analysis.structure.gofr_peaks`. ``activetissue reproduce`` runs the
 same claims end to end and tabulates them.
 
     python examples/scorecard.py --reading per_cell --sigma 0.7 --pt 0.04 --out out/score-pc
@@ -43,7 +43,7 @@ import numpy as np
 
 from activetissue.analysis.contacts import contact_network
 from activetissue.analysis.shape import fusion_geometry, hull_aspect_ratio
-from activetissue.analysis.structure import asphericity, pair_correlation
+from activetissue.analysis.structure import asphericity, gofr_peaks, pair_correlation
 from activetissue.analysis.tension import block_error
 from activetissue.io.jsonio import json_clean, write_json
 from activetissue.model.integrator import Simulation
@@ -52,7 +52,6 @@ from activetissue.model.state import Tissue
 from activetissue.protocols.compression import run_compression
 from activetissue.protocols.droplet import hull_shape, prepare_droplet, rounding_parameters
 from activetissue.protocols.fusion import place_droplets
-from activetissue.reproduce import gofr_peaks
 from activetissue.sweep.observables import measure, simulate
 from activetissue.sweep.spec import PointRun
 

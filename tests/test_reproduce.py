@@ -106,7 +106,7 @@ def test_failed_stage_keeps_the_others(tmp_path, monkeypatch):
     def boom(ctx, opts):
         raise RuntimeError("no engine today")
 
-    monkeypatch.setitem(rep._STAGE_FUNCS, "phase", boom)
+    monkeypatch.setattr(rep.MODULES["phase"], "run", boom)
     s = reproduce(tmp_path, stages=["phase"], **TOY)
     assert s["stages"]["phase"]["status"] == "failed"
     assert "RuntimeError: no engine today" in s["stages"]["phase"]["reason"]
@@ -140,7 +140,7 @@ def test_stage_sizes_scale_and_check():
         stage_sizes("medium")
     with pytest.raises(UserError):
         stage_sizes("quick", cells=5)
-    assert math.isclose(rep._snap(0.032), 0.03)
+    assert math.isclose(rep.snap(0.032), 0.03)
 
 
 def test_compression_stage_reaches_a_plateau_and_gives_gamma_with_units(tmp_path):

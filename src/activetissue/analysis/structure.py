@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -459,3 +460,52 @@ def asphericity(points: np.ndarray) -> Gyration:
     traceless = lam - trace / dim
     kappa = dim / (dim - 1) * float(np.sum(traceless**2)) / trace**2
     return Gyration(lam, math.sqrt(trace), b, kappa)
+
+
+def droplet_gofr(frames: np.ndarray) -> dict[str, Any]:
+    """g(r) of a droplet's interior averaged over about 10 of ``frames`` (T, N, 3), R = 1.
+
+    ``r_max`` is 0.45 × the hull radius of the last frame, within [1.5, 4.6]; a frame with no
+    cell that deep inside is skipped. Returns ``r``, ``g`` (lists), ``r_max`` and the peaks of
+    :func:`gofr_peaks` (only ``r``, ``g`` empty and ``r_max`` when no frame gave a g(r)).
+    """
+    radius = outer_radius(frames[-1], np.ones(frames.shape[1]), method="hull")
+    r_max = float(min(4.6, max(1.5, 0.45 * radius)))
+    gs, r = [], None
+    for pos in frames[:: max(1, len(frames) // 10)]:
+        try:
+            g = pair_correlation(pos, r_max, dr=0.05)
+        except UserError:
+            continue
+        gs.append(g.g)
+        r = g.r
+    if r is None:
+        return {"r": [], "g": [], "r_max": r_max}
+    mean = np.nanmean(np.array(gs), axis=0)
+    return {"r": r.tolist(), "g": mean.tolist(), "r_max": r_max, **gofr_peaks(r, mean)}
+
+
+def gofr_peaks(r: np.ndarray, g: np.ndarray) -> dict[str, Any]:
+    """First peak of g(r), and the maxima of its second shell ([1.55, 2.2] × the first's r).
+
+    g is smoothed over 5 bins; a split second peak is two maxima above 1 at least 0.15 × the
+    first peak's r apart (a jammed packing's √3·d and 2·d are 0.27·d apart).
+    """
+    r, g = np.asarray(r, float), np.nan_to_num(np.asarray(g, float))
+    if len(r) == 0:
+        return {"first_peak": None, "second_shell_maxima": [], "split_second_peak": False}
+    first = int(np.argmax(np.where(r < 2.6, g, -np.inf)))
+    d1 = float(r[first])
+    smooth = np.convolve(g, np.ones(5) / 5, mode="same")
+    idx = np.flatnonzero((r > 1.55 * d1) & (r < 2.2 * d1))
+    maxima = [
+        float(r[k])
+        for k in idx[1:-1]
+        if smooth[k] > smooth[k - 1] and smooth[k] >= smooth[k + 1] and smooth[k] > 1.0
+    ]
+    split = len(maxima) >= 2 and (max(maxima) - min(maxima)) >= 0.15 * d1
+    return {
+        "first_peak": {"r": d1, "g": float(g[first])},
+        "second_shell_maxima": maxima,
+        "split_second_peak": bool(split),
+    }

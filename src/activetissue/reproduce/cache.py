@@ -1,0 +1,88 @@
+"""Freshness and resume: when a stage, or a run a stage made, need not be done again.
+
+* A stage's record is cached in ``DIR/<stage>/result.json`` with the options it ran under;
+  :func:`cached_result` returns it when those options are the ones asked now and the stage
+  succeeded.
+* A stage that simulates into its own run folder asks whether the run's ``summary.json``
+  records the options it wants: :func:`run_matches` for a complete tensiometer run,
+  :func:`options_match` for the fusion; :func:`resumable` whether a run stopped before its
+  end can go on from its checkpoint.
+* A run analysed in place (``compression_runs``, ``fusion_run``) enters the options through
+  :func:`file_stamp` (sizes and modification times), so a run that grew is analysed again.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from activetissue.io.jsonio import json_clean, write_json
+
+
+def result_path(out: Path, stage: str) -> Path:
+    """Where a stage's record is cached."""
+    return out / stage / "result.json"
+
+
+def cached_result(out: Path, stage: str, options: dict[str, Any]) -> dict[str, Any] | None:
+    """The cached record of a stage that succeeded under ``options``, else None."""
+    path = result_path(out, stage)
+    cached = json.loads(path.read_text()) if path.is_file() else None
+    if cached is None or cached.get("options") != json_clean(options):
+        return None
+    return cached if cached.get("status") == "ok" else None
+
+
+def save_result(out: Path, stage: str, record: dict[str, Any]) -> dict[str, Any]:
+    """Write a stage's record to its cache; return it as read back (plain JSON values)."""
+    (out / stage).mkdir(parents=True, exist_ok=True)
+    write_json(result_path(out, stage), record)
+    return json.loads(json.dumps(json_clean(record)))
+
+
+def run_summary(d: Path) -> dict[str, Any] | None:
+    """The ``summary.json`` of a run folder, or None when there is none yet."""
+    p = d / "summary.json"
+    return json.loads(p.read_text()) if p.is_file() else None
+
+
+def options_match(d: Path, want: dict[str, Any]) -> bool:
+    """Whether the run in ``d`` has a summary whose ``options`` hold every value of ``want``."""
+    s = run_summary(d)
+    if s is None:
+        return False
+    made = s.get("options", {})
+    return all(made.get(k) == v for k, v in want.items())
+
+
+def run_matches(d: Path, want: dict[str, Any]) -> bool:
+    """Whether ``d`` holds a complete tensiometer run with the ``seed``, ``hold_time``,
+    ``cells`` (of the droplet) and ``closing`` (default ``"both"``) of ``want``."""
+    s = run_summary(d)
+    if s is None:
+        return False
+    return (
+        s.get("status") == "complete"
+        and s.get("seed") == want["seed"]
+        and s.get("options", {}).get("hold_time") == want["hold_time"]
+        and s.get("droplet", {}).get("cells") == want["cells"]
+        # A run made before both plates closed is not the protocol measured now.
+        and s.get("options", {}).get("closing", "top") == want.get("closing", "both")
+    )
+
+
+def resumable(d: Path) -> bool:
+    """Whether a run stopped before its end (a checkpoint, no summary) can go on."""
+    return (d / "checkpoint.npz").is_file() and not (d / "summary.json").is_file()
+
+
+def file_stamp(path: Path) -> dict[str, Any]:
+    """Size and modification time of the files a stage analyses (a running fusion grows)."""
+    out = {}
+    for name in ("aspect_ratio.csv", "force.csv", "summary.json"):
+        f = path / name
+        if f.is_file():
+            st = f.stat()
+            out[name] = [st.st_size, int(st.st_mtime)]
+    return out

@@ -1,0 +1,85 @@
+"""What every stage is handed: the output folder, the parameters, the sizes, the progress.
+
+:class:`Context` also prepares (and caches in ``DIR/droplets/``) the rounded droplets the
+stages start from; :class:`Tracker` counts the work done in cell-steps and estimates the
+time left from the rate so far.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
+
+Progress = Callable[[float, float, dict[str, Any]], None]
+
+
+class Tracker:
+    """Work done in cell-steps, and the ETA from the rate so far."""
+
+    def __init__(self, total: float, callback: Progress | None) -> None:
+        self.total, self.done, self.callback = max(total, 1.0), 0.0, callback
+        self.start = time.perf_counter()
+        self.stage = ""
+
+    def add(self, work: float, **status: Any) -> None:
+        """Count ``work`` cell-steps as done and report."""
+        self.done = min(self.done + work, self.total)
+        self.report(**status)
+
+    def report(self, **status: Any) -> None:
+        """Call the progress callback with the work done, the total and ``status``."""
+        if self.callback is None:
+            return
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / self.done * (self.total - self.done) if self.done > 0 else math.nan
+        self.callback(
+            self.done,
+            self.total,
+            {"stage": self.stage, "elapsed_s": elapsed, "eta_s": eta, **status},
+        )
+
+
+class Context:
+    """The run's output folder, parameters, preset (and its units), sizes, tracker and seed."""
+
+    def __init__(self, out: Path, params: ModelParameters, preset: str, sizes, tracker, seed):
+        from activetissue.analysis.tensiometry import SimulationUnits
+        from activetissue.presets import load_preset
+
+        self.out, self.params, self.preset, self.sizes = out, params, preset, sizes
+        self.tracker, self.seed = tracker, seed
+        p = load_preset(preset)
+        self.preset_record = p.to_dict()
+        self.units = SimulationUnits(p.length_unit_um, p.time_unit_s, p.force_unit_dyn)
+        self.unit_errors = {k: float(v.get("error", 0.0)) for k, v in p.units.items()}
+
+    def droplet(self, cells: int, seed: int, shape: str = "cube") -> Tissue:
+        """A rounded droplet (cached in DIR/droplets/): the paper's rounded cube, or a ball
+        carved from a packing and settled under the preset (``shape="ball"``)."""
+        from activetissue.io.trajectory import read_frame
+        from activetissue.protocols.droplet import prepare_droplet, save_droplet
+
+        d = self.sizes["droplet"]
+        tag = "" if shape == "cube" else f"-{shape}"
+        name = f"n{cells}-s{seed}-r{d['max_rounding_time']:g}{tag}.gsd"
+        path = self.out / "droplets" / name
+        if path.is_file():
+            pos, radii, _ = read_frame(path)
+            return Tissue(pos, radii)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tissue, report = prepare_droplet(
+            cells,
+            seed,
+            initial_shape=shape,
+            rounding=self.params if shape == "ball" else None,
+            min_rounding_time=d["min_rounding_time"],
+            max_rounding_time=d["max_rounding_time"],
+        )
+        save_droplet(path, tissue, report)
+        return tissue

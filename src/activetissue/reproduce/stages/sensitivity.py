@@ -1,0 +1,134 @@
+"""Sensitivity: (∂O/∂x)(x/O) of D and φ by central differences at ±``step``.
+
+Paired seeds (every point of a replicate runs on the same droplet and seed), the sweeps'
+estimator :func:`activetissue.sweep.sensitivity.sensitivity_from_rows`; the −20 % points
+answer the paper's "σ or p_t 20 % lower arrests the tissue".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+from activetissue.paper import paper_values
+from activetissue.reproduce.claims import Claim, against, fmt, row, stage_rows
+from activetissue.reproduce.context import Context
+from activetissue.reproduce.measure import run_and_measure
+from activetissue.reproduce.sizes import DT, snap
+
+NAME = "sensitivity"
+SENSITIVITY_PARAMETERS = ("adhesion", "active_force", "persistence_time")
+SYMBOLS = {"adhesion": "Γ", "active_force": "σ", "persistence_time": "p_t"}
+
+
+def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
+    """Estimated cost in cell-steps."""
+    steps = s.get("duration", 0.0) / DT
+    return 7 * s["seeds"] * s["cells"] * steps
+
+
+def points(at: dict[str, float], step: float) -> list[dict[str, Any]]:
+    """The centre, then x₀(1 + step) and x₀(1 − step) of each parameter, p_t snapped."""
+    out = [{"role": "center", **at}]
+    for x in SENSITIVITY_PARAMETERS:
+        for sign, role in ((1, "+"), (-1, "-")):
+            q = {"role": f"{x}{role}", **at}
+            q[x] = at[x] * (1 + sign * step)
+            out.append(q)
+    for q in out:
+        q["persistence_time"] = snap(q["persistence_time"])
+    return out
+
+
+def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
+    """Every point on every seed's droplet, and the sensitivities over the paired seeds."""
+    s = opts["sizes"]
+    p = ctx.params
+    pts = points({x: float(getattr(p, x)) for x in SENSITIVITY_PARAMETERS}, s["step"])
+    span = (s["duration"], s["transient"])
+    vals: dict[str, dict[str, list[float]]] = {"D": {}, "phi": {}}
+    rows = []
+    for k in range(s["seeds"]):
+        drop = ctx.droplet(s["cells"], ctx.seed + k)
+        for i, q in enumerate(pts):
+            params = replace(p, **{x: q[x] for x in SENSITIVITY_PARAMETERS})
+            status = "ok"
+            try:
+                label = f"sensitivity {q['role']} seed {k}"
+                r = run_and_measure(ctx, drop, params, *span, ctx.seed + k, status=label)
+                d, phi = r["D"], r["phi"]
+            except Exception:  # an unstable point: a missing replicate
+                d = phi = math.nan
+                status = "unstable"
+            d = d if d is not None else math.nan
+            vals["D"].setdefault(q["role"], []).append(d)
+            vals["phi"].setdefault(q["role"], []).append(phi)
+            rows.append({"point": i, "replicate": k, "status": status, "D": d, "phi": phi})
+    # The sweeps' estimator (paired differences over replicates sharing seed and droplet).
+    import pandas as pd
+
+    from activetissue.sweep.sensitivity import sensitivity_from_rows
+
+    sens, _center, per_point = sensitivity_from_rows(
+        pd.DataFrame(rows), pts, SENSITIVITY_PARAMETERS
+    )
+    return {
+        "sensitivity": sens,
+        "points": per_point,
+        "step": s["step"],
+        "seeds": s["seeds"],
+        "values": vals,
+    }
+
+
+def _claims() -> list[tuple[str, str, str]]:
+    """(claim, observable, parameter) of the six sensitivities."""
+    return [
+        (f"S({'D' if o == 'D' else 'φ'}, {SYMBOLS[x]})", o, x)
+        for o in ("D", "packing_fraction")
+        for x in SENSITIVITY_PARAMETERS
+    ]
+
+
+def claims() -> list[Claim]:
+    """The stage's claims: the six sensitivities against the paper's SI table."""
+    sim = paper_values()["simulation"]
+    return [(c, f"{sim['sensitivity'][o][x]:g}", "—") for c, o, x in _claims()]
+
+
+def rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """The stage's rows of the table."""
+    return stage_rows(summary, NAME, claims(), _rows)
+
+
+def _rows(r: dict[str, Any], _c: list[Claim], summary: dict[str, Any]) -> list[dict[str, Any]]:
+    sim = paper_values()["simulation"]
+    out = []
+    for claim, o, x in _claims():
+        key = "D" if o == "D" else "phi"
+        q = r["sensitivity"][key][x]
+        ref = sim["sensitivity"][o][x]
+        ag = against("paper", q.get("value"), q.get("error"), ref)
+        text = fmt(q.get("value"), q.get("error"), 2)
+        out.append(row(NAME, claim, f"{ref:g}", "—", text, ag, {"activetissue": q, "paper": ref}))
+    jam = sim["constraints"]["jamming_D"]
+    step = r["step"]
+    for x in ("active_force", "persistence_time"):
+        pt = next((p for p in r["points"] if p["role"] == f"{x}-"), None)
+        claim = f"{SYMBOLS[x]} − {step:.0%} arrests the tissue (D < 1e-4)"
+        if pt is None or pt.get("D") is None or not math.isfinite(pt["D"]):
+            out.append(row(NAME, claim, "yes (−20 %)", "—", "not determined", "—", {}))
+            continue
+        out.append(
+            row(
+                NAME,
+                claim,
+                "yes (−20 %)",
+                "—",
+                f"D = {fmt(pt['D'], pt.get('D_sem'), 2)}",
+                "yes" if pt["D"] < jam else f"no ({pt['D'] / jam:.2g}× the line)",
+                {"activetissue": pt["D"]},
+            )
+        )
+    return out
