@@ -218,7 +218,11 @@ def run_fusion(
     checkpoint_every : float
         Interval (τ) between checkpoints.
     plateau_stop : bool
-        Stop once the fit has converged and t >= ``plateau_factor`` × τ_f.
+        Stop once the fit has converged, τ_f and the amplitude are 3 bootstrap errors from
+        zero and t >= ``plateau_factor`` × τ_f. The hull AR can level off before the pair
+        has fused: at the ectoderm preset a 2 × 1,000-cell pair's AR settles from 2.12 to
+        about 2.0 within ~5,000 τ while the centres keep approaching (docs/reproduction.md),
+        so check ``geometry`` before trusting a plateau stop.
     plateau_factor : float
         How many decay times τ_f to run before ``plateau_stop`` stops the run.
     resume : bool
@@ -359,7 +363,9 @@ def run_fusion(
     def checkpoint_and_check(_sim: Simulation) -> bool:
         nonlocal stopped
         checkpoint()
-        if plateau_stop and _plateau_reached(rows, plateau_factor):
+        if plateau_stop and _plateau_reached(
+            rows, plateau_factor, bootstrap=max(bootstrap, PLATEAU_BOOTSTRAP), seed=seed
+        ):
             stopped = "plateau"
             return True
         return False
@@ -445,7 +451,14 @@ PLATEAU_PRECISION = 3.0
 many block-bootstrap errors from zero."""
 
 
-def _plateau_reached(rows: list[list[float]], factor: float, bootstrap: int = 50) -> bool:
+PLATEAU_BOOTSTRAP = 50
+"""Fewest block-bootstrap refits behind a plateau stop (the run's ``bootstrap`` if more, with
+its seed, so that a run stops only where its final fit finds the plateau too)."""
+
+
+def _plateau_reached(
+    rows: list[list[float]], factor: float, bootstrap: int = PLATEAU_BOOTSTRAP, seed: int = 0
+) -> bool:
     """The AR has decayed (amplitude > 0) for ``factor`` fitted decay times.
 
     A converged fit of a *rising* aspect ratio (a dumbbell filling into a cylinder, or
@@ -458,7 +471,7 @@ def _plateau_reached(rows: list[list[float]], factor: float, bootstrap: int = 50
     data = np.asarray(rows, dtype=float)
     if len(data) < 10:
         return False
-    fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=bootstrap, seed=0)
+    fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=bootstrap, seed=seed)
     if not (fit.converged and fit.amplitude > 0 and data[-1, 0] >= factor * fit.tau):
         return False
     return bool(
