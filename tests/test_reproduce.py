@@ -144,8 +144,10 @@ def test_stage_sizes_scale_and_check():
 
 
 def test_compression_stage_reaches_a_plateau_and_gives_gamma_with_units(tmp_path):
-    # 150-cell droplets under the preset, the quick hold (200 τ), 3 seeds.
-    s = reproduce(tmp_path, stages=["compression"], cells=150, time_scale=1.0)
+    # 150-cell droplets, the quick hold (200 τ), 3 seeds, both plates closing. At the ectoderm
+    # preset the tissue is elastic over hundreds of τ and the force is still falling after
+    # 200 τ (docs/reproduction.md); the paper's Table 1, 13x more mobile, relaxes within it.
+    s = reproduce(tmp_path, stages=["compression"], cells=150, time_scale=1.0, preset="paper")
     rec = s["stages"]["compression"]
     assert rec["status"] == "ok", rec.get("reason")
     c = rec["result"]["combined"]
@@ -161,6 +163,10 @@ def test_compression_stage_reaches_a_plateau_and_gives_gamma_with_units(tmp_path
     row = next(r for r in s["rows"] if r["claim"].startswith("γ, R3 alternative"))
     if c["surface_tension_R3"]["value"] is not None:
         assert " K = " in row["activetissue"] and row["claim"].endswith("(dyn/cm)")
+    # Both plates close, and the report says whether their loads balance.
+    assert c["closing"] == ["both"] and len(c["force_balance"]) == 3
+    row = next(r for r in s["rows"] if r["claim"].startswith("the plates' forces balance"))
+    assert "runs within 3 SE" in row["activetissue"] and "closing: both" in row["activetissue"]
 
 
 def test_fusion_stage_reduces_the_aspect_ratio_of_a_fluid_tissue(tmp_path):
