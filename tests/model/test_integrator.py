@@ -180,3 +180,16 @@ def test_momentum_exact_with_blocks(small_droplet, monkeypatch):
         assert np.all(fixed.sum(axis=0) == 0)
     finally:
         numba.set_num_threads(before)
+
+
+def test_blocks_split_the_work_not_the_cells():
+    # Half the cells have 20 list slots, half none: equal work, not equal cell counts.
+    n = 4000
+    rows = np.where(np.arange(n) < n // 2, 20, 0)
+    offsets = np.concatenate(([0], np.cumsum(rows)))
+    blocks = integrator.split_blocks(offsets, 2)
+    work = offsets[blocks] + integrator.CELL_WEIGHT * blocks
+    halves = np.diff(work)
+    assert blocks[0] == 0 and blocks[-1] == n
+    assert abs(halves[0] - halves[1]) <= 2 * (20 + integrator.CELL_WEIGHT)
+    assert blocks[1] < n // 2  # an even split by cells would put it at n / 2

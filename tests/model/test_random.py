@@ -1,11 +1,13 @@
 """Active-force draws: ξ moments, persistence windows and renewal rules."""
 
+import numba
 import numpy as np
 import pytest
+from scipy import stats
 
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import CHI3_MEAN, CHI3_SD, ModelParameters, xi_scale
-from activetissue.model.random import draw_chi3, draw_uniforms
+from activetissue.model.random import draw_chi3, draw_uniforms, sincos_turn
 from activetissue.model.state import Tissue
 
 
@@ -142,3 +144,34 @@ def test_per_cell_one_pull_per_cell_on_a_contact():
         else:
             assert partner == -1
     assert np.all(draws["amplitude"][draws["partner"] >= 0] > 0)
+
+
+@numba.njit
+def _turns(u):
+    out = np.empty((u.shape[0], 2))
+    for k in range(u.shape[0]):
+        out[k, 0], out[k, 1] = sincos_turn(u[k])
+    return out
+
+
+def test_sincos_turn_is_accurate_on_the_whole_turn():
+    # Against extended precision: within 3e-16 everywhere, quarter points included.
+    u = np.concatenate(
+        [
+            np.random.default_rng(5).random(1_000_000),
+            np.arange(9) / 8,
+            np.nextafter(np.arange(1, 9) / 8, 0.0),
+            np.nextafter(np.arange(8) / 8, 1.0),
+        ]
+    )
+    got = _turns(u)
+    two_pi = 2 * np.longdouble("3.14159265358979323846264338327950288")
+    theta = two_pi * u.astype(np.longdouble)
+    assert np.max(np.abs(got[:, 0] - np.cos(theta))) < 3e-16
+    assert np.max(np.abs(got[:, 1] - np.sin(theta))) < 3e-16
+
+
+def test_chi3_draws_follow_the_maxwell_distribution():
+    # χ₃ is Maxwell with unit scale; a test of the whole distribution, not only moments.
+    x = draw_chi3(11, np.arange(200_000), 0, 0)
+    assert stats.kstest(x, stats.maxwell.cdf).pvalue > 1e-3

@@ -57,6 +57,23 @@ SERIAL_BELOW = 4096
 count: a step is then shorter than waking the other threads is worth."""
 
 
+CELL_WEIGHT = 4
+"""A cell's own work in a step (its pull, its gather and move) in units of one pair slot's,
+as measured on the default workload; blocks are split by slots plus this per cell."""
+
+
+def split_blocks(offsets: np.ndarray, nblocks: int) -> np.ndarray:
+    """Block bounds over the cells that balance the work: list slots plus ``CELL_WEIGHT``
+    per cell (results do not depend on the split)."""
+    n = offsets.shape[0] - 1
+    if nblocks == 1:
+        return np.array([0, n], dtype=np.int64)
+    work = offsets + CELL_WEIGHT * np.arange(n + 1)
+    targets = work[-1] * np.arange(1, nblocks) / nblocks
+    inner = np.searchsorted(work, targets)
+    return np.concatenate(([0], inner, [n])).astype(np.int64)
+
+
 def quiet_threads(layer: str = "workqueue") -> str:
     """Make numba's worker threads sleep, not spin, while they wait. Call before any kernel.
 
@@ -317,8 +334,10 @@ class Simulation:
             t_offsets, t_sources = K.transpose(offsets, neighbors, n)
         else:
             t_offsets, t_sources = np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int32)
-        blocks = np.linspace(0, n, nblocks + 1).astype(np.int64)
-        acc_base, acc_top, cover, size = K.block_layout(offsets, neighbors, blocks)
+        blocks = split_blocks(offsets, nblocks)
+        acc_base, span, cover, size = K.block_layout(
+            offsets, neighbors, t_offsets, t_sources, blocks
+        )
         acc = np.zeros((size, 3), dtype=np.int64)
         bstats = np.zeros((nblocks, 5))
         self._offsets, self._neighbors = offsets, neighbors
@@ -329,7 +348,7 @@ class Simulation:
             t_sources,
             blocks,
             acc_base,
-            acc_top,
+            span,
             cover,
             acc,
             bstats,

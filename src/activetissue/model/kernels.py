@@ -5,17 +5,17 @@ One step of the overdamped equation of motion (explicit Euler, dt in τ)
     dr_i/dt = Σ_j F^int_ij + Σ_j F^act_ij,
 
 runs as compiled passes over blocks of cells (contiguous ranges of the engine's
-spatially sorted order; one block is one parallel task):
+spatially sorted order, split by their share of the work; one block is one parallel
+task), two thread-pool launches per step (none with one block):
 
-1. ``cell_pass`` (``per_cell`` scope only): renew each cell's pull and its partner, and
-   compute the pull (σξ times the unit vector to the ring point) in fixed point.
-2. ``pair_pass``: for every slot (i, j > i) of the half neighbour list, the contact
-   force (and, ``per_pair``, the pair's active force and renewal) on i, and its exact
-   negative on j; ``per_cell`` pulls are applied to the pair they act on. Each block
-   adds into its own accumulator, which covers the cells its pairs touch.
-3. ``gather_pass``: each cell sums its entries of the accumulators (its own block's and
-   the one or two blocks before it whose pairs reach it), clears them, adds wall forces
-   and moves.
+1. ``force_pass``, per block: first (``per_cell`` scope only) renew each cell's pull and
+   its partner, compute the pull (σξ times the unit vector to the ring point) in fixed
+   point, and add it to the cell and its negative to the partner; then, for every slot
+   (i, j > i) of the block's half rows, the contact force (and, ``per_pair``, the pair's
+   active force and renewal) on i, and its exact negative on j. Each block adds into its
+   own accumulator, which covers the cells its pairs and its cells' partners touch.
+2. ``gather_pass``: each cell sums its entries of the accumulators (of the blocks whose
+   range reaches it), clears them, adds wall forces and moves.
 
 Forces are summed in 64-bit fixed point (resolution 2⁻⁴⁴ ≈ 5.7e-14 K·R): every pair
 force is rounded once to an integer, the same integer with opposite signs on its two
@@ -53,6 +53,7 @@ from activetissue.model.random import (
     geometric_steps,
     hash_key,
     mix64,
+    sincos_turn,
     uniform,
 )
 from activetissue.model.walls import wall_force_on_cell
@@ -178,9 +179,7 @@ def ring_unit(nx, ny, nz, mode, f1, f2, f3, step_key):
         c = 1.0
         s = 0.0
     elif mode == RING_PER_STEP:
-        theta = 2.0 * math.pi * uniform(step_key, STREAM_ANGLE)
-        c = math.cos(theta)
-        s = math.sin(theta)
+        c, s = sincos_turn(uniform(step_key, STREAM_ANGLE))
     else:
         c = f1
         s = f2
@@ -232,9 +231,7 @@ def per_step_angles(seed, lo_ids, hi_ids, step):
     s = np.empty(n)
     for k in range(n):
         sk = step_key_of(seed_h, lo_ids[k], hi_ids[k], step)
-        theta = 2.0 * math.pi * uniform(sk, STREAM_ANGLE)
-        c[k] = math.cos(theta)
-        s[k] = math.sin(theta)
+        c[k], s[k] = sincos_turn(uniform(sk, STREAM_ANGLE))
     return c, s
 
 
@@ -249,12 +246,12 @@ def _draw(key, amplitude, signed, mode):
     if mode == RING_PERSISTENT:
         # uniform on the sphere: z uniform in (−1, 1), azimuth uniform
         z = 2.0 * uniform(key, STREAM_ANGLE) - 1.0
-        phi = 2.0 * math.pi * uniform(key, STREAM_AZIMUTH)
+        c, s = sincos_turn(uniform(key, STREAM_AZIMUTH))
         r = math.sqrt(max(0.0, 1.0 - z * z))
-        return amp, r * math.cos(phi), r * math.sin(phi), z
+        return amp, r * c, r * s, z
     if mode == RING_LAB_FRAME:
-        theta = 2.0 * math.pi * uniform(key, STREAM_ANGLE)
-        return amp, math.cos(theta), math.sin(theta), 0.0
+        c, s = sincos_turn(uniform(key, STREAM_ANGLE))
+        return amp, c, s, 0.0
     return amp, 0.0, 0.0, 0.0
 
 
@@ -331,6 +328,8 @@ def _cell_block(
     inv_r,
     ids,
     blocks,
+    acc_base,
+    acc,
     offsets,
     neighbors,
     t_offsets,
@@ -343,12 +342,21 @@ def _cell_block(
     ip,
     fp,
 ):
-    """One block (a contiguous range of cells) of :func:`cell_pass`."""
+    """One block (a contiguous range of cells) of the ``per_cell`` pulls.
+
+    Renews pulls, drops a pull whose contact has broken, computes the pulls and adds each
+    to its cell and its negative to the partner in the block's accumulator.
+    cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, ring-point draw ×3);
+    pull[i] = the pull of i on its partner in fixed point (0 without a partner). At a
+    renewal the partner is the current contact j with the smallest hash of (seed, i,
+    epoch, j), original indices: uniform over contacts and independent of the order.
+    """
     seed = ip[IP_SEED]
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
     ring = ip[IP_RING]
+    a0 = acc_base[b]
     for i in range(blocks[b], blocks[b + 1]):
         p = cstate[i, 0]
         if step >= cstate[i, 2]:
@@ -358,7 +366,9 @@ def _cell_block(
             cstate[i, 2] = step + window_steps(key, step, ip, fp)
             base = mix64(key ^ _CHOICE)
             p = np.int64(-1)
-            # Branch-free scan: a non-contact gets a hash above every contact's.
+            # Branch-free scan: a non-contact gets a hash above every contact's. (Compacting
+            # the contacts first and hashing only those is slower: the second loop's
+            # random trip count and the store-to-load chain cost more than the hashes.)
             best_h = _NONE
             for t in range(t_offsets[i], t_offsets[i + 1]):
                 j = np.int64(t_sources[t])
@@ -434,54 +444,15 @@ def _cell_block(
         pull[i, 0] = px
         pull[i, 1] = py
         pull[i, 2] = pz
-
-
-@nb.njit(cache=True, parallel=True)
-def cell_pass(
-    pos,
-    radii,
-    inv_r,
-    ids,
-    blocks,
-    offsets,
-    neighbors,
-    t_offsets,
-    t_sources,
-    cstate,
-    cfstate,
-    pull,
-    status,
-    step,
-    ip,
-    fp,
-):
-    """``per_cell`` scope: renew pulls, drop a pull whose contact has broken, compute pulls.
-
-    cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, ring-point draw ×3);
-    pull[i] = the pull of i on its partner in fixed point (0 without a partner). At a
-    renewal the partner is the current contact j with the smallest hash of (seed, i,
-    epoch, j), original indices: uniform over contacts and independent of the order.
-    """
-    for b in nb.prange(blocks.shape[0] - 1):
-        _cell_block(
-            b,
-            pos,
-            radii,
-            inv_r,
-            ids,
-            blocks,
-            offsets,
-            neighbors,
-            t_offsets,
-            t_sources,
-            cstate,
-            cfstate,
-            pull,
-            status,
-            step,
-            ip,
-            fp,
-        )
+        # The pull and its reaction go straight into the block's accumulator, which
+        # reaches every contact of its cells (a zero pull without a partner).
+        q = p if p >= 0 else i
+        acc[a0 + i, 0] += px
+        acc[a0 + i, 1] += py
+        acc[a0 + i, 2] += pz
+        acc[a0 + q, 0] -= px
+        acc[a0 + q, 1] -= py
+        acc[a0 + q, 2] -= pz
 
 
 @nb.njit(cache=True)
@@ -498,14 +469,18 @@ def _pair_block(
     neighbors,
     pstate,
     pfstate,
-    cstate,
-    pull,
     status,
     step,
     ip,
     fp,
 ):
-    """One block (a contiguous range of cells) of :func:`pair_pass`."""
+    """Forces of block b's pair slots (i, j > i), in fixed point, into its accumulator.
+
+    Block b adds the force on cell x into ``acc[acc_base[b] + x]``.
+    ``per_pair``: pstate[k] = (birth step or -1, epoch, next renewal step),
+    pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the higher
+    original index pulls.
+    """
     seed = ip[IP_SEED]
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
     ring = ip[IP_RING]
@@ -522,7 +497,6 @@ def _pair_block(
         yi = pos[i, 1]
         zi = pos[i, 2]
         ri = radii[i]
-        partner_i = cstate[i, 0] if scope == 2 else -1
         si_x = np.int64(0)
         si_y = np.int64(0)
         si_z = np.int64(0)
@@ -571,14 +545,7 @@ def _pair_block(
             gx = _fixed(fx)
             gy = _fixed(fy)
             gz = _fixed(fz)
-            if scope == 2:
-                # a pull acts on a contact only (the cell pass drops broken ones)
-                mi = np.int64(partner_i == j)  # i pulls j
-                mj = np.int64(cstate[j, 0] == i)  # j pulls i: the reaction on i
-                gx += mi * pull[i, 0] - mj * pull[j, 0]
-                gy += mi * pull[i, 1] - mj * pull[j, 1]
-                gz += mi * pull[i, 2] - mj * pull[j, 2]
-            elif scope == 1:
+            if scope == 1:
                 i_lo = ids[i] < ids[j]
                 lo_id = ids[i] if i_lo else ids[j]
                 hi_id = ids[j] if i_lo else ids[i]
@@ -628,8 +595,9 @@ def _pair_block(
         acc[base + i, 2] += si_z
 
 
-@nb.njit(cache=True, parallel=True)
-def pair_pass(
+@nb.njit(cache=True)
+def _block_forces(
+    b,
     pos,
     radii,
     inv_r,
@@ -639,43 +607,35 @@ def pair_pass(
     acc,
     offsets,
     neighbors,
+    t_offsets,
+    t_sources,
     pstate,
     pfstate,
     cstate,
+    cfstate,
     pull,
     status,
     step,
     ip,
     fp,
 ):
-    """Forces of every pair slot (i, j > i), in fixed point, into the block's accumulator.
+    """All forces of block b into its accumulator: the pulls of its cells (``per_cell``),
+    then its pair slots. A block reads only positions and its own cells' state, and
+    writes only its own accumulator and cells, so blocks need no barrier between the two."""
+    if ip[IP_SCOPE] == 2:
+        _cell_block(b, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors,
+                    t_offsets, t_sources, cstate, cfstate, pull, status, step, ip, fp)  # fmt: skip
+    _pair_block(b, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors, pstate,
+                pfstate, status, step, ip, fp)  # fmt: skip
 
-    Block b adds the force on cell x into ``acc[acc_base[b] + x]``.
-    ``per_pair``: pstate[k] = (birth step or -1, epoch, next renewal step),
-    pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the higher
-    original index pulls.
-    """
+
+@nb.njit(cache=True, parallel=True)
+def force_pass(args):
+    """:func:`_block_forces` of every block, in parallel (one thread-pool launch);
+    ``args`` are its arguments after the block index."""
+    blocks = args[4]
     for b in nb.prange(blocks.shape[0] - 1):
-        _pair_block(
-            b,
-            pos,
-            radii,
-            inv_r,
-            ids,
-            blocks,
-            acc_base,
-            acc,
-            offsets,
-            neighbors,
-            pstate,
-            pfstate,
-            cstate,
-            pull,
-            status,
-            step,
-            ip,
-            fp,
-        )
+        _block_forces(b, *args)
 
 
 @nb.njit(cache=True)
@@ -686,7 +646,7 @@ def _gather_block(
     radii,
     blocks,
     acc_base,
-    acc_top,
+    span,
     cover,
     acc,
     force,
@@ -711,8 +671,8 @@ def _gather_block(
         sx = np.int64(0)
         sy = np.int64(0)
         sz = np.int64(0)
-        for c in range(cover[b], b + 1):
-            if i < acc_top[c]:
+        for c in range(cover[b, 0], cover[b, 1] + 1):
+            if span[c, 0] <= i < span[c, 1]:
                 m = acc_base[c] + i
                 sx += acc[m, 0]
                 sy += acc[m, 1]
@@ -792,50 +752,17 @@ def _gather_block(
 
 
 @nb.njit(cache=True, parallel=True)
-def gather_pass(
-    pos,
-    ref_pos,
-    radii,
-    blocks,
-    acc_base,
-    acc_top,
-    cover,
-    acc,
-    force,
-    disp2,
-    status,
-    wall_fz,
-    bstats,
-    ip,
-    fp,
-    dt,
-):
+def gather_pass(args):
     """Sum each cell's accumulator entries (and clear them), add walls, move by dt·F.
 
     Per block b: bstats[b] = (largest, second largest squared displacement since the
     build, first cell with a bad status or -1, Σ bottom-wall z force, Σ top-wall z force),
-    the wall sums in fixed point (order-independent).
+    the wall sums in fixed point (order-independent). ``args`` are the arguments of
+    :func:`_gather_block` after the block index.
     """
+    blocks = args[3]
     for b in nb.prange(blocks.shape[0] - 1):
-        _gather_block(
-            b,
-            pos,
-            ref_pos,
-            radii,
-            blocks,
-            acc_base,
-            acc_top,
-            cover,
-            acc,
-            force,
-            disp2,
-            status,
-            wall_fz,
-            bstats,
-            ip,
-            fp,
-            dt,
-        )
+        _gather_block(b, *args)
 
 
 @nb.njit(cache=True)
@@ -844,131 +771,23 @@ def compute_forces(st, nlist, pstate, pfstate, cstate, cfstate, step, ip, fp, dt
 
     ``st`` is the tuple of per-cell arrays (pos, ref, radii, inv_r, ids, force, disp2,
     status, wall_fz, pull) and ``nlist`` the list and its blocks (offsets, neighbors,
-    t_offsets, t_sources, blocks, acc_base, acc_top, cover, acc, bstats).
+    t_offsets, t_sources, blocks, acc_base, span, cover, acc, bstats).
     """
     pos, ref, radii, inv_r, ids, force, disp2, status, wall_fz, pull = st
-    offsets, neighbors, t_offsets, t_sources, blocks, acc_base, acc_top, cover, acc, bstats = nlist
+    offsets, neighbors, t_offsets, t_sources, blocks, acc_base, span, cover, acc, bstats = nlist
     serial = blocks.shape[0] == 2  # one block: no thread-pool launch at all
-    if ip[IP_SCOPE] == 2:
-        if serial:
-            _cell_block(
-                0,
-                pos,
-                radii,
-                inv_r,
-                ids,
-                blocks,
-                offsets,
-                neighbors,
-                t_offsets,
-                t_sources,
-                cstate,
-                cfstate,
-                pull,
-                status,
-                step,
-                ip,
-                fp,
-            )
-        else:
-            cell_pass(
-                pos,
-                radii,
-                inv_r,
-                ids,
-                blocks,
-                offsets,
-                neighbors,
-                t_offsets,
-                t_sources,
-                cstate,
-                cfstate,
-                pull,
-                status,
-                step,
-                ip,
-                fp,
-            )
+    f_args = (pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors, t_offsets,
+              t_sources, pstate, pfstate, cstate, cfstate, pull, status, step, ip, fp)  # fmt: skip
     if serial:
-        _pair_block(
-            0,
-            pos,
-            radii,
-            inv_r,
-            ids,
-            blocks,
-            acc_base,
-            acc,
-            offsets,
-            neighbors,
-            pstate,
-            pfstate,
-            cstate,
-            pull,
-            status,
-            step,
-            ip,
-            fp,
-        )
+        _block_forces(0, *f_args)
     else:
-        pair_pass(
-            pos,
-            radii,
-            inv_r,
-            ids,
-            blocks,
-            acc_base,
-            acc,
-            offsets,
-            neighbors,
-            pstate,
-            pfstate,
-            cstate,
-            pull,
-            status,
-            step,
-            ip,
-            fp,
-        )
+        force_pass(f_args)
+    g_args = (pos, ref, radii, blocks, acc_base, span, cover, acc, force, disp2, status,
+              wall_fz, bstats, ip, fp, dt)  # fmt: skip
     if serial:
-        _gather_block(
-            0,
-            pos,
-            ref,
-            radii,
-            blocks,
-            acc_base,
-            acc_top,
-            cover,
-            acc,
-            force,
-            disp2,
-            status,
-            wall_fz,
-            bstats,
-            ip,
-            fp,
-            dt,
-        )
+        _gather_block(0, *g_args)
     else:
-        gather_pass(
-            pos,
-            ref,
-            radii,
-            blocks,
-            acc_base,
-            acc_top,
-            cover,
-            acc,
-            force,
-            disp2,
-            status,
-            wall_fz,
-            bstats,
-            ip,
-            fp,
-            dt,
-        )
+        gather_pass(g_args)
 
 
 @nb.njit(cache=True)
@@ -1133,38 +952,52 @@ def transpose(offsets, neighbors, n):
 
 
 @nb.njit(cache=True)
-def block_layout(offsets, neighbors, blocks):
-    """Accumulator layout of the blocks: block b covers cells [blocks[b], acc_top[b]).
+def block_layout(offsets, neighbors, t_offsets, t_sources, blocks):
+    """Accumulator layout of the blocks: block b covers cells [span[b, 0], span[b, 1]).
 
-    Returns (acc_base, acc_top, cover, size): block b's entry of cell x is
+    A block's range reaches every cell its pairs touch: the later cells of its half rows
+    and, through the transposed list (``per_cell``: a cell's pull acts on any contact),
+    the earlier ones. Returns (acc_base, span, cover, size): block b's entry of cell x is
     ``acc_base[b] + x``; the blocks whose range reaches a cell of block b are
-    cover[b] .. b.
+    cover[b, 0] .. cover[b, 1].
     """
     nb_ = blocks.shape[0] - 1
-    acc_top = np.empty(nb_, dtype=np.int64)
+    span = np.empty((nb_, 2), dtype=np.int64)
     acc_base = np.empty(nb_, dtype=np.int64)
-    cover = np.empty(nb_, dtype=np.int64)
+    cover = np.empty((nb_, 2), dtype=np.int64)
     size = 0
+    transposed = t_sources.shape[0] > 0
     for b in range(nb_):
+        lo = blocks[b]
         top = blocks[b + 1]
         for k in range(offsets[blocks[b]], offsets[blocks[b + 1]]):
             top = max(top, np.int64(neighbors[k]) + 1)
-        acc_top[b] = top
-        acc_base[b] = size - blocks[b]
-        size += top - blocks[b]
+        if transposed:
+            for i in range(blocks[b], blocks[b + 1]):
+                if t_offsets[i + 1] > t_offsets[i]:  # sources ascending: the first is least
+                    lo = min(lo, np.int64(t_sources[t_offsets[i]]))
+        span[b, 0] = lo
+        span[b, 1] = top
+        acc_base[b] = size - lo
+        size += top - lo
     for b in range(nb_):
-        c = b
-        for a in range(b):
-            if acc_top[a] > blocks[b]:
-                c = a
-                break
-        cover[b] = c
-    return acc_base, acc_top, cover, size
+        first = b
+        last = b
+        for a in range(nb_):
+            if span[a, 0] < blocks[b + 1] and span[a, 1] > blocks[b]:
+                first = min(first, a)
+                last = max(last, a)
+        cover[b, 0] = first
+        cover[b, 1] = last
+    return acc_base, span, cover, size
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def permute_cells(perm, inv, pos, radii, ids, cstate, cfstate, force):
-    """Put the per-cell arrays in the new order ``perm`` (new k holds old perm[k])."""
+    """Put the per-cell arrays in the new order ``perm`` (new k holds old perm[k]).
+
+    Serial: a copy of ~10 ns per cell, less than one thread-pool launch (~50 µs) below
+    several thousand cells."""
     n = perm.shape[0]
     pos2 = np.empty_like(pos)
     radii2 = np.empty_like(radii)
@@ -1172,7 +1005,7 @@ def permute_cells(perm, inv, pos, radii, ids, cstate, cfstate, force):
     cstate2 = np.empty_like(cstate)
     cfstate2 = np.empty_like(cfstate)
     force2 = np.empty_like(force)
-    for k in nb.prange(n):
+    for k in range(n):
         o = perm[k]
         for c in range(3):
             pos2[k, c] = pos[o, c]

@@ -136,48 +136,62 @@ def _bin_range(skeys, start, dense, k_lo, k_hi):
     return np.searchsorted(skeys, k_lo), np.searchsorted(skeys, k_hi)
 
 
-@nb.njit(cache=True, parallel=True)
-def _scan_free(pos, radii, skin, skeys, dims, start, dense, reach, buf, nblocks):
-    """Half rows of sorted cells in a free domain, from the half stencil.
+@nb.njit(cache=True)
+def _scan_free_rows(pos, radii, skin, skeys, dims, start, dense, reach, buf, counts, i0, i1):
+    """Half rows of sorted cells i0 <= i < i1 in a free domain, from the half stencil.
 
     ``pos`` is in bin order (``skeys`` its keys). The bins after a cell's own in key
     order are, in order: the rest of its z-column run (dx = dy = 0), the runs with
     dx = 0 and dy > 0, and those with dx > 0; each run is a contiguous range of cells
     with larger index, and the runs come in increasing order, so rows are sorted.
     """
-    n = pos.shape[0]
     cap = buf.shape[1] - 1  # the last column takes the writes past the capacity
-    counts = np.zeros(n, dtype=np.int64)
     nz = dims[2]
     ny = dims[1]
     nx = dims[0]
+    for i in range(i0, i1):
+        key = skeys[i]
+        cz = key % nz
+        cy = (key // nz) % ny
+        cx = key // (nz * ny)
+        z_lo = max(cz - reach, 0)
+        z_hi = min(cz + reach, nz - 1) + 1
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        ri = radii[i] + skin
+        c = 0
+        for dx in range(0, reach + 1):
+            x = cx + dx
+            if x >= nx:
+                break
+            for dy in range(-reach if dx > 0 else 0, reach + 1):
+                y = cy + dy
+                if y < 0 or y >= ny:
+                    continue
+                row = (x * ny + y) * nz
+                lo, hi = _bin_range(skeys, start, dense, row + z_lo, row + z_hi)
+                if dx == 0 and dy == 0:
+                    lo = i + 1
+                for j in range(lo, hi):  # branch-free: half the candidates are out
+                    ex = pos[j, 0] - xi
+                    ey = pos[j, 1] - yi
+                    ez = pos[j, 2] - zi
+                    rc = ri + radii[j]
+                    buf[i, min(c, cap)] = j
+                    c += np.int64(ex * ex + ey * ey + ez * ez < rc * rc)
+        counts[i] = c
+
+
+@nb.njit(cache=True, parallel=True)
+def _scan_free(pos, radii, skin, skeys, dims, start, dense, reach, buf, counts, nblocks):
+    """:func:`_scan_free_rows` over ``nblocks`` blocks of cells in parallel."""
+    n = pos.shape[0]
     per = (n + nblocks - 1) // nblocks
     for b in nb.prange(nblocks):
-        for i in range(b * per, min(n, (b + 1) * per)):
-            key = skeys[i]
-            cz = key % nz
-            cy = (key // nz) % ny
-            cx = key // (nz * ny)
-            z_lo = max(cz - reach, 0)
-            z_hi = min(cz + reach, nz - 1) + 1
-            c = 0
-            for dx in range(0, reach + 1):
-                x = cx + dx
-                if x >= nx:
-                    break
-                for dy in range(-reach if dx > 0 else 0, reach + 1):
-                    y = cy + dy
-                    if y < 0 or y >= ny:
-                        continue
-                    row = (x * ny + y) * nz
-                    lo, hi = _bin_range(skeys, start, dense, row + z_lo, row + z_hi)
-                    if dx == 0 and dy == 0:
-                        lo = i + 1
-                    for j in range(lo, hi):  # branch-free: half the candidates are out
-                        buf[i, min(c, cap)] = j
-                        c += np.int64(_within(pos, radii, i, j, skin, False, 0.0))
-            counts[i] = c
-    return counts
+        i0 = min(n, b * per)
+        i1 = min(n, (b + 1) * per)
+        _scan_free_rows(pos, radii, skin, skeys, dims, start, dense, reach, buf, counts, i0, i1)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -231,10 +245,10 @@ def _scan_all(pos, radii, skin, periodic, box, buf):
     return counts
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _compact(buf, counts, offsets):
     neighbors = np.empty(offsets[-1], dtype=np.int32)
-    for i in nb.prange(counts.shape[0]):
+    for i in range(counts.shape[0]):
         base = offsets[i]
         for c in range(counts[i]):
             neighbors[base + c] = buf[i, c]
@@ -270,9 +284,15 @@ def build_half_list(
                     pos, radii, skin, box, skeys, dims, start, dense, BIN_REACH, buf
                 )
             else:
-                counts = _scan_free(
-                    pos, radii, skin, skeys, dims, start, dense, BIN_REACH, buf, nblocks
-                )
+                counts = np.empty(n, dtype=np.int64)
+                if nblocks == 1:  # no thread-pool launch (and a tighter loop than prange's)
+                    _scan_free_rows(
+                        pos, radii, skin, skeys, dims, start, dense, BIN_REACH, buf, counts, 0, n
+                    )
+                else:
+                    _scan_free(
+                        pos, radii, skin, skeys, dims, start, dense, BIN_REACH, buf, counts, nblocks
+                    )
         longest = int(counts.max()) if n else 0
         if longest <= cap:
             break
@@ -282,12 +302,29 @@ def build_half_list(
     return offsets, _compact(buf, counts, offsets)
 
 
+@nb.njit(cache=True)
+def _extent(pos):
+    """Largest minus smallest coordinate along each axis (non-finite if any is)."""
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    bad = False
+    for i in range(pos.shape[0]):
+        for a in range(3):
+            v = pos[i, a]
+            bad |= not math.isfinite(v)
+            lo[a] = min(lo[a], v)
+            hi[a] = max(hi[a], v)
+    if bad:
+        hi[:] = np.nan
+    return hi - lo
+
+
 def check_extent(pos: np.ndarray, cutoff: float, periodic: bool, box: float) -> bool:
     """Validate the domain; True when the bin stencil can be used."""
     if periodic and box > 0.0 and 2.0 * cutoff > box:
         raise ValueError(f"periodic box {box} too small for cutoff {cutoff}")
     if not periodic:
-        extent = pos.max(axis=0) - pos.min(axis=0)
+        extent = _extent(pos)
         if not np.all(np.isfinite(extent)):
             raise SimulationUnstable(-1, "non-finite cell position")
         if np.any(extent / cutoff > _MAX_BINS_PER_AXIS):

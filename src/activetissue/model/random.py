@@ -34,6 +34,23 @@ STREAM_WINDOW = 6
 STREAM_PHASE = 7
 STREAM_CHOICE = 8
 STREAM_AZIMUTH = 9
+STREAM_XI4 = 10
+
+# sin and cos on |x| <= π/4: the minimax polynomials of fdlibm's __kernel_sin and
+# __kernel_cos (error below one ulp there).
+_S1 = -1.66666666666666324348e-01
+_S2 = 8.33333333332248946124e-03
+_S3 = -1.98412698298579493134e-04
+_S4 = 2.75573137070700676789e-06
+_S5 = -2.50507602534068634195e-08
+_S6 = 1.58969099521155010221e-10
+_C1 = 4.16666666666666019037e-02
+_C2 = -1.38888888888741095749e-03
+_C3 = 2.48015872894767294178e-05
+_C4 = -2.75573143513906633035e-07
+_C5 = 2.08757232129817482790e-09
+_C6 = -1.13596475577881948265e-11
+_TWO_PI = 2.0 * math.pi
 
 
 @nb.njit(cache=True, inline="always")
@@ -63,17 +80,45 @@ def uniform(key: np.uint64, stream: int) -> float:
 
 
 @nb.njit(cache=True, inline="always")
-def chi3(key: np.uint64) -> float:
-    """A χ₃ draw (norm of three unit normals) from three uniforms.
+def sincos_turn(u: float) -> tuple[float, float]:
+    """(cos 2πu, sin 2πu) for u in [0, 1], within two ulps of the libm values.
 
-    χ₃² = χ₂² + χ₁², with χ₂² = -2 ln u₁ (exponential of mean 2) and χ₁ a Box–Muller
-    normal: three uniforms, one log pair and one cosine instead of three normals.
+    The angle is reduced exactly to the nearest quarter turn (u − q/4 is exact), and
+    the polynomials of fdlibm's kernels evaluate the rest (|x| <= π/4): one reduction
+    and two short polynomials side by side, about half the cost of ``math.cos`` plus
+    ``math.sin``. Branch-free, and the same IEEE result in every compiled context.
+    """
+    q = math.floor(4.0 * u + 0.5)
+    x = (u - 0.25 * q) * _TWO_PI
+    z = x * x
+    r = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))
+    s = x + z * x * (_S1 + z * r)
+    hz = 0.5 * z
+    w = 1.0 - hz
+    c = w + (
+        ((1.0 - w) - hz) + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    )
+    k = int(q) & 3
+    cos_t = c if k == 0 else (-s if k == 1 else (-c if k == 2 else s))
+    sin_t = s if k == 0 else (c if k == 1 else (-s if k == 2 else -c))
+    return cos_t, sin_t
+
+
+@nb.njit(cache=True, inline="always")
+def chi3(key: np.uint64) -> float:
+    """A χ₃ draw (norm of three unit normals) from four uniforms, one log and one cosine.
+
+    χ₃²/2 is Gamma(3/2), the product of a Gamma(2), −ln(u₁u₂), and an independent
+    Beta(3/2, 1/2), u₃ + (1 − u₃) cos²(2πu₄) (the squared norm of three coordinates of
+    a point uniform on the 3-sphere). Exact in distribution; one logarithm fewer than
+    Box–Muller's χ₂² + χ₁².
     """
     u1 = uniform(key, STREAM_XI1)
     u2 = uniform(key, STREAM_XI2)
     u3 = uniform(key, STREAM_XI3)
-    g = math.sqrt(-2.0 * math.log(u2)) * math.cos(2.0 * math.pi * u3)
-    return math.sqrt(-2.0 * math.log(u1) + g * g)
+    c, _ = sincos_turn(uniform(key, STREAM_XI4))
+    beta = u3 + (1.0 - u3) * (c * c)
+    return math.sqrt(-2.0 * math.log(u1 * u2) * beta)
 
 
 @nb.njit(cache=True, inline="always")
