@@ -1,12 +1,13 @@
 """The model in plain numpy + scipy cKDTree: the baseline the compiled engine is timed against.
 
-Same workload as the engine at the default preset (harmonic DMT contacts with adhesion;
-``per_cell``: every cell pulls on one of its contacts, chosen at random at each renewal,
-with a χ₃ magnitude and a contact-ring direction renewed every round(p_t/dt) steps;
-explicit Euler), written the way a user would write it in a script: a k-d tree rebuilt
-every step, vectorised pair arithmetic, counter-based draws recomputed for every cell at
-every step, forces accumulated with ``np.bincount``. ``step(..., scope="per_pair")`` is
-the former default (one pull per contact).
+Same workload as the engine at the default model (``ModelParameters()``: harmonic DMT
+contacts with adhesion; ``per_cell``: every cell pulls on one of its contacts, chosen at
+random at each renewal, with a χ₃ magnitude renewed every round(p_t/dt) steps; the
+``per_step`` ring point, a new uniform angle on the contact ring at every step; explicit
+Euler), written the way a user would write it in a script: a k-d tree rebuilt every step,
+vectorised pair arithmetic, counter-based draws recomputed for every cell at every step,
+forces accumulated with ``np.bincount``. ``step(..., scope="per_pair")`` is the former
+default (one pull per contact, its angle held for the window).
 """
 
 from __future__ import annotations
@@ -14,9 +15,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from activetissue.model.parameters import ModelParameters
+
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 _G = np.uint64(0x9E3779B97F4A7C15)
+_STEP = np.uint64(0xD1B54A32D192ED03)
+_DEFAULT = ModelParameters()
 SD_CHI3 = np.sqrt(3.0 - 8.0 / np.pi)
 
 
@@ -51,13 +56,13 @@ def step(
     radii,
     step_index,
     seed=1,
-    adhesion=0.04,
-    sigma=0.735,
-    p_t=0.04,
+    adhesion=_DEFAULT.adhesion,
+    sigma=_DEFAULT.active_force,
+    p_t=_DEFAULT.persistence_time,
     dt=0.01,
     scope="per_cell",
 ):
-    """Advance ``pos`` (N, 3) by one Euler step in place."""
+    """Advance ``pos`` (N, 3) by one Euler step in place (the default model's values)."""
     n = len(pos)
     pairs = cKDTree(pos).query_pairs(2.0 * radii.max(), output_type="ndarray")
     i, j = pairs[:, 0], pairs[:, 1]
@@ -97,8 +102,14 @@ def step(
         first[1:] = puller[1:] != puller[:-1]
         p, q = puller[first], other[first]
         k = key[p]
-        u1, u2, u3, u4 = (_uniform(k, s) for s in (1, 2, 3, 4))
+        u1, u2, u3 = (_uniform(k, s) for s in (1, 2, 3))
         g = np.sqrt(-2 * np.log(u2)) * np.cos(2 * np.pi * u3)
+        # per_step: the ring angle of a pull is drawn anew at every step
+        with np.errstate(over="ignore"):
+            sk = _mix(_mix(np.uint64(seed) + _G) ^ (p.astype(np.uint64) + _G))
+            sk = _mix(sk ^ (np.uint64(2**64 - 1) + _G))
+            sk = _mix(sk ^ (np.uint64(step_index) + _STEP))
+        u4 = _uniform(sk, 4)
         amp = sigma / SD_CHI3 * np.sqrt(-2 * np.log(u1) + g * g)
         lo = np.minimum(p, q)
         hi = np.maximum(p, q)

@@ -10,8 +10,12 @@ sums in list order), threads, spatial re-sorting of the cells, counter-keyed dra
 SplitMix64 stream per cell instead), per-cell renewal phases and instability checks. The
 whole time loop is one njit function; the list is a cell-list-built half Verlet list.
 
-Prints the peer's and the engine's particle-steps per second on 1 thread, steps per
-rebuild and contacts per cell, with the load average.
+    python bench/peer_numba.py --cells 1000 8000 --threads 1 2 --profile
+
+Prints one table: the peer's particle-steps per second (one thread: it has none) beside
+the engine's on each ``--threads`` count, steps per rebuild and contacts per cell, with
+the load average; ``--profile`` adds the engine's phases on one thread
+(``bench/profile.py``), in ns per particle-step.
 """
 
 from __future__ import annotations
@@ -28,9 +32,22 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from activetissue.model.integrator import Simulation, quiet_threads
+from activetissue.model.integrator import quiet_threads
 from activetissue.model.parameters import ModelParameters, xi_scale
-from engine import droplet
+from engine import droplet, engine_rate
+
+
+def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]:
+    """The phase profile of ``bench/profile.py`` (loaded by path: ``profile`` is also a
+    standard-library module)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "bench_profile", Path(__file__).parent / "profile.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.profile(params, cells, steps)
 
 
 @nb.njit(cache=True, inline="always")
@@ -222,40 +239,70 @@ def run(pos, radii, steps, amp, window, adhesion, dt, skin, seed):
     return rebuilds, contacts
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--cells", type=int, default=8000)
-    ap.add_argument("--steps", type=int, default=1000)
-    args = ap.parse_args()
-    quiet_threads()
-    nb.set_num_threads(1)
+def peer_rate(tissue, steps: int, repeats: int = 3) -> tuple[float, float, float]:
+    """Best rate of the peer over ``repeats`` runs (particle-steps/s), steps per rebuild,
+    contacts per cell."""
     p = ModelParameters()
-    tissue = droplet(args.cells)
     amp = p.active_force * xi_scale(p.xi_normalization)
     window = p.renewal_steps(0.01)
-    warm = tissue.positions.copy()
-    run(warm, tissue.radii, 20, amp, window, p.adhesion, 0.01, p.skin, 1)  # compile
-    rates, info = [], None
-    for rep in range(3):
+    n = tissue.n_cells
+    run(tissue.positions.copy(), tissue.radii, 20, amp, window, p.adhesion, 0.01, p.skin, 1)
+    rates, info = [], (0.0, 0.0)
+    for rep in range(repeats):
         pos = tissue.positions.copy()
         t0 = time.perf_counter()
-        rebuilds, contacts = run(pos, tissue.radii, args.steps, amp, window, p.adhesion, 0.01,
+        rebuilds, contacts = run(pos, tissue.radii, steps, amp, window, p.adhesion, 0.01,
                                  p.skin, rep + 1)  # fmt: skip
-        rates.append(args.steps * args.cells / (time.perf_counter() - t0))
-        info = (args.steps / max(rebuilds, 1), 2 * contacts / args.cells)
-    sim = Simulation(tissue, p, seed=2)
-    sim.advance(20)
-    engine = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        sim.advance(args.steps)
-        engine.append(args.steps * args.cells / (time.perf_counter() - t0))
-    load = os.getloadavg()[0]
-    print(f"load average {load:.2f}; {args.cells} cells, {args.steps} steps, 1 thread")
-    print(f"peer:   {max(rates) / 1e6:.2f} M particle-steps/s (worst {min(rates) / 1e6:.2f}); "
-          f"{info[0]:.1f} steps per rebuild, {info[1]:.1f} contacts per cell")  # fmt: skip
-    print(f"engine: {max(engine) / 1e6:.2f} M particle-steps/s (worst {min(engine) / 1e6:.2f})")
-    print(f"engine / peer: {max(engine) / max(rates):.2f}")
+        rates.append(steps * n / (time.perf_counter() - t0))
+        info = (steps / max(rebuilds, 1), 2 * contacts / n)
+    return max(rates), *info
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cells", type=int, nargs="+", default=[8000])
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1], help="engine thread counts")
+    ap.add_argument("--profile", action="store_true", help="add the engine's phase profile")
+    args = ap.parse_args()
+    quiet_threads()
+    p = ModelParameters()
+    window = p.renewal_steps(0.01)
+    print(f"load average at the start {os.getloadavg()[0]:.2f}; {args.steps} steps per stretch")
+    rows, phases = [], []
+    for n in args.cells:
+        tissue = droplet(n)
+        nb.set_num_threads(1)
+        peer, peer_spr, contacts = peer_rate(tissue, args.steps)
+        eng = {}
+        for t in args.threads:
+            eng[t] = engine_rate(tissue, args.steps, t)
+        nb.set_num_threads(1)
+        load = os.getloadavg()[0]
+        rows.append((n, load, peer, peer_spr, contacts, eng))
+        if args.profile:
+            prof = profile(p, n, args.steps)
+            prof["renewal (per step)"] = prof["cell pass, renewal"] / window
+            phases.append((n, os.getloadavg()[0], prof))
+    head = " | ".join(f"engine, {t} thread{'s' if t > 1 else ''}" for t in args.threads)
+    print(f"\n| cells | load average | peer, 1 thread | {head} | engine / peer (1 thread) | "
+          "steps per rebuild, engine / peer | contacts per cell |")  # fmt: skip
+    print("|---" * (6 + len(args.threads)) + "|")
+    for n, load, peer, peer_spr, contacts, eng in rows:
+        e_cols = " | ".join(f"{eng[t][0] / 1e6:.2f} M" for t in args.threads)
+        one = eng[args.threads[0]]
+        print(f"| {n:,} | {load:.2f} | {peer / 1e6:.2f} M | {e_cols} | {one[0] / peer:.2f} | "
+              f"{one[1]['steps_per_rebuild']:.1f} / {peer_spr:.1f} | {contacts:.1f} |")  # fmt: skip
+    if phases:
+        keys = ["run", "cell pass", "renewal (per step)", "pair pass", "gather",
+                "rebuild (per step)"]  # fmt: skip
+        print("\nengine, 1 thread, ns per particle-step (renewal: per renewing cell / window)")
+        print("| cells | load average | " + " | ".join(keys) + " | sum of phases |")
+        print("|---" * (len(keys) + 3) + "|")
+        for n, load, prof in phases:
+            total = sum(prof[k] for k in keys[1:])
+            cols = " | ".join(f"{prof[k]:.0f}" for k in keys)
+            print(f"| {n:,} | {load:.2f} | {cols} | {total:.0f} |")
 
 
 if __name__ == "__main__":

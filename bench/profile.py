@@ -1,6 +1,8 @@
 """Where a step's time goes: the engine's passes timed one by one, per reading.
 
     python bench/profile.py [--cells 8000] [--steps 400] [--threads 1]
+    python bench/profile.py --skin 0.3 0.5 0.8 1.2     # cost per step against the skin
+    python bench/profile.py --parts                    # a rebuild and a renewal in pieces
 
 On a prepared droplet at the default preset (and at each ring-point reading), after a
 warm-up run: the engine's real rate over ``--steps`` steps (rebuilds included) and the
@@ -16,7 +18,9 @@ ns per particle-step:
   and divided by the steps per rebuild, its share of a step.
 
 The passes run on one block (the calling thread) with ``--threads 1``. Times are the best
-of 3 stretches. Print the load average beside the figures: on a loaded machine they are
+of 3 stretches. ``--skin`` profiles the default preset at each Verlet skin given instead
+of the ring-point readings (the skin changes no result, only the cost: a longer list
+against fewer rebuilds). Print the load average beside the figures: on a loaded machine they are
 upper bounds.
 """
 
@@ -30,12 +34,15 @@ from dataclasses import replace
 from pathlib import Path
 
 import numba
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
 from activetissue.model import kernels as K
+from activetissue.model import neighbors as N
 from activetissue.model.integrator import Simulation, quiet_threads
 from activetissue.model.parameters import ModelParameters
+from activetissue.model.random import chi3
 from engine import count_rebuilds, droplet
 
 
@@ -61,7 +68,7 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
     sim._rebuild()
     st = sim._cell_order_arrays()
     pos, ref, radii, inv_r, ids, force, disp2, status, wall_fz, pull = st
-    offsets, neighbors, t_off, t_src, blocks, acc_base, acc_top, cover, acc, bstats = sim._nlist
+    offsets, neighbors, t_off, t_src, blocks, acc_base, span, cover, acc, bstats = sim._nlist
     ip, fp = sim._ip, sim._fp
     step0 = sim.step
     reps = 50
@@ -71,25 +78,28 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
             for k in range(reps):
                 if renew:
                     sim._cstate[:, 2] = 0  # every cell renews at this call
-                K._cell_block(0, pos, radii, inv_r, ids, blocks, offsets, neighbors, t_off,
-                              t_src, sim._cstate, sim._cfstate, pull, status, step0 + k,
-                              ip, fp)  # fmt: skip
+                K._cell_block(0, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets,
+                              neighbors, t_off, t_src, sim._cstate, sim._cfstate, pull, status,
+                              step0 + k, ip, fp)  # fmt: skip
 
         return run
 
     def pair() -> None:
         for k in range(reps):
             K._pair_block(0, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors,
-                          sim._pstate, sim._pfstate, sim._cstate, pull, status, step0 + k,
-                          ip, fp)  # fmt: skip
+                          sim._pstate, sim._pfstate, status, step0 + k, ip, fp)  # fmt: skip
 
     def gather() -> None:
         for _ in range(reps):
-            K._gather_block(0, pos, ref, radii, blocks, acc_base, acc_top, cover, acc, force,
+            K._gather_block(0, pos, ref, radii, blocks, acc_base, span, cover, acc, force,
                             disp2, status, wall_fz, bstats, ip, fp, 0.0)  # fmt: skip
 
     scope = ip[K.IP_SCOPE]
-    out = {"run": t_run / (steps * n) * 1e9, "steps_per_rebuild": per_rebuild}
+    out = {
+        "run": t_run / (steps * n) * 1e9,
+        "steps_per_rebuild": per_rebuild,
+        "list slots per cell": neighbors.shape[0] / n,
+    }
     if scope == 2:
         t_cell = best(cell(False)) / (reps * n) * 1e9
         t_renew = best(cell(True)) / (reps * n) * 1e9
@@ -103,26 +113,118 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
     return out
 
 
+@numba.njit
+def _renewal_pieces(pos, radii, ids, offsets, neighbors, t_off, t_src, seed_h, epoch, what):
+    """One piece of a renewal for every cell (the engine's inline functions): 0 the cell
+    key, 1 the contact test over the list neighbours, 2 the test and the choice hashes,
+    3 the χ₃ draw."""
+    acc = 0.0
+    for i in range(ids.shape[0]):
+        key = K.cell_key(seed_h, ids[i], epoch)
+        if what == 0:
+            acc += float(key >> np.uint64(60))
+        elif what == 3:
+            acc += chi3(key)
+        else:
+            base = K.mix64(key ^ K._CHOICE)
+            best = K._NONE
+            for t in range(t_off[i], t_off[i + 1] + offsets[i + 1] - offsets[i]):
+                j = (
+                    np.int64(t_src[t])
+                    if t < t_off[i + 1]
+                    else np.int64(neighbors[offsets[i] + t - t_off[i + 1]])
+                )
+                touch = K._in_contact(pos, radii, i, j, False, 0.0)
+                h = K._choice_hash(base, ids[j]) if what == 2 else np.uint64(0)
+                h = h if touch else K._NONE
+                best = h if h < best else best
+            acc += float(best >> np.uint64(60))
+    return acc
+
+
+def parts(cells: int) -> None:
+    """A rebuild piece by piece and a renewal piece by piece, on the default preset."""
+    sim = Simulation(droplet(cells), ModelParameters(), seed=2)
+    sim.advance(200)
+    sim._pull_public()
+    sim._rebuild()
+    n = sim.n_cells
+    p = sim.parameters
+    cutoff = 2.0 * float(sim._rad.max()) + p.skin
+
+    def us(fn, reps: int = 50) -> float:
+        return best(lambda: [fn() for _ in range(reps)], 5) / reps * 1e6
+
+    order, skeys, dims, start = N.spatial_order(sim._pos, cutoff, False, 0.0)
+    inv = np.empty(n, dtype=np.int64)
+    inv[order] = np.arange(n)
+    offsets, neighbors, t_off, t_src = sim._nlist[:4]
+    blocks = np.array([0, n])
+    rows = {
+        "whole rebuild": us(sim._rebuild),
+        "domain check": us(lambda: N.check_extent(sim._pos, cutoff, False, 0.0)),
+        "bin keys": us(lambda: N.bin_keys(sim._pos, cutoff / N.BIN_REACH, False, 0.0)),
+        "bin keys and counting sort": us(lambda: N.spatial_order(sim._pos, cutoff, False, 0.0)),
+        "permutation of the cells": us(
+            lambda: K.permute_cells(
+                order, inv, sim._pos, sim._rad, sim._ids, sim._cstate, sim._cfstate, sim._force
+            )
+        ),
+        "half list (scan, compaction)": us(
+            lambda: N.build_half_list(
+                sim._pos, sim._rad, p.skin, False, 0.0, (skeys, dims, start), capacity=48
+            )
+        ),
+        "transposed list": us(lambda: K.transpose(offsets, neighbors, n)),
+        "block layout": us(lambda: K.block_layout(offsets, neighbors, t_off, t_src, blocks)),
+        "advance(0): the public arrays in and out": us(lambda: sim.advance(0)),
+    }
+    print(f"one rebuild of {n} cells, in pieces (µs; the cells are already in bin order):")
+    for k, v in rows.items():
+        print(f"  {k:<44} {v:9.1f}")
+    seed_h = K.mix64(np.uint64(sim.seed) + K._GOLDEN)
+    args = (sim._pos, sim._rad, sim._ids, offsets, neighbors, t_off, t_src, seed_h)
+    names = ["cell key", "contact test over the neighbours", "test and choice hashes", "χ₃"]
+    print(
+        f"a renewal in pieces (ns per cell; {(neighbors.size * 2 + 0.0) / n:.1f} list "
+        f"neighbours and {2 * len(sim.contacts()[0]) / n:.1f} contacts per cell):"
+    )
+    for what, name in enumerate(names):
+        _renewal_pieces(*args, 1, what)
+        t = best(lambda w=what: [_renewal_pieces(*args, 2 + e, w) for e in range(10)], 5)
+        print(f"  {name:<44} {t / 10 / n * 1e9:9.1f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cells", type=int, default=8000)
     ap.add_argument("--steps", type=int, default=400)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--skin", type=float, nargs="+", help="profile the default at these skins")
+    ap.add_argument("--parts", action="store_true", help="a rebuild and a renewal in pieces")
     args = ap.parse_args()
     quiet_threads()
     numba.set_num_threads(args.threads)
+    if args.parts:
+        print(f"load average {os.getloadavg()[0]:.2f}")
+        parts(args.cells)
+        return
     print(f"load average {os.getloadavg()[0]:.2f}; {args.cells} cells; {args.threads} thread(s)")
     base = ModelParameters()
-    cases = {
-        "default (per_cell, per_step)": base,
-        "per_cell, persistent": replace(base, ring_point="persistent"),
-        "per_cell, lab_frame": replace(base, ring_point="lab_frame"),
-        "passive (σ = 0)": replace(base, active_force=0.0),
-    }
+    if args.skin:
+        cases = {f"skin {x:g}": replace(base, skin=x) for x in args.skin}
+    else:
+        cases = {
+            "default (per_cell, per_step)": base,
+            "per_cell, persistent": replace(base, ring_point="persistent"),
+            "per_cell, lab_frame": replace(base, ring_point="lab_frame"),
+            "passive (σ = 0)": replace(base, active_force=0.0),
+        }
     rows = {name: profile(p, args.cells, args.steps) for name, p in cases.items()}
     keys = [
         "run",
         "steps_per_rebuild",
+        "list slots per cell",
         "cell pass",
         "cell pass, renewal",
         "pair pass",
@@ -133,7 +235,7 @@ def main() -> None:
     print("| ns per particle-step | " + " | ".join(rows) + " |")
     print("|---|" + "---|" * len(rows))
     for k in keys:
-        cells = [f"{r[k]:.0f}" if k in r else "—" for r in rows.values()]
+        cells = [f"{r[k]:.3g}" if k in r else "—" for r in rows.values()]
         print(f"| {k} | " + " | ".join(cells) + " |")
     print("(run: the engine's real step, rebuilds included; M particle-steps/s = 1000/run)")
 
