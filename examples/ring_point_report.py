@@ -498,6 +498,27 @@ def fusion_table(root: Path) -> str:
             "| — | — |"
         )
     slab = load(root / "tension-per_cell-per_step" / "summary.json")
+    if not fit.get("converged") and geo.get("time") and slab:
+        # No plateau to fit: an estimate from how far the centres have come towards those of
+        # two halves of one ball (3/8 of its radius from its middle each), exponential
+        # through the first and last points.
+        d0, d1, t1 = geo["centre_distance"][0], geo["centre_distance"][-1], geo["time"][-1]
+        r_a = 0.5 * (d0 + f["options"]["overlap"])
+        d_inf = 0.75 * 2 ** (1 / 3) * r_a
+        done = (d0 - d1) / (d0 - d_inf)
+        if 0 < done < 1:
+            est = t1 / np.log((d0 - d_inf) / (d1 - d_inf))
+            g = slab["surface_tension"]["physical"]
+            ratio = GAMMA_EXP / g["value"]
+            minutes = est * f["units"]["time_s"] / 60
+            radius = f["rescaled_decay_time"]["radius_ratio"]
+            lines.append(
+                f"| estimate from the centres (not a fit): {100 * done:.0f} % of the way from "
+                f"{d0:.3g} R to {d_inf:.3g} R (two halves of one ball), exponential through the "
+                f"ends | τ ≈ {est:.2g} τ; rescaled with the slab's γ (γ_exp/γ_sim = "
+                f"{ratio:.3g}) ≈ {minutes * radius / ratio:.2g} min, with the paper's 23 ≈ "
+                f"{minutes * radius / 23:.2g} min | 33,500 τ; 195 min | 207 ± 23 min |"
+            )
     if fit.get("converged") and slab:
         g = slab["surface_tension"]["physical"]
         ratio = GAMMA_EXP / g["value"]
@@ -520,6 +541,59 @@ def fusion_table(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _tensiometer_clause(root: Path, slab: dict[str, Any]) -> str:
+    """The tensiometer in a sentence, from the runs under ``plates/`` (both plates closing)."""
+    by_hold: dict[float, list[dict[str, Any]]] = {}
+    for path in sorted((root / "plates").glob("*/summary.json")):
+        c = load(path)
+        o = c["options"]
+        if (
+            c["parameters"]["adhesion"] == 0.04
+            and o["strain"] == 0.1
+            and o.get("closing") == "both"
+            and (c.get("surface_tension") or {}).get("value") is not None
+        ):
+            by_hold.setdefault(o["hold_time"], []).append(c)
+    parts = []
+    for hold, runs in sorted(by_hold.items()):
+        if len(runs) < 2:
+            continue
+        g = [r["surface_tension"]["value"] for r in runs]
+        taus = [r["relaxation_time"]["value"] for r in runs if r["relaxation_time"]["value"]]
+        se = float(np.std(g, ddof=1) / np.sqrt(len(g)))
+        parts.append(
+            f"{fmt(float(np.mean(g)), se)} K after {hold:g} τ (τ_r {min(taus):.2g}–"
+            f"{max(taus):.2g} τ, {len(runs)} seeds)"
+        )
+    plates = "; ".join(parts) if parts else "not run"
+    return (
+        "With both plates closing, a 1,000-cell droplet's force is still falling after the "
+        "paper's 500 τ hold (the paper's model relaxes in 98 τ, the experiment in "
+        f"4.5 ± 0.8 min); Laplace's γ from the plates is {plates}, against "
+        f"{fmt(slab['value'], slab['error'])} K from the slab (the paper's model 0.077 K, the "
+        "experiment 0.8 dyn/cm)"
+    )
+
+
+def _paper_fusion(root: Path) -> str:
+    """The paper-length fusion in a clause, or nothing when it has not run."""
+    f = load(root / "fusion-paper" / "summary.json")
+    if f is None or not f["geometry"].get("time"):
+        return ""
+    g, ar = f["geometry"], f["aspect_ratio"]
+    tau = f["decay_time"]
+    fitted = (
+        f"τ_f = {fmt(tau['value'], tau['error'])} τ"
+        if f["fit"].get("converged")
+        else "τ_f not determined"
+    )
+    return (
+        f"; 2 × {f['setup']['cells_a']:,} cells over {f['time']:,.0f} τ fuse slowly "
+        f"(centres {g['centre_distance'][0]:.3g} → {g['centre_distance'][-1]:.3g} R, hull AR "
+        f"{ar['initial']:.3g} → {ar['final']:.3g}), {fitted} (section 7)"
+    )
+
+
 def headline(root: Path) -> str:
     """The page's summary bullets, their numbers read from the same files as the tables."""
     from activetissue.sweep.store import read_store
@@ -536,13 +610,7 @@ def headline(root: Path) -> str:
     collapse = pp_step[pp_step.phi >= 1.1]
     sens = sensitivity_rows(root, "per_cell-per_step")
     score = load(root / "score-per_cell-per_step" / "scorecard.json")
-    comp = score["compression"]["summary"]["relaxation_time"]
     slab = load(root / "tension-per_cell-per_step" / "summary.json")["surface_tension"]
-    plates = [
-        (load(root / d / "summary.json") or {}).get("surface_tension", {}).get("value")
-        for d in ("compress-default", "score-per_cell-per_step/compression")
-    ]
-    plates = [x for x in plates if x is not None]
     rows = score_rows(score)
     sigma, pt = p["active_force"], p["persistence_time"]
     lines = [
@@ -571,14 +639,9 @@ def headline(root: Path) -> str:
         f"than the paper reports (D = {d_paper:.2g} against {PAPER_D:g} R²/τ).",
         f'* "20 % less σ or p_t arrests the tissue": σ − 20 %: {sens["active_force"]}; '
         f"p_t − 20 %: {sens['persistence_time']}.",
-        f"* The tensiometer relaxes in {fmt(comp['value'], comp['error'])} τ = "
-        f"{fmt(comp['physical']['value'], comp['physical']['error'])} min (experiment "
-        "4.5 ± 0.8 min, the paper's model 98 τ); the surface tension is "
-        f"{fmt(slab['value'], slab['error'])} K from the slab and "
-        f"{min(plates):.2g}–{max(plates):.2g} K from the plates (the paper's model 0.077 K, the "
-        "experiment 0.8 dyn/cm); a squeezed droplet rounds back "
+        f"* {_tensiometer_clause(root, slab)}; a squeezed droplet rounds back "
         f"{rows['release'].split(': ', 1)[0]} ({rows['release'].split('(')[-1].rstrip(')')}); "
-        f"two droplets at the preset fuse: {rows['fusion'].split(':')[0]}.",
+        f"two droplets at the preset fuse: {rows['fusion'].split(':')[0]}{_paper_fusion(root)}.",
     ]
     return "\n".join(lines) + "\n"
 
