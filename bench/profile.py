@@ -153,7 +153,11 @@ def parts(cells: int) -> None:
     cutoff = 2.0 * float(sim._rad.max()) + p.skin
 
     def us(fn, reps: int = 50) -> float:
-        return best(lambda: [fn() for _ in range(reps)], 5) / reps * 1e6
+        def many() -> None:
+            for _ in range(reps):  # results dropped at once: memory is reused, as in a run
+                fn()
+
+        return best(many, 5) / reps * 1e6
 
     order, skeys, dims, start = N.spatial_order(sim._pos, cutoff, False, 0.0)
     inv = np.empty(n, dtype=np.int64)
@@ -189,10 +193,18 @@ def parts(cells: int) -> None:
         f"a renewal in pieces (ns per cell; {(neighbors.size * 2 + 0.0) / n:.1f} list "
         f"neighbours and {2 * len(sim.contacts()[0]) / n:.1f} contacts per cell):"
     )
-    for what, name in enumerate(names):
+    raw = []
+    for what in range(len(names)):
         _renewal_pieces(*args, 1, what)
-        t = best(lambda w=what: [_renewal_pieces(*args, 2 + e, w) for e in range(10)], 5)
-        print(f"  {name:<44} {t / 10 / n * 1e9:9.1f}")
+        raw.append(us(lambda w=what: _renewal_pieces(*args, 2, w), 20) * 1e3 / n)
+    pieces = {
+        f"{names[0]} (and the call)": raw[0],
+        names[1]: raw[1] - raw[0],
+        "the choice hashes": raw[2] - raw[1],
+        names[3]: raw[3] - raw[0],
+    }
+    for name, t in pieces.items():
+        print(f"  {name:<44} {t:9.1f}")
 
 
 def main() -> None:

@@ -49,8 +49,10 @@ def test_thread_count_does_not_change_trajectory(small_droplet, scope, ring, mon
 
 def test_neighbour_list_skin_does_not_change_trajectory(small_droplet):
     # The force sum order is canonical, so when lists are rebuilt cannot matter.
+    # Two skins far apart (the default 0.8 and 0.3) rebuild at different steps.
     a = run(small_droplet, BEST_FIT).positions
-    b = run(small_droplet, ModelParameters(**{**BEST_FIT.to_dict(), "skin": 0.8})).positions
+    b = run(small_droplet, ModelParameters(**{**BEST_FIT.to_dict(), "skin": 0.3})).positions
+    assert BEST_FIT.skin != 0.3
     assert np.array_equal(a, b)
 
 
