@@ -136,6 +136,7 @@ extra:
       - activetissue.protocols.droplet
       - activetissue.protocols.compression
       - activetissue.protocols.fusion
+      - activetissue.protocols.common
     Analysis:
       - activetissue.protocols.analyze
       - activetissue.analysis.glassy

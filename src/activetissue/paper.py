@@ -65,3 +65,31 @@ def experiment_targets(tissue: str = "ectoderm") -> dict[str, float]:
         "radius_error": float(radius["error"]),
         "phi": float(e["ectoderm"]["packing_fraction"]),
     }
+
+
+def _pair(entry: dict[str, Any]) -> list[float]:
+    return [value(entry), float(entry["error"])]
+
+
+def compression_values() -> dict[str, Any]:
+    """The paper's simulated tensiometer: τ_r as [value, error] in τ and in minutes, F_eq
+    (K·R), R1, R2, R3 (R) and γ (dyn/cm)."""
+    c = _values()["simulation"]["compression"]
+    return {
+        "relaxation_time_tau": _pair(c["relaxation_time"]),
+        "relaxation_time_min": _pair(c["relaxation_time_min"]),
+        **{k: value(c[k]) for k in ("F_eq", "R1", "R2", "R3", "surface_tension_dyn_per_cm")},
+    }
+
+
+def fusion_values() -> dict[str, Any]:
+    """The paper's simulated fusion: cells per droplet, τ_f in τ and in minutes, τ_f rescaled
+    to the experiment (min), and the experiment's fusion time as [value, error] (min)."""
+    f = _values()["simulation"]["fusion"]
+    return {
+        "cells_per_droplet": int(f["cells_per_droplet"]),
+        "decay_time_tau": value(f["decay_time"]),
+        "decay_time_min": value(f["decay_time_min"]),
+        "rescaled_decay_time_min": value(f["rescaled_decay_time_min"]),
+        "experiment_decay_time_min": _pair(_values()["experiment"]["ectoderm"]["fusion_time_min"]),
+    }

@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from activetissue.plots.dynamics import readable_log_axes
+from activetissue.plots.dynamics import readable_log_axes, save_figure
 
 
 def _axes(ax: Any, n: int = 1, figsize: tuple[float, float] = (5.0, 3.6)) -> tuple[Figure, list]:
@@ -38,12 +38,10 @@ def png_bytes(fig: Figure, dpi: int = 90) -> bytes:
 
 
 def save_png(fig: Figure, path: str | os.PathLike[str], dpi: int = 90) -> Path:
-    """Write the figure as PNG, atomically (temporary file, then rename)."""
+    """Write the figure as PNG at ``path`` (``DIR/NAME.png``), atomically
+    (:func:`activetissue.plots.dynamics.save_figure`)."""
     p = Path(path)
-    tmp = p.with_name(f".{p.stem}.tmp.png")
-    tmp.write_bytes(png_bytes(fig, dpi))
-    os.replace(tmp, p)
-    return p
+    return save_figure(fig, p.parent, p.stem, ["png"], dpi=dpi)[0]
 
 
 def plot_msd_alpha2(

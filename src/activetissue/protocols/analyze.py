@@ -36,6 +36,7 @@ from activetissue.plots.dynamics import (
     pretty_unit,
     save_figure,
 )
+from activetissue.protocols.common import parse_formats
 from activetissue.units import normalize_unit, parse_quantity, quantity_dict, to_unit
 
 
@@ -108,12 +109,6 @@ class UnitsNotGiven(UserError):
 
 
 ASSUMED_UNITS = {"length": "positions in px", "time": "time in frames"}
-
-
-def _parse_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
-    if isinstance(formats, str):
-        formats = [f for f in formats.replace(" ", "").split(",") if f]
-    return tuple(f.lower().lstrip(".") for f in formats)
 
 
 def analyze_path(
@@ -200,7 +195,7 @@ def analyze_path(
     """
     p = Path(path)
     out = Path(out_dir)
-    fmts = _parse_formats(formats)
+    fmts = parse_formats(formats)
     suffix = p.suffix.lower()
     notes: list[str] = []
     inputs: dict[str, Any] = {"path": str(p), "format": suffix.lstrip(".")}

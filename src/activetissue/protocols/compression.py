@@ -60,13 +60,13 @@ from __future__ import annotations
 import logging
 import math
 import os
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from activetissue import _checks
 from activetissue.analysis.relaxation import analyze_relaxation, fit_relaxation
 from activetissue.analysis.shape import CompressionGeometry, cap_heights, rest_orientation
 from activetissue.analysis.tensiometry import (
@@ -81,60 +81,22 @@ from activetissue.analysis.tensiometry import (
 )
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.io.jsonio import write_json
-from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_frame, read_trajectory
+from activetissue.io.trajectory import TrajectoryWriter, make_frame, read_trajectory
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.model.walls import WALL_LAWS, Walls, cell_wall_forces
+from activetissue.paper import compression_values
+from activetissue.protocols.common import load_droplet, write_csv_atomic
 from activetissue.protocols.droplet import roundness
-from activetissue.protocols.runner import Every, run_loop
+from activetissue.protocols.runner import Every, Progress, run_loop
 from activetissue.units import quantity_dict
 
 logger = logging.getLogger(__name__)
-PAPER_COMPRESSION = {
-    "relaxation_time_tau": [98.0, 14.0],
-    "relaxation_time_min": [6.7, 1.0],
-    "F_eq": 1.45,
-    "R1": 8.9,
-    "R2": 10.1,
-    "R3": 5.3,
-    "surface_tension_dyn_per_cm": 0.034,
-}
-Progress = Callable[[float, float, dict[str, float]], None]
+PAPER_COMPRESSION = compression_values()
+"""The paper's simulated tensiometer (:func:`activetissue.paper.compression_values`)."""
+positive_number = _checks.positive  # also importable under this name
 _NOT_OPTIONS = ("droplet_path_or_tissue", "out_dir", "parameters", "dt", "seed", "progress")
-
-
-# -- helpers shared with the fusion protocol -----------------------------------------------
-def load_droplet(source: str | os.PathLike[str] | Tissue) -> tuple[Tissue, str]:
-    """A droplet from a GSD file (last frame, cells only) or a :class:`Tissue`.
-
-    Returns the tissue (a copy) and a description of its source for the summary.
-    """
-    if isinstance(source, Tissue):
-        return source.copy(), "tissue"
-    if not isinstance(source, str | os.PathLike):
-        raise UserError(f"droplet: expected a GSD file or a Tissue, got {type(source).__name__}")
-    pos, radii, _ = read_frame(source)
-    return Tissue(pos, radii), str(source)
-
-
-def write_csv_atomic(path: Path, frame: pd.DataFrame) -> None:
-    """Write a table to CSV via a temporary file and rename."""
-    tmp = path.with_name(path.name + ".tmp")
-    frame.to_csv(tmp, index=False, float_format="%.12g")
-    os.replace(tmp, path)
-
-
-def positive_number(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    """``value`` as a float, or a :class:`UserError` naming ``name`` if not finite and > 0."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise UserError(f"{name}: expected a finite number, got {value!r}")
-    if value < 0 or (value == 0 and not allow_zero):
-        raise UserError(f"{name}: {value} must be {'>=' if allow_zero else '>'} 0")
-    return float(value)
-
-
-_positive = positive_number
 
 
 # -- set-up ------------------------------------------------------------------------------
@@ -315,17 +277,17 @@ def run_compression(
     """
     arguments = dict(locals())  # first: only the call's arguments
     params = parameters if parameters is not None else ModelParameters()
-    _positive("wall_speed", wall_speed)
-    _positive("hold_time", hold_time)
-    _positive("output_every", output_every)
-    _positive("fit_delay", fit_delay, allow_zero=True)
-    _positive("initial_gap", initial_gap, allow_zero=True)
-    _positive("bottom_gap", bottom_gap, allow_zero=True)
-    _positive("profile_bin", profile_bin)
-    _positive("profile_margin", profile_margin, allow_zero=True)
-    if not 0.0 < _positive("strain", strain) < 1.0:
+    _checks.positive("wall_speed", wall_speed)
+    _checks.positive("hold_time", hold_time)
+    _checks.positive("output_every", output_every)
+    _checks.positive("fit_delay", fit_delay, allow_zero=True)
+    _checks.positive("initial_gap", initial_gap, allow_zero=True)
+    _checks.positive("bottom_gap", bottom_gap, allow_zero=True)
+    _checks.positive("profile_bin", profile_bin)
+    _checks.positive("profile_margin", profile_margin, allow_zero=True)
+    if not 0.0 < _checks.positive("strain", strain) < 1.0:
         raise UserError(f"strain: {strain} must be between 0 and 1")
-    if not 0.0 < _positive("geometry_window", geometry_window) <= 1.0:
+    if not 0.0 < _checks.positive("geometry_window", geometry_window) <= 1.0:
         raise UserError(f"geometry_window: {geometry_window} must be in (0, 1]")
     if output_every > geometry_window * hold_time:
         raise UserError(
@@ -1072,7 +1034,7 @@ def analyze_compression_curve(
     )
     if not 0 <= i_stop < len(t) - 6:
         raise UserError(f"stop_time: {stop_time} leaves too few points after it")
-    t0 = float(t_s[i_stop]) + _positive("fit_delay", fit_delay, allow_zero=True) * sec
+    t0 = float(t_s[i_stop]) + _checks.positive("fit_delay", fit_delay, allow_zero=True) * sec
     fit = fit_relaxation(t_s, force, t0=t0, bootstrap=bootstrap, seed=seed)
     ok = fit.converged
     summary: dict[str, Any] = {
@@ -1122,7 +1084,9 @@ def analyze_compression_curve(
         disp = pd.to_numeric(table[dcol]).to_numpy(float) * conversion_factor(length_unit, "um")
     elif plate_speed is not None:
         speed_um_s = (
-            _positive("plate_speed", plate_speed) * conversion_factor(length_unit, "um") / sec
+            _checks.positive("plate_speed", plate_speed)
+            * conversion_factor(length_unit, "um")
+            / sec
         )
         disp = speed_um_s * (t_s - t_s[0])
     if disp is not None and radius is not None:

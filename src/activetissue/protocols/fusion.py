@@ -31,7 +31,6 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -39,6 +38,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from activetissue import _checks
 from activetissue.analysis.relaxation import plateau_check
 from activetissue.analysis.shape import (
     classify_fusion,
@@ -62,26 +62,15 @@ from activetissue.io.trajectory import truncate_after_step
 from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.protocols.compression import (
-    load_droplet,
-    write_csv_atomic,
-)
-from activetissue.protocols.compression import (
-    positive_number as _positive,
-)
-from activetissue.protocols.runner import Every, GSDWriter, load_resumable, run_loop
+from activetissue.paper import fusion_values
+from activetissue.protocols.common import load_droplet, write_csv_atomic
+from activetissue.protocols.runner import Every, GSDWriter, Progress, load_resumable, run_loop
 from activetissue.units import quantity_dict, to_unit
 
 logger = logging.getLogger(__name__)
-PAPER_FUSION = {
-    "cells_per_droplet": 1000,
-    "decay_time_tau": 33500.0,
-    "decay_time_min": 2250.0,
-    "rescaled_decay_time_min": 195.0,
-    "experiment_decay_time_min": [207.0, 23.0],
-}
+PAPER_FUSION = fusion_values()
+"""The paper's simulated fusion (:func:`activetissue.paper.fusion_values`)."""
 COLUMNS = ["time", "aspect_ratio", "major", "minor", "aspect_ratio_2d", "major_2d", "minor_2d"]
-Progress = Callable[[float, float, dict[str, float]], None]
 _NOT_OPTIONS = ("droplet_a", "droplet_b", "out_dir", "parameters", "dt", "seed", "progress")
 
 
@@ -267,11 +256,11 @@ def run_fusion(
     """
     arguments = dict(locals())  # first: only the call's arguments
     params = parameters if parameters is not None else ModelParameters()
-    _positive("duration", duration)
-    _positive("measure_every", measure_every)
-    _positive("checkpoint_every", checkpoint_every)
-    _positive("overlap", overlap, allow_zero=True)
-    _positive("plateau_factor", plateau_factor)
+    _checks.positive("duration", duration)
+    _checks.positive("measure_every", measure_every)
+    _checks.positive("checkpoint_every", checkpoint_every)
+    _checks.positive("overlap", overlap, allow_zero=True)
+    _checks.positive("plateau_factor", plateau_factor)
     if view_axis not in (0, 1, 2):
         raise UserError(f"view_axis: {view_axis!r} must be 0, 1 or 2")
     units = preset_units(params, length_unit_um, time_unit_s, force_unit_dyn)

@@ -52,6 +52,7 @@ from activetissue.analysis.nuclei import (
 from activetissue.errors import UserError
 from activetissue.io.jsonio import json_clean
 from activetissue.io.movie import Movie, parse_interval, parse_lengths, read_movie
+from activetissue.protocols.common import parse_formats
 
 TRACK_COLUMNS = ("particle", "frame", "x", "y", "z", "mass", "size", "signal")
 DEFAULT_MEMORY = 2
@@ -258,18 +259,6 @@ def _save_figure(fig: Any, directory: Path, stem: str, formats: Sequence[str]) -
     return [p.name for p in save_figure(fig, directory, stem, formats)]
 
 
-def _parse_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
-    from activetissue.plots.dynamics import FORMATS
-
-    if isinstance(formats, str):
-        formats = [f for f in formats.replace(" ", "").split(",") if f]
-    out = tuple(f.lower().lstrip(".") for f in formats)
-    for f in out:
-        if f not in FORMATS:
-            raise UserError(f"formats: {f!r} is not one of {', '.join(FORMATS)}")
-    return out
-
-
 # --------------------------------------------------------------------------- track
 
 
@@ -348,7 +337,7 @@ def track_movie(
         The record written to ``track.json``.
     """
     out = Path(out_dir)
-    fmts = _parse_formats(formats)
+    fmts = parse_formats(formats)
     vox_given = _lengths_or_none(voxel_size, "voxel_size", (3,))
     dt_given = None if frame_interval is None else parse_interval(frame_interval)
     diam = parse_lengths(diameter, what="diameter", counts=(1, 3))

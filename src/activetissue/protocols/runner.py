@@ -14,8 +14,8 @@ nothing between its firings. ::
 An action is any object with ``every`` (steps between firings, > 0), optionally ``phase``
 (it fires at steps ≡ phase mod every; default 0), and ``__call__(sim) -> bool | None``;
 returning True stops the run after this step (a stationarity test, a plateau).
-``progress(t, total, status)`` is called after each chunk with the time done and the total
-(τ) and a short status line.
+``progress(t, total, status)`` (:data:`Progress`) is called after each chunk with the
+time done and the total (τ) and a status: a short line, or named values.
 
 Resume lives here too (:func:`resume_from_checkpoint`): a run continued from its
 checkpoint is bit-identical to one never interrupted.
@@ -40,8 +40,15 @@ from activetissue.io.trajectory import (
 )
 from activetissue.model import integrator
 
-Progress = Callable[[float, float, str], None]
-"""``progress(t_done, t_total, status)``: times in τ, status a short line of text."""
+Progress = Callable[[float, float, Any], None]
+"""The one progress callback type: ``progress(done, total, status)``.
+
+``done`` and ``total`` are in τ for a run (cell-steps for the reproduction, whose work is
+counted that way); ``status`` is a short line of text (a plain run, the rounding) or a
+mapping of named values shown beside the bar (``{"force": 1.2}`` from the compression,
+``{"aspect_ratio": 2.1}`` from the fusion, the stage and its ETA from the reproduction).
+:class:`activetissue.cli._common.ProgressBar` takes either.
+"""
 
 
 class Action(Protocol):

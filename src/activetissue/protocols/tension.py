@@ -145,7 +145,7 @@ def run_tension(
     dt : float
         Time step (τ).
     progress : callable(t, total, status) or None
-        Progress callback.
+        After every chunk (:data:`activetissue.protocols.runner.Progress`).
     quiet : bool
         No figure when True.
 
@@ -235,7 +235,7 @@ def write_outputs(out: Path, summary: dict, result: Any, times: list, quiet: boo
     """summary.json, profile.csv, tension.csv and (unless quiet) tension.png, atomically."""
     import pandas as pd
 
-    from activetissue.protocols.compression import write_csv_atomic
+    from activetissue.protocols.common import write_csv_atomic
 
     out.mkdir(parents=True, exist_ok=True)
     profile = pd.DataFrame(

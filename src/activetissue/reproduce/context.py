@@ -9,14 +9,12 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-
-Progress = Callable[[float, float, dict[str, Any]], None]
+from activetissue.protocols.runner import Progress
 
 
 class Tracker:
