@@ -66,9 +66,10 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
     sim._rebuild = build  # type: ignore[method-assign]
     sim._pull_public()
     sim._rebuild()
-    st = sim._cell_order_arrays()
-    pos, ref, radii, inv_r, ids, force, disp2, status, wall_fz, pull = st
-    offsets, neighbors, t_off, t_src, blocks, acc_base, span, cover, acc, bstats = sim._nlist
+    cells = sim._cell_order_arrays()
+    nlist = sim._nlist
+    renewal = sim._renewal_arrays()
+    neighbors = nlist[1]
     ip, fp = sim._ip, sim._fp
     step0 = sim.step
     reps = 50
@@ -78,21 +79,17 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
             for k in range(reps):
                 if renew:
                     sim._cstate[:, 2] = 0  # every cell renews at this call
-                K._cell_block(0, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets,
-                              neighbors, t_off, t_src, sim._cstate, sim._cfstate, pull, status,
-                              step0 + k, ip, fp)  # fmt: skip
+                K._cell_block(0, cells, nlist, renewal, step0 + k, ip, fp)
 
         return run
 
     def pair() -> None:
         for k in range(reps):
-            K._pair_block(0, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors,
-                          sim._pstate, sim._pfstate, status, step0 + k, ip, fp)  # fmt: skip
+            K._pair_block(0, cells, nlist, renewal, step0 + k, ip, fp)
 
     def gather() -> None:
         for _ in range(reps):
-            K._gather_block(0, pos, ref, radii, blocks, acc_base, span, cover, acc, force,
-                            disp2, status, wall_fz, bstats, ip, fp, 0.0)  # fmt: skip
+            K._gather_block(0, cells, nlist, ip, fp, 0.0)
 
     scope = ip[K.IP_SCOPE]
     out = {

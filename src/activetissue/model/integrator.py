@@ -259,7 +259,12 @@ class Simulation:
         self.positions[self._ids] = self._pos
         self.force[self._ids] = self._force
 
+    def _renewal_arrays(self) -> tuple:
+        """The kernels' ``renewal`` tuple: pair and cell state and draws."""
+        return (self._pstate, self._pfstate, self._cstate, self._cfstate)
+
     def _cell_order_arrays(self) -> tuple:
+        """The kernels' ``cells`` tuple, in the engine's memory order."""
         return (
             self._pos,
             self._ref,
@@ -392,10 +397,7 @@ class Simulation:
                 k, code, cell = K.run_steps(
                     self._cell_order_arrays(),
                     self._nlist,
-                    self._pstate,
-                    self._pfstate,
-                    self._cstate,
-                    self._cfstate,
+                    self._renewal_arrays(),
                     self.step,
                     nsteps - done,
                     self._ip,
@@ -433,10 +435,7 @@ class Simulation:
         K.compute_forces(
             self._cell_order_arrays(),
             self._nlist,
-            self._pstate,
-            self._pfstate,
-            self._cstate,
-            self._cfstate,
+            self._renewal_arrays(),
             self.step,
             self._ip,
             self._fp,
@@ -479,15 +478,9 @@ class Simulation:
                 raise UserError(f"cell_bins: need one bin in [0, {n_bins}) per cell")
             zbin = bins[self._ids]
         w = K.pair_virial(
-            self._pos,
-            self._rad,
-            self._inv_r,
-            self._ids,
-            self._offsets,
-            self._neighbors,
-            self._pfstate,
-            self._cstate,
-            self._pull,
+            self._cell_order_arrays(),
+            self._nlist,
+            self._renewal_arrays(),
             zbin,
             n_bins,
             self.step,

@@ -29,6 +29,16 @@ compiled context whether a·b + c becomes one fused multiply-add, and the one-bl
 (called directly) and the many-block path (inside the parallel loop) would then round
 differently. Without them every pair force is the same IEEE result on every path.
 
+The step's arrays travel as three tuples, built by the engine and unpacked once at the
+top of each block (a tuple of arrays costs a numba call nothing over separate arguments):
+
+- ``cells``, per cell in the engine's order: (pos, ref, radii, inv_r, ids, force, disp2,
+  status, wall_fz, pull);
+- ``nlist``, the half list and its blocks: (offsets, neighbors, t_offsets, t_sources,
+  blocks, acc_base, span, cover, acc, bstats);
+- ``renewal``, the active forces' state: (pstate, pfstate, cstate, cfstate), per pair
+  slot and per cell.
+
 Every pair force is computed in an orientation that depends only on the cells' original
 indices (the contact force is exactly antisymmetric in floating point; the ``per_pair``
 ring pull is computed from the lower original index), and every random number is keyed on
@@ -321,27 +331,7 @@ def _choice_hash(base, j_id):
 
 
 @nb.njit(cache=True)
-def _cell_block(
-    b,
-    pos,
-    radii,
-    inv_r,
-    ids,
-    blocks,
-    acc_base,
-    acc,
-    offsets,
-    neighbors,
-    t_offsets,
-    t_sources,
-    cstate,
-    cfstate,
-    pull,
-    status,
-    step,
-    ip,
-    fp,
-):
+def _cell_block(b, cells, nlist, renewal, step, ip, fp):
     """One block (a contiguous range of cells) of the ``per_cell`` pulls.
 
     Renews pulls, drops a pull whose contact has broken, computes the pulls and adds each
@@ -351,6 +341,9 @@ def _cell_block(
     renewal the partner is the current contact j with the smallest hash of (seed, i,
     epoch, j), original indices: uniform over contacts and independent of the order.
     """
+    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, pull = cells
+    offsets, neighbors, t_offsets, t_sources, blocks, acc_base, _span, _cover, acc, _bstats = nlist
+    _pstate, _pfstate, cstate, cfstate = renewal
     seed = ip[IP_SEED]
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
     periodic = ip[IP_PERIODIC] == 1
@@ -456,24 +449,7 @@ def _cell_block(
 
 
 @nb.njit(cache=True)
-def _pair_block(
-    b,
-    pos,
-    radii,
-    inv_r,
-    ids,
-    blocks,
-    acc_base,
-    acc,
-    offsets,
-    neighbors,
-    pstate,
-    pfstate,
-    status,
-    step,
-    ip,
-    fp,
-):
+def _pair_block(b, cells, nlist, renewal, step, ip, fp):
     """Forces of block b's pair slots (i, j > i), in fixed point, into its accumulator.
 
     Block b adds the force on cell x into ``acc[acc_base[b] + x]``.
@@ -481,6 +457,9 @@ def _pair_block(
     pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the higher
     original index pulls.
     """
+    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, _pull = cells
+    offsets, neighbors, _t_off, _t_src, blocks, acc_base, _span, _cover, acc, _bstats = nlist
+    pstate, pfstate, _cstate, _cfstate = renewal
     seed = ip[IP_SEED]
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
     ring = ip[IP_RING]
@@ -596,69 +575,28 @@ def _pair_block(
 
 
 @nb.njit(cache=True)
-def _block_forces(
-    b,
-    pos,
-    radii,
-    inv_r,
-    ids,
-    blocks,
-    acc_base,
-    acc,
-    offsets,
-    neighbors,
-    t_offsets,
-    t_sources,
-    pstate,
-    pfstate,
-    cstate,
-    cfstate,
-    pull,
-    status,
-    step,
-    ip,
-    fp,
-):
+def _block_forces(b, cells, nlist, renewal, step, ip, fp):
     """All forces of block b into its accumulator: the pulls of its cells (``per_cell``),
     then its pair slots. A block reads only positions and its own cells' state, and
     writes only its own accumulator and cells, so blocks need no barrier between the two."""
     if ip[IP_SCOPE] == 2:
-        _cell_block(b, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors,
-                    t_offsets, t_sources, cstate, cfstate, pull, status, step, ip, fp)  # fmt: skip
-    _pair_block(b, pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors, pstate,
-                pfstate, status, step, ip, fp)  # fmt: skip
+        _cell_block(b, cells, nlist, renewal, step, ip, fp)
+    _pair_block(b, cells, nlist, renewal, step, ip, fp)
 
 
 @nb.njit(cache=True, parallel=True)
-def force_pass(args):
-    """:func:`_block_forces` of every block, in parallel (one thread-pool launch);
-    ``args`` are its arguments after the block index."""
-    blocks = args[4]
+def force_pass(cells, nlist, renewal, step, ip, fp):
+    """:func:`_block_forces` of every block, in parallel (one thread-pool launch)."""
+    blocks = nlist[4]
     for b in nb.prange(blocks.shape[0] - 1):
-        _block_forces(b, *args)
+        _block_forces(b, cells, nlist, renewal, step, ip, fp)
 
 
 @nb.njit(cache=True)
-def _gather_block(
-    b,
-    pos,
-    ref_pos,
-    radii,
-    blocks,
-    acc_base,
-    span,
-    cover,
-    acc,
-    force,
-    disp2,
-    status,
-    wall_fz,
-    bstats,
-    ip,
-    fp,
-    dt,
-):
+def _gather_block(b, cells, nlist, ip, fp, dt):
     """One block (a contiguous range of cells) of :func:`gather_pass`."""
+    pos, ref_pos, radii, _inv_r, _ids, force, disp2, status, wall_fz, _pull = cells
+    _offsets, _neighbors, _t_off, _t_src, blocks, acc_base, span, cover, acc, bstats = nlist
     walls = ip[IP_WALLS] == 1
     law = ip[IP_WALL_LAW]
     max_disp2 = fp[FP_MAX_DISP] * fp[FP_MAX_DISP]
@@ -752,60 +690,48 @@ def _gather_block(
 
 
 @nb.njit(cache=True, parallel=True)
-def gather_pass(args):
+def gather_pass(cells, nlist, ip, fp, dt):
     """Sum each cell's accumulator entries (and clear them), add walls, move by dt·F.
 
     Per block b: bstats[b] = (largest, second largest squared displacement since the
     build, first cell with a bad status or -1, Σ bottom-wall z force, Σ top-wall z force),
-    the wall sums in fixed point (order-independent). ``args`` are the arguments of
-    :func:`_gather_block` after the block index.
+    the wall sums in fixed point (order-independent).
     """
-    blocks = args[3]
+    blocks = nlist[4]
     for b in nb.prange(blocks.shape[0] - 1):
-        _gather_block(b, *args)
+        _gather_block(b, cells, nlist, ip, fp, dt)
 
 
 @nb.njit(cache=True)
-def compute_forces(st, nlist, pstate, pfstate, cstate, cfstate, step, ip, fp, dt):
+def compute_forces(cells, nlist, renewal, step, ip, fp, dt):
     """One step's passes: forces into ``force``; positions advanced by dt·F.
 
-    ``st`` is the tuple of per-cell arrays (pos, ref, radii, inv_r, ids, force, disp2,
-    status, wall_fz, pull) and ``nlist`` the list and its blocks (offsets, neighbors,
-    t_offsets, t_sources, blocks, acc_base, span, cover, acc, bstats).
+    The arrays travel as three tuples (see the module notes), unpacked once in each block.
     """
-    pos, ref, radii, inv_r, ids, force, disp2, status, wall_fz, pull = st
-    offsets, neighbors, t_offsets, t_sources, blocks, acc_base, span, cover, acc, bstats = nlist
-    serial = blocks.shape[0] == 2  # one block: no thread-pool launch at all
-    f_args = (pos, radii, inv_r, ids, blocks, acc_base, acc, offsets, neighbors, t_offsets,
-              t_sources, pstate, pfstate, cstate, cfstate, pull, status, step, ip, fp)  # fmt: skip
-    if serial:
-        _block_forces(0, *f_args)
+    if nlist[4].shape[0] == 2:  # one block: no thread-pool launch at all
+        _block_forces(0, cells, nlist, renewal, step, ip, fp)
+        _gather_block(0, cells, nlist, ip, fp, dt)
     else:
-        force_pass(f_args)
-    g_args = (pos, ref, radii, blocks, acc_base, span, cover, acc, force, disp2, status,
-              wall_fz, bstats, ip, fp, dt)  # fmt: skip
-    if serial:
-        _gather_block(0, *g_args)
-    else:
-        gather_pass(g_args)
+        force_pass(cells, nlist, renewal, step, ip, fp)
+        gather_pass(cells, nlist, ip, fp, dt)
 
 
 @nb.njit(cache=True)
-def run_steps(st, nlist, pstate, pfstate, cstate, cfstate, step0, nsteps, ip, fp, wall_log):
+def run_steps(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
     """Advance up to ``nsteps`` steps; stop early when the neighbour list must be rebuilt.
 
     Returns (steps done, status code, index of the offending cell or -1). With walls,
     ``wall_log[t]`` gets (top-wall height, force of the cells on the top wall, on the
     bottom wall), z components, for each step t done (forces at the step's positions).
     """
-    status = st[7]
+    status = cells[7]
     bstats = nlist[9]
     dt = fp[FP_DT]
     skin = fp[FP_SKIN]
     walls = ip[IP_WALLS] == 1
     nb_ = bstats.shape[0]
     for t in range(nsteps):
-        compute_forces(st, nlist, pstate, pfstate, cstate, cfstate, step0 + t, ip, fp, dt)
+        compute_forces(cells, nlist, renewal, step0 + t, ip, fp, dt)
         # The list stays valid while no pair can have closed by more than the skin:
         # |Δr_i − Δr_j| <= (largest + second largest displacement since the build).
         first = 0.0
@@ -847,8 +773,7 @@ def _add_virial(w, kind, bin_i, bin_j, r, f):
 
 
 @nb.njit(cache=True)
-def pair_virial(pos, radii, inv_r, ids, offsets, neighbors, pfstate, cstate, pull, zbin, nbins,
-                step, ip, fp):  # fmt: skip
+def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
     """Σ over pair forces of (r_i − r_j) ⊗ f_i (f_i the force on i; K·R²), by z bin.
 
     Returns W (2, nbins, 3, 3): [0] contact forces, [1] active pulls. Each pair's term is
@@ -856,6 +781,9 @@ def pair_virial(pos, radii, inv_r, ids, offsets, neighbors, pfstate, cstate, pul
     ``step`` (call after a force evaluation at the current positions, as the step would
     make it); ``per_cell`` pulls are read from ``pull`` as the last evaluation left them.
     """
+    pos, _ref, radii, inv_r, ids, _force, _disp2, _status, _wall_fz, pull = cells
+    offsets, neighbors = nlist[0], nlist[1]
+    _pstate, pfstate, cstate, _cfstate = renewal
     w = np.zeros((2, nbins, 3, 3))
     seed_h = mix64(np.uint64(ip[IP_SEED]) + _GOLDEN)
     ring = ip[IP_RING]

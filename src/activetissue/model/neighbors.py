@@ -137,14 +137,17 @@ def _bin_range(skeys, start, dense, k_lo, k_hi):
 
 
 @nb.njit(cache=True)
-def _scan_free_rows(pos, radii, skin, skeys, dims, start, dense, reach, buf, counts, i0, i1):
+def _scan_free_rows(pos, radii, skin, grid, buf, counts, i0, i1):
     """Half rows of sorted cells i0 <= i < i1 in a free domain, from the half stencil.
 
-    ``pos`` is in bin order (``skeys`` its keys). The bins after a cell's own in key
+    ``grid`` is (skeys, dims, start, dense, reach): the sorted keys, the grid, the dense
+    table of bin starts (if ``dense``) and the stencil's reach in bins. ``pos`` is in bin
+    order (``skeys`` its keys). The bins after a cell's own in key
     order are, in order: the rest of its z-column run (dx = dy = 0), the runs with
     dx = 0 and dy > 0, and those with dx > 0; each run is a contiguous range of cells
     with larger index, and the runs come in increasing order, so rows are sorted.
     """
+    skeys, dims, start, dense, reach = grid
     cap = buf.shape[1] - 1  # the last column takes the writes past the capacity
     nz = dims[2]
     ny = dims[1]
@@ -184,19 +187,21 @@ def _scan_free_rows(pos, radii, skin, skeys, dims, start, dense, reach, buf, cou
 
 
 @nb.njit(cache=True, parallel=True)
-def _scan_free(pos, radii, skin, skeys, dims, start, dense, reach, buf, counts, nblocks):
+def _scan_free(pos, radii, skin, grid, buf, counts, nblocks):
     """:func:`_scan_free_rows` over ``nblocks`` blocks of cells in parallel."""
     n = pos.shape[0]
     per = (n + nblocks - 1) // nblocks
     for b in nb.prange(nblocks):
         i0 = min(n, b * per)
         i1 = min(n, (b + 1) * per)
-        _scan_free_rows(pos, radii, skin, skeys, dims, start, dense, reach, buf, counts, i0, i1)
+        _scan_free_rows(pos, radii, skin, grid, buf, counts, i0, i1)
 
 
 @nb.njit(cache=True, parallel=True)
-def _scan_periodic(pos, radii, skin, box, skeys, dims, start, dense, reach, buf):
-    """Half rows in a periodic box (full stencil, wrapped; j > i kept, rows sorted)."""
+def _scan_periodic(pos, radii, skin, box, grid, buf):
+    """Half rows in a periodic box (full stencil, wrapped; j > i kept, rows sorted);
+    ``grid`` as for :func:`_scan_free_rows`."""
+    skeys, dims, start, dense, reach = grid
     n = pos.shape[0]
     cap = buf.shape[1] - 1
     counts = np.zeros(n, dtype=np.int64)
@@ -278,21 +283,15 @@ def build_half_list(
             counts = _scan_all(pos, radii, skin, periodic, box, buf)
         else:
             skeys, dims, start = sorted_bins
-            dense = start.shape[0] > 0
+            grid = (skeys, dims, start, start.shape[0] > 0, BIN_REACH)
             if periodic:
-                counts = _scan_periodic(
-                    pos, radii, skin, box, skeys, dims, start, dense, BIN_REACH, buf
-                )
+                counts = _scan_periodic(pos, radii, skin, box, grid, buf)
             else:
                 counts = np.empty(n, dtype=np.int64)
                 if nblocks == 1:  # no thread-pool launch (and a tighter loop than prange's)
-                    _scan_free_rows(
-                        pos, radii, skin, skeys, dims, start, dense, BIN_REACH, buf, counts, 0, n
-                    )
+                    _scan_free_rows(pos, radii, skin, grid, buf, counts, 0, n)
                 else:
-                    _scan_free(
-                        pos, radii, skin, skeys, dims, start, dense, BIN_REACH, buf, counts, nblocks
-                    )
+                    _scan_free(pos, radii, skin, grid, buf, counts, nblocks)
         longest = int(counts.max()) if n else 0
         if longest <= cap:
             break
