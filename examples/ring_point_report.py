@@ -381,16 +381,32 @@ SLABS = {0.04: "tension-per_cell-per_step", 0.1: "tension-gamma0.1"}
 """The slab measured at each adhesion of the default reading (500 cells)."""
 
 
+def _cap_gamma(c: dict[str, Any]) -> float | None:
+    """γ by the contact form with R3 the cap of the squeeze (the summary's
+    ``surface_tension_cap``; computed from its fields for runs made before it existed)."""
+    from activetissue.analysis.tensiometry import cap_radius, surface_tension_contact
+
+    q = c.get("surface_tension_cap")
+    if q is not None:
+        return q.get("value")
+    f, r1, r2 = (c.get(k, {}).get("value") for k in ("F_eq", "R1", "R2"))
+    if f is None or r1 is None or r2 is None or not c["R1"].get("fitted", True):
+        return None
+    return surface_tension_contact(f, r1, r2, cap_radius(r1, 0.5 * c["setup"]["compression"]))
+
+
 def plates(root: Path) -> str:
     """The tensiometer runs under ``plates/`` (1,000-cell ball droplets at the default
     reading), one row each, beside the slab's γ at the same adhesion."""
     lines = [
         "| Γ | strain | hold (τ) | closing | seed | top / bottom force (K·R) | cells on top / "
-        "bottom | R3 (R) | τ_r (τ) | F_eq (K·R) | γ plates (K) | γ slab (K) | difference (σ) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "bottom | R3 (R) | τ_r (τ) | F_eq (K·R) | γ plates (K) | γ plates, cap R3 (K) "
+        "| γ slab (K) | difference (σ) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     runs = sorted((root / "plates").glob("*/summary.json")) if (root / "plates").is_dir() else []
     groups: dict[tuple, list[float]] = {}
+    caps: dict[tuple, list[float]] = {}
     for path in runs:
         c = load(path)
         if c is None or "force_balance" not in c:
@@ -413,17 +429,20 @@ def plates(root: Path) -> str:
         key = (adhesion, o["strain"], o["hold_time"], o.get("closing", "top"))
         if gp.get("value") is not None:
             groups.setdefault(key, []).append(gp["value"])
+        cap = _cap_gamma(c)
+        if cap is not None:
+            caps.setdefault(key, []).append(cap)
         lines.append(
             f"| {adhesion:g} | {o['strain']:g} | {o['hold_time']:g} | {o.get('closing', 'top')} "
             f"| {c['seed']} | {bal} | {pl['cells_touching_top']:.1f} / "
             f"{pl['cells_touching_bottom']:.1f} | {fmt((c.get('R3') or {}).get('value'))} | "
             f"{fmt(tau.get('value'), tau.get('error'))} | "
             f"{fmt(f_eq.get('value'), f_eq.get('error'))} | "
-            f"{fmt(gp.get('value'), gp.get('error'))} | "
+            f"{fmt(gp.get('value'), gp.get('error'))} | {fmt(cap)} | "
             f"{fmt(gs.get('value'), gs.get('error'))} | {diff} |"
         )
     if len(lines) == 2:
-        lines.append("| not run | | | | | | | | | | | | |")
+        lines.append("| not run | | | | | | | | | | | | | |")
     for (adhesion, strain, hold, closing), values in sorted(groups.items()):
         if len(values) < 2:
             continue
@@ -431,13 +450,21 @@ def plates(root: Path) -> str:
         gs = slab["surface_tension"] if slab else {}
         mean = float(np.mean(values))
         se = float(np.std(values, ddof=1) / np.sqrt(len(values)))
+        cap = caps.get((adhesion, strain, hold, closing), [])
+        cap_text = "—"
+        if len(cap) >= 2:
+            cap_mean, cap_se = float(np.mean(cap)), float(np.std(cap, ddof=1) / np.sqrt(len(cap)))
+            cap_text = f"**{fmt(cap_mean, cap_se)}**"
+            if gs.get("value") is not None:
+                z = (cap_mean - gs["value"]) / np.hypot(cap_se, gs["error"])
+                cap_text += f" ({z:+.1f} σ)"
         diff = "—"
         if gs.get("value") is not None:
             diff = f"{(mean - gs['value']) / np.hypot(se, gs['error']):+.1f}"
         lines.append(
             f"| **{adhesion:g}** | **{strain:g}** | **{hold:g}** | **{closing}** | "
             f"**mean of {len(values)}** | | | | | | **{fmt(mean, se)}** (SE over seeds) | "
-            f"{fmt(gs.get('value'), gs.get('error'))} | **{diff}** |"
+            f"{cap_text} | {fmt(gs.get('value'), gs.get('error'))} | **{diff}** |"
         )
     return "\n".join(lines) + "\n"
 

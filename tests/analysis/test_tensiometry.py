@@ -10,6 +10,7 @@ import pytest
 from activetissue.analysis.tensiometry import (
     FitFailed,
     SimulationUnits,
+    cap_radius,
     fit_hertz,
     fit_relaxation,
     force_to_dyn,
@@ -194,3 +195,19 @@ def test_force_balance_of_plates():
     floating = force_balance(t, top, np.zeros_like(t), 50.0)  # the bottom plate carries nothing
     assert floating["balanced"] is False and floating["bottom"]["value"] == 0.0
     assert force_balance(t, top, -top, 199.5)["balanced"] is None  # too few samples
+
+
+def test_cap_radius_of_a_cut_sphere():
+    # The plane z = R - h cuts the sphere |r| = R in a circle of radius sqrt(R² - (R - h)²);
+    # checked against points of the sphere that lie in a thin band about the plane.
+    rng = np.random.default_rng(0)
+    R, h = 9.0, 0.45
+    u = rng.normal(size=(400_000, 3))
+    u *= R / np.linalg.norm(u, axis=1)[:, None]
+    band = np.abs(u[:, 2] - (R - h)) < 1e-3
+    rho = np.hypot(u[band, 0], u[band, 1])
+    assert cap_radius(R, h) == pytest.approx(rho.mean(), rel=1e-3)
+    assert cap_radius(R, R) == pytest.approx(R)  # the equator
+    assert cap_radius(R, h) == pytest.approx(math.sqrt(2 * R * h), rel=0.03)  # shallow cap
+    with pytest.raises(UserError, match="depth"):
+        cap_radius(R, 2.5 * R)

@@ -182,6 +182,20 @@ def test_small_compression_relaxes_to_positive_plateau(tmp_path, droplet300):
     else:  # a 30 τ hold may leave the profile unfitted: then γ says why, it is not invented
         assert s["surface_tension"]["value"] is None and s["surface_tension"]["note"]
     assert s["R3"]["physical"]["value"] == pytest.approx(s["R3"]["value"] * 8.0)
+    # The contact form with the squeeze's cap for R3: the same law, another disc.
+    cap = s["surface_tension_cap"]
+    assert "sqrt(d (2 R1 - d))" in cap["law"]
+    if cap["value"] is not None:
+        from activetissue.analysis.tensiometry import cap_radius, surface_tension_contact
+
+        r1, r2 = s["R1"]["value"], s["R2"]["value"]
+        r3 = cap_radius(r1, 0.5 * s["setup"]["compression"])
+        assert s["R3_cap"]["value"] == pytest.approx(r3)
+        assert cap["value"] == pytest.approx(
+            surface_tension_contact(s["F_eq"]["value"], r1, r2, r3)
+        )
+    else:
+        assert cap["note"].startswith("not computed")
     assert s["geometry"]["contacts_top_mean"] > 0
     assert (tmp_path / "force.png").stat().st_size > 10_000
 

@@ -160,6 +160,19 @@ def surface_tension_contact(F_eq: float, R1: float, R2: float, R3: float) -> flo
     return float(F_eq / (math.pi * R3**2 * (1.0 / R2 + 1.0 / R1)))
 
 
+def cap_radius(radius: float, depth: float) -> float:
+    """Radius of the disc where a plane cuts a sphere of ``radius`` ``depth`` below its top.
+
+    A spherical cap: a² = h (2R − h). For a droplet squeezed by δ on each side, the contact
+    disc a plate would make if the droplet kept its spherical shape elsewhere (lengths in
+    one unit).
+    """
+    _check_positive(radius=radius, depth=depth)
+    if depth > 2.0 * radius:
+        raise UserError(f"depth: {depth:.4g} is more than the sphere's diameter {2 * radius:.4g}")
+    return float(math.sqrt(depth * (2.0 * radius - depth)))
+
+
 def surface_tension_equatorial(F_eq: float, R1: float, R2: float) -> float:
     """γ from the modified law F/(π R1²) = γ (1/R2 − 1/R1) (units: F / length).
 

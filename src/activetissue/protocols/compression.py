@@ -49,6 +49,9 @@ Measurements
   is reported as ``R3_circle``. Errors: standard error over 5 blocks of frames.
 - γ by the contact form of Laplace's law F_eq/(π R3²) = (1/R2 + 1/R1) γ (the paper's for
   simulations) and, for comparison, the modified form F_eq/(π R1²) = (1/R2 − 1/R1) γ.
+  ``surface_tension_cap`` uses the contact form with R3 the disc of the squeeze's cap,
+  √(d (2 R1 − d)) with d half the compression (``R3_cap``): once the stress has relaxed
+  about one cell touches a plate at a time, too few to measure the disc by.
 - Physical units from R, τ and the force unit (defaults 8 µm, 4 s, 3e-4 dyn).
 
 :func:`analyze_compression_curve` applies the same relaxation fit to an experimental
@@ -71,6 +74,7 @@ from activetissue.analysis.relaxation import analyze_relaxation, fit_relaxation
 from activetissue.analysis.shape import CompressionGeometry, cap_heights, rest_orientation
 from activetissue.analysis.tensiometry import (
     SimulationUnits,
+    cap_radius,
     fit_hertz,
     force_balance,
     preset_units,
@@ -638,7 +642,45 @@ def compression_measurements(
     radius = (setup or {}).get("initial_z_radius")
     if radius:
         res["young_modulus"] = hertz_from_loading(t, f, wall_z, t_stop, radius, units)
+    if (setup or {}).get("compression"):
+        res.update(_cap_form(res, 0.5 * float(setup["compression"]), units))
     return res
+
+
+def _cap_form(res: dict[str, Any], depth: float, units: SimulationUnits) -> dict[str, Any]:
+    """The contact form with R3 from the squeeze's geometry instead of the touching cells.
+
+    Once the stress has relaxed about one cell touches each plate at a time, and √(2⟨ρ²⟩)
+    of so few cells is a noisy, high estimate of the contact disc; the disc of a sphere of
+    radius R1 flattened by ``depth`` (half the compression, R) on each side is
+    √(depth (2 R1 − depth)) (docs/reproduction.md, section 6).
+    """
+    F, R1, R2 = res["F_eq"], res["R1"], res["R2"]
+    r3 = gamma = gamma_err = None
+    note = ""
+    if F["value"] is None:
+        note = "not computed: no converged relaxation fit"
+    elif not R1.get("fitted"):
+        note = f"not computed: R1, R2 not fitted ({R1.get('note', '')})"
+    else:
+        r3 = cap_radius(R1["value"], depth)
+        args = {"F_eq": F["value"], "R1": R1["value"], "R2": R2["value"]}
+
+        def law(F_eq: float, R1: float, R2: float) -> float:
+            return surface_tension_contact(F_eq, R1, R2, cap_radius(R1, depth))
+
+        gamma = law(**args)
+        gamma_err = propagate_error(
+            law, args, {"F_eq": F["error"], "R1": R1["error"], "R2": R2["error"]}
+        )
+    return {
+        "R3_cap": quantity_with_physical(r3, None, "R", units.length_um, "um", depth=depth),
+        "surface_tension_cap": quantity_with_physical(
+            gamma, gamma_err, "K", units.tension_dyn_per_cm, "dyn/cm",
+            law="F_eq/(pi R3^2) = (1/R2 + 1/R1) gamma, R3 = sqrt(d (2 R1 - d)), d = half the "
+            "compression", note=note,
+        ),
+    }  # fmt: skip
 
 
 def _measurements(fit, best, geo: dict[str, Any], units: SimulationUnits) -> dict[str, Any]:
