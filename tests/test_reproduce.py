@@ -167,6 +167,10 @@ def test_compression_stage_reaches_a_plateau_and_gives_gamma_with_units(tmp_path
     assert c["closing"] == ["both"] and len(c["force_balance"]) == 3
     row = next(r for r in s["rows"] if r["claim"].startswith("the plates' forces balance"))
     assert "runs within 3 SE" in row["activetissue"] and "closing: both" in row["activetissue"]
+    # The cap form is combined over the seeds; without the slab its row says what it needs.
+    assert c["surface_tension_cap"]["unit"] == "K"
+    row = next(r for r in s["rows"] if "squeeze's cap" in r["claim"])
+    assert row["activetissue"].startswith("needs both the tension and compression stages")
 
 
 def test_fusion_stage_reduces_the_aspect_ratio_of_a_fluid_tissue(tmp_path):

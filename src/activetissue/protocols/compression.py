@@ -883,6 +883,7 @@ SEED_KEYS = (
     "surface_tension",
     "surface_tension_equatorial",
     "surface_tension_R3",
+    "surface_tension_cap",
     "young_modulus",
 )
 

@@ -320,4 +320,16 @@ def plate_rows(c: dict[str, Any], te: dict[str, Any]) -> list[dict[str, Any]]:
     else:
         text = "needs both the tension and compression stages"
         rows.append(row(NAME, *claim, text, "—", {}))
+    claim = ("γ from the plates, R3 from the squeeze's cap, = γ of the slab (K)", "—", "—")
+    q = c.get("surface_tension_cap") or {}
+    if q.get("value") is not None and slab and slab.get("value") is not None:
+        ag = agreement(q["value"], q.get("error"), slab["value"], slab.get("error"))
+        plates, slab_text = fmt(q["value"], q.get("error")), fmt(slab["value"], slab.get("error"))
+        text = f"plates {plates}, slab {slab_text}: ratio {q['value'] / slab['value']:.2g}"
+        rows.append(row(NAME, *claim, text, ag[1], {"plates": q, "slab": slab}))
+    elif "surface_tension_cap" not in c:
+        rows.append(row(NAME, *claim, "not in this run's record (made before it)", "—", {}))
+    else:
+        text = "needs both the tension and compression stages, and a fitted R1"
+        rows.append(row(NAME, *claim, text, "—", {}))
     return rows
