@@ -381,6 +381,12 @@ SLABS = {0.04: "tension-per_cell-per_step", 0.1: "tension-gamma0.1"}
 """The slab measured at each adhesion of the default reading (500 cells)."""
 
 
+def _plate_summaries(root: Path) -> list[dict[str, Any]]:
+    """The summaries of the compressions under ``plates/`` that recorded a force balance."""
+    runs = [load(p) for p in sorted((root / "plates").glob("*/summary.json"))]
+    return [c for c in runs if c is not None and "force_balance" in c]
+
+
 def _cap_gamma(c: dict[str, Any]) -> float | None:
     """γ by the contact form with R3 the cap of the squeeze (the summary's
     ``surface_tension_cap``; computed from its fields for runs made before it existed)."""
@@ -404,13 +410,9 @@ def plates(root: Path) -> str:
         "| γ slab (K) | difference (σ) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    runs = sorted((root / "plates").glob("*/summary.json")) if (root / "plates").is_dir() else []
     groups: dict[tuple, list[float]] = {}
     caps: dict[tuple, list[float]] = {}
-    for path in runs:
-        c = load(path)
-        if c is None or "force_balance" not in c:
-            continue
+    for c in _plate_summaries(root):
         o, adhesion = c["options"], c["parameters"]["adhesion"]
         fb, pl = c["force_balance"], c["plates"]
         bal = (
@@ -514,7 +516,21 @@ def fusion_table(root: Path) -> str:
         f"| 2D projected aspect ratio (along z) | {ar['initial_2d']:.3g} → {ar['final_2d']:.3g};"
         f" {fitted2} | — | ≈ 2 → 1 |"
     )
+    series = root / "fusion-paper" / "aspect_ratio.csv"
+    if series.is_file():
+        import pandas as pd
+
+        tab = pd.read_csv(series)
+        marks = np.arange(0.0, float(tab["time"].iloc[-1]) + 1.0, 10_000.0)
+        means = [
+            tab["aspect_ratio"][(tab["time"] >= m) & (tab["time"] < m + 2_500.0)].mean()
+            for m in marks
+        ]
+        path = ", ".join(f"{m / 1000:g}k: {v:.3g}" for m, v in zip(marks, means, strict=True))
+        lines.append(f"| hull AR, mean over 2,500 τ from each mark | {path} | — | — |")
     if geo.get("time"):
+        ga = geo["gyration_aspect_ratio"]
+        lines.append(f"| gyration aspect ratio | {ga[0]:.3g} → {ga[-1]:.3g} | — | — |")
         lines.append(
             f"| centres of mass, neck radius | {geo['centre_distance'][0]:.3g} → "
             f"{geo['centre_distance'][-1]:.3g} R; {geo['neck_radius'][0]:.3g} → "
@@ -571,8 +587,7 @@ def fusion_table(root: Path) -> str:
 def _tensiometer_clause(root: Path, slab: dict[str, Any]) -> str:
     """The tensiometer in a sentence, from the runs under ``plates/`` (both plates closing)."""
     by_hold: dict[float, list[dict[str, Any]]] = {}
-    for path in sorted((root / "plates").glob("*/summary.json")):
-        c = load(path)
+    for c in _plate_summaries(root):
         o = c["options"]
         if (
             c["parameters"]["adhesion"] == 0.04

@@ -107,15 +107,15 @@ def _prepare(
     source, cells: int, seed: int, shape: str, params: ModelParameters
 ) -> tuple[Tissue, str]:
     if source is None:
-        from activetissue.protocols.droplet import prepare_droplet
+        from activetissue.protocols.droplet import prepare_droplet, rounding_parameters
 
         # A carved ball settles under the fusion's own parameters; a cube is rounded under
         # the paper's rounding parameters of the reading.
-        rounding = params if shape == "ball" else None
-        if rounding is None:
-            from activetissue.protocols.droplet import rounding_parameters
-
-            rounding = rounding_parameters(params.active_scope, params.ring_point)
+        rounding = (
+            params
+            if shape == "ball"
+            else rounding_parameters(params.active_scope, params.ring_point)
+        )
         tissue, _ = prepare_droplet(cells, seed, initial_shape=shape, rounding=rounding)
         return tissue, f"prepared (cells={cells}, seed={seed}, initial_shape={shape})"
     return load_droplet(source)
