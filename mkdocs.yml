@@ -130,15 +130,20 @@ extra:
       - activetissue.units
       - activetissue.presets
       - activetissue.errors
-    Protocols:
-      - activetissue.protocols.runner
-      - activetissue.protocols.run
-      - activetissue.protocols.droplet
-      - activetissue.protocols.compression
-      - activetissue.protocols.fusion
-      - activetissue.protocols.common
+    Run loop and assays:
+      - activetissue.simulation
+      - activetissue.simulation.actions
+      - activetissue.assays.run
+      - activetissue.assays.droplet
+      - activetissue.assays.compression
+      - activetissue.assays.fusion
+      - activetissue.assays.tension
+      - activetissue.assays.common
+    File pipelines:
+      - activetissue.pipelines.analyze
+      - activetissue.pipelines.track
+      - activetissue.pipelines.render
     Analysis:
-      - activetissue.protocols.analyze
       - activetissue.analysis.glassy
       - activetissue.analysis.msd
       - activetissue.analysis.dynamics

@@ -30,16 +30,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from activetissue.io.trajectory import read_frame
-from activetissue.model.integrator import Simulation, quiet_threads
-from activetissue.model.parameters import ModelParameters
-from activetissue.model.state import Tissue
-from activetissue.protocols.droplet import (
+from activetissue.assays.droplet import (
     minimize_fire,
     prepare_droplet,
     random_cube,
     save_droplet,
 )
+from activetissue.io.trajectory import read_frame
+from activetissue.model.integrator import Engine, quiet_threads
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
 from numpy_baseline import step as numpy_step
 
 CACHE = Path(__file__).parent / ".cache"
@@ -93,7 +93,7 @@ def passive_packing(n: int) -> tuple[Tissue, float]:
             box_length=box,
         )
         t0 = time.perf_counter()
-        sim = Simulation(cube, params)
+        sim = Engine(cube, params)
         fire = minimize_fire(sim)
         print(
             f"  FIRE on the random cube of {n} cells: {fire.iterations} iterations in"
@@ -104,7 +104,7 @@ def passive_packing(n: int) -> tuple[Tissue, float]:
     return Tissue(data["positions"], data["radii"]), float(data["box"])
 
 
-def count_rebuilds(sim: Simulation) -> list[int]:
+def count_rebuilds(sim: Engine) -> list[int]:
     """Wrap ``sim``'s list rebuild so each call is counted in the returned one-item list."""
     rebuilds = [0]
     build = sim._rebuild
@@ -122,7 +122,7 @@ def engine_rate(
 ) -> tuple[float, dict]:
     """Best of ``repeats`` timed stretches of ``steps`` steps (and the spread)."""
     numba.set_num_threads(threads)
-    sim = Simulation(tissue, params, seed=2)
+    sim = Engine(tissue, params, seed=2)
     sim.advance(20)  # compile, settle the list capacity
     rebuilds = count_rebuilds(sim)
     rates = []
@@ -155,11 +155,11 @@ def memory_probe(n: int, steps: int) -> None:
     """Run ``n`` cells for ``steps`` steps; print the peak memory the run added, per cell."""
     tissue = droplet(n)
     numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-    Simulation(droplet(1000), BEST_FIT).advance(2)  # compile before the baseline
+    Engine(droplet(1000), BEST_FIT).advance(2)  # compile before the baseline
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     rss_now = int(open("/proc/self/statm").read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
     t0 = time.perf_counter()
-    sim = Simulation(tissue, BEST_FIT, seed=2)
+    sim = Engine(tissue, BEST_FIT, seed=2)
     sim.advance(steps)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024

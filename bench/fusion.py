@@ -1,6 +1,6 @@
 """Benchmark: wall time of a full-size fusion run (2 × 1,000 cells), per 1,000 τ.
 
-Runs a short stretch of :func:`activetissue.protocols.fusion.run_fusion` (aspect ratio every
+Runs a short stretch of :func:`activetissue.assays.fusion.run_fusion` (aspect ratio every
 ``--measure-every`` τ, a trajectory frame every 10 measurements, a checkpoint at the end,
 no figures) after a warm-up that compiles the kernels, and extrapolates to 1,000 τ and to
 the paper's fusion run (τ_f = 33,500 τ; about 3 τ_f ≈ 100,000 τ to see the plateau).
@@ -36,10 +36,10 @@ def main(argv: list[str] | None = None) -> dict:
 
     import numba
 
-    from activetissue.model.integrator import Simulation
+    from activetissue.assays.droplet import prepare_droplet
+    from activetissue.assays.fusion import place_droplets, run_fusion
+    from activetissue.model.integrator import Engine
     from activetissue.model.parameters import ModelParameters
-    from activetissue.protocols.droplet import prepare_droplet
-    from activetissue.protocols.fusion import place_droplets, run_fusion
 
     if args.threads is not None:
         numba.set_num_threads(args.threads)
@@ -51,11 +51,11 @@ def main(argv: list[str] | None = None) -> dict:
 
     # Warm-up: compile the kernels outside the timed stretch.
     tissue, _, _ = place_droplets(a, b, 0.5)
-    Simulation(tissue, params, dt=0.01, seed=args.seed).advance(200)
+    Engine(tissue, params, dt=0.01, seed=args.seed).advance(200)
 
     with tempfile.TemporaryDirectory() as tmp:
         # The engine alone.
-        sim = Simulation(tissue, params, dt=0.01, seed=args.seed)
+        sim = Engine(tissue, params, dt=0.01, seed=args.seed)
         n_steps = int(round(args.stretch / 0.01))
         t0 = time.perf_counter()
         sim.advance(n_steps)

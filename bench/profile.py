@@ -40,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from activetissue.model import kernels as K
 from activetissue.model import neighbors as N
-from activetissue.model.integrator import Simulation, quiet_threads
+from activetissue.model.integrator import Engine, quiet_threads
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.random import chi3
 from engine import count_rebuilds, droplet
@@ -56,7 +56,7 @@ def best(fn, repeats: int = 3) -> float:
 
 
 def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]:
-    sim = Simulation(droplet(cells), params, seed=2)
+    sim = Engine(droplet(cells), params, seed=2)
     sim.advance(200)  # compile and settle the list capacity
     build = sim._rebuild
     rebuilds = count_rebuilds(sim)
@@ -141,7 +141,7 @@ def _renewal_pieces(pos, radii, ids, offsets, neighbors, t_off, t_src, seed_h, e
 
 def parts(cells: int) -> None:
     """A rebuild piece by piece and a renewal piece by piece, on the default preset."""
-    sim = Simulation(droplet(cells), ModelParameters(), seed=2)
+    sim = Engine(droplet(cells), ModelParameters(), seed=2)
     sim.advance(200)
     sim._pull_public()
     sim._rebuild()

@@ -12,7 +12,7 @@ same per frame; linking was measured to grow linearly with the number of frames)
     python bench/track.py --table               # detection vs SNR and z-voxel size
     python bench/track.py --validate            # the validation figures of the tests
 
-``--validate`` prints the figures of the validation tests (tests/protocols/test_imaging.py).
+``--validate`` prints the figures of the validation tests (tests/pipelines/test_track.py).
 ``--table`` runs the model (150 cells, ``per_cell`` reading at σ 0.70, p_t 0.04, Γ 0.04,
 R = 8 µm, a frame every 2 min at τ = 78 s), renders 20 frames at each SNR and z-voxel
 size, tracks them and prints the share of nuclei found within 2 µm, the share of true
@@ -33,7 +33,7 @@ import pandas as pd
 from activetissue.analysis import nuclei as nu
 from activetissue.analysis.render import RenderSettings, fit_volume, render_stack
 from activetissue.io.movie import write_movie
-from activetissue.protocols.imaging import track_movie
+from activetissue.pipelines.track import track_movie
 
 VOXEL = (0.86, 0.86, 4.0)
 DIAMETER = (8.0, 8.0, 12.0)
@@ -132,9 +132,9 @@ def speed(args: argparse.Namespace) -> None:
 
 def simulate(frames: int, seed: int = 1) -> np.ndarray:
     """The tests' truth: 150 cells, per_cell at the ectoderm calibration, µm, every 2 min."""
-    from activetissue.model.integrator import Simulation
+    from activetissue.assays.droplet import prepare_droplet
+    from activetissue.model.integrator import Engine
     from activetissue.model.parameters import ModelParameters
-    from activetissue.protocols.droplet import prepare_droplet
     from activetissue.sweep.observables import limit_threads
 
     with limit_threads(1):
@@ -142,7 +142,7 @@ def simulate(frames: int, seed: int = 1) -> np.ndarray:
         params = ModelParameters(
             adhesion=0.04, active_force=0.70, persistence_time=0.04, active_scope="per_cell"
         )
-        sim = Simulation(tissue, params, dt=0.01, seed=seed)
+        sim = Engine(tissue, params, dt=0.01, seed=seed)
         sim.advance(3000)
         pos = [sim.positions.copy()]
         for _ in range(frames - 1):
@@ -152,9 +152,9 @@ def simulate(frames: int, seed: int = 1) -> np.ndarray:
 
 
 def validate(args: argparse.Namespace) -> None:
-    """The validation of tests/protocols/test_imaging.py, with its figures printed."""
-    from activetissue.protocols.analyze import analyze_path
-    from activetissue.protocols.imaging import render_trajectory
+    """The validation of tests/pipelines/test_track.py, with its figures printed."""
+    from activetissue.pipelines.analyze import analyze_path
+    from activetissue.pipelines.render import render_trajectory
 
     cases = [
         ("60 frames, SNR 10 (default suite)", 60, 1, {}),

@@ -22,8 +22,8 @@ import numpy as np
 from tests.model.isotropy import droplet_runs, traceless_components
 from tests.model.test_isotropy import DROPLET_STEPS, RUNS, params
 
+from activetissue.assays.droplet import prepare_droplet
 from activetissue.io.jsonio import json_clean, write_json
-from activetissue.protocols.droplet import prepare_droplet
 
 
 def t_stats(tensors: np.ndarray) -> dict[str, float]:

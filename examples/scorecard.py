@@ -45,13 +45,13 @@ from activetissue.analysis.contacts import contact_network
 from activetissue.analysis.shape import fusion_geometry, hull_aspect_ratio
 from activetissue.analysis.structure import asphericity, gofr_peaks, pair_correlation
 from activetissue.analysis.tension import block_error
+from activetissue.assays.compression import run_compression
+from activetissue.assays.droplet import hull_shape, prepare_droplet, rounding_parameters
+from activetissue.assays.fusion import place_droplets
 from activetissue.io.jsonio import json_clean, write_json
-from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import RING_POINTS, ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.protocols.compression import run_compression
-from activetissue.protocols.droplet import hull_shape, prepare_droplet, rounding_parameters
-from activetissue.protocols.fusion import place_droplets
+from activetissue.simulation import Simulation
 from activetissue.sweep.observables import measure, simulate
 from activetissue.sweep.spec import PointRun
 

@@ -73,7 +73,9 @@ def test_no_private_name_imported_across_modules() -> None:
     assert found == [], "private names imported across modules:\n" + "\n".join(found)
 
 
-@pytest.mark.parametrize("layer", ["model", "io", "analysis", "plots", "protocols", "sweep"])
+@pytest.mark.parametrize(
+    "layer", ["model", "io", "analysis", "plots", "simulation", "assays", "pipelines", "sweep"]
+)
 def test_library_does_not_print(layer: str) -> None:
     found = [hit for path in sorted((SRC / layer).rglob("*.py")) for hit in print_calls(path)]
     assert found == [], "print() in the library (use return values, logging or warnings):\n" + (

@@ -200,7 +200,7 @@ def problems(package, modules: list[str]) -> list[str]:
 
 def test_modules_are_found() -> None:
     mods = api_modules()
-    assert "activetissue.protocols.droplet" in mods and "activetissue.analysis.glassy" in mods
+    assert "activetissue.assays.droplet" in mods and "activetissue.analysis.glassy" in mods
 
 
 def test_docstrings_match_signatures(package) -> None:

@@ -33,12 +33,12 @@ _EXPORTS = {
     # the model
     "ModelParameters": "activetissue.model.parameters",
     "Tissue": "activetissue.model.state",
-    "Simulation": "activetissue.protocols.runner",
+    "Simulation": "activetissue.simulation",
     "load_preset": "activetissue.presets",
     # run loop actions
-    "GSDWriter": "activetissue.protocols.runner",
-    "Checkpointer": "activetissue.protocols.runner",
-    "Every": "activetissue.protocols.runner",
+    "GSDWriter": "activetissue.simulation",
+    "Checkpointer": "activetissue.simulation",
+    "Every": "activetissue.simulation",
     # data
     "Trajectory": "activetissue.io.trajectory",
     "read_trajectory": "activetissue.io.trajectory",
@@ -50,12 +50,12 @@ _EXPORTS = {
     "pair_correlation": "activetissue.analysis.structure",
     "packing_fraction": "activetissue.analysis.structure",
     # protocols
-    "prepare_droplet": "activetissue.protocols.droplet",
-    "save_droplet": "activetissue.protocols.droplet",
-    "run_simulation": "activetissue.protocols.run",
-    "analyze_path": "activetissue.protocols.analyze",
-    "run_compression": "activetissue.protocols.compression",
-    "run_fusion": "activetissue.protocols.fusion",
+    "prepare_droplet": "activetissue.assays.droplet",
+    "save_droplet": "activetissue.assays.droplet",
+    "run_simulation": "activetissue.assays.run",
+    "analyze_path": "activetissue.pipelines.analyze",
+    "run_compression": "activetissue.assays.compression",
+    "run_fusion": "activetissue.assays.fusion",
     # sweeps
     "run_sweep": "activetissue.sweep.execute",
     "phase_diagram": "activetissue.sweep.phase",

@@ -23,8 +23,8 @@ def test_command_list_starts_with_demo(capsys):
 @pytest.mark.parametrize(
     ("command", "module", "function"),
     [
-        ("compress", "activetissue.protocols.compression", "run_compression"),
-        ("fuse", "activetissue.protocols.fusion", "run_fusion"),
+        ("compress", "activetissue.assays.compression", "run_compression"),
+        ("fuse", "activetissue.assays.fusion", "run_fusion"),
     ],
 )
 def test_every_set_key_is_listed_with_its_default(capsys, command, module, function):

@@ -8,7 +8,7 @@ import tifffile
 
 from activetissue.cli import main
 from activetissue.io.movie import write_movie
-from tests.protocols.test_imaging import write_trajectory
+from tests.pipelines.test_track import write_trajectory
 
 VOXEL = "0.86,0.86,4"
 

@@ -175,8 +175,8 @@ def test_droplet_from_a_ball(tmp_path, capsys):
     out = tmp_path / "ball"
     argv = ["droplet", "--cells", "150", "--shape", "ball", "--max-rounding-time", "5"]
     assert main([*argv, "--seed", "2", "--out", str(out), "--quiet"]) == 0
+    from activetissue.assays.droplet import roundness
     from activetissue.io.trajectory import read_frame
-    from activetissue.protocols.droplet import roundness
 
     pos, _, log = read_frame(out / "droplet.gsd", 0)
     assert len(pos) == 150 and log["initial_shape"] == "ball"

@@ -16,7 +16,7 @@ import itertools
 
 import numpy as np
 
-from activetissue.model.integrator import Simulation
+from activetissue.model.integrator import Engine
 from activetissue.model.state import Tissue
 from tests.model.reference import frame
 
@@ -73,7 +73,7 @@ def droplet_runs(droplet: Tissue, params, runs: int, steps: int) -> dict[str, np
     for k in range(runs):
         rot = Rotation.random(random_state=1000 + k).as_matrix()
         start = droplet.positions @ rot.T
-        sim = Simulation(Tissue(start, droplet.radii), params, seed=k + 1)
+        sim = Engine(Tissue(start, droplet.radii), params, seed=k + 1)
         sim.advance(steps)
         g = gyration_tensor(sim.positions)
         gyr.append(g)
@@ -96,7 +96,7 @@ def cube_rotations() -> list[np.ndarray]:
     return out
 
 
-def active_virial(sim: Simulation, box: float | None) -> np.ndarray:
+def active_virial(sim: Engine, box: float | None) -> np.ndarray:
     """Σ over active pulls of (r_i − r_j) ⊗ f_i / V (the pulls' virial stress, force on i).
 
     ``box`` None: free boundaries, and V = 1 (the virial itself).

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from activetissue.model.integrator import Simulation
+from activetissue.model.integrator import Engine
 from activetissue.model.parameters import RING_POINTS, ModelParameters
 from activetissue.model.state import Tissue
 from tests.model.reference import forces as reference_forces
@@ -16,7 +16,7 @@ PASSIVE = {"active_force": 0.0, "persistence_time": 0.07}
 
 def contact_forces(pos, radii, adhesion, **kw):
     params = ModelParameters(adhesion=adhesion, **PASSIVE, **kw)
-    return Simulation(Tissue(np.array(pos, float), np.array(radii, float)), params).compute_forces()
+    return Engine(Tissue(np.array(pos, float), np.array(radii, float)), params).compute_forces()
 
 
 def test_two_spheres_repulsive():
@@ -47,7 +47,7 @@ def test_two_spheres_hertz_by_hand():
 def test_contact_force_is_minus_energy_gradient(law):
     pos, radii = _random_cluster(5, 30, 5.0)
     params = ModelParameters(adhesion=0.04, **PASSIVE, contact_law=law)
-    sim = Simulation(Tissue(pos, radii), params)
+    sim = Engine(Tissue(pos, radii), params)
     f = sim.compute_forces()
     h = 1e-6
     for i, axis in [(0, 0), (7, 1), (19, 2)]:
@@ -55,7 +55,7 @@ def test_contact_force_is_minus_energy_gradient(law):
         for sign in (1, -1):
             moved = pos.copy()
             moved[i, axis] += sign * h
-            energies.append(Simulation(Tissue(moved, radii), params).contact_energy())
+            energies.append(Engine(Tissue(moved, radii), params).contact_energy())
         assert -(energies[0] - energies[1]) / (2 * h) == pytest.approx(f[i, axis], abs=1e-6)
 
 
@@ -124,7 +124,7 @@ def test_kernel_active_direction_is_unit_and_on_ring(ring):
         active_scope="per_pair",
         ring_point=ring,
     )
-    sim = Simulation(Tissue(pos, radii), params, seed=5)
+    sim = Engine(Tissue(pos, radii), params, seed=5)
     f = sim.compute_forces()
     draws = sim.active_draws()
     d = pos[1] - pos[0]
@@ -172,7 +172,7 @@ def test_cell_list_matches_brute_force_free(seed, n, density, adhesion, scope, l
         contact_law=law,
         ring_point=ring,
     )
-    sim = Simulation(Tissue(pos, radii), params, seed=seed)
+    sim = Engine(Tissue(pos, radii), params, seed=seed)
     f = sim.compute_forces()
     draws = sim.active_draws()
     if scope == "per_pair":
@@ -198,7 +198,7 @@ def test_cell_list_matches_brute_force_periodic(ring, seed, n, box):
         box_length=box,
         ring_point=ring,
     )
-    sim = Simulation(Tissue(pos, radii), params, seed=seed)
+    sim = Engine(Tissue(pos, radii), params, seed=seed)
     f = sim.compute_forces()
     ref = reference_forces(pos, radii, 0.04, draws=sim.active_draws(), box=box)
     np.testing.assert_allclose(f, ref, rtol=0, atol=1e-12)
@@ -210,7 +210,7 @@ def test_total_force_vanishes_and_centre_of_mass_is_fixed(scope):
     params = ModelParameters(
         adhesion=0.04, active_force=0.88, persistence_time=0.07, active_scope=scope
     )
-    sim = Simulation(Tissue(pos, radii), params, seed=2)
+    sim = Engine(Tissue(pos, radii), params, seed=2)
     com0 = sim.positions.mean(axis=0)
     for _ in range(60):
         sim.advance(1)

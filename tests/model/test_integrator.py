@@ -6,7 +6,7 @@ import pytest
 
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.model import integrator
-from activetissue.model.integrator import Simulation
+from activetissue.model.integrator import Engine
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 
@@ -14,7 +14,7 @@ BEST_FIT = ModelParameters(adhesion=0.04, active_force=0.88, persistence_time=0.
 
 
 def run(tissue, params=BEST_FIT, steps=300, seed=1, **kw):
-    sim = Simulation(tissue, params, seed=seed, **kw)
+    sim = Engine(tissue, params, seed=seed, **kw)
     sim.advance(steps)
     return sim
 
@@ -73,7 +73,7 @@ def test_resume_from_state_is_bit_identical(small_droplet, renewal, ring, scope)
     full = run(small_droplet, params, steps=400)
     half = run(small_droplet, params, steps=173)
     state = {k: np.array(v) for k, v in half.get_state().items()}
-    resumed = Simulation(small_droplet, params, seed=1)
+    resumed = Engine(small_droplet, params, seed=1)
     resumed.set_state(state)
     resumed.advance(400 - 173)
     assert resumed.step == 400
@@ -82,7 +82,7 @@ def test_resume_from_state_is_bit_identical(small_droplet, renewal, ring, scope)
 
 def test_chunking_of_advance_does_not_matter(small_droplet):
     a = run(small_droplet, steps=200).positions
-    sim = Simulation(small_droplet, BEST_FIT, seed=1)
+    sim = Engine(small_droplet, BEST_FIT, seed=1)
     for n in (1, 2, 3, 50, 144):
         sim.advance(n)
     assert np.array_equal(sim.positions, a)
@@ -92,7 +92,7 @@ def test_passive_pair_relaxes_to_contact_distance():
     # Overdamped harmonic pair: δ − Γ decays as exp(−2t) (each cell moves at rate 1).
     pos = np.array([[0.0, 0, 0], [1.6, 0, 0]])
     params = ModelParameters(adhesion=0.04, active_force=0.0, persistence_time=0.07)
-    sim = Simulation(Tissue(pos, np.ones(2)), params, dt=0.001)
+    sim = Engine(Tissue(pos, np.ones(2)), params, dt=0.001)
     sim.advance(1000)  # t = 1
     d = sim.positions[1, 0] - sim.positions[0, 0]
     excess = (2.0 - 1.6 - 0.04) * (1 - 2 * 0.001) ** 1000  # Euler's discrete decay
@@ -104,7 +104,7 @@ def test_blow_up_stops_with_step():
     params = ModelParameters(
         adhesion=0.0, active_force=0.0, persistence_time=0.07, max_step_displacement=1e-4
     )
-    sim = Simulation(Tissue(pos, np.ones(2)), params)
+    sim = Engine(Tissue(pos, np.ones(2)), params)
     with pytest.raises(SimulationUnstable, match="step 0"):
         sim.advance(10)
 
@@ -113,7 +113,7 @@ def test_overlap_bound_stops_run():
     pos = np.array([[0.0, 0, 0], [0.5, 0, 0]])
     params = ModelParameters(active_force=0.0, persistence_time=0.07, max_overlap=1.0)
     with pytest.raises(SimulationUnstable, match="max_overlap"):
-        Simulation(Tissue(pos, np.ones(2)), params).advance(5)
+        Engine(Tissue(pos, np.ones(2)), params).advance(5)
 
 
 def test_far_wanderer_does_not_break_cell_list(small_droplet):
@@ -139,13 +139,13 @@ def test_far_wanderer_does_not_break_cell_list(small_droplet):
 def test_bad_parameters_refused(kwargs, field):
     params = ModelParameters(**kwargs)
     with pytest.raises(UserError, match=field):
-        Simulation(Tissue(np.array([[0.0, 0, 0], [3, 0, 0]]), np.ones(2)), params)
+        Engine(Tissue(np.array([[0.0, 0, 0], [3, 0, 0]]), np.ones(2)), params)
 
 
 def test_bad_dt_and_cells_refused():
     tissue = Tissue(np.array([[0.0, 0, 0], [3, 0, 0]]), np.ones(2))
     with pytest.raises(UserError, match="dt"):
-        Simulation(tissue, BEST_FIT, dt=0.0)
+        Engine(tissue, BEST_FIT, dt=0.0)
     with pytest.raises(UserError, match="cells"):
         Tissue(np.zeros((1, 3)), np.ones(1))
 

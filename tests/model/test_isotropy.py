@@ -11,10 +11,10 @@ existed), must fail, which shows that each test can.
 import numpy as np
 import pytest
 
-from activetissue.model.integrator import Simulation
+from activetissue.assays.droplet import minimize_fire, prepare_droplet, random_cube
+from activetissue.model.integrator import Engine
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.protocols.droplet import minimize_fire, prepare_droplet, random_cube
 from tests.model.isotropy import (
     LONG_AXIS_LIMIT,
     cube_rotations,
@@ -63,7 +63,7 @@ def packing():
     passive = ModelParameters(
         adhesion=0.0, active_force=0.0, persistence_time=1.0, boundary="periodic", box_length=box
     )
-    sim = Simulation(cube, passive, seed=3)
+    sim = Engine(cube, passive, seed=3)
     minimize_fire(sim)
     return Tissue(np.mod(sim.positions, box), cube.radii), box
 
@@ -115,7 +115,7 @@ def bulk_runs(packing, p, steps=5000, every=50):
     stress, msd = [], []
     for k, rot in enumerate(cube_rotations()):
         start = np.mod((tissue.positions - centre) @ rot.T + centre, box)
-        sim = Simulation(Tissue(start, tissue.radii), p, seed=k + 1)
+        sim = Engine(Tissue(start, tissue.radii), p, seed=k + 1)
         samples = []
         disp = np.zeros_like(start)
         last = start.copy()

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from activetissue.model.integrator import Simulation
+from activetissue.model.integrator import Engine
 from activetissue.model.parameters import CHI3_MEAN, CHI3_SD, ModelParameters, xi_scale
 from activetissue.model.random import draw_chi3, draw_uniforms, sincos_turn
 from activetissue.model.state import Tissue
@@ -57,7 +57,7 @@ def _pair_sim(renewal, p_t=0.07, seed=4, n_pairs=400):
     params = ModelParameters(
         active_force=0.88, persistence_time=p_t, renewal=renewal, active_scope="per_pair"
     )
-    return Simulation(Tissue(pos, radii), params, dt=0.01, seed=seed)
+    return Engine(Tissue(pos, radii), params, dt=0.01, seed=seed)
 
 
 def _draw_history(sim, steps):
@@ -112,7 +112,7 @@ def test_draws_independent_across_windows_and_pullers_balanced():
 def test_new_contact_draws_fresh_values():
     pos = np.array([[0.0, 0, 0], [1.5, 0, 0]])
     params = ModelParameters(active_force=0.88, persistence_time=1.0, active_scope="per_pair")
-    sim = Simulation(Tissue(pos, np.ones(2)), params, seed=9)
+    sim = Engine(Tissue(pos, np.ones(2)), params, seed=9)
     sim.compute_forces()
     first = sim.active_draws()["amplitude"].copy()
     sim.positions[1, 0] = 2.5  # break the contact
@@ -130,7 +130,7 @@ def test_per_cell_one_pull_per_cell_on_a_contact():
     rng = np.random.default_rng(0)
     pos = rng.uniform(0, 7, size=(120, 3))
     params = ModelParameters(active_force=0.88, persistence_time=0.07, active_scope="per_cell")
-    sim = Simulation(Tissue(pos, np.ones(120)), params, seed=1)
+    sim = Engine(Tissue(pos, np.ones(120)), params, seed=1)
     sim.compute_forces()
     draws = sim.active_draws()
     i, j = sim.contacts()

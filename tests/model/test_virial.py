@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from activetissue.model.integrator import Simulation
+from activetissue.model.integrator import Engine
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from tests.conftest import random_cluster
@@ -39,7 +39,7 @@ def test_virial_matches_brute_force(scope, ring, law):
         ring_point=ring,
         contact_law=law,
     )
-    sim = Simulation(tissue, p, seed=3)
+    sim = Engine(tissue, p, seed=3)
     sim.advance(37)  # mid-window, after some renewals
     v = sim.virial()
     np.testing.assert_allclose(
@@ -54,7 +54,7 @@ def test_virial_periodic_and_profile_bins_sum_to_the_total():
     p = ModelParameters(
         adhesion=0.04, active_force=0.8, persistence_time=0.07, boundary="periodic", box_length=8.0
     )
-    sim = Simulation(tissue, p, seed=2)
+    sim = Engine(tissue, p, seed=2)
     sim.advance(20)
     bins = np.clip((np.mod(sim.positions[:, 2], 8.0) // 2.0).astype(int), 0, 3)
     v = sim.virial(bins, 4)
@@ -75,11 +75,11 @@ def test_contact_virial_is_minus_the_energy_strain_derivative(law):
 
     def energy(e):
         f = np.array([1 + e, 1 + e, (1 + e) ** -2])
-        return Simulation(Tissue(tissue.positions * f, tissue.radii), p).contact_energy()
+        return Engine(Tissue(tissue.positions * f, tissue.radii), p).contact_energy()
 
     h = 1e-6
     de = (energy(h) - energy(-h)) / (2 * h)
-    w = Simulation(tissue, p).virial()["contact"]
+    w = Engine(tissue, p).virial()["contact"]
     assert de == pytest.approx(-(w[0, 0] + w[1, 1] - 2 * w[2, 2]), rel=1e-6)
     assert abs(de) > 1.0
 
@@ -87,8 +87,8 @@ def test_contact_virial_is_minus_the_energy_strain_derivative(law):
 def test_virial_leaves_the_trajectory_unchanged():
     tissue = random_cluster(7, 80, 6.0)
     p = ModelParameters(adhesion=0.04, active_force=0.8, persistence_time=0.07)
-    a = Simulation(tissue, p, seed=9)
-    b = Simulation(tissue, p, seed=9)
+    a = Engine(tissue, p, seed=9)
+    b = Engine(tissue, p, seed=9)
     for _ in range(5):
         a.advance(13)
         a.virial()

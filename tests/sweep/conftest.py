@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from activetissue.assays.droplet import DropletReport, save_droplet
 from activetissue.model.state import Tissue
-from activetissue.protocols.droplet import DropletReport, save_droplet
 
 
 def lattice_cluster(seed: int = 0) -> Tissue:

@@ -9,7 +9,7 @@
 * :mod:`.glassy` — :class:`GlassyDynamics`, the compute object behind every D, α, t_c and τ*,
   and :func:`analyze_tracks`.
 
-Reading files, drawing and writing live above, in :mod:`activetissue.protocols.analyze`.
+Reading files, drawing and writing live above, in :mod:`activetissue.pipelines.analyze`.
 """
 
 from activetissue.analysis.caging import cage_breaking_events

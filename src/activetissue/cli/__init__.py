@@ -5,9 +5,10 @@ Every command states its units in ``--help``. A user mistake prints one line
 unstable exits with status 3 after keeping what it wrote; an interrupt exits with 130.
 
 Each submodule registers its own commands (``add_parsers``) next to their handlers:
-:mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.assays` (compress,
-fuse, analyze-compression, analyze-fusion), :mod:`.tension`, :mod:`.sweeps` (sweep, phase-diagram,
-calibrate, sensitivity), :mod:`.imaging` (track, render) and :mod:`.reproduce`.
+:mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.compression` (compress,
+analyze-compression), :mod:`.fusion` (fuse, analyze-fusion), :mod:`.tension`,
+:mod:`.sweeps` (sweep, phase-diagram, calibrate, sensitivity), :mod:`.imaging` (track,
+render) and :mod:`.reproduce`.
 """
 
 from __future__ import annotations
@@ -18,14 +19,23 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from activetissue.cli import analyze, assays, imaging, reproduce, simulate, sweeps, tension
+from activetissue.cli import (
+    analyze,
+    compression,
+    fusion,
+    imaging,
+    reproduce,
+    simulate,
+    sweeps,
+    tension,
+)
 from activetissue.cli._common import UNITS, Parser
 from activetissue.errors import SimulationUnstable, UserError
 
 EXIT_USER_ERROR = 2
 EXIT_UNSTABLE = 3
 EXIT_INTERRUPTED = 130
-COMMAND_MODULES = (simulate, analyze, assays, tension, sweeps, imaging, reproduce)
+COMMAND_MODULES = (simulate, analyze, compression, fusion, tension, sweeps, imaging, reproduce)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -10,9 +10,15 @@ import textwrap
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
 from activetissue.errors import UserError
+from activetissue.options import Options
+
+if TYPE_CHECKING:
+    from activetissue.model.parameters import ModelParameters
+
+OptionsT = TypeVar("OptionsT", bound=Options)
 
 UNITS = (
     "Units: length R (mean cell radius), time τ = b/K, force K·R; "
@@ -246,12 +252,13 @@ def set_keys_help(module: str, function: str) -> str:
         unit = _UNIT.search(description)
         if unit and isinstance(python, int | float) and not isinstance(python, bool):
             value += f" {unit[1]}"
-        # What "unset" stands for is in the rest of the description: keep all of it.
-        text = _ROLE.sub(r"\1", description).replace("``", "").rstrip(".")
-        text = text if value == "(unset)" else _first_sentence(text)
-        if text[1:2].islower():  # "Time step", not "R in µm"
-            text = text[:1].lower() + text[1:]
+        text = _help_text(description, value)
         rows.append((f"{arg.arg}={value}", text))
+    return _layout_set_keys(rows)
+
+
+def _layout_set_keys(rows: list[tuple[str, str]]) -> str:
+    """The ``--set`` block of ``--help``: ``KEY=DEFAULT  text`` rows, then the model's keys."""
     width = max(len(k) for k, _ in rows) + 2
     lines = ["--set keys (KEY=VALUE, repeatable), with their defaults:"]
     for key, text in rows:
@@ -271,10 +278,52 @@ def set_keys_help(module: str, function: str) -> str:
     return "\n".join(lines)
 
 
+def _help_text(description: str, value: str) -> str:
+    # What "unset" stands for is in the rest of the description: keep all of it.
+    text = _ROLE.sub(r"\1", description).replace("``", "").rstrip(".")
+    text = text if value == "(unset)" else _first_sentence(text)
+    if text[1:2].islower():  # "Time step", not "R in µm"
+        text = text[:1].lower() + text[1:]
+    return text
+
+
+def options_help(options: type[Options]) -> str:
+    """Every ``--set`` key of an assay, from its options' fields: default, unit, description."""
+    rows = []
+    for name, default, unit, description in options.help_rows():
+        value = _toml(default)
+        if unit and isinstance(default, int | float) and not isinstance(default, bool):
+            value += f" {unit}"
+        rows.append((f"{name}={value}", _help_text(description, value)))
+    return _layout_set_keys(rows)
+
+
+def assay_options(options: type[OptionsT], sets: list[str]) -> tuple[OptionsT, ModelParameters]:
+    """``--set`` overrides: ``model.KEY=...`` for the model, ``KEY=...`` for the options."""
+    from activetissue.model.parameters import ModelParameters
+    from activetissue.options import parse_override
+
+    model: dict[str, Any] = {}
+    keys: list[tuple[str, Any]] = []
+    for text in sets:
+        key, value = parse_override(text)
+        if key.startswith("model."):
+            model[key[len("model.") :]] = value
+        else:
+            keys.append((key, value))
+    names = options.field_names()
+    for key, _ in keys:
+        if key not in names:
+            raise UserError(
+                f"--set {key}: unknown key (model.* or one of {', '.join(sorted(names))})"
+            )
+    return options.from_overrides(dict(keys)), ModelParameters.from_dict(model)
+
+
 def protocol_kwargs(func: Callable[..., Any], sets: list[str]) -> dict[str, Any]:
     """``--set`` overrides: ``model.KEY=...`` for the model, ``KEY=...`` for ``func``'s options."""
-    from activetissue.io.config import parse_override
     from activetissue.model.parameters import ModelParameters
+    from activetissue.options import parse_override
 
     allowed = {
         name

@@ -14,7 +14,7 @@ from activetissue.errors import UserError
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from activetissue.analysis.glassy import format_summary
-    from activetissue.protocols.analyze import UnitsNotGiven, analyze_path
+    from activetissue.pipelines.analyze import UnitsNotGiven, analyze_path
 
     out = Path(args.out) if args.out else Path(args.path).with_suffix("").parent / "analysis"
     try:

@@ -17,7 +17,7 @@ IMAGING_UNITS = (
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    from activetissue.protocols.imaging import format_track_summary, track_movie
+    from activetissue.pipelines.track import format_track_summary, track_movie
 
     out = Path(args.out)
     record = track_movie(
@@ -51,7 +51,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from activetissue.protocols.imaging import render_trajectory
+    from activetissue.pipelines.render import render_trajectory
 
     record = render_trajectory(
         args.trajectory,

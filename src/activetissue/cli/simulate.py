@@ -16,7 +16,7 @@ from activetissue.errors import UserError
 
 
 def _cmd_droplet(args: argparse.Namespace) -> int:
-    from activetissue.protocols.droplet import prepare_droplet, save_droplet
+    from activetissue.assays.droplet import prepare_droplet, save_droplet
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -62,8 +62,8 @@ def _cmd_droplet(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from activetissue.assays.run import run_simulation
     from activetissue.io.config import load_run_config
-    from activetissue.protocols.run import run_simulation
 
     config = load_run_config(args.config, args.set, args.seed)
     with ProgressBar("run", args.quiet) as progress:
@@ -75,7 +75,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     from activetissue.io.jsonio import write_json
-    from activetissue.protocols.demo import format_demo, run_demo
+    from activetissue.reproduce.demo import format_demo, run_demo
 
     bars: dict[str, Any] = {}
 

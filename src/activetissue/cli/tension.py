@@ -10,7 +10,7 @@ from activetissue.cli._common import UNITS, ProgressBar, print_summary, protocol
 
 
 def _cmd_tension(args: argparse.Namespace) -> int:
-    from activetissue.protocols.tension import run_tension
+    from activetissue.assays.tension import run_tension
 
     kwargs = protocol_kwargs(run_tension, args.set)
     kwargs.setdefault("seed", args.seed)

@@ -2,7 +2,7 @@
 
 Written atomically (temporary file in the same folder, then rename), so an interrupted
 write never replaces a good checkpoint with a broken one. A checkpoint holds the state
-arrays of :meth:`activetissue.model.integrator.Simulation.get_state` plus a JSON string
+arrays of :meth:`activetissue.model.integrator.Engine.get_state` plus a JSON string
 of the run's parameters, which a resume compares with its own.
 """
 

@@ -25,6 +25,7 @@ from typing import Any
 
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters, check_dt
+from activetissue.options import parse_override
 
 
 @dataclass(frozen=True)
@@ -83,22 +84,6 @@ _TOP_TYPES = {
     "checkpoint_every": int,
     "seed": int,
 }
-
-
-def parse_override(text: str) -> tuple[str, Any]:
-    """Split ``key=value`` and read the value as TOML (or a bare string)."""
-    if "=" not in text:
-        raise UserError(f"--set {text!r}: expected key=value")
-    key, raw = text.split("=", 1)
-    key = key.strip()
-    raw = raw.strip()
-    if not key:
-        raise UserError(f"--set {text!r}: empty key")
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return key, value
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:

@@ -95,7 +95,7 @@ class Tracks:
         ``"length"`` and/or ``"time"`` when neither the file nor the caller gave that
         unit, so that positions are taken as px or time is measured in frames. An analysis
         refuses such tracks unless told to assume them
-        (:func:`activetissue.protocols.analyze.analyze_path`).
+        (:func:`activetissue.pipelines.analyze.analyze_path`).
     """
 
     positions: np.ndarray

@@ -1,16 +1,17 @@
 """The integrator: explicit Euler for the overdamped active adhesive sphere model.
 
-:class:`Simulation` owns a tissue's state, the neighbour list and the per-contact
+:class:`Engine` owns a tissue's state, the neighbour list and the per-contact
 renewal state, and advances them with the compiled kernels of
 :mod:`activetissue.model.kernels`. The per-step hot path runs entirely in numba; Python
 is entered only to rebuild the neighbour list (every few tens of steps) and between
-output frames.
+output frames. The run loop, with its actions and writers, is
+:class:`activetissue.simulation.Simulation`, a subclass; the engine only steps.
 
 Reproducibility: every random number is a function of (seed, original cell indices,
 birth step, epoch), forces are summed in fixed point (exact, order-free integer sums),
 and each thread writes only its own block's accumulator, so a run is bit-identical for
 the same seed on any number of threads, in any memory order of the cells, and a run
-resumed from :meth:`Simulation.get_state` continues bit-identically.
+resumed from :meth:`Engine.get_state` continues bit-identically.
 
 Memory order: the engine keeps its per-cell arrays sorted by the bins of its cell list
 (re-sorted at every list rebuild), so that neighbours are near in memory. The public
@@ -98,7 +99,7 @@ def quiet_threads(layer: str = "workqueue") -> str:
     return layer
 
 
-class Simulation:
+class Engine:
     """Overdamped dynamics of a tissue under the model.
 
     Parameters
@@ -677,3 +678,18 @@ def _draws(value: Any, name: str) -> np.ndarray:
             "cannot be resumed; start the run again)"
         )
     return draws.copy()
+
+
+def __getattr__(name: str) -> Any:
+    # The engine was called Simulation before the run loop took that name.
+    if name == "Simulation":
+        import warnings
+
+        warnings.warn(
+            "activetissue.model.integrator.Simulation is now Engine; the run loop is "
+            "activetissue.simulation.Simulation",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return Engine
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -27,16 +27,16 @@ Stages
     :func:`activetissue.sweep.sensitivity.sensitivity_from_rows`); the −20 % points answer
     the paper's "σ or p_t 20 % lower arrests the tissue".
 ``compression``
-    The tensiometer on ``seeds`` droplets (:func:`~activetissue.protocols.compression.
+    The tensiometer on ``seeds`` droplets (:func:`~activetissue.assays.compression.
     run_compression`), or existing runs (``compression_runs``); mean ± standard deviation
-    over seeds (:func:`~activetissue.protocols.compression.combine_seeds`).
+    over seeds (:func:`~activetissue.assays.compression.combine_seeds`).
 ``fusion``
-    Two droplets (:func:`~activetissue.protocols.fusion.run_fusion`), or an existing run
+    Two droplets (:func:`~activetissue.assays.fusion.run_fusion`), or an existing run
     (``fusion_run``, finished or not), analysed by
-    :func:`~activetissue.protocols.fusion.analyze_fusion_run` with the compression stage's
+    :func:`~activetissue.assays.fusion.analyze_fusion_run` with the compression stage's
     surface tension for Young's rescaling.
 ``readings`` (only when asked)
-    The paper's best fit under every reading (:func:`~activetissue.protocols.reproduction.
+    The paper's best fit under every reading (:func:`~activetissue.reproduce.readings.
     run_readings`), a section of the report.
 
 Each stage's result is cached in ``DIR/<stage>/result.json`` with its options; a stage whose

@@ -14,7 +14,7 @@ from typing import Any
 
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.protocols.runner import Progress
+from activetissue.simulation import Progress
 
 
 class Tracker:
@@ -60,8 +60,8 @@ class Context:
     def droplet(self, cells: int, seed: int, shape: str = "cube") -> Tissue:
         """A rounded droplet (cached in DIR/droplets/): the paper's rounded cube, or a ball
         carved from a packing and settled under the preset (``shape="ball"``)."""
+        from activetissue.assays.droplet import prepare_droplet, save_droplet
         from activetissue.io.trajectory import read_frame
-        from activetissue.protocols.droplet import prepare_droplet, save_droplet
 
         d = self.sizes["droplet"]
         tag = "" if shape == "cube" else f"-{shape}"

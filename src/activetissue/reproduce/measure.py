@@ -59,13 +59,12 @@ def run_and_measure(
 ) -> dict[str, Any]:
     """Run a droplet, record a frame every 1 τ after the transient, measure like the paper."""
     from activetissue.analysis.structure import droplet_gofr
-    from activetissue.model.integrator import Simulation
-    from activetissue.protocols.runner import Every, run_loop
+    from activetissue.simulation import Every, Simulation
 
     sim = Simulation(tissue, params, dt=DT, seed=seed)
     n_cells = tissue.n_cells
     steps_t = int(round(transient / DT))
-    run_loop(sim, steps_t)
+    sim.run(steps_t)
     ctx.tracker.add(n_cells * steps_t, message=status)
     n_frames = int(round((duration - transient) / 1.0)) + 1
     frames = np.empty((n_frames, n_cells, 3))
@@ -80,7 +79,7 @@ def run_and_measure(
         if k % 20 == 0 or k == n_frames - 1:
             ctx.tracker.add(n_cells * every * (k - (k - 1) // 20 * 20), message=status)
 
-    run_loop(sim, (n_frames - 1) * every, [Every(every, record, phase=steps_t)])
+    sim.run((n_frames - 1) * every, [Every(every, record, phase=steps_t)])
     out = measure_frames(frames, np.arange(n_frames) * 1.0, sim.radii)
     if gofr_frames:
         out["gofr"] = droplet_gofr(frames[-gofr_frames:])

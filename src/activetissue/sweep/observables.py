@@ -77,8 +77,8 @@ def prepare_droplet_arrays(
     dict
         ``positions`` (N, 3) and ``radii`` (N,) in R, ``info`` (the preparation report).
     """
+    from activetissue.assays.droplet import prepare_droplet, save_droplet
     from activetissue.io.trajectory import read_frame
-    from activetissue.protocols.droplet import prepare_droplet, save_droplet
 
     src = DropletSource(**source)
     last: Exception | None = None
@@ -135,8 +135,7 @@ def simulate(
     SimulationUnstable
         With ``.partial`` set to the overlap statistics gathered up to the failure.
     """
-    from activetissue.model.integrator import Simulation
-    from activetissue.protocols.runner import Every, run_loop
+    from activetissue.simulation import Every, Simulation
 
     params = ModelParameters.from_dict(model)
     sim = Simulation(Tissue(positions, radii), params, dt=run.dt, seed=seed)
@@ -174,10 +173,10 @@ def simulate(
 
     try:
         # Frames at the end of the transient, then every output_every steps after it.
-        run_loop(sim, run.transient_steps)
+        sim.run(run.transient_steps)
         observe_frame(sim)
         later = Every(run.output_every, observe_frame, phase=run.transient_steps)
-        run_loop(sim, (n_frames - 1) * run.output_every, [later])
+        sim.run((n_frames - 1) * run.output_every, [later])
     except SimulationUnstable as exc:
         raise exc.with_partial(max_overlap=stats["max"]) from None
     finally:

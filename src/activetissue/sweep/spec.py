@@ -414,7 +414,7 @@ def _run_config(run: dict[str, Any]) -> PointRun:
 
 def _rounding(table: Any, model: dict[str, Any]) -> dict[str, Any]:
     """Rounding-stage parameters: the reading's (:func:`rounding_parameters`), overridden."""
-    from activetissue.protocols.droplet import rounding_parameters
+    from activetissue.assays.droplet import rounding_parameters
 
     if not isinstance(table, dict):
         raise UserError("droplet.rounding: expected a table of model keys")

@@ -1,9 +1,9 @@
 """Compression: the tensiometer on ``seeds`` droplets (Fig. 4F), or existing runs.
 
-:func:`~activetissue.protocols.compression.run_compression` on balls carved from a packing
+:func:`~activetissue.assays.compression.run_compression` on balls carved from a packing
 (round from the start), or the runs in ``compression_runs``; each analysed by
-:func:`~activetissue.protocols.compression.analyze_compression_run`, then mean ± standard
-deviation over seeds (:func:`~activetissue.protocols.compression.combine_seeds`).
+:func:`~activetissue.assays.compression.analyze_compression_run`, then mean ± standard
+deviation over seeds (:func:`~activetissue.assays.compression.combine_seeds`).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
 
 def _simulate(ctx: Context, s: dict[str, Any]) -> list[Path]:
     """One tensiometer run per seed in DIR/compression/seed<k>/ (kept when it matches)."""
-    from activetissue.protocols.compression import run_compression
+    from activetissue.assays.compression import run_compression
 
     dirs = []
     for k in range(s["seeds"]):
@@ -73,7 +73,7 @@ def _simulate(ctx: Context, s: dict[str, Any]) -> list[Path]:
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     """Each run analysed (with its force curve for the figure), and the seeds combined."""
-    from activetissue.protocols.compression import analyze_compression_run, combine_seeds
+    from activetissue.assays.compression import analyze_compression_run, combine_seeds
 
     dirs = [Path(d) for d in opts.get("runs") or []]
     if not dirs:

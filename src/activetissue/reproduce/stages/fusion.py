@@ -1,8 +1,8 @@
 """Fusion: two droplets fuse (Fig. 5F), or an existing run (finished or not) is analysed.
 
-:func:`~activetissue.protocols.fusion.run_fusion` on two balls carved from a packing and
+:func:`~activetissue.assays.fusion.run_fusion` on two balls carved from a packing and
 settled under the preset, or the run in ``fusion_run``; analysed by
-:func:`~activetissue.protocols.fusion.analyze_fusion_run` with the measured surface tension
+:func:`~activetissue.assays.fusion.analyze_fusion_run` with the measured surface tension
 (the slab's, else the plates') for Young's rescaling.
 """
 
@@ -30,7 +30,7 @@ def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
 
 def _simulate(ctx: Context, s: dict[str, Any], d: Path) -> None:
     """Run (or go on with) the fusion in ``d`` unless a run with these options is there."""
-    from activetissue.protocols.fusion import run_fusion
+    from activetissue.assays.fusion import run_fusion
 
     want = {"duration": s["duration"], "cells": s["cells"], "droplet_shape": "ball"}
     if cache.options_match(d, want):
@@ -47,7 +47,7 @@ def _simulate(ctx: Context, s: dict[str, Any], d: Path) -> None:
 
     extra = {k: s[k] for k in ("plateau_stop", "checkpoint_every") if k in s}
     # Balls carved from a packing, settled under the preset: round droplets
-    # (protocols.fusion, ``droplet_shape``).
+    # (assays.fusion, ``droplet_shape``).
     run_fusion(
         None,
         None,
@@ -70,7 +70,7 @@ def _simulate(ctx: Context, s: dict[str, Any], d: Path) -> None:
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     """The fusion analysed, its series and fits for the figure, and its snapshots."""
-    from activetissue.protocols.fusion import analyze_fusion_run
+    from activetissue.assays.fusion import analyze_fusion_run
 
     d = Path(opts["run"]) if opts.get("run") else ctx.out / "fusion" / "run"
     if not opts.get("run"):

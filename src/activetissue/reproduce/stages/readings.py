@@ -1,7 +1,7 @@
 """Readings (only when asked): the paper's best fit under every reading, a report section.
 
-:func:`~activetissue.protocols.reproduction.run_readings` on one droplet; the section is the
-table of :func:`~activetissue.protocols.reproduction.format_table`, and the stage adds no
+:func:`~activetissue.reproduce.readings.run_readings` on one droplet; the section is the
+table of :func:`~activetissue.reproduce.readings.format_table`, and the stage adds no
 row to the claims table.
 """
 
@@ -23,7 +23,7 @@ def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     """The readings' rows and their table."""
-    from activetissue.protocols.reproduction import READINGS, format_table, run_readings
+    from activetissue.reproduce.readings import READINGS, format_table, run_readings
 
     s = opts["sizes"]
     readings = [tuple(r) for r in opts.get("readings") or READINGS]

@@ -11,7 +11,7 @@ from activetissue.reproduce.sizes import DT
 
 NAME = "tension"
 TENSION_MIN_CELLS = 200
-"""A slab of 2 × 2 tiles needs about 180 cells to leave a gap in z (protocols.tension)."""
+"""A slab of 2 × 2 tiles needs about 180 cells to leave a gap in z (assays.tension)."""
 
 
 def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
@@ -21,7 +21,7 @@ def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     """γ of a periodic slab by the virial of every pair force (no plates, no fit)."""
-    from activetissue.protocols.tension import run_tension
+    from activetissue.assays.tension import run_tension
 
     s = opts["sizes"]
     cells = max(int(s["cells"]), TENSION_MIN_CELLS)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from activetissue.errors import UserError
-from activetissue.model.integrator import Simulation as Engine
+from activetissue.model.integrator import Engine
 from activetissue.model.parameters import ModelParameters
-from activetissue.protocols.runner import (
+from activetissue.simulation import (
     Checkpointer,
     Every,
     GSDWriter,

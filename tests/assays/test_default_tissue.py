@@ -5,9 +5,9 @@ import pytest
 
 from activetissue.analysis.contacts import contact_network, detached_cells
 from activetissue.analysis.msd import mean_squared_displacement
-from activetissue.model.integrator import Simulation
+from activetissue.assays.droplet import prepare_droplet
 from activetissue.model.parameters import ModelParameters
-from activetissue.protocols.droplet import prepare_droplet
+from activetissue.simulation import Simulation
 
 
 @pytest.fixture(scope="module")

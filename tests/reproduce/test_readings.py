@@ -1,6 +1,6 @@
 """The readings comparison runs end to end on a tiny droplet and tabulates each reading."""
 
-from activetissue.protocols.reproduction import format_table, paper_values, run_readings
+from activetissue.reproduce.readings import format_table, paper_values, run_readings
 
 
 def test_paper_values_are_shipped():

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from activetissue.model.integrator import Simulation
-from activetissue.model.parameters import ModelParameters, sample_radii
-from activetissue.protocols.droplet import (
+from activetissue.assays.droplet import (
     hull_shape,
     minimize_fire,
     prepare_droplet,
     random_cube,
     roundness,
 )
+from activetissue.model.parameters import ModelParameters, sample_radii
+from activetissue.simulation import Simulation
 
 
 def test_random_cube_has_packing_fraction_one():
@@ -77,14 +77,14 @@ def test_a_stuck_cube_is_stationary_but_not_rounded():
 
 
 def test_ball_asphericity_falls_with_the_number_of_points():
-    from activetissue.protocols.droplet import ball_asphericity
+    from activetissue.assays.droplet import ball_asphericity
 
     small, large = ball_asphericity(100), ball_asphericity(2000)
     assert 0 < large < small < 1 - (np.pi / 6) ** (1 / 3)  # rounder than a cube
 
 
 def test_roundness_of_a_ball_and_of_a_rod():
-    from activetissue.protocols.droplet import roundness
+    from activetissue.assays.droplet import roundness
 
     rng = np.random.default_rng(0)
     pts = rng.normal(size=(500, 3))

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from activetissue.analysis.tension import normal_minus_tangential
+from activetissue.assays.tension import prepare_slab, run_tension, slab_coordinates
 from activetissue.errors import UserError
-from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from activetissue.protocols.tension import prepare_slab, run_tension, slab_coordinates
+from activetissue.simulation import Simulation
 
 
 def passive(box, adhesion=0.05):

@@ -4,9 +4,9 @@ import pandas as pd
 import pytest
 
 from activetissue import _checks, paper
+from activetissue.assays import common, compression, fusion
 from activetissue.errors import UserError
 from activetissue.model.state import Tissue
-from activetissue.protocols import common, compression, fusion
 
 
 def test_parse_formats_reads_text_and_lists():

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
+from activetissue.assays.run import run_simulation
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.io.config import RunConfig
 from activetissue.io.trajectory import read_trajectory
 from activetissue.model.parameters import ModelParameters
-from activetissue.protocols.run import run_simulation
 
 
 def config(path, **kw):

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from activetissue.model.integrator import Simulation
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
+from activetissue.simulation import Simulation
 
 PARAMS = ModelParameters.from_dict({"preset": "paper"})
 """The paper's Table 1 under the default reading; its units: R 8 µm, τ 4 s, K·R 3e-4 dyn."""

@@ -19,8 +19,9 @@ import tifffile
 from activetissue.analysis import nuclei as nu
 from activetissue.errors import UserError
 from activetissue.io.trajectory import TrajectoryWriter, make_frame
-from activetissue.protocols.analyze import analyze_path
-from activetissue.protocols.imaging import TRACK_COLUMNS, render_trajectory, track_movie
+from activetissue.pipelines.analyze import analyze_path
+from activetissue.pipelines.render import render_trajectory
+from activetissue.pipelines.track import TRACK_COLUMNS, track_movie
 
 STEPS_PER_FRAME = 154  # 2 min at τ = 78 s, dt = 0.01 τ
 DIAMETER = "8,8,12um"
@@ -44,8 +45,8 @@ def write_trajectory(path, positions, dt_tau=1.54):
 
 def simulate(tissue, frames, seed=1):
     """Positions (frames, N, 3) in R of the per_cell reading at the ectoderm calibration."""
-    from activetissue.model.integrator import Simulation
     from activetissue.model.parameters import ModelParameters
+    from activetissue.simulation import Simulation
     from activetissue.sweep.observables import limit_threads
 
     params = ModelParameters(
@@ -205,7 +206,7 @@ def test_a_bad_frame_in_a_worker_is_a_user_error(tracked_60, tmp_path):
 def test_a_failed_run_leaves_no_output(tracked_60, tmp_path, monkeypatch):
     movie, _, _ = tracked_60
     out = tmp_path / "out"
-    import activetissue.protocols.imaging as imaging
+    import activetissue.pipelines.track as imaging
 
     def broken(*args, **kwargs):
         raise RuntimeError("figure failed")

@@ -11,18 +11,18 @@ import tifffile
 from skimage.draw import disk
 
 from activetissue.analysis.structure import outer_radius
-from activetissue.errors import UserError
-from activetissue.io.checkpoint import load_checkpoint
-from activetissue.io.trajectory import read_trajectory
-from activetissue.model.parameters import ModelParameters
-from activetissue.model.state import Tissue
-from activetissue.protocols.fusion import (
+from activetissue.assays.fusion import (
     _plateau_reached,
     analyze_fusion_movie,
     place_droplets,
     run_fusion,
 )
-from tests.protocols.helpers import PARAMS, _one_thread, ball_droplet  # noqa: F401
+from activetissue.errors import UserError
+from activetissue.io.checkpoint import load_checkpoint
+from activetissue.io.trajectory import read_trajectory
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
+from tests.assays.helpers import PARAMS, _one_thread, ball_droplet  # noqa: F401
 
 # Passive adhesive spheres: no activity, so a pair pushed into each other relaxes at once.
 PASSIVE = ModelParameters(adhesion=0.04, active_force=0.0, persistence_time=1.0)
@@ -207,7 +207,7 @@ def test_long_fusion_under_the_model(tmp_path):
     # Two prepared 300-cell droplets, 1,000 τ under the default reading, with checkpoints
     # and the plateau stop armed. Checks that the run completes, the series is complete,
     # and the summary either fits τ_f or says why not; prints the AR trend.
-    from activetissue.protocols.droplet import prepare_droplet
+    from activetissue.assays.droplet import prepare_droplet
 
     a, _ = prepare_droplet(300, seed=1)
     b, _ = prepare_droplet(300, seed=2)
@@ -222,7 +222,7 @@ def test_long_fusion_under_the_model(tmp_path):
 
 def test_analysis_of_a_run_and_young_rescaling(tmp_path, pair150):
     from activetissue.analysis.tensiometry import SimulationUnits
-    from activetissue.protocols.fusion import analyze_fusion_run, young_rescaling
+    from activetissue.assays.fusion import analyze_fusion_run, young_rescaling
 
     a, b = pair150
     run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=20.0,
@@ -246,7 +246,7 @@ def test_analysis_of_a_run_and_young_rescaling(tmp_path, pair150):
 
 
 def test_analysis_of_a_run_still_in_progress(tmp_path, pair150):
-    from activetissue.protocols.fusion import analyze_fusion_run
+    from activetissue.assays.fusion import analyze_fusion_run
 
     a, b = pair150
     run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=10.0,

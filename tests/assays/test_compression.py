@@ -11,17 +11,17 @@ import pandas as pd
 import pytest
 
 from activetissue.analysis.tensiometry import hertz_force
-from activetissue.errors import UserError
-from activetissue.io.trajectory import read_frame
-from activetissue.model.integrator import Simulation
-from activetissue.model.state import Tissue
-from activetissue.model.walls import Walls, cell_wall_forces, wall_force_on_cell
-from activetissue.protocols.compression import (
+from activetissue.assays.compression import (
     analyze_compression_curve,
     plate_setup,
     run_compression,
 )
-from tests.protocols.helpers import PARAMS, _one_thread, ball_droplet  # noqa: F401
+from activetissue.errors import UserError
+from activetissue.io.trajectory import read_frame
+from activetissue.model.state import Tissue
+from activetissue.model.walls import Walls, cell_wall_forces, wall_force_on_cell
+from activetissue.simulation import Simulation
+from tests.assays.helpers import PARAMS, _one_thread, ball_droplet  # noqa: F401
 
 
 @pytest.fixture(scope="module")
@@ -293,7 +293,7 @@ def test_paper_size_compression(tmp_path):
     # 1 R/τ, 500 τ hold (~1e3 s on 2 cores). Paper: τ_r = 98 ± 14 τ, F = 1.45,
     # R1 = 8.9, R2 = 10.1, R3 = 5.3, γ ≈ 0.034 dyn/cm. Checks the physics that must hold
     # whatever the model reading gives, and prints the measurements for the record.
-    from activetissue.protocols.droplet import prepare_droplet
+    from activetissue.assays.droplet import prepare_droplet
 
     tissue, _ = prepare_droplet(1000, seed=1)
     s = run_compression(tissue, tmp_path, parameters=PARAMS, quiet=True)
@@ -308,7 +308,7 @@ def test_paper_size_compression(tmp_path):
 
 
 def test_reanalysis_of_a_run_matches_and_adds_the_new_measurements(tmp_path, droplet300):
-    from activetissue.protocols.compression import analyze_compression_run, combine_seeds
+    from activetissue.assays.compression import analyze_compression_run, combine_seeds
 
     s = run_compression(droplet300, tmp_path, parameters=PARAMS, hold_time=30.0, bootstrap=0,
                         output_every=2.0, seed=2, quiet=True)  # fmt: skip
@@ -332,7 +332,7 @@ def test_reanalysis_of_a_run_matches_and_adds_the_new_measurements(tmp_path, dro
 
 
 def test_r1_r2_fitted_says_why_not():
-    from activetissue.protocols.compression import r1_r2_fitted
+    from activetissue.assays.compression import r1_r2_fitted
 
     ok, why = r1_r2_fitted({"R1": 9.0, "R2": 8.0, "circle_points": 12, "errors": {"R2": 0.5}})
     assert ok and why == ""

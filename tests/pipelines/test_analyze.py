@@ -11,7 +11,7 @@ from activetissue.analysis.glassy import format_summary
 from activetissue.analysis.structure import packing_fraction
 from activetissue.errors import UserError
 from activetissue.io.trajectory import TrajectoryWriter, make_frame
-from activetissue.protocols.analyze import UnitsNotGiven, analyze_path
+from activetissue.pipelines.analyze import UnitsNotGiven, analyze_path
 from tests.analysis.walkers import caged_walkers
 
 

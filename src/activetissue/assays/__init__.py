@@ -1,0 +1,1 @@
+"""Assays: droplet preparation, a plain run, tensiometer compression, fusion, the slab tension."""

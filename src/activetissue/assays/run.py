@@ -1,0 +1,148 @@
+"""Running the model from an initial GSD frame, with trajectory, checkpoints and record.
+
+Outputs in the run's folder:
+
+- ``trajectory.gsd``: a frame at step 0 and every ``output_every`` steps (flushed);
+- ``checkpoint.npz``: the full state every ``checkpoint_every`` steps and at the end;
+- ``run.json``: parameters, seed, version, steps, wall time, particle-steps per second
+  and the run's status (``finished``, ``running``, ``unstable`` with step and reason).
+
+``resume=True`` continues from the checkpoint bit-identically: frames written after the
+checkpoint are dropped and written again.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import numba
+
+from activetissue import __version__
+from activetissue.errors import SimulationUnstable
+from activetissue.io.checkpoint import save_checkpoint
+from activetissue.io.config import RunConfig
+from activetissue.io.jsonio import write_json
+from activetissue.io.trajectory import read_frame
+from activetissue.model.state import Tissue
+from activetissue.simulation import (
+    Checkpointer,
+    GSDWriter,
+    Progress,
+    Simulation,
+    resume_from_checkpoint,
+)
+
+TRAJECTORY = "trajectory.gsd"
+CHECKPOINT = "checkpoint.npz"
+RECORD = "run.json"
+
+
+def _record(
+    config: RunConfig,
+    sim: Simulation,
+    status: str,
+    wall: float,
+    steps_run: int,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    rec = {
+        "package": "activetissue",
+        "version": __version__,
+        "status": status,
+        "seed": config.seed,
+        **config.model.describe(),
+        "parameters": config.to_dict(),
+        "cells": sim.n_cells,
+        "steps_done": sim.step,
+        "time": sim.time,
+        "wall_time_s": wall,
+        "particle_steps_per_s": (steps_run * sim.n_cells / wall) if wall > 0 else None,
+        "threads": numba.get_num_threads(),
+        "python": platform.python_version(),
+        "numba": numba.__version__,
+    }
+    if extra:
+        rec.update(extra)
+    return rec
+
+
+def run_simulation(
+    config: RunConfig,
+    out_dir: str | os.PathLike[str],
+    *,
+    resume: bool = False,
+    progress: Progress | None = None,
+    tissue: Tissue | None = None,
+) -> dict[str, Any]:
+    """Run ``config`` writing into ``out_dir``; returns the run record (``run.json``).
+
+    Parameters
+    ----------
+    config : RunConfig
+        Validated configuration; ``config.initial`` is read unless ``tissue`` is given.
+    out_dir : path-like
+        Output folder (created).
+    resume : bool
+        Continue from ``out_dir/checkpoint.npz`` (its parameters must match).
+    progress : callable(t, total, status) or None
+        Called after every chunk, times in τ (:data:`activetissue.simulation.Progress`).
+    tissue : Tissue or None
+        Start from this tissue instead of reading ``config.initial``.
+
+    Raises
+    ------
+    SimulationUnstable
+        After recording the failure in ``run.json``; the trajectory keeps every frame
+        written before it.
+    """
+    if tissue is None:
+        config.validate()
+    else:
+        config.model.validate(config.dt)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    params_record = {**config.to_dict(), **config.model.describe(), "version": __version__}
+    if tissue is None:
+        positions, radii, _ = read_frame(config.initial)
+        tissue = Tissue(positions, radii)
+    sim = Simulation(tissue, config.model, dt=config.dt, seed=config.seed)
+    traj_path = out / TRAJECTORY
+    ckpt_path = out / CHECKPOINT
+    if resume:
+        resume_from_checkpoint(sim, ckpt_path, config.to_dict(), traj_path)
+    writer = GSDWriter(traj_path, config.output_every, params_record, mode="a" if resume else "w")
+    if not resume:
+        writer(sim)
+    actions: list[Any] = [writer]
+    if config.checkpoint_every:
+        actions.append(Checkpointer(ckpt_path, config.checkpoint_every, config.to_dict()))
+    start_step = sim.step
+    t0 = time.perf_counter()
+    write_json(out / RECORD, _record(config, sim, "running", 0.0, 0))
+    try:
+        try:
+            sim.run(max(0, config.steps - sim.step), actions, progress=progress)
+        except SimulationUnstable as exc:
+            wall = time.perf_counter() - t0
+            extra = {"unstable_step": exc.step, "reason": exc.reason}
+            rec = _record(config, sim, "unstable", wall, sim.step - start_step, extra)
+            write_json(out / RECORD, rec)
+            raise
+        except KeyboardInterrupt:
+            wall = time.perf_counter() - t0
+            rec = _record(config, sim, "interrupted", wall, sim.step - start_step)
+            write_json(out / RECORD, rec)
+            raise
+        if sim.step % config.output_every:
+            writer(sim)  # the last frame, when the run does not end on an output step
+    finally:
+        writer.close()
+    save_checkpoint(ckpt_path, sim.get_state(), config.to_dict())
+    wall = time.perf_counter() - t0
+    rec = _record(config, sim, "finished", wall, sim.step - start_step)
+    write_json(out / RECORD, rec)
+    return rec

@@ -1,0 +1,98 @@
+"""Fusion commands: fuse two simulated droplets, measure a fusion movie."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from activetissue.cli._common import (
+    UNITS,
+    ProgressBar,
+    print_summary,
+    protocol_kwargs,
+    set_keys_help,
+)
+from activetissue.errors import UserError
+
+
+def _cmd_fuse(args: argparse.Namespace) -> int:
+    from activetissue.assays.fusion import run_fusion
+
+    kwargs = protocol_kwargs(run_fusion, args.set)
+    kwargs.setdefault("seed", args.seed)
+    droplets = list(args.droplets or [])
+    if len(droplets) not in (0, 2):
+        raise UserError(f"--droplets: give two GSD files (or none), got {len(droplets)}")
+    a, b = droplets if droplets else (None, None)
+    with ProgressBar("fuse", args.quiet) as progress:
+        summary = run_fusion(
+            a, b, args.out, resume=args.resume, progress=progress, quiet=args.quiet, **kwargs
+        )
+    if not args.quiet:
+        print(f"fusion: wrote {Path(args.out) / 'summary.json'}, aspect_ratio.csv and figures")
+        print_summary(summary, ("decay_time", "aspect_ratio_final", "rescaled_decay_time"))
+    return 0
+
+
+def _cmd_analyze_fusion(args: argparse.Namespace) -> int:
+    from activetissue.assays.fusion import analyze_fusion_movie
+
+    summary = analyze_fusion_movie(
+        args.movie,
+        args.out,
+        pixel_size=args.pixel_size,
+        frame_interval=args.frame_interval,
+        sigma=args.sigma,
+        polarity=args.polarity,
+    )
+    print(f"fusion movie: wrote {Path(args.out) / 'summary.json'}, aspect_ratio.csv, figures")
+    print_summary(summary, ("decay_time", "aspect_ratio_final"))
+    return 0
+
+
+def add_parsers(sub: Any) -> None:
+    set_help = "override a key: model.KEY=VALUE or a protocol option KEY=VALUE (repeatable)"
+    p = sub.add_parser(
+        "fuse",
+        help="fusion of two droplets: aspect ratio over time and its decay time",
+        description="Place two droplets so their outer radii overlap by `overlap` (R), run, "
+        "and measure the aspect ratio of the 3D convex hull of the centres (and its 2D "
+        "projection) every measure_every τ; fit AR(t) = AR_∞ + A exp(−t/τ_f) and rescale τ_f "
+        "to minutes by Young's relation. Long runs checkpoint; --resume continues. Every "
+        "--set key is listed below with its default. " + UNITS,
+        epilog_factory=lambda: set_keys_help("activetissue.assays.fusion", "run_fusion"),
+    )
+    p.add_argument(
+        "--droplets",
+        nargs="*",
+        default=None,
+        metavar="GSD",
+        help="two droplet files (default: prepared on the fly)",
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=_cmd_fuse)
+
+    p = sub.add_parser(
+        "analyze-fusion",
+        help="aspect ratio of fusing aggregates in a 2D TIFF movie",
+        description="Segment the aggregate in each frame (Gaussian smoothing, Otsu threshold, "
+        "largest component, holes filled), take its convex hull, measure the aspect ratio "
+        "and fit AR(t) = AR_∞ + A exp(−t/τ_f).",
+    )
+    p.add_argument("movie", help="TIFF stack (frames × height × width)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--pixel-size", required=True, help="pixel size, e.g. 0.86um")
+    p.add_argument("--frame-interval", required=True, help="time between frames, e.g. 2min")
+    p.add_argument("--sigma", type=float, default=2.0, help="Gaussian smoothing, pixels (2)")
+    p.add_argument(
+        "--polarity",
+        choices=["auto", "bright", "dark"],
+        default="auto",
+        help="aggregate brighter or darker than the background (auto)",
+    )
+    p.set_defaults(func=_cmd_analyze_fusion)

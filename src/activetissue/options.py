@@ -1,0 +1,170 @@
+"""Options of an assay as one typed, frozen object.
+
+An assay's settings (:class:`~activetissue.assays.compression.CompressionOptions`,
+:class:`~activetissue.assays.fusion.FusionOptions`, ...) are a frozen dataclass whose
+fields carry their unit, a one-line description and a validator, declared with
+:func:`option`. The same object is what the Python call takes, what ``--set KEY=VALUE``
+builds (:meth:`Options.from_overrides`), what ``--help`` lists (:meth:`Options.help_rows`),
+what a run's ``summary.json`` records (:meth:`Options.to_dict`) and what a later analysis
+reads back (:meth:`Options.from_dict`), so a value travels as a field from the command line
+to its use. ::
+
+    @dataclasses.dataclass(frozen=True)
+    class HoldOptions(Options):
+        hold_time: float = option(500.0, unit="τ", help="Time the plates are held.",
+                                  check=lambda name, v: _checks.positive(name, v))
+
+    HoldOptions.from_overrides(["hold_time=3000"]).hold_time   # 3000.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any, Self
+
+from activetissue.errors import UserError
+
+Check = Callable[[str, Any], Any]
+"""A field's validator: ``check(name, value)`` returns the value (normalised, e.g. an int
+to a float) or raises :class:`~activetissue.errors.UserError` naming ``name``."""
+
+
+def option(
+    default: Any,
+    *,
+    unit: str = "",
+    help: str = "",
+    check: Check | None = None,
+) -> Any:
+    """A field of an :class:`Options` class, with its unit, description and validator.
+
+    Parameters
+    ----------
+    default
+        The default value (a tuple for a sequence: the object is frozen).
+    unit : str
+        The unit of a number (``"τ"``, ``"R"``, ``"R/τ"``, ``"K·R"``, ``"µm"``, ``"s"``);
+        empty for a count, a fraction or a word.
+    help : str
+        What the option does, one sentence first (``--help`` shows the first sentence).
+    check : callable(name, value), optional
+        Validator run by :meth:`Options.validate`.
+    """
+    return dataclasses.field(default=default, metadata={"unit": unit, "help": help, "check": check})
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``key=value`` and read the value as TOML (or a bare string)."""
+    if "=" not in text:
+        raise UserError(f"--set {text!r}: expected key=value")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    raw = raw.strip()
+    if not key:
+        raise UserError(f"--set {text!r}: empty key")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def _plain(value: Any) -> Any:
+    """A field's value as JSON/TOML writes it (tuples as lists)."""
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _frozen(value: Any) -> Any:
+    """A value read back from JSON/TOML as a frozen object stores it (lists as tuples)."""
+    if isinstance(value, list):
+        return tuple(_frozen(v) for v in value)
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class Options:
+    """Base class of an assay's options: typed fields declared with :func:`option`."""
+
+    def validate(self) -> Self:
+        """Check every field (and :meth:`check_together`); return the options, normalised.
+
+        Raises
+        ------
+        UserError
+            Naming the first field out of range.
+        """
+        changes = {}
+        for f in dataclasses.fields(self):
+            check = f.metadata.get("check")
+            if check is not None:
+                value = check(f.name, getattr(self, f.name))
+                if value is not None and value is not getattr(self, f.name):
+                    changes[f.name] = value
+        out = dataclasses.replace(self, **changes) if changes else self
+        out.check_together()
+        return out
+
+    def check_together(self) -> None:
+        """Checks that involve several fields (none by default); raise UserError."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every field and its value (sequences as lists), in declaration order."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The options' names, in declaration order."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, strict: bool = True) -> Self:
+        """Options from a mapping (a summary's record, a TOML table), validated.
+
+        Keys absent take their default. With ``strict`` an unknown key is an error;
+        without, it is ignored (a record written by a later version).
+        """
+        names = cls.field_names()
+        unknown = sorted(k for k in data if k not in names)
+        if strict and unknown:
+            raise UserError(f"{unknown[0]}: unknown option (one of {', '.join(names)})")
+        return cls(**{k: _frozen(v) for k, v in data.items() if k in names}).validate()
+
+    @classmethod
+    def from_overrides(
+        cls, overrides: Mapping[str, Any] | Iterable[str], base: Self | None = None
+    ) -> Self:
+        """``base`` (default: the defaults) with some fields changed, validated.
+
+        ``overrides`` is a mapping of field names to values, or ``KEY=VALUE`` texts as
+        ``--set`` takes them (the value read as TOML).
+
+        Raises
+        ------
+        UserError
+            An unknown key (``--set KEY: unknown key (one of ...)``) or a value out of range.
+        """
+        names = cls.field_names()
+        items = (
+            list(overrides.items())
+            if isinstance(overrides, Mapping)
+            else [parse_override(text) for text in overrides]
+        )
+        changes = {}
+        for key, value in items:
+            if key not in names:
+                raise UserError(f"--set {key}: unknown key (one of {', '.join(names)})")
+            changes[key] = _frozen(value)
+        start = base if base is not None else cls()
+        return dataclasses.replace(start, **changes).validate()
+
+    @classmethod
+    def help_rows(cls) -> list[tuple[str, Any, str, str]]:
+        """``(name, default, unit, description)`` of every field, for ``--help``."""
+        return [
+            (f.name, f.default, f.metadata.get("unit", ""), f.metadata.get("help", ""))
+            for f in dataclasses.fields(cls)
+        ]

@@ -1,0 +1,242 @@
+"""From simulations to microscopy.
+
+:func:`render_trajectory` turns a simulated trajectory (GSD, units R and τ) into a
+microscopy-like movie (:mod:`activetissue.analysis.render`) and writes beside it the true
+positions (``<movie>.truth.parquet``, the columns of :mod:`activetissue.pipelines.track`'s
+tracks, in µm) and the rendering parameters (``<movie>.render.json``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from activetissue.errors import UserError
+from activetissue.io.jsonio import json_clean
+from activetissue.io.movie import parse_interval, parse_lengths
+from activetissue.pipelines.track import progress_bar, version_string
+
+
+def _frame_selection(text: str | None, n: int) -> list[int]:
+    """Frames picked by a slice ``"start:stop:step"`` (Python's rules) or all."""
+    if text is None or str(text).strip() in ("", ":"):
+        return list(range(n))
+    parts = str(text).split(":")
+    if len(parts) > 3:
+        raise UserError(f"frames={text!r}: expected START:STOP:STEP")
+    try:
+        vals = [int(p) if p.strip() else None for p in parts]
+    except ValueError:
+        raise UserError(f"frames={text!r}: expected integers as START:STOP:STEP") from None
+    if len(vals) == 1:
+        return [range(n)[vals[0]]] if vals[0] is not None and -n <= vals[0] < n else []
+    step = vals[2] if len(vals) == 3 else None
+    if step is not None and step <= 0:
+        raise UserError(f"frames={text!r}: the step must be positive")
+    return list(range(n))[slice(vals[0], vals[1], step)]
+
+
+def _voxel_counts(shape: Sequence[int] | str) -> tuple[int, int, int]:
+    """A stack size given as (X, Y, Z) voxels (``"512,512,60"``), returned as (Z, Y, X)."""
+    items = str(shape).split(",") if isinstance(shape, str) else list(shape)
+    try:
+        xyz = [int(str(s).strip()) for s in items]
+    except ValueError:
+        raise UserError(f"shape={shape!r}: expected three whole numbers of voxels X,Y,Z") from None
+    if len(xyz) != 3 or min(xyz) < 1:
+        raise UserError(f"shape={shape!r}: expected three positive numbers of voxels X,Y,Z")
+    return xyz[2], xyz[1], xyz[0]
+
+
+def render_trajectory(
+    trajectory: str | os.PathLike[str],
+    out_path: str | os.PathLike[str],
+    *,
+    voxel_size: str | Sequence[float] = (0.86, 0.86, 4.0),
+    radius: str | float = 8.0,
+    frame_interval: str | float | None = None,
+    tau: str | float | None = None,
+    frames: str | None = None,
+    shape: Sequence[int] | str | None = None,
+    margin: str | float | None = None,
+    seed: int = 0,
+    quiet: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+    **settings: Any,
+) -> dict[str, Any]:
+    """Render a simulated trajectory as a 4D movie, with the truth written beside it.
+
+    Parameters
+    ----------
+    trajectory : path-like
+        GSD trajectory (cell centres in R, times in τ).
+    out_path : path-like
+        The movie (``.tif``); ``<stem>.truth.parquet`` (particle, frame, x, y, z in µm, in
+        the movie's coordinates: voxel (0, 0, 0) centred at the origin) and
+        ``<stem>.render.json`` are written beside it.
+    voxel_size : str or (float, float, float)
+        Voxel size (x, y, z), µm.
+    radius : str or float
+        The length unit R in µm (the mean cell radius), e.g. ``"8um"``.
+    frame_interval : str or float, optional
+        Time between the movie's frames, e.g. ``"2min"``. Without ``tau``, one trajectory
+        frame is one movie frame and this fixes τ; with ``tau``, frames are taken from the
+        trajectory every ``frame_interval`` (a multiple of its output interval).
+        Default: 2 min.
+    tau : str or float, optional
+        The time unit τ, e.g. ``"78s"`` (a bare number is seconds).
+    frames : str, optional
+        A subset of the (resulting) frames, ``"START:STOP:STEP"``.
+    shape : (int, int, int) or str, optional
+        Stack size (X, Y, Z) in voxels, e.g. ``"512,512,60"``; default: the cells' extent
+        plus ``margin``, the droplet centred.
+    margin : str or float, optional
+        Space around the cells, µm (default: 1.5 × the cell radius).
+    seed : int
+        Seed of the noise and of the brightness spread.
+    quiet : bool
+        No progress bar.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each frame.
+    **settings
+        :class:`~activetissue.analysis.render.RenderSettings` fields: ``snr``,
+        ``nucleus_sigma``, ``psf_sigma``, ``background``, ``read_noise``, ``gain``,
+        ``offset``, ``brightness_spread``, ``bleaching``, ``attenuation_length``.
+
+    Returns
+    -------
+    dict
+        The record written to ``<stem>.render.json``.
+    """
+    from activetissue.analysis.render import RenderSettings, fit_volume, iter_render
+    from activetissue.io.movie import write_movie
+    from activetissue.io.trajectory import read_trajectory
+    from activetissue.units import to_unit
+
+    out = Path(out_path)
+    if out.suffix.lower() not in (".tif", ".tiff"):
+        raise UserError(f"{out}: the movie must be a .tif or .tiff file")
+    vox = parse_lengths(voxel_size, what="voxel_size", counts=(3,))
+    r_um = parse_lengths(radius, what="radius", counts=(1,))[0]
+    known = set(RenderSettings.__dataclass_fields__) - {"voxel_size"}
+    unknown = set(settings) - known
+    if unknown:
+        raise UserError(
+            f"unknown render setting {sorted(unknown)[0]!r} (known: {', '.join(sorted(known))})"
+        )
+    if "psf_sigma" in settings and settings["psf_sigma"] is not None:
+        settings["psf_sigma"] = parse_lengths(settings["psf_sigma"], what="psf_sigma", counts=(3,))
+    rs = RenderSettings(voxel_size=vox, **{k: v for k, v in settings.items() if v is not None})
+    traj = read_trajectory(trajectory)
+    times = np.asarray(traj.times, dtype=np.float64)
+    if len(times) > 1:
+        dts = np.diff(times)
+        out_dt = float(np.median(dts))
+        if out_dt <= 0 or np.any(np.abs(dts - out_dt) > 1e-6 * out_dt + 1e-9):
+            raise UserError(f"{trajectory}: frame times are not evenly spaced")
+    else:
+        out_dt = 1.0
+    dt_min = 2.0 if frame_interval is None else parse_interval(frame_interval)
+    if tau is not None:
+        tau_s = to_unit(tau, "s", what="tau")
+        if not tau_s > 0:
+            raise UserError(f"tau={tau!r}: must be positive")
+        every = dt_min * 60.0 / tau_s / out_dt
+        stride = int(round(every))
+        if stride < 1 or abs(every - stride) > 1e-3 * every:
+            raise UserError(
+                f"frame_interval: {dt_min:g} min is {every:.4g} trajectory frames (every "
+                f"{out_dt:g} tau, tau = {tau_s:g} s); choose a whole multiple, e.g. "
+                f"{max(1, round(every)) * out_dt * tau_s / 60:g}min"
+            )
+        base = list(range(0, traj.n_frames, stride))
+    else:
+        stride = 1
+        tau_s = dt_min * 60.0 / out_dt
+        base = list(range(traj.n_frames))
+    picked = _frame_selection(frames, len(base))
+    if not picked:
+        raise UserError(f"frames={frames!r}: selects no frame of {len(base)}")
+    steps = np.diff(picked)
+    if len(steps) and np.any(steps != steps[0]):
+        raise UserError(f"frames={frames!r}: the frames must be evenly spaced")
+    movie_dt = dt_min * (int(steps[0]) if len(steps) else 1)
+    src_frames = [base[k] for k in picked]
+    positions = traj.positions[src_frames] * r_um
+    margin_um = (
+        1.5 * r_um if margin is None else parse_lengths(margin, what="margin", counts=(1,))[0]
+    )
+    shape_zyx = None if shape is None else _voxel_counts(shape)
+    shifted, stack_shape, offset = fit_volume(positions, vox, margin_um, shape_zyx)
+    n_vox = int(np.prod(stack_shape)) * len(src_frames)
+    if n_vox > 2**34:
+        raise UserError(f"the movie would hold {n_vox:.3g} voxels; choose a smaller shape")
+    n_cells = shifted.shape[1]
+    truth = pd.DataFrame(
+        {
+            "particle": np.tile(np.arange(n_cells), len(src_frames)),
+            "frame": np.repeat(np.arange(len(src_frames)), n_cells),
+            "x": shifted[:, :, 0].ravel(),
+            "y": shifted[:, :, 1].ravel(),
+            "z": shifted[:, :, 2].ravel(),
+        }
+    )
+    stem = out.name[: -len(out.suffix)]
+    truth_path = out.with_name(stem + ".truth.parquet")
+    json_path = out.with_name(stem + ".render.json")
+    record = {
+        "trajectory": str(trajectory),
+        "movie": out.name,
+        "truth": truth_path.name,
+        "shape_tzyx": [len(src_frames), *stack_shape],
+        "voxel_size": {"value": list(vox), "unit": "um", "axes": "x,y,z"},
+        "frame_interval": {"value": movie_dt, "unit": "min"},
+        "radius": {"value": r_um, "unit": "um", "meaning": "1 R"},
+        "tau": {"value": tau_s, "unit": "s"},
+        "trajectory_frames": src_frames,
+        "offset": {
+            "value": list(map(float, offset)),
+            "unit": "um",
+            "meaning": "x_movie = x_R * radius + offset",
+        },
+        "cells": n_cells,
+        "settings": rs.as_dict(),
+        "seed": int(seed),
+        "activetissue_version": version_string(),
+    }
+    bar = progress_bar(len(src_frames), quiet, "rendering", "frame")
+
+    def frames_iter() -> Iterable[np.ndarray]:
+        for k, frame in enumerate(iter_render(shifted, stack_shape, rs, seed=seed)):
+            yield frame
+            bar.update(1)
+            if progress is not None:
+                progress(k + 1, len(src_frames))
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp_truth = truth_path.with_name(f".{truth_path.name}.tmp")
+    tmp_json = json_path.with_name(f".{json_path.name}.tmp")
+    try:
+        truth.to_parquet(tmp_truth, index=False)
+        tmp_json.write_text(json.dumps(json_clean(record), indent=2) + "\n", encoding="utf-8")
+        json_path.unlink(missing_ok=True)  # the record says the set is complete: it goes last
+        with bar:
+            write_movie(
+                out,
+                frames_iter(),
+                voxel_size=vox,
+                frame_interval=movie_dt,
+                shape=(len(src_frames), *stack_shape),
+            )
+        os.replace(tmp_truth, truth_path)
+        os.replace(tmp_json, json_path)
+    finally:
+        tmp_truth.unlink(missing_ok=True)
+        tmp_json.unlink(missing_ok=True)
+    return record

@@ -1,0 +1,187 @@
+"""The demo: a droplet at a calibrated preset, its glassy dynamics beside the experiment.
+
+Prepares a droplet (rounded under the default reading), runs it at the preset (default
+``ectoderm``), analyses the run like the paper (20 τ transient discarded) and puts D, α,
+t_c, τ* and φ in natural and physical units beside the tissue's measured values.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from activetissue.analysis.contacts import contact_network
+from activetissue.assays.droplet import prepare_droplet, save_droplet
+from activetissue.assays.run import run_simulation
+from activetissue.io.config import RunConfig
+from activetissue.io.trajectory import read_frame
+from activetissue.model.parameters import ModelParameters
+from activetissue.paper import experiment, value
+from activetissue.pipelines.analyze import analyze_path
+from activetissue.presets import load_preset
+
+DEMO_DT = 0.01
+
+
+def run_demo(
+    out_dir: str | os.PathLike[str],
+    *,
+    cells: int = 1000,
+    time: float = 420.0,
+    seed: int = 1,
+    preset: str = "ectoderm",
+    progress: Callable[[str, int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Prepare, run and analyse a droplet at ``preset``; returns the demo's record.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Receives ``droplet.gsd``, ``run/`` (trajectory, run.json) and ``analysis/``.
+    cells : int
+        Cells in the droplet.
+    time : float
+        Run length (τ), the 20 τ transient included.
+    seed : int
+        Seed of the droplet and of the run.
+    preset : str
+        Parameter preset (:mod:`activetissue.presets`).
+    progress : callable(stage, done, total) or None
+        ``stage`` is ``"rounding"`` (τ) or ``"run"`` (steps).
+
+    Returns
+    -------
+    dict
+        ``summary`` (the analysis), ``record`` (run.json), ``structure`` (clusters, contacts
+        of the last frame), ``comparison`` (rows: quantity, simulation in natural units,
+        in physical units, experiment), ``preset`` and ``droplet``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    p = load_preset(preset)
+    params = ModelParameters.from_dict({"preset": preset})
+
+    def rounding(t: float, t_max: float, _status: str) -> None:
+        if progress is not None:
+            progress("rounding", int(t), int(t_max))
+
+    tissue, report = prepare_droplet(cells, seed, progress=rounding)
+    save_droplet(out / "droplet.gsd", tissue, report)
+    steps = round(time / DEMO_DT)
+    config = RunConfig(
+        initial=str(out / "droplet.gsd"),
+        steps=steps,
+        dt=DEMO_DT,
+        output_every=100,
+        checkpoint_every=steps,
+        seed=seed,
+        model=params,
+    )
+
+    def running(t: float, total: float, _status: str) -> None:
+        if progress is not None:
+            progress("run", round(t / config.dt), round(total / config.dt))
+
+    record = run_simulation(config, out / "run", tissue=tissue, progress=running)
+    summary = analyze_path(out / "run" / "trajectory.gsd", out / "analysis")
+    positions, radii, _ = read_frame(out / "run" / "trajectory.gsd")
+    net = contact_network(positions, radii)
+    return {
+        "preset": p.to_dict(),
+        "droplet": {
+            "cells": cells,
+            "rounding_time": report.rounding_time,
+            "rounded": report.rounded,
+            "asphericity": [report.asphericity_initial, report.asphericity_final],
+            "asphericity_ball": report.asphericity_ball,
+        },
+        "record": record,
+        "summary": summary,
+        "structure": net.to_dict(),
+        "comparison": comparison(summary, preset),
+    }
+
+
+def comparison(summary: dict[str, Any], preset: str = "ectoderm") -> list[dict[str, Any]]:
+    """Rows (quantity, natural, physical, experiment) of an analysed run at a preset.
+
+    Physical units use the preset's R (µm) and τ (s); the experiment is the tissue the
+    preset was calibrated to (``ectoderm`` for presets without a tissue of their own).
+    """
+    p = load_preset(preset)
+    tissue = preset if preset in ("ectoderm", "mesendoderm") else "ectoderm"
+    exp = experiment(tissue)
+    r_um, tau_min = p.length_unit_um, p.time_unit_s / 60.0
+
+    def q(key: str) -> dict[str, Any]:
+        return summary.get(key) or {}
+
+    def scaled(field: dict[str, Any], factor: float, unit: str) -> dict[str, Any]:
+        out = {k: v for k, v in field.items() if k in ("resolved", "reason")}
+        for k in ("value", "error", "upper_bound", "lower_bound"):
+            if field.get(k) is not None:
+                out[k] = field[k] * factor
+        return {**out, "unit": unit}
+
+    d_factor = r_um**2 / tau_min
+    return [
+        {
+            "quantity": "D",
+            "natural": q("D"),
+            "physical": scaled(q("D"), d_factor, "um^2/min"),
+            "experiment": {**_entry(exp["D_um2_per_min"]), "unit": "um^2/min"},
+        },
+        {"quantity": "alpha", "natural": q("alpha"), "physical": None, "experiment": None},
+        {
+            "quantity": "t_c",
+            "natural": q("t_c"),
+            "physical": scaled(q("t_c"), tau_min, "min"),
+            "experiment": {"value": value(exp["crossover_time_min"]), "unit": "min"},
+        },
+        {
+            "quantity": "tau_star",
+            "natural": q("tau_star"),
+            "physical": None,
+            "experiment": {"value": value(exp["tau_star"])} if "tau_star" in exp else None,
+        },
+        {
+            "quantity": "phi",
+            "natural": q("phi"),
+            "physical": None,
+            "experiment": {"value": value(exp.get("packing_fraction", 1.0))},
+        },
+    ]
+
+
+def _entry(entry: Any) -> dict[str, Any]:
+    if isinstance(entry, dict):
+        return {"value": float(entry["value"]), "error": entry.get("error")}
+    return {"value": float(entry), "error": None}
+
+
+def format_demo(result: dict[str, Any]) -> str:
+    """The demo's table as text: natural units, physical units, experiment."""
+    from activetissue.analysis.glassy import format_quantity
+
+    p = result["preset"]
+    tau_s = p["units"]["time_unit_s"]["value"]
+    lines = [
+        f"preset {p['name']}: Γ {p['model']['adhesion']:g}, σ {p['model']['active_force']:g}, "
+        f"p_t {p['model']['persistence_time']:g} ({p['model'].get('active_scope', 'default')}, "
+        f"{p['model'].get('ring_point', 'default')} ring point); τ = {tau_s:g} s, "
+        f"R = {p['units']['length_unit_um']['value']:g} µm",
+        f"{'':10}{'simulation':>44}  {'physical':>40}  {'experiment':>16}",
+    ]
+    for row in result["comparison"]:
+        nat = format_quantity(row["natural"])
+        phys = format_quantity(row["physical"]) if row["physical"] else ""
+        exp = format_quantity(row["experiment"]) if row["experiment"] else ""
+        lines.append(f"{row['quantity']:<10}{nat:>44}  {phys:>40}  {exp:>16}")
+    s = result["structure"]
+    lines.append(
+        f"structure: {s['clusters']} cluster(s), {s['isolated']} isolated cells, "
+        f"{s['contacts_per_cell']:.1f} contacts per cell, mean overlap {s['mean_overlap']:.2f} R"
+    )
+    return "\n".join(lines)
