@@ -92,3 +92,41 @@ def test_resume_from_checkpoint_is_bit_identical(small_droplet, tmp_path):
     assert list(read_trajectory(tmp_path / "t.gsd").steps) == [0, 100, 200]
     with pytest.raises(UserError, match="other settings"):
         resume_from_checkpoint(again, tmp_path / "c.npz", {"seed": 6})
+
+
+def test_run_says_whether_an_action_stopped_it(small_droplet):
+    sim = Simulation(small_droplet, ModelParameters(), seed=2)
+    seen = []
+    sim.run(100, [Every(10, lambda s: seen.append(s.step))])
+    assert not sim.stopped and sim.step == 100 and seen == list(range(10, 101, 10))
+    sim.run(100, [Every(30, lambda s: s.step >= 160)])
+    assert sim.stopped and sim.step == 180  # stops after the action that says so
+    sim.run(10)
+    assert not sim.stopped  # each run starts afresh
+
+
+def test_run_passes_each_chunk_to_on_advance_and_status_to_progress(small_droplet):
+    sim = Simulation(small_droplet, ModelParameters(), seed=2)
+    chunks, shown = [], []
+    sim.run(
+        60,
+        [Every(25, lambda s: None)],
+        on_advance=lambda result, first: chunks.append(first),
+        progress=lambda t, total, status: shown.append(status),
+        status=lambda: {"step": sim.step},
+    )
+    assert chunks == [0, 25, 50]  # chunks end where an action is due, and at the end
+    assert shown == [{"step": 25}, {"step": 50}, {"step": 60}]
+
+
+def test_the_engine_is_not_the_run_loop():
+    import warnings
+
+    from activetissue.model import integrator
+
+    assert issubclass(Simulation, Engine) and Simulation is not Engine
+    assert not hasattr(Engine, "run")  # the engine only steps
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        old = integrator.Simulation
+    assert old is Engine and caught and caught[0].category is DeprecationWarning

@@ -1,0 +1,98 @@
+"""The options base: typed fields with units, validated, read from --set and from a record."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from activetissue import _checks
+from activetissue.errors import UserError
+from activetissue.options import Options, option, parse_override
+
+
+@dataclasses.dataclass(frozen=True)
+class HoldOptions(Options):
+    hold_time: float = option(
+        500.0, unit="τ", help="Time the plates are held.", check=_checks.positive
+    )
+    strain: float = option(
+        0.1,
+        help="Fraction of the z-radius.",
+        check=lambda n, v: _checks.number(n, v, minimum=0, strict=True, maximum=0.9),
+    )
+    closing: str = option(
+        "both", help="Which plates move.", check=lambda n, v: _checks.choice(n, v, ("both", "top"))
+    )
+    sectors: int = option(
+        8, help="Sectors of the profile.", check=lambda n, v: _checks.integer(n, v, minimum=1)
+    )
+    window: tuple[float, float] = option((0.0, 1.0), unit="τ", help="A window.")
+
+    def check_together(self) -> None:
+        if self.window[0] >= self.window[1]:
+            raise UserError(f"window: start {self.window[0]} is not before end {self.window[1]}")
+
+
+def test_defaults_validate_and_numbers_are_normalised() -> None:
+    o = HoldOptions(hold_time=300).validate()
+    assert o.hold_time == 300.0 and isinstance(o.hold_time, float)  # int in, float out
+    assert HoldOptions().validate() == HoldOptions()
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"hold_time": -1.0}, "hold_time"),
+        ({"strain": 0.0}, "strain"),
+        ({"closing": "side"}, "closing"),
+        ({"sectors": 2.5}, "sectors"),
+        ({"window": (2.0, 1.0)}, "window"),
+    ],
+)
+def test_a_bad_value_is_a_one_line_error_naming_its_field(changes, message) -> None:
+    with pytest.raises(UserError) as err:
+        HoldOptions(**changes).validate()
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+
+
+def test_overrides_read_toml_text_or_a_mapping() -> None:
+    o = HoldOptions.from_overrides(["hold_time=3000", "closing=top", "window=[0.5, 2]"])
+    assert (o.hold_time, o.closing, o.window) == (3000.0, "top", (0.5, 2))
+    assert HoldOptions.from_overrides({"strain": 0.2}, base=o).hold_time == 3000.0
+    with pytest.raises(UserError, match=r"^--set hold: unknown key \(one of hold_time, "):
+        HoldOptions.from_overrides(["hold=1"])
+    with pytest.raises(UserError, match="hold_time"):
+        HoldOptions.from_overrides({"hold_time": "long"})
+    with pytest.raises(UserError, match="expected key=value"):
+        parse_override("hold_time")
+
+
+def test_a_record_reads_back_as_the_same_object() -> None:
+    o = HoldOptions.from_overrides({"hold_time": 42.0, "window": (1.0, 3.0)})
+    record = o.to_dict()
+    assert record["window"] == [1.0, 3.0] and list(record) == list(HoldOptions.field_names())
+    assert HoldOptions.from_dict(record) == o  # lists come back as tuples
+    with pytest.raises(UserError, match=r"^later: unknown option"):
+        HoldOptions.from_dict({**record, "later": 1})
+    assert HoldOptions.from_dict({**record, "later": 1}, strict=False) == o
+    assert HoldOptions.from_dict({}) == HoldOptions()
+
+
+def test_help_rows_carry_default_unit_and_text() -> None:
+    rows = {name: (default, unit, text) for name, default, unit, text in HoldOptions.help_rows()}
+    assert rows["hold_time"] == (500.0, "τ", "Time the plates are held.")
+    assert rows["sectors"][1] == ""
+
+
+def test_the_cli_lists_every_field_and_routes_model_keys() -> None:
+    from activetissue.cli._common import assay_options, options_help
+
+    text = options_help(HoldOptions)
+    for line in ("hold_time=500 τ", "strain=0.1", "closing=both", "window=[0,1]"):
+        assert line in text
+    assert "model.KEY=VALUE" in text
+    opts, model = assay_options(HoldOptions, ["hold_time=10", "model.adhesion=0.1"])
+    assert opts.hold_time == 10.0 and model.adhesion == 0.1
+    with pytest.raises(UserError, match=r"--set nope: unknown key \(model\.\* or one of closing"):
+        assay_options(HoldOptions, ["nope=1"])
