@@ -59,7 +59,9 @@ def add_parsers(sub: Any) -> None:
         "(τ). Writes force.csv (force in K·R), trajectory.gsd, summary.json (τ_r, F_eq, R1, "
         "R2, R3, surface tension, also in min, µm and dyn/cm) and force.png. Every --set key "
         "is listed below with its default. " + UNITS,
-        epilog_factory=lambda: set_keys_help("activetissue.assays.compression", "run_compression"),
+        epilog_factory=lambda: set_keys_help(
+            "activetissue.assays.compression.run", "run_compression"
+        ),
     )
     p.add_argument("--droplet", required=True, help="droplet GSD file")
     p.add_argument("--out", required=True, help="output folder")
