@@ -67,6 +67,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             fusion_run=args.fusion_run,
             force=args.force,
             progress=progress,
+            scheduler=args.scheduler,
+            workers=args.workers,
         )
     out = Path(args.out)
     if not args.quiet:
@@ -146,6 +148,17 @@ def add_parsers(sub: Any) -> None:
         default=None,
         metavar="DIR",
         help="analyse this `activetissue fuse` run (finished or still running) instead",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="where the phase and sensitivity points run: a dask scheduler (tcp://host:8786), "
+        "'local' (a local cluster of --workers processes), 'slurm', or 'serial' (default: in "
+        "this process); the results are the same",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="workers of --scheduler local (default: cores)"
     )
     p.add_argument("--force", action="store_true", help="re-run selected stages despite a cache")
     p.add_argument("--quiet", action="store_true", help="no progress bar or table")

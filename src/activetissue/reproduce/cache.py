@@ -7,6 +7,11 @@
   records the options it wants: :func:`run_matches` for a complete tensiometer run,
   :func:`options_match` for the fusion; :func:`resumable` whether a run stopped before its
   end can go on from its checkpoint.
+* A stage that sweeps (phase, sensitivity) keeps its runs in a sweep store,
+  ``DIR/<stage>/runs-<digest>/`` (:func:`activetissue.reproduce.measure.store_dir`: one per
+  run configuration, base model, droplets and seeds); a later run of the stage, forced or
+  after a failure, takes the finished points from it
+  (:func:`activetissue.sweep.store.finished_keys`) and runs only the others.
 * A run analysed in place (``compression_runs``, ``fusion_run``) enters the options through
   :func:`file_stamp` (sizes and modification times), so a run that grew is analysed again.
 """

@@ -44,14 +44,31 @@ class Tracker:
 
 
 class Context:
-    """The run's output folder, parameters, preset (and its units), sizes, tracker and seed."""
+    """The run's output folder, parameters, preset (and its units), sizes, tracker and seed.
 
-    def __init__(self, out: Path, params: ModelParameters, preset: str, sizes, tracker, seed):
+    ``scheduler`` and ``workers`` say where the stages that sweep run their points
+    (:func:`activetissue.sweep.execute.open_executor`; None: in this process); they never
+    change a result, so no stage's cache depends on them.
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        params: ModelParameters,
+        preset: str,
+        sizes,
+        tracker,
+        seed,
+        *,
+        scheduler: str | None = None,
+        workers: int | None = None,
+    ):
         from activetissue.analysis.tensiometry import SimulationUnits
         from activetissue.presets import load_preset
 
         self.out, self.params, self.preset, self.sizes = out, params, preset, sizes
         self.tracker, self.seed = tracker, seed
+        self.scheduler, self.workers = scheduler, workers
         p = load_preset(preset)
         self.preset_record = p.to_dict()
         self.units = SimulationUnits(p.length_unit_um, p.time_unit_s, p.force_unit_dyn)
@@ -64,9 +81,7 @@ class Context:
         from activetissue.io.trajectory import read_frame
 
         d = self.sizes["droplet"]
-        tag = "" if shape == "cube" else f"-{shape}"
-        name = f"n{cells}-s{seed}-r{d['max_rounding_time']:g}{tag}.gsd"
-        path = self.out / "droplets" / name
+        path = self.droplet_path(cells, seed, shape)
         if path.is_file():
             pos, radii, _ = read_frame(path)
             return Tissue(pos, radii)
@@ -81,3 +96,20 @@ class Context:
         )
         save_droplet(path, tissue, report)
         return tissue
+
+    def droplet_path(self, cells: int, seed: int, shape: str = "cube") -> Path:
+        """Where :meth:`droplet` keeps the droplet of ``cells`` cells and ``seed``."""
+        d = self.sizes["droplet"]
+        tag = "" if shape == "cube" else f"-{shape}"
+        return self.out / "droplets" / f"n{cells}-s{seed}-r{d['max_rounding_time']:g}{tag}.gsd"
+
+    def droplet_file(self, cells: int, seed: int, shape: str = "cube") -> Path:
+        """The file of :meth:`droplet`, prepared first if it is not there yet.
+
+        A run started from the file gets the stored (float32) positions whether the droplet
+        was just prepared or cached, so its result does not depend on the cache.
+        """
+        path = self.droplet_path(cells, seed, shape)
+        if not path.is_file():
+            self.droplet(cells, seed, shape)
+        return path

@@ -183,6 +183,8 @@ def reproduce(
     fusion_run: str | os.PathLike[str] | None = None,
     force: bool = False,
     progress: Progress | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """Run the reproduction's stages and write summary.json, report.md and report.html.
 
@@ -208,9 +210,17 @@ def reproduce(
     compression_runs, fusion_run
         Analyse these existing runs instead of simulating.
     force : bool
-        Re-run selected stages even when their cache matches.
+        Re-run selected stages even when their cache matches (the phase and sensitivity
+        stages still take their finished points from their stores, ``DIR/<stage>/runs-*``).
     progress : callable(t, total, status), optional
         See the package notes.
+    scheduler : str, optional
+        Where the phase and sensitivity stages run their points: None or ``"serial"`` (in
+        this process, one after the other), ``"local"`` (a local dask cluster of ``workers``
+        processes), ``"slurm"`` or a dask scheduler address ``"tcp://host:8786"`` (see
+        :func:`activetissue.sweep.execute.open_executor`). The results do not depend on it.
+    workers : int, optional
+        Workers of the local cluster, or SLURM jobs (default one per core).
 
     Returns
     -------
@@ -228,6 +238,12 @@ def reproduce(
     bad = [s for s in chosen if s not in STAGES]
     if bad:
         raise UserError(f"stages: unknown {', '.join(bad)} (choose from {', '.join(STAGES)})")
+    # A wrong scheduler is the user's mistake, not a stage's failure: refuse it before any run.
+    if scheduler not in (None, "serial", "local", "slurm") and "://" not in str(scheduler):
+        raise UserError(
+            f"scheduler: {scheduler!r} is not 'serial', 'local', 'slurm' or an address like "
+            "tcp://host:8786"
+        )
     common = {"parameters": params.to_dict(), "preset": preset, "mode": mode, "seed": seed}
     opts = stage_options(
         params,
@@ -238,7 +254,8 @@ def reproduce(
         readings=readings,
     )
     total = sum(work(s, opts[s]["sizes"], opts[s]) for s in chosen)
-    ctx = Context(out, params, preset, sizes, Tracker(total, progress), seed)
+    tracker = Tracker(total, progress)
+    ctx = Context(out, params, preset, sizes, tracker, seed, scheduler=scheduler, workers=workers)
     results = run_stages(ctx, opts, chosen, force)
     summary = {
         "mode": mode,

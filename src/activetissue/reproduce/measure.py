@@ -4,13 +4,20 @@
 (:func:`activetissue.sweep.observables.measure`) with the paper's settings, so it sits
 above ``sweep`` in the layers; the g(r) of a droplet is
 :func:`activetissue.analysis.structure.droplet_gofr`.
+
+The stages that sweep (phase, sensitivity) give their points to the sweep executor:
+:func:`stage_spec` builds the :class:`~activetissue.sweep.spec.SweepSpec` of a stage's
+points (its own design points, seeds and droplets, so a point runs exactly as
+:func:`run_and_measure` runs it from the stored droplet), and :func:`run_points` runs it on
+the context's scheduler into a store that a later run resumes.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +25,20 @@ from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.reproduce.context import Context
 from activetissue.reproduce.sizes import DT
+
+if TYPE_CHECKING:
+    from activetissue.sweep.spec import SweepSpec, Task
+
+PAPER_OBSERVABLES: dict[str, Any] = {
+    "measure": ["D", "alpha", "t_c", "tau_star", "phi", "clusters"],
+    "remove_rotation": True,
+    "t_c_min_lag": 0.0,
+    "phi_frames": 20,
+    "phi_method": "hull",
+}
+"""The sweeps' ``[observables]`` table of the paper's measurement (:func:`measure_frames`)."""
+CURVE_POINTS = 64
+"""Log-spaced lags kept of the MSD and α₂ curves."""
 
 
 def measure_frames(frames: np.ndarray, times: np.ndarray, radii: np.ndarray) -> dict[str, Any]:
@@ -30,14 +51,7 @@ def measure_frames(frames: np.ndarray, times: np.ndarray, radii: np.ndarray) -> 
     """
     from activetissue.sweep.observables import measure
 
-    config = {
-        "measure": ["D", "alpha", "t_c", "tau_star", "phi", "clusters"],
-        "remove_rotation": True,
-        "t_c_min_lag": 0.0,
-        "phi_frames": 20,
-        "phi_method": "hull",
-    }
-    out = measure(frames, times, radii, config, curve_points=64)
+    out = measure(frames, times, radii, PAPER_OBSERVABLES, curve_points=CURVE_POINTS)
     out["D_resolved"] = bool(out["D_resolved"])
     out["t_c_resolved"] = bool(out["t_c_resolved"])
     out.pop("phi_error", None)
@@ -84,6 +98,105 @@ def run_and_measure(
     if gofr_frames:
         out["gofr"] = droplet_gofr(frames[-gofr_frames:])
     return out
+
+
+def frame_count(duration: float, transient: float) -> int:
+    """Frames :func:`run_and_measure` records: one every 1 τ from the end of the transient."""
+    return int(round((duration - transient) / 1.0)) + 1
+
+
+def stage_spec(
+    ctx: Context,
+    name: str,
+    points: Sequence[dict[str, float]],
+    sizes: dict[str, Any],
+    seeds: Sequence[int],
+) -> SweepSpec:
+    """A stage's points as a sweep that runs them as :func:`run_and_measure` does.
+
+    Parameters
+    ----------
+    ctx : Context
+        The base parameters and the droplets (``DIR/droplets/``).
+    name : str
+        The stage (the sweep's name).
+    points : sequence of dict
+        Model values of each point (the stage's design points, used as given).
+    sizes : dict
+        ``cells``, ``duration`` and ``transient`` (τ).
+    seeds : sequence of int
+        Replicate k of every point runs on seed ``seeds[k]`` from the droplet of
+        ``sizes["cells"]`` cells prepared with that seed (the stage's own seeds, not the
+        sweeps' derived ones).
+    """
+    from activetissue.sweep.spec import spec_from_dict
+
+    every = int(round(1.0 / DT))
+    transient_steps = int(round(sizes["transient"] / DT))
+    steps = transient_steps + (frame_count(sizes["duration"], sizes["transient"]) - 1) * every
+    data = {
+        "name": name,
+        "seed": int(ctx.seed),
+        "seeds": len(seeds),
+        "replicate_seeds": [int(s) for s in seeds],
+        "run": {
+            "dt": DT,
+            "steps": steps,
+            "transient": sizes["transient"],
+            "output_interval": every * DT,
+            "cells": int(sizes["cells"]),
+        },
+        "model": ctx.params.to_dict(),
+        "points": [dict(p) for p in points],
+        "droplet": {"paths": [str(ctx.droplet_file(sizes["cells"], s)) for s in seeds]},
+        "observables": dict(PAPER_OBSERVABLES),
+        "output": {"curve_points": CURVE_POINTS},
+        # Run in this process (no scheduler): on its threads, as the stage's runs always were.
+        "execution": {"threads": 0},
+    }
+    return spec_from_dict(data, source=name)
+
+
+def store_dir(ctx: Context, spec: SweepSpec) -> Path:
+    """The store of a stage's sweep: ``DIR/<stage>/runs-<digest>``, one per run configuration,
+    base model, droplets and seeds, so a changed size starts a new store and its points
+    accumulate in it."""
+    from activetissue.sweep.spec import derive_seed
+
+    return ctx.out / spec.name / f"runs-{derive_seed(spec.fingerprint()) % 16**8:08x}"
+
+
+def run_points(ctx: Context, spec: SweepSpec, label: Callable[[Task], str]) -> list[dict[str, Any]]:
+    """Run the missing rows of ``spec`` on the context's scheduler; every row, in task order.
+
+    Rows already finished in the store (:func:`store_dir`) are not run again. Without a
+    scheduler the runs go one after the other in this process, on its threads; with one
+    (``"local"``, ``"slurm"`` or an address) they go to the cluster. Each row is counted in
+    the tracker as it arrives, with ``label(task)`` as its message.
+    """
+    from activetissue.sweep.execute import execute_spec
+    from activetissue.sweep.store import finished_keys, read_store
+
+    store = store_dir(ctx, spec)
+    tasks = spec.tasks()
+    per_run = float(spec.run.cells or 0) * spec.run.steps
+    reused = len(finished_keys(store) & {t.key for t in tasks})
+    if reused:
+        ctx.tracker.add(per_run * reused, message=f"{spec.name}: {reused} runs from the store")
+    execute_spec(
+        spec,
+        store,
+        scheduler=ctx.scheduler or "serial",
+        workers=ctx.workers,
+        resume=True,
+        progress=False,
+        on_row=lambda task, _row: ctx.tracker.add(per_run, message=label(task)),
+    )
+    by_key = {r["key"]: r for r in read_store(store).to_dict("records")}
+    missing = [t.key for t in tasks if t.key not in by_key]
+    if missing:
+        raise RuntimeError(f"{spec.name}: {len(missing)} runs gave no row (store {store})")
+    return [by_key[t.key] for t in tasks]
 
 
 def mean_sd(values: Sequence[float | None]) -> tuple[float | None, float | None, int]:

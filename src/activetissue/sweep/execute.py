@@ -9,7 +9,8 @@ Schedulers
   they write their rows themselves);
 * ``"slurm"``: dask-jobqueue's SLURMCluster (optional extra ``activetissue[slurm]``), its
   keyword arguments from the sweep's ``[execution.slurm]`` table (``jobs`` = how many);
-* ``"serial"``: in this process, one run after the other (debugging, tiny sweeps).
+* ``"serial"``: in this process, one run after the other (debugging, tiny sweeps), on
+  ``execution.threads`` threads (default 1).
 
 Every run's seed is fixed by the sweep (:mod:`activetissue.sweep.spec`), never by the worker,
 so the store does not depend on the number of workers or on the order runs finish in. A row is
@@ -35,7 +36,7 @@ from typing import Any
 
 from activetissue.errors import UserError
 from activetissue.sweep.observables import base_row, prepare_droplet_arrays, run_task
-from activetissue.sweep.spec import DropletSource, SweepSpec, derive_seed, load_spec
+from activetissue.sweep.spec import DropletSource, SweepSpec, Task, derive_seed, load_spec
 from activetissue.sweep.store import (
     consolidate,
     finished_keys,
@@ -150,11 +151,17 @@ class _SerialFuture:
 
 
 class _SerialExecutor:
-    """Runs everything in this process, in submission order."""
+    """Runs everything in this process, in submission order.
+
+    ``threads`` bounds numba's threads during each run (restored after it); the default, 1,
+    is a worker's; None leaves the process's own setting.
+    """
 
     workers = 1
     shared_filesystem = True
-    threads = 1  # one thread per run, as on a worker (restored after each run)
+
+    def __init__(self, threads: int | None = 1) -> None:
+        self.threads = threads
 
     def submit(self, fn: Callable[..., Any], *args: Any, key: str) -> _SerialFuture:
         return _SerialFuture(fn, args)
@@ -217,14 +224,22 @@ def open_executor(
     execution: dict[str, Any] | None = None,
     progress: _Progress | None = None,
 ) -> Iterator[Any]:
-    """A context manager yielding an executor for ``scheduler`` (see the module notes)."""
+    """A context manager yielding an executor for ``scheduler`` (see the module notes).
+
+    ``execution`` is a sweep's ``[execution]`` table; its ``threads`` (numba and FFT threads
+    of each run, default 1; 0 leaves the process's setting) applies to ``"serial"`` only, as
+    every dask worker runs one thread.
+    """
     execution = dict(execution or {})
     scheduler = scheduler if scheduler is not None else execution.get("scheduler")
     workers = workers if workers is not None else execution.get("workers")
     if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
         raise UserError(f"workers: expected an integer >= 1, got {workers!r}")
     if scheduler == "serial":
-        yield _SerialExecutor()
+        threads = execution.get("threads", 1)
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
+            raise UserError(f"execution.threads: expected an integer >= 0, got {threads!r}")
+        yield _SerialExecutor(threads or None)
         return
     from distributed import Client
 
@@ -345,6 +360,7 @@ def execute_spec(
     progress: bool = True,
     droplet_cache: str | Path | None = None,
     executor: Any = None,
+    on_row: Callable[[Task, dict[str, Any]], None] | None = None,
 ) -> SweepSummary:
     """Run every missing row of ``spec`` into the store at ``out_dir``.
 
@@ -369,6 +385,8 @@ def execute_spec(
         Directory of prepared droplets (default ``out_dir/droplets``).
     executor : optional
         An executor from :func:`open_executor` to reuse (else one is opened and closed).
+    on_row : callable(task, row), optional
+        Called in this process as each run's row arrives (progress of a caller).
 
     Returns
     -------
@@ -398,7 +416,7 @@ def execute_spec(
                 open_executor(scheduler, workers, execution=spec.execution, progress=report)
             )
         summary.workers = executor.workers
-        _run(executor, pending, out, cache, report, summary, spec)
+        _run(executor, pending, out, cache, report, summary, spec, on_row)
     consolidate(out)
     summary.wall_time = time.perf_counter() - t0
     write_json(out / "progress.json", summary.to_dict())
@@ -417,6 +435,7 @@ def _run(
     report: _Progress,
     summary: SweepSummary,
     spec: SweepSpec,
+    on_row: Callable[[Task, dict[str, Any]], None] | None = None,
 ) -> None:
     rows = rows_dir(out)
     rows.mkdir(parents=True, exist_ok=True)
@@ -491,6 +510,8 @@ def _run(
             summary.unstable += status == "unstable"
             summary.errors += status == "error"
             report.update(status)
+            if on_row is not None:
+                on_row(task, row)
     except KeyboardInterrupt:
         executor.cancel(everything)
         report.note(f"interrupted: {summary.executed} new rows kept; resume with resume=True")

@@ -5,7 +5,8 @@ A sweep file holds
 * top-level keys: ``name``, ``seed`` (the sweep seed), ``seeds`` (replicates per point),
   ``resolution`` (``"coarse"`` or ``"full"``; ``"full"`` deep-merges the ``[full]`` table over
   the file) and ``common_seeds`` (replicate k of every point uses the same seed; for finite
-  differences);
+  differences) or ``replicate_seeds`` (the seed of each replicate, used as given: replicate k
+  of every point runs on ``replicate_seeds[k]``, for a study that fixes its own seeds);
 * ``[run]``: ``dt`` (τ), ``duration`` (τ, including the transient) or ``steps``, ``transient``
   (τ discarded before analysis, default 20), ``output_interval`` (τ between recorded frames,
   default 1), ``cells``;
@@ -20,11 +21,13 @@ A sweep file holds
   ``remove_rotation``, ``phi_method`` (``"hull"`` or ``"radial"``), ``phi_frames``;
 * ``[output]``: ``trajectories`` (keep a GSD per run), ``curve_points`` (lags kept of each MSD);
 * ``[execution]``: ``scheduler``, ``workers``, ``shared_filesystem``, ``slurm`` (keyword
-  arguments of dask-jobqueue's SLURMCluster).
+  arguments of dask-jobqueue's SLURMCluster), ``threads`` (numba and FFT threads of each run
+  under the ``serial`` scheduler: default 1, as on a worker; 0 leaves the process's setting).
 
 Seeds are per run, never per worker: replicate k of a point gets
-``derive_seed(sweep seed, point's full model parameters, k)``, so the same sweep gives the same
-store on any number of workers, and adding values to an axis leaves the other runs unchanged.
+``derive_seed(sweep seed, point's full model parameters, k)`` (or ``replicate_seeds[k]``), so
+the same sweep gives the same store on any number of workers, and adding values to an axis
+leaves the other runs unchanged.
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ _TOP_KEYS = {
     "seeds",
     "resolution",
     "common_seeds",
+    "replicate_seeds",
     "run",
     "model",
     "axes",
@@ -68,7 +72,7 @@ _RUN_KEYS = {"dt", "duration", "steps", "transient", "output_interval", "cells"}
 _DROPLET_KEYS = {"path", "paths", "seed", "seeds", "max_rounding_time", "rounding"}
 _OBS_KEYS = {"measure", "t_c_min_lag", "remove_rotation", "phi_method", "phi_frames"}
 _OUTPUT_KEYS = {"trajectories", "curve_points"}
-_EXEC_KEYS = {"scheduler", "workers", "shared_filesystem", "slurm"}
+_EXEC_KEYS = {"scheduler", "workers", "shared_filesystem", "slurm", "threads"}
 _RANGE_KEYS = {"start", "stop", "num", "step", "log"}
 
 
@@ -211,6 +215,7 @@ class SweepSpec:
     execution: dict[str, Any]
     resolution: str = "coarse"
     common_seeds: bool = False
+    replicate_seeds: tuple[int, ...] | None = None
     source: str = ""
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
@@ -240,7 +245,9 @@ class SweepSpec:
         for index, values in enumerate(self.point_values()):
             model = ModelParameters.from_dict({**self.model, **values}).to_dict()
             for k in range(self.seeds):
-                if self.common_seeds:
+                if self.replicate_seeds is not None:
+                    seed = int(self.replicate_seeds[k])
+                elif self.common_seeds:
                     seed = derive_seed("replicate", self.seed, k)
                 else:
                     seed = derive_seed("run", self.seed, model, k)
@@ -273,6 +280,7 @@ class SweepSpec:
             "observables": dict(self.observables),
             "seed": self.seed,
             "common_seeds": self.common_seeds,
+            "replicate_seeds": _seed_list(self.replicate_seeds),
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -283,6 +291,7 @@ class SweepSpec:
             "seeds": self.seeds,
             "resolution": self.resolution,
             "common_seeds": self.common_seeds,
+            "replicate_seeds": _seed_list(self.replicate_seeds),
             "run": self.run.to_dict(),
             "model": dict(self.model),
             "axes": {k: list(v) for k, v in self.axes.items()},
@@ -300,6 +309,10 @@ class SweepSpec:
 
         clean = tuple({_axis_key(k, "points"): v for k, v in p.items()} for p in points)
         return replace(self, points=clean, axes={}, **changes)
+
+
+def _seed_list(seeds: tuple[int, ...] | None) -> list[int] | None:
+    return None if seeds is None else list(seeds)
 
 
 # --------------------------------------------------------------------------- parsing
@@ -576,6 +589,7 @@ def spec_from_dict(
         execution=execution,
         resolution=res,
         common_seeds=bool(data.get("common_seeds", False)),
+        replicate_seeds=_replicate_seeds(data.get("replicate_seeds"), seeds),
         source=source,
         raw=data,
     )
@@ -583,6 +597,15 @@ def spec_from_dict(
     for values in spec.point_values():
         ModelParameters.from_dict({**model, **values}).validate(run.dt)
     return spec
+
+
+def _replicate_seeds(value: Any, seeds: int) -> tuple[int, ...] | None:
+    """The ``replicate_seeds`` list: one integer seed per replicate, or None."""
+    if value is None:
+        return None
+    if not isinstance(value, list) or len(value) != seeds:
+        raise UserError(f"replicate_seeds: expected a list of {seeds} seeds (one per replicate)")
+    return tuple(int(_number(v, "replicate_seeds", integer=True)) for v in value)
 
 
 def load_spec(path: str | Path, *, resolution: str | None = None) -> SweepSpec:

@@ -2,23 +2,33 @@
 
 σ × p_t at the preset's Γ, σ × Γ at its p_t; D and φ at each point (one run each, on one
 droplet and seed). A point that blows up is a result of the slice (its D and φ missing).
+
+The points run on the sweep executor (:func:`activetissue.reproduce.measure.run_points`:
+in this process by default, on a dask cluster when the reproduction is given a scheduler)
+into ``DIR/phase/runs-*/``, so a run stopped midway resumes from its finished points. Each
+point runs as it always did: the stage's seed, the stored droplet of that seed and the
+slices' own values (p_t snapped to whole steps), not the sweeps' derived seeds.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from activetissue.paper import paper_values
 from activetissue.reproduce.claims import Claim, fmt, row, stage_rows
 from activetissue.reproduce.context import Context
-from activetissue.reproduce.measure import run_and_measure
+from activetissue.reproduce.measure import run_points, stage_spec
 from activetissue.reproduce.sizes import DT, snap
 
+if TYPE_CHECKING:
+    from activetissue.sweep.spec import Task
+
 NAME = "phase"
+Point = tuple[float, float, float]
+"""(Γ, σ, p_t) of a point, p_t snapped."""
 
 
 def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
@@ -28,60 +38,89 @@ def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
     return n * s["cells"] * steps
 
 
+def slices(ctx: Context, s: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Each slice's σ values (x), its other axis (y, ``y_key``) and the value held fixed."""
+    base = ctx.params
+    pts = [snap(p) for p in s["persistence_time"]]
+    return {
+        "sigma_pt": {
+            "x": list(s["active_force"]),
+            "y": pts,
+            "x_key": "active_force",
+            "y_key": "persistence_time",
+            "fixed": {"adhesion": base.adhesion},
+        },
+        "sigma_gamma": {
+            "x": list(s["active_force"]),
+            "y": list(s["adhesion"]),
+            "x_key": "active_force",
+            "y_key": "adhesion",
+            "fixed": {"persistence_time": snap(base.persistence_time)},
+        },
+    }
+
+
+def slice_point(sl: dict[str, Any], x: float, y: float) -> Point:
+    """The (Γ, σ, p_t) of the slice ``sl`` at σ = ``x`` and its other axis at ``y``."""
+    kw = {**sl["fixed"], sl["y_key"]: y}
+    return (kw["adhesion"], x, snap(kw["persistence_time"]))
+
+
+def design(ctx: Context, s: dict[str, Any]) -> list[Point]:
+    """Every distinct point of both slices (row by row), then the preset's."""
+    base = ctx.params
+    out = [
+        slice_point(sl, x, y) for sl in slices(ctx, s).values() for y in sl["y"] for x in sl["x"]
+    ]
+    out.append((base.adhesion, base.active_force, snap(base.persistence_time)))
+    return list(dict.fromkeys(out))
+
+
+def _result(r: dict[str, Any]) -> dict[str, Any]:
+    """A point's D, φ and α (None when missing), or why it has none."""
+    if r["status"] != "ok":  # an unstable point is a result of the slice
+        return {"D": None, "phi": None, "status": f"{r['status']}: {r['reason']}"}
+
+    def num(key: str) -> float | None:
+        v = r.get(key)
+        return None if v is None or not math.isfinite(v) else float(v)
+
+    return {"D": num("D"), "phi": num("phi"), "alpha": num("alpha"), "status": "ok"}
+
+
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     """D and φ over both slices (each point run once), the best fit and the arrested points."""
     s = opts["sizes"]
-    drop = ctx.droplet(s["cells"], ctx.seed)
     base = ctx.params
-    span = (s["duration"], s["transient"])
-    done: dict[tuple[float, float, float], dict[str, Any]] = {}
+    keys = design(ctx, s)
+    names = ("adhesion", "active_force", "persistence_time")
+    spec = stage_spec(ctx, NAME, [dict(zip(names, k, strict=True)) for k in keys], s, [ctx.seed])
 
-    def point(gamma: float, sigma: float, p_t: float) -> dict[str, Any]:
-        key = (gamma, sigma, snap(p_t))
-        if key not in done:
-            params = replace(base, adhesion=gamma, active_force=sigma, persistence_time=key[2])
-            try:
-                label = f"phase Γ {gamma:g} σ {sigma:g} p_t {key[2]:g}"
-                r = run_and_measure(ctx, drop, params, *span, ctx.seed, status=label)
-                done[key] = {"D": r["D"], "phi": r["phi"], "alpha": r["alpha"], "status": "ok"}
-            except Exception as exc:  # an unstable point is a result of the slice
-                done[key] = {"D": None, "phi": None, "status": f"{type(exc).__name__}: {exc}"}
-        return done[key]
+    def label(task: Task) -> str:
+        g, x, p = keys[task.point]
+        return f"phase Γ {g:g} σ {x:g} p_t {p:g}"
 
-    sig, pts, gams = s["active_force"], [snap(p) for p in s["persistence_time"]], s["adhesion"]
-    slices = {}
-    for name, ys, ykey, fixed in (
-        ("sigma_pt", pts, "persistence_time", {"adhesion": base.adhesion}),
-        ("sigma_gamma", gams, "adhesion", {"persistence_time": snap(base.persistence_time)}),
-    ):
-        grid_d = np.full((len(ys), len(sig)), np.nan)
-        grid_phi = np.full((len(ys), len(sig)), np.nan)
-        for i, yv in enumerate(ys):
-            for j, xv in enumerate(sig):
-                kw = {**fixed, ykey: yv}
-                r = point(kw["adhesion"], xv, kw["persistence_time"])
-                grid_d[i, j] = r["D"] if r["D"] is not None else np.nan
-                grid_phi[i, j] = r["phi"] if r["phi"] is not None else np.nan
-        slices[name] = {
-            "x": list(sig),
-            "y": list(ys),
-            "x_key": "active_force",
-            "y_key": ykey,
-            "fixed": fixed,
-            "D": grid_d.tolist(),
-            "phi": grid_phi.tolist(),
-        }
-    best = point(base.adhesion, base.active_force, base.persistence_time)
+    done = {k: _result(r) for k, r in zip(keys, run_points(ctx, spec, label), strict=True)}
+    out = slices(ctx, s)
+    for sl in out.values():
+        grid = {o: np.full((len(sl["y"]), len(sl["x"])), np.nan) for o in ("D", "phi")}
+        for i, y in enumerate(sl["y"]):
+            for j, x in enumerate(sl["x"]):
+                r = done[slice_point(sl, x, y)]
+                for o, g in grid.items():
+                    g[i, j] = r[o] if r[o] is not None else np.nan
+        sl.update(D=grid["D"].tolist(), phi=grid["phi"].tolist())
+    best = done[(base.adhesion, base.active_force, snap(base.persistence_time))]
     jam = paper_values()["simulation"]["constraints"]["jamming_D"]
-    sp = slices["sigma_pt"]
+    sp = out["sigma_pt"]
     arrested = [
-        {"active_force": sig[j], "persistence_time": pts[i], "D": sp["D"][i][j]}
-        for i in range(len(pts))
-        for j in range(len(sig))
-        if sp["D"][i][j] is not None and math.isfinite(sp["D"][i][j]) and sp["D"][i][j] < jam
+        {"active_force": x, "persistence_time": y, "D": sp["D"][i][j]}
+        for i, y in enumerate(sp["y"])
+        for j, x in enumerate(sp["x"])
+        if math.isfinite(sp["D"][i][j]) and sp["D"][i][j] < jam
     ]
     return {
-        "slices": slices,
+        "slices": out,
         "best_fit": best,
         "jamming_D": jam,
         "arrested": arrested,

@@ -3,19 +3,27 @@
 Paired seeds (every point of a replicate runs on the same droplet and seed), the sweeps'
 estimator :func:`activetissue.sweep.sensitivity.sensitivity_from_rows`; the −20 % points
 answer the paper's "σ or p_t 20 % lower arrests the tissue".
+
+The runs go to the sweep executor (:func:`activetissue.reproduce.measure.run_points`: in
+this process by default, on a dask cluster when the reproduction is given a scheduler) into
+``DIR/sensitivity/runs-*/``, which a later run resumes. Their design is the stage's own, not
+the sweeps' rules: the points x₀(1 ± step) with p_t snapped to whole steps
+(:func:`points`), and replicate k on seed ``seed + k`` from the stored droplet of that seed.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from activetissue.paper import paper_values
 from activetissue.reproduce.claims import Claim, against, fmt, row, stage_rows
 from activetissue.reproduce.context import Context
-from activetissue.reproduce.measure import run_and_measure
+from activetissue.reproduce.measure import run_points, stage_spec
 from activetissue.reproduce.sizes import DT, snap
+
+if TYPE_CHECKING:
+    from activetissue.sweep.spec import Task
 
 NAME = "sensitivity"
 SENSITIVITY_PARAMETERS = ("adhesion", "active_force", "persistence_time")
@@ -43,33 +51,37 @@ def points(at: dict[str, float], step: float) -> list[dict[str, Any]]:
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     """Every point on every seed's droplet, and the sensitivities over the paired seeds."""
-    s = opts["sizes"]
-    p = ctx.params
-    pts = points({x: float(getattr(p, x)) for x in SENSITIVITY_PARAMETERS}, s["step"])
-    span = (s["duration"], s["transient"])
-    vals: dict[str, dict[str, list[float]]] = {"D": {}, "phi": {}}
-    rows = []
-    for k in range(s["seeds"]):
-        drop = ctx.droplet(s["cells"], ctx.seed + k)
-        for i, q in enumerate(pts):
-            params = replace(p, **{x: q[x] for x in SENSITIVITY_PARAMETERS})
-            status = "ok"
-            try:
-                label = f"sensitivity {q['role']} seed {k}"
-                r = run_and_measure(ctx, drop, params, *span, ctx.seed + k, status=label)
-                d, phi = r["D"], r["phi"]
-            except Exception:  # an unstable point: a missing replicate
-                d = phi = math.nan
-                status = "unstable"
-            d = d if d is not None else math.nan
-            vals["D"].setdefault(q["role"], []).append(d)
-            vals["phi"].setdefault(q["role"], []).append(phi)
-            rows.append({"point": i, "replicate": k, "status": status, "D": d, "phi": phi})
-    # The sweeps' estimator (paired differences over replicates sharing seed and droplet).
     import pandas as pd
 
     from activetissue.sweep.sensitivity import sensitivity_from_rows
 
+    s = opts["sizes"]
+    p = ctx.params
+    pts = points({x: float(getattr(p, x)) for x in SENSITIVITY_PARAMETERS}, s["step"])
+    design = [{x: q[x] for x in SENSITIVITY_PARAMETERS} for q in pts]
+    spec = stage_spec(ctx, NAME, design, s, [ctx.seed + k for k in range(s["seeds"])])
+
+    def label(task: Task) -> str:
+        return f"sensitivity {pts[task.point]['role']} seed {task.replicate}"
+
+    vals: dict[str, dict[str, list[float]]] = {"D": {}, "phi": {}}
+    rows = []
+    for r in run_points(ctx, spec, label):  # point by point, replicates in order
+        role = pts[r["point"]]["role"]
+        # A run that did not finish is a missing replicate.
+        ok = r["status"] == "ok"
+        d, phi = (r["D"], r["phi"]) if ok else (math.nan, math.nan)
+        vals["D"].setdefault(role, []).append(d)
+        vals["phi"].setdefault(role, []).append(phi)
+        rows.append(
+            {
+                "point": r["point"],
+                "replicate": r["replicate"],
+                "status": "ok" if ok else "unstable",
+                "D": d,
+                "phi": phi,
+            }
+        )
     sens, _center, per_point = sensitivity_from_rows(
         pd.DataFrame(rows), pts, SENSITIVITY_PARAMETERS
     )
