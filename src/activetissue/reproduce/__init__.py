@@ -21,11 +21,15 @@ Stages
     p_t/0.07). Physical units from the preset.
 ``phase``
     Slices through the preset: σ × p_t at the preset's Γ, σ × Γ at its p_t; D and φ at
-    each point (one run each); the jamming line D = 1e-4 R²/τ.
+    each point (one run each); the jamming line D = 1e-4 R²/τ. The points run on the
+    sweep executor (:func:`~activetissue.reproduce.measure.run_points`) into
+    ``DIR/phase/runs-*``, serially or on ``scheduler``.
 ``sensitivity``
     (∂O/∂x)(x/O) of D and φ by central differences at ±``step`` (paired seeds,
     :func:`activetissue.sweep.sensitivity.sensitivity_from_rows`); the −20 % points answer
-    the paper's "σ or p_t 20 % lower arrests the tissue".
+    the paper's "σ or p_t 20 % lower arrests the tissue". Its runs (points x₀(1 ± step),
+    replicate k on seed ``seed + k``) go to the sweep executor likewise, into
+    ``DIR/sensitivity/runs-*``.
 ``compression``
     The tensiometer on ``seeds`` droplets (:func:`~activetissue.assays.compression.
     run_compression`), or existing runs (``compression_runs``); mean ± standard deviation
@@ -55,7 +59,7 @@ Layout
     :func:`reproduce`: the stages' options, each stage run or read from its cache, the report.
 ``cache.py``, ``claims.py``, ``context.py``, ``measure.py``, ``sizes.py``, ``render.py``
     Freshness and resume; the agreement rule and the rows' pieces; what a stage is handed;
-    run-and-measure of a droplet; the sizes (``data/reproduce-sizes.toml``); Markdown and HTML.
+    run-and-measure of a droplet and the stages' sweeps; the sizes (``data/reproduce-sizes.toml``); Markdown and HTML.
     The figures are :mod:`activetissue.plots.reproduction`.
 
 "Agrees" in the table means within two combined standard errors (the quoted errors of the
