@@ -2,13 +2,13 @@
 
 import json
 
-import numpy as np
+import pandas as pd
 import pytest
 import tifffile
 
 from activetissue.cli import main
 from activetissue.io.movie import write_movie
-from tests.pipelines.test_track import write_trajectory
+from tests.pipelines.test_track import jiggled_trajectory
 
 VOXEL = "0.86,0.86,4"
 
@@ -17,11 +17,7 @@ VOXEL = "0.86,0.86,4"
 def movie(tmp_path_factory, small_droplet):
     """A 6-frame rendered movie of the shared droplet, jiggled a little between frames."""
     d = tmp_path_factory.mktemp("cli_movie")
-    rng = np.random.default_rng(0)
-    pos = small_droplet.positions[None] + np.cumsum(
-        rng.normal(0, 0.05, size=(6, *small_droplet.positions.shape)), axis=0
-    )
-    gsd = write_trajectory(d / "t.gsd", pos)
+    gsd = jiggled_trajectory(d / "t.gsd", small_droplet, 6)
     path = d / "movie.tif"
     assert main(["render", str(gsd), "--out", str(path), "--seed", "1", "--quiet"]) == 0
     return path
@@ -95,6 +91,52 @@ def test_track_options_from_the_command_line(movie, tmp_path):
     assert (out / "projection.svg").exists()
 
 
+def test_set_keys_are_the_flags_options(movie, tmp_path):
+    """--set KEY=VALUE builds the same options as the flags: the same record and tracks."""
+    common = ["track", str(movie), "--quiet", "--format", "png"]
+    by_set = [
+        *("--set diameter=8,8,12um --set memory=1 --set search_range=5um").split(),
+        *("--set minmass=200 --set aggregate=false --set frame_interval=120s").split(),
+    ]
+    by_flag = [
+        *("--diameter 8,8,12um --memory 1 --search-range 5um --minmass 200").split(),
+        *("--no-aggregate-filter --frame-interval 120s").split(),
+    ]
+    assert main([*common, "--out", str(tmp_path / "set"), *by_set]) == 0
+    assert main([*common, "--out", str(tmp_path / "flag"), *by_flag]) == 0
+    a, b = (json.loads((tmp_path / d / "track.json").read_text()) for d in ("set", "flag"))
+    assert a == b
+    assert a["options"]["memory"] == 1 and a["options"]["aggregate"] is False
+    assert a["options"]["frame_interval"] == pytest.approx(2.0)
+    assert a["linking"]["search_range"]["value"] == 5.0
+    assert a["detection"]["aggregate_filter"] is False
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(tmp_path / "set" / "tracks.parquet"),
+        pd.read_parquet(tmp_path / "flag" / "tracks.parquet"),
+    )
+
+
+def test_track_help_lists_every_set_key_with_its_default(capsys):
+    from activetissue.pipelines.tracking_options import TrackingOptions
+
+    assert main(["track", "--help"]) == 0
+    text = capsys.readouterr().out
+    block = text.split("--set keys", 1)[1]
+    assert "given both by its flag and with --set is an error" in " ".join(block.split())
+    listed = {}
+    for line in block.splitlines():
+        words = line.split()
+        if line.startswith("  ") and not line.startswith("   ") and "=" in words[0]:
+            key, default = words[0].split("=", 1)
+            listed[key] = (default, words[1])
+    assert set(listed) == set(TrackingOptions.field_names())
+    assert listed["diameter"] == ("(required)", "µm")
+    assert listed["memory"] == ("2", "frames")
+    assert listed["refine"][0] == "auto" and listed["aggregate"][0] == "true"
+    assert listed["search_range"] == ("(unset)", "µm")
+    assert listed["frame_interval"] == ("(unset)", "min")
+
+
 def _bad_inputs(tmp, movie):
     """(name, argv tail, what the message must name) for each kind of bad input."""
     with tifffile.TiffFile(movie) as tif:
@@ -117,6 +159,12 @@ def _bad_inputs(tmp, movie):
         ("constant frame", [str(tmp / "constant.tif"), *d], "frame 1: constant"),
         ("small diameter", [str(movie), "--diameter", "8um"], "diameter"),
         ("bad voxel size", [str(movie), "--voxel-size", "1,2", *d], "voxel_size"),
+        ("no diameter", [str(movie)], "diameter: required"),
+        ("set and flag", [str(movie), *d, "--memory", "1", "--set", "memory=2"], "--memory"),
+        ("set diameter too", [str(movie), *d, "--set", "diameter=9um"], "--set diameter"),
+        ("unknown key", [str(movie), *d, "--set", "memroy=1"], "--set memroy: unknown key"),
+        ("bad set value", [str(movie), *d, "--set", "memory=-1"], "memory: -1"),
+        ("set without =", [str(movie), *d, "--set", "memory"], "expected key=value"),
     ]
 
 

@@ -22,6 +22,7 @@ from activetissue.io.trajectory import TrajectoryWriter, make_frame
 from activetissue.pipelines.analyze import analyze_path
 from activetissue.pipelines.render import render_trajectory
 from activetissue.pipelines.track import TRACK_COLUMNS, track_movie
+from activetissue.pipelines.tracking_options import TrackingOptions
 
 STEPS_PER_FRAME = 154  # 2 min at τ = 78 s, dt = 0.01 τ
 DIAMETER = "8,8,12um"
@@ -41,6 +42,13 @@ def write_trajectory(path, positions, dt_tau=1.54):
                 )
             )
     return path
+
+
+def jiggled_trajectory(path, tissue, frames, seed=0, step=0.05):
+    """A GSD trajectory of ``tissue`` random-walking ``step`` R per axis between frames."""
+    rng = np.random.default_rng(seed)
+    moves = rng.normal(0, step, size=(frames, *tissue.positions.shape))
+    return write_trajectory(path, tissue.positions[None] + np.cumsum(moves, axis=0))
 
 
 def simulate(tissue, frames, seed=1):
@@ -163,6 +171,10 @@ def test_outputs_and_record(tracked_60):
     assert stats["n_tracks"] == tracks["particle"].nunique()
     assert set(stats) >= {"mean_length", "gaps_filled", "links_dropped", "n_links"}
     assert on_disk["linking"]["search_range"]["value"] == pytest.approx(8.0)
+    # the options used, read back as the object
+    options = TrackingOptions.from_dict(on_disk["options"])
+    assert options == TrackingOptions.from_overrides({"diameter": DIAMETER})
+    assert on_disk["options"]["diameter"] == [8.0, 8.0, 12.0]  # µm
 
 
 def test_given_minmass_workers_and_no_filters(tracked_60, tmp_path):

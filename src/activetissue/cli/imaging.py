@@ -2,44 +2,77 @@
 
 Registered on the main parser by :func:`add_parsers`; errors follow the command line's
 convention (a :class:`~activetissue.errors.UserError` prints one line and exits with 2).
+
+``track`` builds one :class:`~activetissue.pipelines.tracking_options.TrackingOptions`
+from its flags and ``--set KEY=VALUE`` (:func:`track_options`): a flag is the same field
+as the ``--set`` key it names in :data:`TRACK_FLAGS`, and giving both is an error.
 """
 
 from __future__ import annotations
 
 import argparse
+import textwrap
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from activetissue.cli._common import HELP_WIDTH
+from activetissue.errors import UserError
+from activetissue.pipelines.tracking_options import DEFAULT_MEMORY, REFINE_METHODS
+
+if TYPE_CHECKING:
+    from activetissue.pipelines.tracking_options import TrackingOptions
 
 IMAGING_UNITS = (
     "Units: lengths in µm (a bare number is µm; '8um', '0.8um' also work), times in "
     "minutes (a bare number is min; '2min', '120s' also work), intensities in counts."
 )
+TRACK_FLAGS = {
+    "diameter": "--diameter",
+    "separation": "--separation",
+    "minmass": "--minmass",
+    "threshold": "--threshold",
+    "refine": "--refine",
+    "aggregate": "--no-aggregate-filter",
+    "edges": "--no-edge-filter",
+    "search_range": "--search-range",
+    "expected_step": "--expected-step",
+    "memory": "--memory",
+    "voxel_size": "--voxel-size",
+    "frame_interval": "--frame-interval",
+    "channel": "--channel",
+    "axes": "--axes",
+}
+"""The ``track`` flag of each tracking option; its ``dest`` is the option's name."""
+
+
+def track_options(args: argparse.Namespace) -> TrackingOptions:
+    """The tracking options of a ``track`` command line: its flags, then ``--set``.
+
+    A flag not given leaves its option at the default (every flag defaults to None).
+
+    Raises
+    ------
+    UserError
+        ``--set`` of a key also given by its flag, an unknown key, or a value out of range.
+    """
+    from activetissue.options import parse_override
+    from activetissue.pipelines.tracking_options import TrackingOptions
+
+    flags = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k) is not None}
+    sets = dict(parse_override(text) for text in args.set)
+    for key in sets:
+        if key in flags:
+            raise UserError(f"--set {key}: also given as {TRACK_FLAGS[key]}; give it once")
+    return TrackingOptions.from_overrides({**flags, **sets})
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
     from activetissue.pipelines.track import format_track_summary, track_movie
 
+    options = track_options(args)
     out = Path(args.out)
     record = track_movie(
-        args.movie,
-        out,
-        diameter=args.diameter,
-        voxel_size=args.voxel_size,
-        frame_interval=args.frame_interval,
-        channel=args.channel,
-        axes=args.axes,
-        separation=args.separation,
-        minmass=args.minmass,
-        threshold=args.threshold,
-        refine=args.refine,
-        aggregate=not args.no_aggregate_filter,
-        edges=not args.no_edge_filter,
-        search_range=args.search_range,
-        expected_step=args.expected_step,
-        memory=args.memory,
-        workers=args.workers,
-        formats=args.format,
-        quiet=args.quiet,
+        args.movie, out, options, workers=args.workers, formats=args.format, quiet=args.quiet
     )
     if not args.quiet:
         print(format_track_summary(record))
@@ -90,8 +123,63 @@ def _float_or_none(text: str) -> float | None:
     return None if text.lower() in ("none", "off", "") else float(text)
 
 
+def _default_text(value: Any) -> str:
+    """A default as typed after ``--set KEY=`` (TOML: true, 2, [8,8,12])."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, tuple | list):
+        return "[" + ",".join(_default_text(v) for v in value) + "]"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def track_set_keys() -> str:
+    """The ``--set`` block of ``track --help``: every option, its default, unit and flag."""
+    import dataclasses
+
+    from activetissue.pipelines.tracking_options import TrackingOptions
+
+    rows = []
+    for f in dataclasses.fields(TrackingOptions):
+        default = _default_text(f.default)
+        if f.default is None:
+            default = "(unset)"
+            try:  # a field whose check refuses None must be given
+                f.metadata["check"](f.name, None)
+            except UserError:
+                default = "(required)"
+        flag = TRACK_FLAGS[f.name] + (": false" if f.name in ("aggregate", "edges") else "")
+        text = f"{f.metadata['help'].rstrip('.')} ({flag})"
+        rows.append((f"{f.name}={default}", f.metadata["unit"], text[:1].lower() + text[1:]))
+    key_w = max(len(k) for k, _, _ in rows) + 2
+    unit_w = max(len(u) for _, u, _ in rows) + 2
+    lines = textwrap.wrap(
+        "--set keys (KEY=VALUE, repeatable, e.g. --set memory=1 --set search_range=6um), "
+        "with their defaults and units; a key given both by its flag and with --set is an "
+        "error:",
+        HELP_WIDTH,
+    )
+    indent = 2 + key_w + unit_w
+    for key, unit, text in rows:
+        wrapped = textwrap.wrap(text, HELP_WIDTH - indent, break_on_hyphens=False)
+        lines.append(f"  {key.ljust(key_w)}{unit.ljust(unit_w)}{wrapped[0]}")
+        lines += [" " * indent + more for more in wrapped[1:]]
+    lines += textwrap.wrap(
+        "(lengths: a bare number is µm, '8um', '0.5mm' also work; frame_interval: a bare "
+        "number is min, '120s' also works)",
+        HELP_WIDTH,
+        initial_indent="  ",
+        subsequent_indent="  ",
+    )
+    return "\n".join(lines)
+
+
 def add_parsers(sub: Any) -> None:
     """Register ``track`` and ``render`` on the main parser's subcommands."""
+    _add_track(sub)
+    _add_render(sub)
+
+
+def _add_track(sub: Any) -> None:
     p = sub.add_parser(
         "track",
         help="locate nuclei in a 3D time-lapse and link them into tracks (trackpy)",
@@ -103,14 +191,16 @@ def add_parsers(sub: Any) -> None:
         "DIR/tracks.parquet (particle, frame, x, y, z in µm, mass, size, signal), "
         "DIR/track.json (parameters, per-frame counts, linking statistics) and figures. "
         + IMAGING_UNITS,
+        epilog_factory=track_set_keys,
     )
     p.add_argument("movie", help="4D TIFF, folder of 3D TIFFs, or a quoted glob like 't*.tif'")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
         "--diameter",
-        required=True,
+        default=None,
         help="nucleus diameter in µm, one value or x,y,z, e.g. 8um or 8,8,12um; at least 3 "
-        "voxels along every axis (with 4 µm z-sections: 12 µm in z)",
+        "voxels along every axis (with 4 µm z-sections: 12 µm in z); required, here or as "
+        "--set diameter=...",
     )
     p.add_argument(
         "--voxel-size",
@@ -144,16 +234,26 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument(
         "--refine",
-        choices=["auto", "com", "gaussian"],
-        default="auto",
+        choices=REFINE_METHODS,
+        default=None,
         help="sub-voxel refinement: centroid, plus a Gaussian 3-point fit along axes of ≤ 5 "
         "voxels (auto, default), centroid only (com), or the fit along every axis",
     )
     p.add_argument(
-        "--no-aggregate-filter", action="store_true", help="keep nuclei outside the aggregate"
+        "--no-aggregate-filter",
+        dest="aggregate",
+        action="store_const",
+        const=False,
+        default=None,
+        help="keep nuclei outside the aggregate",
     )
     p.add_argument(
-        "--no-edge-filter", action="store_true", help="keep nuclei cut by the stack's faces"
+        "--no-edge-filter",
+        dest="edges",
+        action="store_const",
+        const=False,
+        default=None,
+        help="keep nuclei cut by the stack's faces",
     )
     p.add_argument(
         "--search-range",
@@ -167,13 +267,26 @@ def add_parsers(sub: Any) -> None:
         "within [0.5, 1] × the smallest diameter",
     )
     p.add_argument(
-        "--memory", type=int, default=2, help="frames a nucleus may be missed (default 2)"
+        "--memory",
+        type=int,
+        default=None,
+        help=f"frames a nucleus may be missed (default {DEFAULT_MEMORY})",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a tracking option (the keys are listed below); repeatable; a key may not be "
+        "given by its flag as well",
     )
     p.add_argument("--workers", type=int, default=1, help="processes for detection (default 1)")
     p.add_argument("--format", default="png", help="figure formats, e.g. png,svg,pdf")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_track)
 
+
+def _add_render(sub: Any) -> None:
     p = sub.add_parser(
         "render",
         help="render a simulated trajectory as a 3D microscopy movie (truth written beside)",

@@ -12,7 +12,7 @@ import json
 import os
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -21,6 +21,9 @@ from activetissue.errors import UserError
 from activetissue.io.jsonio import json_clean
 from activetissue.io.movie import parse_interval, parse_lengths
 from activetissue.pipelines.track import progress_bar, version_string
+
+if TYPE_CHECKING:
+    from activetissue.analysis.render import RenderSettings
 
 
 def _frame_selection(text: str | None, n: int) -> list[int]:
@@ -114,26 +117,79 @@ def render_trajectory(
     dict
         The record written to ``<stem>.render.json``.
     """
-    from activetissue.analysis.render import RenderSettings, fit_volume, iter_render
-    from activetissue.io.movie import write_movie
+    from activetissue.analysis.render import fit_volume
     from activetissue.io.trajectory import read_trajectory
-    from activetissue.units import to_unit
 
     out = Path(out_path)
     if out.suffix.lower() not in (".tif", ".tiff"):
         raise UserError(f"{out}: the movie must be a .tif or .tiff file")
     vox = parse_lengths(voxel_size, what="voxel_size", counts=(3,))
     r_um = parse_lengths(radius, what="radius", counts=(1,))[0]
+    rs = _render_settings(vox, settings)
+    traj = read_trajectory(trajectory)
+    src_frames, movie_dt, tau_s = _movie_frames(traj, trajectory, frame_interval, tau, frames)
+    positions = traj.positions[src_frames] * r_um
+    margin_um = (
+        1.5 * r_um if margin is None else parse_lengths(margin, what="margin", counts=(1,))[0]
+    )
+    shape_zyx = None if shape is None else _voxel_counts(shape)
+    shifted, stack_shape, offset = fit_volume(positions, vox, margin_um, shape_zyx)
+    n_vox = int(np.prod(stack_shape)) * len(src_frames)
+    if n_vox > 2**34:
+        raise UserError(f"the movie would hold {n_vox:.3g} voxels; choose a smaller shape")
+    truth_path = _beside(out)[0]
+    record = {
+        "trajectory": str(trajectory),
+        "movie": out.name,
+        "truth": truth_path.name,
+        "shape_tzyx": [len(src_frames), *stack_shape],
+        "voxel_size": {"value": list(vox), "unit": "um", "axes": "x,y,z"},
+        "frame_interval": {"value": movie_dt, "unit": "min"},
+        "radius": {"value": r_um, "unit": "um", "meaning": "1 R"},
+        "tau": {"value": tau_s, "unit": "s"},
+        "trajectory_frames": src_frames,
+        "offset": {
+            "value": list(map(float, offset)),
+            "unit": "um",
+            "meaning": "x_movie = x_R * radius + offset",
+        },
+        "cells": shifted.shape[1],
+        "settings": rs.as_dict(),
+        "seed": int(seed),
+        "activetissue_version": version_string(),
+    }
+    _write_rendered(
+        out, shifted, stack_shape, rs, record, seed=seed, quiet=quiet, progress=progress
+    )
+    return record
+
+
+def _render_settings(vox: tuple[float, ...], settings: dict[str, Any]) -> RenderSettings:
+    """The :class:`RenderSettings` of ``settings`` (unset ones at their defaults)."""
+    from activetissue.analysis.render import RenderSettings
+
     known = set(RenderSettings.__dataclass_fields__) - {"voxel_size"}
     unknown = set(settings) - known
     if unknown:
         raise UserError(
             f"unknown render setting {sorted(unknown)[0]!r} (known: {', '.join(sorted(known))})"
         )
-    if "psf_sigma" in settings and settings["psf_sigma"] is not None:
-        settings["psf_sigma"] = parse_lengths(settings["psf_sigma"], what="psf_sigma", counts=(3,))
-    rs = RenderSettings(voxel_size=vox, **{k: v for k, v in settings.items() if v is not None})
-    traj = read_trajectory(trajectory)
+    given = {k: v for k, v in settings.items() if v is not None}
+    if "psf_sigma" in given:
+        given["psf_sigma"] = parse_lengths(given["psf_sigma"], what="psf_sigma", counts=(3,))
+    return RenderSettings(voxel_size=vox, **given)  # type: ignore[arg-type]
+
+
+def _movie_frames(
+    traj: Any,
+    trajectory: str | os.PathLike[str],
+    frame_interval: str | float | None,
+    tau: str | float | None,
+    frames: str | None,
+) -> tuple[list[int], float, float]:
+    """Which trajectory frames the movie shows, its frame interval (min) and τ (s)."""
+    from activetissue.units import to_unit
+
     times = np.asarray(traj.times, dtype=np.float64)
     if len(times) > 1:
         dts = np.diff(times)
@@ -157,7 +213,6 @@ def render_trajectory(
             )
         base = list(range(0, traj.n_frames, stride))
     else:
-        stride = 1
         tau_s = dt_min * 60.0 / out_dt
         base = list(range(traj.n_frames))
     picked = _frame_selection(frames, len(base))
@@ -167,57 +222,49 @@ def render_trajectory(
     if len(steps) and np.any(steps != steps[0]):
         raise UserError(f"frames={frames!r}: the frames must be evenly spaced")
     movie_dt = dt_min * (int(steps[0]) if len(steps) else 1)
-    src_frames = [base[k] for k in picked]
-    positions = traj.positions[src_frames] * r_um
-    margin_um = (
-        1.5 * r_um if margin is None else parse_lengths(margin, what="margin", counts=(1,))[0]
-    )
-    shape_zyx = None if shape is None else _voxel_counts(shape)
-    shifted, stack_shape, offset = fit_volume(positions, vox, margin_um, shape_zyx)
-    n_vox = int(np.prod(stack_shape)) * len(src_frames)
-    if n_vox > 2**34:
-        raise UserError(f"the movie would hold {n_vox:.3g} voxels; choose a smaller shape")
-    n_cells = shifted.shape[1]
+    return [base[k] for k in picked], movie_dt, tau_s
+
+
+def _beside(out: Path) -> tuple[Path, Path]:
+    """The truth table and the record written beside the movie ``out``."""
+    stem = out.name[: -len(out.suffix)]
+    return out.with_name(stem + ".truth.parquet"), out.with_name(stem + ".render.json")
+
+
+def _write_rendered(
+    out: Path,
+    shifted: np.ndarray,
+    stack_shape: tuple[int, int, int],
+    rs: RenderSettings,
+    record: dict[str, Any],
+    *,
+    seed: int,
+    quiet: bool,
+    progress: Callable[[int, int], None] | None,
+) -> None:
+    """Render and write the movie, its truth (µm, movie coordinates) and its record."""
+    from activetissue.analysis.render import iter_render
+    from activetissue.io.movie import write_movie
+
+    n_frames, n_cells = shifted.shape[:2]
     truth = pd.DataFrame(
         {
-            "particle": np.tile(np.arange(n_cells), len(src_frames)),
-            "frame": np.repeat(np.arange(len(src_frames)), n_cells),
+            "particle": np.tile(np.arange(n_cells), n_frames),
+            "frame": np.repeat(np.arange(n_frames), n_cells),
             "x": shifted[:, :, 0].ravel(),
             "y": shifted[:, :, 1].ravel(),
             "z": shifted[:, :, 2].ravel(),
         }
     )
-    stem = out.name[: -len(out.suffix)]
-    truth_path = out.with_name(stem + ".truth.parquet")
-    json_path = out.with_name(stem + ".render.json")
-    record = {
-        "trajectory": str(trajectory),
-        "movie": out.name,
-        "truth": truth_path.name,
-        "shape_tzyx": [len(src_frames), *stack_shape],
-        "voxel_size": {"value": list(vox), "unit": "um", "axes": "x,y,z"},
-        "frame_interval": {"value": movie_dt, "unit": "min"},
-        "radius": {"value": r_um, "unit": "um", "meaning": "1 R"},
-        "tau": {"value": tau_s, "unit": "s"},
-        "trajectory_frames": src_frames,
-        "offset": {
-            "value": list(map(float, offset)),
-            "unit": "um",
-            "meaning": "x_movie = x_R * radius + offset",
-        },
-        "cells": n_cells,
-        "settings": rs.as_dict(),
-        "seed": int(seed),
-        "activetissue_version": version_string(),
-    }
-    bar = progress_bar(len(src_frames), quiet, "rendering", "frame")
+    truth_path, json_path = _beside(out)
+    bar = progress_bar(n_frames, quiet, "rendering", "frame")
 
     def frames_iter() -> Iterable[np.ndarray]:
         for k, frame in enumerate(iter_render(shifted, stack_shape, rs, seed=seed)):
             yield frame
             bar.update(1)
             if progress is not None:
-                progress(k + 1, len(src_frames))
+                progress(k + 1, n_frames)
 
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp_truth = truth_path.with_name(f".{truth_path.name}.tmp")
@@ -230,13 +277,12 @@ def render_trajectory(
             write_movie(
                 out,
                 frames_iter(),
-                voxel_size=vox,
-                frame_interval=movie_dt,
-                shape=(len(src_frames), *stack_shape),
+                voxel_size=rs.voxel_size,
+                frame_interval=record["frame_interval"]["value"],
+                shape=(n_frames, *stack_shape),
             )
         os.replace(tmp_truth, truth_path)
         os.replace(tmp_json, json_path)
     finally:
         tmp_truth.unlink(missing_ok=True)
         tmp_json.unlink(missing_ok=True)
-    return record

@@ -9,8 +9,14 @@ the nuclei in every frame and links them into tracks
   --frame-interval …``);
 * ``track.json`` — the movie, every parameter used (with the minmass chosen and how),
   per-frame counts (candidates, cut by the edges, outside the aggregate, below minmass,
-  kept), the linking statistics and any notes;
+  kept), the linking statistics, any notes, and under ``"options"`` the
+  :class:`~activetissue.pipelines.tracking_options.TrackingOptions` of the run
+  (``TrackingOptions.from_dict(record["options"])`` reads them back);
 * figures ``projection``, ``track_lengths`` and ``detections`` in the formats asked for.
+
+The steps: the options (:class:`TrackingOptions`, from an object and/or keywords), the
+movie read and the feature geometry in its voxels, detection (:func:`detect_movie`),
+linking (:func:`~activetissue.analysis.nuclei.link_nuclei`), the record and the outputs.
 
 Everything is first written to a hidden folder inside ``out_dir`` and moved into place at
 the end, ``track.json`` last: a ``track.json`` says its outputs are complete, and an
@@ -24,11 +30,10 @@ The reverse, a simulated trajectory rendered as a movie, is
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -50,10 +55,13 @@ from activetissue.analysis.nuclei import (
 from activetissue.assays.common import parse_formats
 from activetissue.errors import UserError
 from activetissue.io.jsonio import json_clean
-from activetissue.io.movie import Movie, parse_interval, parse_lengths, read_movie
+from activetissue.io.movie import Movie, read_movie
+from activetissue.pipelines.tracking_options import DEFAULT_MEMORY as DEFAULT_MEMORY
+from activetissue.pipelines.tracking_options import TrackingOptions
 
 TRACK_COLUMNS = ("particle", "frame", "x", "y", "z", "mass", "size", "signal")
-DEFAULT_MEMORY = 2
+COUNT_COLUMNS = ("candidates", "cut_by_edges", "outside_aggregate", "below_minmass", "kept")
+"""The per-frame counts of ``track.json``, in the order a nucleus is filtered."""
 
 
 def version_string() -> str:
@@ -63,12 +71,6 @@ def version_string() -> str:
     except ImportError:  # pragma: no cover
         return "unknown"
     return __version__
-
-
-def _lengths_or_none(value: Any, what: str, counts: tuple[int, ...]) -> tuple[float, ...] | None:
-    if value is None:
-        return None
-    return parse_lengths(value, what=what, counts=counts)
 
 
 def progress_bar(total: int, quiet: bool, desc: str, unit: str) -> Any:
@@ -269,24 +271,12 @@ def _save_figure(fig: Any, directory: Path, stem: str, formats: Sequence[str]) -
 def track_movie(
     movie: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
+    options: TrackingOptions | None = None,
     *,
-    diameter: str | float | Sequence[float],
-    voxel_size: str | Sequence[float] | None = None,
-    frame_interval: str | float | None = None,
-    channel: int | None = None,
-    axes: str | None = None,
-    separation: str | float | Sequence[float] | None = None,
-    minmass: float | None = None,
-    threshold: float | None = None,
-    refine: str = "auto",
-    aggregate: bool = True,
-    edges: bool = True,
-    search_range: str | float | None = None,
-    expected_step: str | float | None = None,
-    memory: int = DEFAULT_MEMORY,
     workers: int = 1,
     formats: str | Iterable[str] = ("png",),
     quiet: bool = True,
+    **overrides: Any,
 ) -> dict[str, Any]:
     """Track the nuclei of a 3D time-lapse and write tracks, a record and figures.
 
@@ -297,67 +287,90 @@ def track_movie(
         (:func:`~activetissue.io.movie.read_movie`).
     out_dir : path-like
         Output folder (created if needed).
-    diameter : str, float or (float, float, float)
-        Feature diameter, µm: ``"8um"`` or per axis ``"8,8,12um"`` (x, y, z). At least 3
-        voxels along every axis.
-    voxel_size : str or (float, float, float), optional
-        Voxel size (x, y, z), µm, e.g. ``"0.86,0.86,4"``; required where the file's
-        metadata lacks it, and overrides it otherwise.
-    frame_interval : str or float, optional
-        Time between frames, e.g. ``"2min"`` (a bare number is minutes); required where the
-        metadata lacks it, and overrides it otherwise.
-    channel : int, optional
-        Channel of a multichannel file.
-    axes : str, optional
-        Axes of a file without axis metadata, e.g. ``"TZYX"``.
-    separation : str, float or (float, float, float), optional
-        Smallest distance between nuclei, µm (default 0.75 × the smallest diameter).
-    minmass : float, optional
-        Smallest integrated brightness (band-passed counts); default chosen from the movie.
-    threshold : float, optional
-        Band-pass clip level (counts); default 3 noise standard deviations.
-    refine : {"auto", "com", "gaussian"}
-        Sub-voxel refinement (:func:`~activetissue.analysis.nuclei.locate_frame`).
-    aggregate : bool
-        Keep only nuclei inside the aggregate.
-    edges : bool
-        Keep only nuclei not cut by the stack's faces.
-    search_range : str or float, optional
-        Largest displacement between frames, µm. Default: 3 × ``expected_step`` within
-        [0.5, 1] × the smallest diameter, or the smallest diameter (a nucleus moves less
-        than its own size between frames).
-    expected_step : str or float, optional
-        Typical (root-mean-square) displacement of a nucleus between frames, µm.
-    memory : int
-        Frames a nucleus may go undetected and keep its track.
+    options : TrackingOptions, optional
+        How the movie is read, its nuclei detected and linked
+        (:class:`~activetissue.pipelines.tracking_options.TrackingOptions`; its
+        ``diameter`` is required, in µm).
     workers : int
-        Processes for detection.
+        Processes for detection (the results do not depend on it).
     formats : str or iterable of str
         Figure formats among png, svg, pdf.
     quiet : bool
         No progress bar.
+    **overrides
+        :class:`~activetissue.pipelines.tracking_options.TrackingOptions` fields, applied
+        over ``options``: ``diameter`` (``"8um"``, ``"8,8,12um"``), ``voxel_size``,
+        ``frame_interval``, ``channel``, ``axes``, ``separation``, ``minmass``,
+        ``threshold``, ``refine``, ``aggregate``, ``edges``, ``search_range``,
+        ``expected_step``, ``memory``; lengths in µm unless they carry a unit.
 
     Returns
     -------
     dict
-        The record written to ``track.json``.
+        The record written to ``track.json``; its ``"options"`` entry is
+        ``options.to_dict()`` (lengths in µm, the frame interval in min).
+
+    Raises
+    ------
+    UserError
+        A setting out of range, a movie that cannot be read or lacks its voxel size or
+        frame interval, or no nucleus kept; nothing is written then.
     """
-    out = Path(out_dir)
-    fmts = parse_formats(formats)
-    vox_given = _lengths_or_none(voxel_size, "voxel_size", (3,))
-    dt_given = None if frame_interval is None else parse_interval(frame_interval)
-    diam = parse_lengths(diameter, what="diameter", counts=(1, 3))
-    sep = _lengths_or_none(separation, "separation", (1, 3))
-    if int(memory) < 0:
-        raise UserError(f"memory={memory!r}: must be >= 0 frames")
-    if refine not in ("auto", "com", "gaussian"):
-        raise UserError(f"refine={refine!r}: expected 'auto', 'com' or 'gaussian'")
+    opts = _options(options, overrides)
     if int(workers) < 1:
         raise UserError(f"workers={workers!r}: must be >= 1")
-    if minmass is not None and not (math.isfinite(float(minmass)) and float(minmass) >= 0):
-        raise UserError(f"minmass={minmass!r}: must be a non-negative number")
+    fmts = parse_formats(formats)
+    mov, geometry = _open_movie(movie, opts)
+    detections, counts, choice, projection = _detect(mov, geometry, opts, int(workers), quiet)
+    srange, srange_rule = opts.search_range_um()
+    tracks, stats = link_nuclei(detections, search_range=srange, memory=opts.memory)
+    tracks = tracks[list(TRACK_COLUMNS)]
+    record = _track_record(
+        mov, geometry, choice, counts, stats, (srange, srange_rule), opts, int(workers)
+    )
+    figures = (projection, detections, counts, stats)
+    _write_outputs(Path(out_dir), record, tracks, mov, figures, fmts)
+    return record
+
+
+def _options(
+    options: TrackingOptions | None = None, overrides: Mapping[str, Any] | None = None
+) -> TrackingOptions:
+    """``options`` (default: the defaults) with ``overrides`` applied, validated.
+
+    Raises
+    ------
+    TypeError
+        An override that is not a field (as for an unknown keyword argument).
+    UserError
+        A value out of range, naming the field.
+    """
+    overrides = dict(overrides or {})
+    unknown = sorted(set(overrides) - set(TrackingOptions.field_names()))
+    if unknown:
+        raise TypeError(f"track_movie() got an unexpected keyword argument {unknown[0]!r}")
+    if options is not None and not isinstance(options, TrackingOptions):
+        raise TypeError(f"options: expected TrackingOptions, got {type(options).__name__}")
+    return TrackingOptions.from_overrides(overrides, base=options)
+
+
+def _open_movie(
+    movie: str | os.PathLike[str], options: TrackingOptions
+) -> tuple[Movie, FeatureGeometry]:
+    """The movie, read as ``options`` say, and the feature geometry in its voxels.
+
+    Raises
+    ------
+    UserError
+        The movie lacks its voxel size or frame interval (and ``options`` do not give
+        them), or the diameter spans fewer than 3 voxels along an axis.
+    """
     mov = read_movie(
-        movie, channel=channel, axes=axes, voxel_size=vox_given, frame_interval=dt_given
+        movie,
+        channel=options.channel,
+        axes=options.axes,
+        voxel_size=options.voxel_size,  # type: ignore[arg-type]
+        frame_interval=options.frame_interval,  # type: ignore[arg-type]
     )
     if mov.voxel_size is None:
         raise UserError(
@@ -369,74 +382,71 @@ def track_movie(
             f"{mov.source}: frame_interval is not in the file's metadata; give it, e.g. "
             "--frame-interval 2min"
         )
-    geometry = feature_geometry(diam, mov.voxel_size, separation=sep)
-    d_min = min(geometry.diameter)
-    if search_range is not None:
-        srange = parse_lengths(search_range, what="search_range", counts=(1,))[0]
-        srange_rule = "given"
-    elif expected_step is not None:
-        step = parse_lengths(expected_step, what="expected_step", counts=(1,))[0]
-        srange = min(max(3.0 * step, 0.5 * d_min), d_min)
-        srange_rule = f"3 x expected step {step:g} um, within [0.5, 1] x smallest diameter"
-    else:
-        srange = d_min
-        srange_rule = "the smallest diameter"
-
-    detections, counts, choice, projection = detect_movie(
-        mov,
-        geometry,
-        minmass=minmass,
-        threshold=threshold,
-        refine=refine,
-        aggregate=aggregate,
-        edges=edges,
-        workers=int(workers),
-        quiet=quiet,
+    geometry = feature_geometry(
+        options.diameter,  # type: ignore[arg-type]
+        mov.voxel_size,
+        separation=options.separation,  # type: ignore[arg-type]
     )
-    mov.close()
+    return mov, geometry
+
+
+def _detect(
+    mov: Movie, geometry: FeatureGeometry, opts: TrackingOptions, workers: int, quiet: bool
+) -> tuple[pd.DataFrame, pd.DataFrame, MinmassChoice, np.ndarray]:
+    """:func:`detect_movie` with the options' settings; the movie is closed after."""
+    try:
+        detections, counts, choice, projection = detect_movie(
+            mov,
+            geometry,
+            minmass=opts.minmass,
+            threshold=opts.threshold,
+            refine=opts.refine,
+            aggregate=opts.aggregate,
+            edges=opts.edges,
+            workers=workers,
+            quiet=quiet,
+        )
+    finally:
+        mov.close()
     if len(detections) == 0:
         raise UserError(
             f"{mov.source}: no nuclei kept in any frame (minmass {choice.value:.4g}); check "
             "the diameter, channel, minmass and the filters"
         )
-    tracks, stats = link_nuclei(detections, search_range=srange, memory=int(memory))
-    tracks = tracks[list(TRACK_COLUMNS)]
-    record = _track_record(
-        mov,
-        geometry,
-        choice,
-        counts,
-        stats,
-        srange,
-        srange_rule,
-        options=dict(
-            threshold=threshold,
-            refine=refine,
-            aggregate=aggregate,
-            edges=edges,
-            memory=int(memory),
-            channel=channel,
-            axes=axes,
-            workers=int(workers),
-        ),
-    )
+    return detections, counts, choice, projection
+
+
+TRACK_UNITS = {
+    "particle": "1",
+    "frame": "frame",
+    "x": "um",
+    "y": "um",
+    "z": "um",
+    "mass": "band-passed counts",
+    "size": "um",
+    "signal": "band-passed counts",
+}
+"""The unit of each column of ``tracks.parquet``, as ``track.json`` records them."""
+
+
+def _write_outputs(
+    out: Path,
+    record: dict[str, Any],
+    tracks: pd.DataFrame,
+    mov: Movie,
+    figures: tuple[np.ndarray, pd.DataFrame, pd.DataFrame, Any],
+    formats: Sequence[str],
+) -> None:
+    """Tracks, figures and ``track.json`` (last) into ``out``, all or nothing."""
+    projection, detections, counts, stats = figures
     staging = _Staging(out, "track.json")
     try:
         tracks.to_parquet(staging.path("tracks.parquet"), index=False)
-        outputs: dict[str, Any] = {
-            "tracks.parquet": {
-                "particle": "1",
-                "frame": "frame",
-                "x": "um",
-                "y": "um",
-                "z": "um",
-                "mass": "band-passed counts",
-                "size": "um",
-                "signal": "band-passed counts",
-            }
-        }
+        outputs: dict[str, Any] = {"tracks.parquet": dict(TRACK_UNITS)}
         outputs.update(
-            _tracking_figures(staging.dir, fmts, projection, detections, tracks, counts, mov, stats)
+            _tracking_figures(
+                staging.dir, formats, projection, detections, tracks, counts, mov, stats
+            )
         )
         record["outputs"] = outputs
         text = json.dumps(json_clean(record), indent=2, allow_nan=False) + "\n"
@@ -445,7 +455,6 @@ def track_movie(
     except BaseException:
         staging.discard()
         raise
-    return record
 
 
 def _track_record(
@@ -454,12 +463,13 @@ def _track_record(
     choice: MinmassChoice,
     counts: pd.DataFrame,
     stats: Any,
-    srange: float,
-    srange_rule: str,
-    options: dict[str, Any],
+    search_range: tuple[float, str],
+    options: TrackingOptions,
+    workers: int,
 ) -> dict[str, Any]:
     vox = mov.voxel_size
     assert vox is not None and mov.frame_interval is not None
+    srange, srange_rule = search_range
     return {
         "movie": {
             "source": mov.source,
@@ -474,28 +484,20 @@ def _track_record(
             "engine": "trackpy.locate (3D, Crocker-Grier)",
             "geometry": geometry.as_dict(),
             "minmass": choice.as_dict(),
-            "threshold": options["threshold"] if options["threshold"] is not None else "auto",
-            "refine": options["refine"],
-            "aggregate_filter": bool(options["aggregate"]),
-            "edge_filter": bool(options["edges"]),
-            "workers": options["workers"],
-            "totals": {
-                k: int(counts[k].sum())
-                for k in (
-                    "candidates",
-                    "cut_by_edges",
-                    "outside_aggregate",
-                    "below_minmass",
-                    "kept",
-                )
-            },
+            "threshold": options.threshold if options.threshold is not None else "auto",
+            "refine": options.refine,
+            "aggregate_filter": options.aggregate,
+            "edge_filter": options.edges,
+            "workers": workers,
+            "totals": {k: int(counts[k].sum()) for k in COUNT_COLUMNS},
         },
         "linking": {
             "engine": "trackpy.link (positions in um)",
             "search_range": {"value": srange, "unit": "um", "rule": srange_rule},
-            "memory": {"value": options["memory"], "unit": "frames"},
+            "memory": {"value": options.memory, "unit": "frames"},
             "statistics": stats.as_dict(),
         },
+        "options": options.to_dict(),
         "per_frame": counts.to_dict(orient="list"),
         "analyze_with": (
             f"activetissue analyze tracks.parquet --length-unit um --frame-interval "
