@@ -142,6 +142,7 @@ extra:
     File pipelines:
       - activetissue.pipelines.analyze
       - activetissue.pipelines.track
+      - activetissue.pipelines.tracking_options
       - activetissue.pipelines.render
     Analysis:
       - activetissue.analysis.glassy
