@@ -96,3 +96,10 @@ def test_the_cli_lists_every_field_and_routes_model_keys() -> None:
     assert opts.hold_time == 10.0 and model.adhesion == 0.1
     with pytest.raises(UserError, match=r"--set nope: unknown key \(model\.\* or one of closing"):
         assay_options(HoldOptions, ["nope=1"])
+
+
+def test_the_model_block_is_left_out_where_no_model_runs() -> None:
+    from activetissue.cli._common import options_help
+
+    text = options_help(HoldOptions, model_keys=False)
+    assert "hold_time=500 τ" in text and "model." not in text

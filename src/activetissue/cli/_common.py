@@ -257,14 +257,17 @@ def set_keys_help(module: str, function: str) -> str:
     return _layout_set_keys(rows)
 
 
-def _layout_set_keys(rows: list[tuple[str, str]]) -> str:
-    """The ``--set`` block of ``--help``: ``KEY=DEFAULT  text`` rows, then the model's keys."""
+def _layout_set_keys(rows: list[tuple[str, str]], model_keys: bool = True) -> str:
+    """The ``--set`` block of ``--help``: ``KEY=DEFAULT  text`` rows, then (``model_keys``)
+    the model's keys."""
     width = max(len(k) for k, _ in rows) + 2
     lines = ["--set keys (KEY=VALUE, repeatable), with their defaults:"]
     for key, text in rows:
         wrapped = textwrap.wrap(text, max(30, HELP_WIDTH - 2 - width)) or [""]
         lines.append(f"  {key.ljust(width)}{wrapped[0]}")
         lines += [" " * (2 + width) + more for more in wrapped[1:]]
+    if not model_keys:
+        return "\n".join(lines)
     from activetissue.model.parameters import ModelParameters
     from activetissue.presets import DEFAULT_PRESET
 
@@ -287,15 +290,19 @@ def _help_text(description: str, value: str) -> str:
     return text
 
 
-def options_help(options: type[Options]) -> str:
-    """Every ``--set`` key of an assay, from its options' fields: default, unit, description."""
+def options_help(options: type[Options], *, model_keys: bool = True) -> str:
+    """Every ``--set`` key of an assay, from its options' fields: default, unit, description.
+
+    ``model_keys`` adds the ``model.KEY=VALUE`` block (an assay runs the model; tracking and
+    calibration do not take model keys).
+    """
     rows = []
     for name, default, unit, description in options.help_rows():
         value = _toml(default)
         if unit and isinstance(default, int | float) and not isinstance(default, bool):
             value += f" {unit}"
         rows.append((f"{name}={value}", _help_text(description, value)))
-    return _layout_set_keys(rows)
+    return _layout_set_keys(rows, model_keys)
 
 
 def assay_options(options: type[OptionsT], sets: list[str]) -> tuple[OptionsT, ModelParameters]:
