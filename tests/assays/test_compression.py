@@ -3,6 +3,7 @@ analysis of experimental curves."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -12,8 +13,10 @@ import pytest
 
 from activetissue.analysis.tensiometry import hertz_force
 from activetissue.assays.compression import (
+    CompressionOptions,
     analyze_compression_curve,
     plate_setup,
+    recorded_options,
     run_compression,
 )
 from activetissue.errors import UserError
@@ -200,9 +203,34 @@ def test_small_compression_relaxes_to_positive_plateau(tmp_path, droplet300):
     assert (tmp_path / "force.png").stat().st_size > 10_000
 
 
+def test_keyword_call_is_the_options_call(tmp_path, droplet300):
+    # The old call form, the options object, and an object with overrides on top: one run.
+    kw = {"hold_time": 2.0, "output_every": 1.0, "bootstrap": 0, "strain": 0.15}
+    run = {"parameters": PARAMS, "seed": 3, "quiet": True}
+    opts = CompressionOptions(**kw, record_every=3)
+    a = run_compression(droplet300, tmp_path / "kw", **run, **kw, record_every=3)
+    b = run_compression(droplet300, tmp_path / "opts", opts, **run)
+    c = run_compression(droplet300, tmp_path / "mix", CompressionOptions(**kw), **run,
+                        record_every=3)  # fmt: skip
+    for name in ("force.csv", "summary.json", "trajectory.gsd"):
+        made = (tmp_path / "kw" / name).read_bytes()
+        assert made == (tmp_path / "opts" / name).read_bytes(), name
+        assert made == (tmp_path / "mix" / name).read_bytes(), name
+    assert len(pd.read_csv(tmp_path / "kw" / "force.csv")) < a["setup"]["steps"] / 2
+    assert a["options"] == b["options"] == c["options"]
+    # The summary records every option by its name; the object reads back from it.
+    assert list(a["options"]) == list(CompressionOptions.field_names())
+    spacing = a["options"]["wall_spacing"]  # resolved: area fraction 1
+    assert spacing == pytest.approx(0.5 * math.sqrt(2 * math.pi / 3**0.5))
+    assert recorded_options(a) == dataclasses.replace(opts, wall_spacing=spacing)
+
+
 def test_bad_input_is_a_user_error(tmp_path, droplet300):
     with pytest.raises(UserError, match="strain"):
-        run_compression(droplet300, tmp_path, parameters=PARAMS, strain=1.5)
+        run_compression(droplet300, tmp_path / "new", parameters=PARAMS, strain=1.5)
+    assert not (tmp_path / "new").exists()  # checked before the folder is made
+    with pytest.raises(UserError, match="hold_tme: unknown key"):
+        run_compression(droplet300, tmp_path, parameters=PARAMS, hold_tme=3.0)
     with pytest.raises(UserError, match="wall_law"):
         run_compression(droplet300, tmp_path, parameters=PARAMS, wall_law="soft")
     with pytest.raises(UserError, match="record_every"):
@@ -329,6 +357,18 @@ def test_reanalysis_of_a_run_matches_and_adds_the_new_measurements(tmp_path, dro
     both = combine_seeds([r, r])
     assert both["runs"] == 2 and both["R3"]["n"] == 2 and both["R3"]["error"] == 0.0
     assert both["R3"]["physical"]["unit"] == "um"
+    assert r["closing"] == "both" and r["hold_time"] == 30.0 and r["strain"] == 0.1
+    # A record an older version wrote: `quiet` among the options, no `closing` (then the
+    # paper's top-only closing), the hold and fit delay as given: read back as the object.
+    path = tmp_path / "summary.json"
+    old = json.loads(path.read_text())
+    old["options"] = {k: v for k, v in old["options"].items() if k != "closing"}
+    old["options"].update(quiet=True, hold_time=30, fit_delay=1)
+    path.write_text(json.dumps(old))
+    assert recorded_options(old).closing == "top" and recorded_options(old).fit_delay == 1.0
+    again = analyze_compression_run(tmp_path, bootstrap=0, geometry=False)
+    assert again["closing"] == "top" and again["hold_time"] == 30.0
+    assert again["fit"]["t0"] == pytest.approx(s["setup"]["stop_time"] + 1.0, abs=0.02)
 
 
 def test_r1_r2_fitted_says_why_not():

@@ -23,7 +23,7 @@ def test_command_list_starts_with_demo(capsys):
 @pytest.mark.parametrize(
     ("command", "module", "function"),
     [
-        ("compress", "activetissue.assays.compression", "run_compression"),
+        ("compress", "activetissue.cli.compression", "CompressKeys"),
         ("fuse", "activetissue.assays.fusion", "run_fusion"),
     ],
 )
@@ -46,10 +46,12 @@ def test_every_set_key_is_listed_with_its_default(capsys, command, module, funct
         for name, prm in inspect.signature(func).parameters.items()
         if prm.kind is inspect.Parameter.KEYWORD_ONLY and name not in NOT_SET_KEYS
     }
+    if hasattr(func, "help_rows"):  # an assay's options: its fields, not a signature
+        keys = {name: default for name, default, _, _ in func.help_rows()}
     assert set(listed) == set(keys)
     for key, default in keys.items():
         assert listed[key] == _toml(default), key
-    assert "hold_time=500 τ" in text or command == "fuse"
+    assert ("hold_time=500 τ" in text and "dt=0.01 τ" in text) or command == "fuse"
     assert "duration=1000 τ" in text or command == "compress"
     assert "model.KEY=VALUE" in text and "active_force=" in text
 

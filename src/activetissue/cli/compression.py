@@ -3,26 +3,56 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import (
-    UNITS,
-    ProgressBar,
-    print_summary,
-    protocol_kwargs,
-    set_keys_help,
-)
+from activetissue import _checks
+from activetissue.assays.compression.options import CompressionOptions
+from activetissue.cli._common import UNITS, ProgressBar, assay_options, options_help, print_summary
+from activetissue.options import Options, option, parse_override
+
+
+@dataclasses.dataclass(frozen=True)
+class RunKeys(Options):
+    """The ``--set`` keys of a run's identity that are arguments, not options, of the assay."""
+
+    dt: float = option(
+        0.01,
+        unit="τ",
+        help="Time step (τ).",
+        check=lambda name, v: _checks.number(name, v, minimum=0.0, strict=True),
+    )
+    seed: int = option(1, help="Random seed of the run.", check=_checks.integer)
+
+
+@dataclasses.dataclass(frozen=True)
+class CompressKeys(CompressionOptions, RunKeys):
+    """Every ``--set`` key of ``compress``: ``dt`` and ``seed``, then the assay's options."""
+
+    def split(self) -> tuple[CompressionOptions, float, int]:
+        """The assay's options, the time step (τ) and the seed."""
+        fields = {name: getattr(self, name) for name in CompressionOptions.field_names()}
+        return CompressionOptions(**fields), self.dt, self.seed
 
 
 def _cmd_compress(args: argparse.Namespace) -> int:
     from activetissue.assays.compression import run_compression
 
-    kwargs = protocol_kwargs(run_compression, args.set)
-    kwargs.setdefault("seed", args.seed)
+    keys, parameters = assay_options(CompressKeys, args.set)
+    options, dt, seed = keys.split()
+    if not any(parse_override(text)[0] == "seed" for text in args.set):
+        seed = args.seed  # --set seed=... wins over --seed
     with ProgressBar("compress", args.quiet) as progress:
         summary = run_compression(
-            args.droplet, args.out, progress=progress, quiet=args.quiet, **kwargs
+            args.droplet,
+            args.out,
+            options,
+            parameters=parameters,
+            dt=dt,
+            seed=seed,
+            progress=progress,
+            quiet=args.quiet,
         )
     if not args.quiet:
         print(f"compression: wrote {Path(args.out) / 'summary.json'}, force.csv, force.png")
@@ -59,9 +89,7 @@ def add_parsers(sub: Any) -> None:
         "(τ). Writes force.csv (force in K·R), trajectory.gsd, summary.json (τ_r, F_eq, R1, "
         "R2, R3, surface tension, also in min, µm and dyn/cm) and force.png. Every --set key "
         "is listed below with its default. " + UNITS,
-        epilog_factory=lambda: set_keys_help(
-            "activetissue.assays.compression.run", "run_compression"
-        ),
+        epilog_factory=lambda: options_help(CompressKeys),
     )
     p.add_argument("--droplet", required=True, help="droplet GSD file")
     p.add_argument("--out", required=True, help="output folder")

@@ -1,7 +1,8 @@
 """Compression: the tensiometer on ``seeds`` droplets (Fig. 4F), or existing runs.
 
 :func:`~activetissue.assays.compression.run_compression` on balls carved from a packing
-(round from the start), or the runs in ``compression_runs``; each analysed by
+(round from the start) under :func:`stage_options`, or the runs in ``compression_runs``; a
+run already made under the same protocol is kept (:func:`reusable`). Each is analysed by
 :func:`~activetissue.assays.compression.analyze_compression_run`, then mean ± standard
 deviation over seeds (:func:`~activetissue.assays.compression.combine_seeds`).
 """
@@ -13,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from activetissue.assays.compression.options import CompressionOptions
 from activetissue.paper import paper_values
 from activetissue.reproduce import cache
 from activetissue.reproduce.claims import (
@@ -35,16 +37,30 @@ def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
     return 0.0 if opts.get("runs") else s["seeds"] * s["cells"] * (s["hold_time"] + 5) / DT
 
 
+def stage_options(s: dict[str, Any]) -> CompressionOptions:
+    """The stage's protocol from its sizes: the hold, the output interval, no bootstrap."""
+    return CompressionOptions.from_overrides(
+        {"hold_time": s["hold_time"], "output_every": s["output_every"], "bootstrap": 0}
+    )
+
+
+def reusable(d: Path, options: CompressionOptions, seed: int, cells: int) -> bool:
+    """Whether ``d`` holds a complete run of this protocol, seed and droplet size (also one
+    an older version wrote: :func:`~activetissue.reproduce.cache.run_matches`)."""
+    want = {"hold_time": options.hold_time, "closing": options.closing}
+    return cache.run_matches(d, {**want, "seed": seed, "cells": cells})
+
+
 def _simulate(ctx: Context, s: dict[str, Any]) -> list[Path]:
     """One tensiometer run per seed in DIR/compression/seed<k>/ (kept when it matches)."""
     from activetissue.assays.compression import run_compression
 
+    options = stage_options(s)
     dirs = []
     for k in range(s["seeds"]):
         seed = ctx.seed + k
         d = ctx.out / "compression" / f"seed{seed}"
-        want = {"hold_time": s["hold_time"], "seed": seed, "cells": s["cells"]}
-        if not cache.run_matches(d, want):
+        if not reusable(d, options, seed, s["cells"]):
             drop = ctx.droplet(s["cells"], seed, shape="ball")  # round from the start
             last = {"t": 0.0}
 
@@ -55,15 +71,7 @@ def _simulate(ctx: Context, s: dict[str, Any]) -> list[Path]:
                 last["t"] = t
 
             run_compression(
-                drop,
-                d,
-                parameters=ctx.params,
-                seed=seed,
-                hold_time=s["hold_time"],
-                output_every=s["output_every"],
-                bootstrap=0,
-                progress=prog,
-                quiet=True,
+                drop, d, options, parameters=ctx.params, seed=seed, progress=prog, quiet=True
             )
         else:
             ctx.tracker.add(s["cells"] * (s["hold_time"] + 5) / DT)
