@@ -116,3 +116,67 @@ def test_trackmate_file_carries_its_units(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["input"]["time_unit"] == "s" and summary["input"]["length_unit"] == "um"
     assert "units_assumed" not in summary["input"]
+
+
+def set_keys(text):
+    """``{key: default}`` of the ``--set keys`` block of a command's help."""
+    listed = {}
+    for line in text.split("--set keys", 1)[1].splitlines()[1:]:
+        word = line.strip().split(" ")[0]
+        if line.startswith("  ") and not line.startswith("   ") and "=" in word:
+            key, value = word.split("=", 1)
+            listed[key] = value
+    return listed
+
+
+def check_set_keys_help(capsys, command, options):
+    """``command --help`` lists every field of ``options`` with its default, and no model
+    keys (the command runs no model); returns the help text."""
+    from activetissue.cli._common import _toml
+
+    assert main([command, "--help"]) == 0
+    text = capsys.readouterr().out
+    listed = set_keys(text)
+    assert list(listed) == list(options.field_names())
+    for name, default, _, _ in options.help_rows():
+        assert listed[name] == _toml(default), name
+    assert "model.KEY" not in text
+    return text
+
+
+def test_help_lists_every_option_with_its_default(capsys):
+    from activetissue.pipelines.analysis_options import AnalysisOptions
+
+    check_set_keys_help(capsys, "analyze", AnalysisOptions)
+
+
+def test_set_reaches_the_analysis(tmp_path, trackpy_csv, capsys):
+    out = tmp_path / "an"
+    argv = ["analyze", str(trackpy_csv), "--out", str(out), "--quiet"]
+    units = ["--frame-interval", "2min", "--length-unit", "um", "--keep-drift"]
+    sets = ["--set", "n_bootstrap=0", "--set", "max_lag=20", "--set", "formats=png,svg"]
+    assert main([*argv, *units, *sets]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["options"]["n_bootstrap"] == 0 and summary["D"]["error"] is None
+    assert summary["input"]["max_lag_frames"] == 20
+    assert summary["options"]["remove_drift"] is False  # --keep-drift
+    assert (out / "msd.svg").is_file()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--set", "n_bootstrap=-1"], "n_bootstrap: -1 out of range"),
+        (["--set", "bootstrap=5"], "--set bootstrap: unknown key (one of frame_interval, "),
+        (["--set", "seed"], "--set 'seed': expected key=value"),
+        (["--seed", "1", "--set", "seed=2"], "--set seed: also given by its own option"),
+        (["--min-track-length", "ten"], "min_track_length: expected an integer, got 'ten'"),
+    ],
+)
+def test_a_bad_setting_is_one_line(tmp_path, trackpy_csv, capsys, extra, message):
+    out = tmp_path / "an"
+    argv = ["analyze", str(trackpy_csv), "--out", str(out), "--assume-pixels", *extra]
+    code, err = one_line(capsys, argv)
+    assert code == 2 and len(err) == 1, err
+    assert err[0].startswith(f"activetissue: error: {message}"), err[0]
+    assert not out.exists()

@@ -162,3 +162,61 @@ def test_pipeline_errors(tmp_path, track_csv):
     assert "length_unit='um'" in str(exc.value) and "frame_interval" not in str(exc.value)
     assert "--length-unit um" in exc.value.cli_message()
     assert not (tmp_path / "refused").exists()
+
+
+def test_options_object_and_keywords_agree(tmp_path, track_csv):
+    """The same analysis from keywords and from an AnalysisOptions; the summary records it."""
+    from activetissue.pipelines.analysis_options import AnalysisOptions
+
+    given = {
+        "frame_interval": "2min",
+        "length_unit": "um",
+        "radius": "8um",
+        "skip": "4min",
+        "max_lag": 80,
+        "n_bootstrap": 10,
+        "seed": 2,
+    }
+    by_keywords = analyze_path(track_csv, tmp_path / "k", **given)
+    options = AnalysisOptions.from_overrides(given)
+    by_object = analyze_path(track_csv, tmp_path / "o", options)
+    assert by_object == by_keywords
+    assert by_object["input"]["max_lag_frames"] == 80 and by_object["input"]["seed"] == 2
+    assert pd.read_csv(tmp_path / "o" / "msd.csv")["lag_frames"].max() == 80  # of 117
+    saved = strict_json(tmp_path / "o" / "summary.json")
+    assert AnalysisOptions.from_dict(saved["options"]) == options
+    # Keywords replace the object's fields.
+    other = analyze_path(track_csv, tmp_path / "m", options, seed=5)
+    assert other["options"]["seed"] == 5 and other["input"]["seed"] == 5
+
+
+@pytest.mark.parametrize(
+    ("keywords", "message"),
+    [
+        ({"n_bootstrap": -1}, "n_bootstrap: -1 out of range"),
+        ({"min_track_length": "ten"}, "min_track_length: expected an integer"),
+        ({"duplicates": "last"}, "duplicates: 'last' is not one of error, first, mean"),
+        ({"remove_drift": "no"}, "remove_drift: expected true or false"),
+        ({"radius": "8s"}, "radius: '8s' is not a length"),
+        ({"g_r_max": 0}, "g_r_max: 0.0 must be > 0"),
+        ({"formats": "gif"}, "formats: 'gif' is not one of"),
+    ],
+)
+def test_a_bad_option_is_one_line_naming_it(tmp_path, track_csv, keywords, message):
+    with pytest.raises(UserError) as exc:
+        analyze_path(track_csv, tmp_path / "o", frame_interval="2min", **keywords)
+    assert str(exc.value).startswith(message), str(exc.value)
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_unknown_keyword_is_a_type_error(tmp_path, track_csv):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'n_boot'"):
+        analyze_path(track_csv, tmp_path / "o", n_boot=3)
+
+
+def test_the_default_track_length_is_the_readers():
+    from activetissue.io.tracks import DEFAULT_MIN_TRACK_LENGTH
+    from activetissue.pipelines.analysis_options import MIN_TRACK_LENGTH, AnalysisOptions
+
+    assert MIN_TRACK_LENGTH == DEFAULT_MIN_TRACK_LENGTH
+    assert AnalysisOptions().min_track_length == DEFAULT_MIN_TRACK_LENGTH

@@ -4,37 +4,70 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
-from activetissue.cli._common import (
-    UNITS,
-)
+from activetissue.cli._common import UNITS, options_help
 from activetissue.errors import UserError
+
+if TYPE_CHECKING:
+    from activetissue.options import Options
+
+OptionsT = TypeVar("OptionsT", bound="Options")
+
+
+def options_from_flags(options: type[OptionsT], flags: dict[str, Any], sets: list[str]) -> OptionsT:
+    """Options from a command's own flags (None: not given) and its ``--set KEY=VALUE``.
+
+    A key given both ways is refused: which one would win is not obvious.
+    """
+    from activetissue.options import parse_override
+
+    given = {key: value for key, value in flags.items() if value is not None}
+    overrides = dict(parse_override(text) for text in sets)
+    for key in overrides:
+        if key in given:
+            raise UserError(f"--set {key}: also given by its own option; give it once")
+    return options.from_overrides({**given, **overrides})
+
+
+def options_epilog(options: type[Options]) -> str:
+    """The ``--set`` keys of a command whose options hold no model keys, for ``--help``."""
+    # options_help ends with the model's keys, which only assays take: cut them off.
+    lines = options_help(options).splitlines()
+    cut = next(i for i, line in enumerate(lines) if line.lstrip().startswith("model.KEY="))
+    return "\n".join(lines[:cut])
+
+
+def _analysis_epilog() -> str:
+    from activetissue.pipelines.analysis_options import AnalysisOptions
+
+    return options_epilog(AnalysisOptions)
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from activetissue.analysis.glassy import format_summary
+    from activetissue.pipelines.analysis_options import AnalysisOptions
     from activetissue.pipelines.analyze import UnitsNotGiven, analyze_path
 
+    flags = {
+        "frame_interval": args.frame_interval,
+        "length_unit": args.length_unit,
+        "radius": args.radius,
+        "skip": args.skip,
+        "min_track_length": args.min_track_length,
+        "min_lag": args.min_lag,
+        "formats": args.format,
+        "remove_rotation": args.remove_rotation or None,
+        "remove_drift": False if args.keep_drift else None,
+        "duplicates": args.duplicates,
+        "drop_nan": args.drop_nan or None,
+        "seed": args.seed,
+        "assume_pixels": args.assume_pixels or None,
+    }
+    options = options_from_flags(AnalysisOptions, flags, args.set)
     out = Path(args.out) if args.out else Path(args.path).with_suffix("").parent / "analysis"
     try:
-        summary = analyze_path(
-            args.path,
-            out,
-            frame_interval=args.frame_interval,
-            length_unit=args.length_unit,
-            radius=args.radius,
-            skip=args.skip,
-            min_track_length=args.min_track_length,
-            min_lag=args.min_lag,
-            formats=args.format,
-            remove_rotation=args.remove_rotation,
-            remove_drift=not args.keep_drift,
-            duplicates=args.duplicates,
-            drop_nan=args.drop_nan,
-            seed=args.seed,
-            assume_pixels=args.assume_pixels,
-        )
+        summary = analyze_path(args.path, out, options)
     except UnitsNotGiven as exc:
         raise UserError(exc.cli_message()) from None
     if not args.quiet:
@@ -53,7 +86,8 @@ def add_parsers(sub: Any) -> None:
         "(CSV/Parquet with trackpy columns particle, frame, x, y[, z]; TrackMate "
         "CSV or XML), whose units are given with --frame-interval and "
         "--length-unit or read from the file; a table without them is refused unless "
-        "--assume-pixels. " + UNITS,
+        "--assume-pixels. Every setting is also a --set key (listed below). " + UNITS,
+        epilog_factory=_analysis_epilog,
     )
     p.add_argument("path", help="trajectory.gsd, tracks.csv, tracks.parquet or TrackMate .xml")
     p.add_argument("--out", default=None, help="output folder (default: PATH's folder/analysis)")
@@ -78,7 +112,7 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument(
         "--min-track-length",
-        default="10",
+        default=None,
         help="shortest track kept, in frames (default 10; the number dropped is reported)",
     )
     p.add_argument(
@@ -86,7 +120,7 @@ def add_parsers(sub: Any) -> None:
         default=None,
         help="smallest lag for the peak of α₂, to skip short-lag artefacts (time unit)",
     )
-    p.add_argument("--format", default="png", help="figure formats, e.g. png,svg,pdf")
+    p.add_argument("--format", default=None, help="figure formats, e.g. png,svg,pdf (default png)")
     p.add_argument(
         "--remove-rotation",
         action="store_true",
@@ -96,10 +130,17 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--duplicates",
         choices=["error", "first", "mean"],
-        default="error",
+        default=None,
         help="duplicate (particle, frame) rows: error (default), keep the first, or average",
     )
     p.add_argument("--drop-nan", action="store_true", help="drop rows with NaN positions")
-    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the bootstrap (default 0)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any setting below, e.g. n_bootstrap=50, max_lag=60, g_r_max=3 (repeatable)",
+    )
     p.add_argument("--quiet", action="store_true", help="no summary")
     p.set_defaults(func=_cmd_analyze)

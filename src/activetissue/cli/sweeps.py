@@ -10,6 +10,7 @@ from activetissue.cli._common import (
     UNITS,
     add_cluster_options,
 )
+from activetissue.cli.analyze import options_epilog, options_from_flags
 from activetissue.errors import UserError
 
 # The defaults of sweep.sensitivity.DEFAULT_RUN, stated in --help without importing it (it
@@ -51,23 +52,33 @@ def _cmd_phase_diagram(args: argparse.Namespace) -> int:
     return 0
 
 
+def _calibrate_epilog() -> str:
+    from activetissue.sweep.targets import CalibrationTargets
+
+    return options_epilog(CalibrationTargets)
+
+
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     from activetissue.sweep.calibrate import calibrate
-    from activetissue.units import to_unit
+    from activetissue.sweep.targets import CalibrationTargets
 
+    flags = {
+        "tracks": args.tracks,
+        "frame_interval": args.frame_interval,
+        "length_unit": args.length_unit,
+        "radius": args.radius,
+        "D": args.D,
+        "D_error": args.D_error,
+        "t_c": args.t_c,
+        "phi": args.phi,
+        "t_c_min_lag": args.min_lag,
+        "skip": args.skip,
+        "tissue": args.tissue,
+        "time_unit": args.time_unit,
+    }
+    targets = options_from_flags(CalibrationTargets, flags, args.set)
     result = calibrate(
-        tracks=args.tracks,
-        frame_interval=args.frame_interval,
-        length_unit=args.length_unit,
-        radius=args.radius,
-        D=args.D,
-        D_error=args.D_error,
-        t_c=args.t_c,
-        phi=args.phi,
-        t_c_min_lag=args.min_lag,
-        skip=args.skip,
-        tissue=args.tissue,
-        time_unit=None if args.time_unit is None else to_unit(args.time_unit, "s", what="time"),
+        targets,
         sweep_dir=args.sweep,
         out_dir=args.out,
         refine=not args.no_refine,
@@ -152,7 +163,9 @@ def add_parsers(sub: Any) -> None:
         description="Measure D (µm²/min), t_c (min) and φ of a tissue from its tracks (or take "
         "them as given, or --tissue ectoderm/mesendoderm for the paper's), match τ* = D t_c/R² "
         "and φ on a sweep's grid, refine with simulations near the optimum, and report the "
-        "parameters with τ in seconds beside the paper's Table 1.",
+        "parameters with τ in seconds beside the paper's Table 1. Every target is also a "
+        "--set key (listed below, with its unit).",
+        epilog_factory=_calibrate_epilog,
     )
     p.add_argument("--tracks", default=None, help="track table (CSV/Parquet/TrackMate)")
     p.add_argument("--frame-interval", default=None, help="e.g. 2min")
@@ -180,6 +193,14 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--no-refine", action="store_true", help="grid stage only")
     p.add_argument("--seeds", type=int, default=3, help="seeds per refinement point (3)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any target below, e.g. D_error=0.05, alpha_range=[0.8,1.2], "
+        "constraints={D_min=1e-5} (repeatable)",
+    )
     add_cluster_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_calibrate)

@@ -2,16 +2,18 @@
 
 The computing is :mod:`activetissue.analysis.glassy`; this module reads the input, makes the
 figures (:mod:`activetissue.plots.dynamics`) and writes ``summary.json``, ``msd.csv``,
-``events.csv``, ``gofr.csv`` and the figures, each atomically.
+``events.csv``, ``gofr.csv`` and the figures, each atomically. The settings are an
+:class:`~activetissue.pipelines.analysis_options.AnalysisOptions`, recorded in the summary.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,10 +28,10 @@ from activetissue.analysis.glassy import (
     arrested_verdict,
     structure_summary,
 )
-from activetissue.assays.common import parse_formats
 from activetissue.errors import UserError
 from activetissue.io.jsonio import atomic_write, json_clean
-from activetissue.io.tracks import DEFAULT_MIN_TRACK_LENGTH, read_tracks
+from activetissue.io.tracks import Tracks, read_tracks
+from activetissue.pipelines.analysis_options import AnalysisOptions, with_keywords
 from activetissue.plots.dynamics import (
     plot_alpha2,
     plot_msd,
@@ -38,6 +40,9 @@ from activetissue.plots.dynamics import (
     save_figure,
 )
 from activetissue.units import normalize_unit, parse_quantity, quantity_dict, to_unit
+
+if TYPE_CHECKING:
+    from activetissue.io.trajectory import Trajectory
 
 
 def dynamics_figures(result: AnalysisResult, tracks_time_unit: str, length_unit: str) -> dict:
@@ -111,26 +116,24 @@ class UnitsNotGiven(UserError):
 ASSUMED_UNITS = {"length": "positions in px", "time": "time in frames"}
 
 
+@dataclasses.dataclass
+class _Source:
+    """What the input file gives: its tracks and, for a simulation, its trajectory."""
+
+    path: Path
+    tracks: Tracks
+    inputs: dict[str, Any]  # the summary's "input" record
+    notes: list[str]
+    radius: float | None  # R in the tracks' length unit; None: not given (tracks)
+    trajectory: Trajectory | None = None
+    min_lag: float = 0.0  # smallest lag for t_c, in the tracks' time unit
+
+
 def analyze_path(
     path: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
-    *,
-    frame_interval: str | float | None = None,
-    length_unit: str | None = None,
-    radius: str | float | None = None,
-    skip: str | float | None = None,
-    min_track_length: int | str = DEFAULT_MIN_TRACK_LENGTH,
-    min_lag: str | float | None = None,
-    max_lag: int | str | None = None,
-    formats: str | Iterable[str] = ("png",),
-    remove_rotation: bool = False,
-    remove_drift: bool = True,
-    n_bootstrap: int | str = 200,
-    seed: int | str = 0,
-    duplicates: str = "error",
-    drop_nan: bool = False,
-    g_r_max: str | float | None = None,
-    assume_pixels: bool = False,
+    options: AnalysisOptions | None = None,
+    **keywords: Any,
 ) -> dict[str, Any]:
     """Analyse a trajectory or track file and write summary, tables and figures.
 
@@ -141,154 +144,155 @@ def analyze_path(
         (:func:`activetissue.io.tracks.read_tracks`).
     out_dir : path-like
         Output folder (created if needed).
-    frame_interval : str or float, optional
-        Time between frames for track tables, e.g. ``"2min"``; GSD files carry their times
-        (if given, it must agree).
-    length_unit : str, optional
-        Unit of the track positions, e.g. ``"um"``; simulations are in R.
-    radius : str or float, optional
-        Cell radius R, e.g. ``"8um"`` (a bare number is in the positions' unit); 1 R for
-        simulations. Needed for τ* and the caging criterion.
-    skip : str or float, optional
-        Time discarded at the start (τ for simulations, the tracks' time unit otherwise;
-        ``"20min"`` also works). Default: the paper's 20 τ transient for simulations,
-        0 for track tables (experimental tracks have no transient to discard).
-    min_track_length : int
-        Tracks with fewer detected frames (after skipping) are dropped.
-    min_lag : str or float, optional
-        Smallest lag for t_c, e.g. ``"6min"`` (skips the short-lag α₂ peak of noisy data).
-    max_lag : int, optional
-        Largest lag in frames (default: all).
-    formats : str or iterable of str
-        Figure formats among png, svg, pdf (``"png,svg"`` works).
-    remove_rotation : bool
-        Remove the rigid rotation (and the drift) of the droplet or explant before the MSD.
-    remove_drift : bool
-        Remove the centre-of-mass drift before the MSD.
-    n_bootstrap : int
-        Bootstrap replicates over cells for the errors (0: no errors).
-    seed : int
-        Seed of the bootstrap.
-    duplicates : {"error", "first", "mean"}
-        Two rows for the same track and frame in a track table: an error, or keep the first,
-        or average (:func:`~activetissue.io.tracks.read_tracks`).
-    drop_nan : bool
-        Drop rows of a track table with a missing position instead of raising.
-    g_r_max : str or float, optional
-        Largest distance of g(r) (simulations; default 4 R).
-    assume_pixels : bool
-        A track table whose file carries no units (trackpy CSV/Parquet) needs
-        ``frame_interval`` and ``length_unit``; without them it is refused
-        (:class:`UnitsNotGiven`) unless this is True, in which case positions are taken as
-        px and time is measured in frames, and ``summary["input"]["units_assumed"]`` says
-        so.
+    options : AnalysisOptions, optional
+        How the file is read and analysed (units, skip, lags, bootstrap, figure formats);
+        None: the defaults.
+    **keywords
+        Fields of :class:`~activetissue.pipelines.analysis_options.AnalysisOptions`
+        replacing those of ``options``, e.g. ``frame_interval="2min"``,
+        ``length_unit="um"``, ``radius="8um"`` (a bare number is in the positions' unit),
+        ``skip="4min"`` (τ for simulations, the tracks' time unit otherwise),
+        ``min_lag="6min"``, ``n_bootstrap=50``, ``formats="png,svg"``,
+        ``assume_pixels=True``.
 
     Returns
     -------
     dict
-        The summary, as written to ``summary.json``.
+        The summary, as written to ``summary.json``; ``summary["options"]`` records the
+        options (``AnalysisOptions.from_dict(summary["options"])`` reads them back).
 
     Raises
     ------
     UnitsNotGiven
-        A track table without the units it needs (a :class:`~activetissue.errors.UserError`).
+        A track table whose file carries no units, given none, without ``assume_pixels``
+        (a :class:`~activetissue.errors.UserError`).
+    UserError
+        An option out of range, naming it, or an unreadable file.
+    TypeError
+        A keyword that is no field of the options.
     """
-    p = Path(path)
-    out = Path(out_dir)
-    fmts = parse_formats(formats)
-    suffix = p.suffix.lower()
-    notes: list[str] = []
-    inputs: dict[str, Any] = {"path": str(p), "format": suffix.lstrip(".")}
-    sim_params: dict[str, Any] | None = None
-    traj = None
-    if suffix == ".gsd":
-        from activetissue.io.tracks import tracks_from_trajectory
-        from activetissue.io.trajectory import read_trajectory
+    opts = with_keywords(AnalysisOptions, options, keywords, caller="analyze_path")
+    source = _read_source(Path(path), opts)
+    result, summary, figures = _measure(source, opts)
+    return _write_outputs(Path(out_dir), result, summary, figures, opts.formats)
 
-        traj = read_trajectory(p)
-        tracks = tracks_from_trajectory(traj, source=str(p))
-        sim_params = traj.parameters
-        inputs["kind"] = "simulation"
-        if frame_interval is not None:
-            given = to_unit(frame_interval, "tau", what="frame_interval")
-            if abs(given - tracks.frame_interval) > 1e-6 * tracks.frame_interval:
-                raise UserError(
-                    f"{p}: frame_interval={frame_interval!r} disagrees with the file "
-                    f"({tracks.frame_interval:g} tau)"
-                )
-        if length_unit is not None and normalize_unit(length_unit) != "R":
-            raise UserError(f"{p}: a simulation trajectory is in units of R, not {length_unit!r}")
-        r_cell = 1.0 if radius is None else to_unit(radius, "R", what="radius")
+
+def _read_source(p: Path, opts: AnalysisOptions) -> _Source:
+    """Read the file, check the units given against it, and skip the start of the tracks."""
+    suffix = p.suffix.lower()
+    inputs: dict[str, Any] = {"path": str(p), "format": suffix.lstrip(".")}
+    if suffix == ".gsd":
+        source = _simulation_source(p, opts, inputs)
     elif suffix in TRACK_SUFFIXES:
-        tracks = read_tracks(
-            p,
-            frame_interval=frame_interval,
-            length_unit=length_unit,
-            min_track_length=1,  # applied below, after skipping
-            duplicates=duplicates,
-            drop_nan=drop_nan,
-        )
-        if tracks.units_assumed and not assume_pixels:
-            raise UnitsNotGiven(p, tracks.units_assumed)
-        if tracks.units_assumed:
-            inputs["units_assumed"] = [ASSUMED_UNITS[u] for u in tracks.units_assumed]
-            notes.append(
-                "units assumed, not read from the file (assume_pixels): "
-                + ", ".join(inputs["units_assumed"])
-            )
-        inputs["kind"] = "experiment"
-        r_cell = None
-        if radius is not None:
-            q = parse_quantity(radius, tracks.length_unit, kind="length", what="radius")
-            r_cell = to_unit(q, tracks.length_unit, what="radius")
+        source = _table_source(p, opts, inputs)
     else:
         raise UserError(f"{p}: unknown file type {suffix!r} (expected .gsd, .csv, .parquet, .xml)")
+    tracks = source.tracks
     T, L = tracks.time_unit, tracks.length_unit
+    skip = opts.skip
     if skip is None:
-        skip = SIMULATION_TRANSIENT if traj is not None else 0.0
+        skip = SIMULATION_TRANSIENT if source.trajectory is not None else 0.0
     skip_value = to_unit(skip, T, what="skip")
-    min_lag_value = 0.0 if min_lag is None else to_unit(min_lag, T, what="min_lag")
-    min_len = int(min_track_length)
-    tracks = tracks.skip(skip_value).drop_short(min_len)
+    min_lag_value = 0.0 if opts.min_lag is None else to_unit(opts.min_lag, T, what="min_lag")
+    tracks = tracks.skip(skip_value).drop_short(opts.min_track_length)
     if tracks.n_frames < 3:
         raise UserError(
             f"{p}: only {tracks.n_frames} frames left after skipping {skip_value:g} {T}"
         )
+    r_cell = source.radius
     inputs.update(
         frame_interval=quantity_dict(tracks.frame_interval, None, T),
         time_unit=T,
         length_unit=L,
         radius=None if r_cell is None else quantity_dict(r_cell, None, L),
         skip=quantity_dict(skip_value, None, T),
-        min_track_length=min_len,
+        min_track_length=opts.min_track_length,
         min_lag=quantity_dict(min_lag_value, None, T),
-        max_lag_frames=None if max_lag is None else int(max_lag),
-        remove_drift=bool(remove_drift),
-        remove_rotation=bool(remove_rotation),
-        n_bootstrap=int(n_bootstrap),
-        seed=int(seed),
+        max_lag_frames=opts.max_lag,
+        remove_drift=opts.remove_drift,
+        remove_rotation=opts.remove_rotation,
+        n_bootstrap=opts.n_bootstrap,
+        seed=opts.seed,
         window_ranks=list(PAPER_WINDOW),
         fit_ranks=list(FIT_WINDOW),
     )
+    return dataclasses.replace(source, tracks=tracks, min_lag=min_lag_value)
+
+
+def _simulation_source(p: Path, opts: AnalysisOptions, inputs: dict[str, Any]) -> _Source:
+    """A GSD trajectory: units R and τ, its own frame interval."""
+    from activetissue.io.tracks import tracks_from_trajectory
+    from activetissue.io.trajectory import read_trajectory
+
+    traj = read_trajectory(p)
+    tracks = tracks_from_trajectory(traj, source=str(p))
+    inputs["kind"] = "simulation"
+    if opts.frame_interval is not None:
+        given = to_unit(opts.frame_interval, "tau", what="frame_interval")
+        if abs(given - tracks.frame_interval) > 1e-6 * tracks.frame_interval:
+            raise UserError(
+                f"{p}: frame_interval={opts.frame_interval!r} disagrees with the file "
+                f"({tracks.frame_interval:g} tau)"
+            )
+    if opts.length_unit is not None and normalize_unit(opts.length_unit) != "R":
+        raise UserError(f"{p}: a simulation trajectory is in units of R, not {opts.length_unit!r}")
+    r_cell = 1.0 if opts.radius is None else to_unit(opts.radius, "R", what="radius")
+    return _Source(p, tracks, inputs, [], r_cell, traj)
+
+
+def _table_source(p: Path, opts: AnalysisOptions, inputs: dict[str, Any]) -> _Source:
+    """A track table: units from the file or the options, or refused (or assumed)."""
+    tracks = read_tracks(
+        p,
+        frame_interval=opts.frame_interval,
+        length_unit=opts.length_unit,
+        min_track_length=1,  # applied after skipping
+        duplicates=opts.duplicates,
+        drop_nan=opts.drop_nan,
+    )
+    if tracks.units_assumed and not opts.assume_pixels:
+        raise UnitsNotGiven(p, tracks.units_assumed)
+    notes = []
+    if tracks.units_assumed:
+        inputs["units_assumed"] = [ASSUMED_UNITS[u] for u in tracks.units_assumed]
+        notes.append(
+            "units assumed, not read from the file (assume_pixels): "
+            + ", ".join(inputs["units_assumed"])
+        )
+    inputs["kind"] = "experiment"
+    r_cell = None
+    if opts.radius is not None:
+        q = parse_quantity(opts.radius, tracks.length_unit, kind="length", what="radius")
+        r_cell = to_unit(q, tracks.length_unit, what="radius")
+    return _Source(p, tracks, inputs, notes, r_cell)
+
+
+def _measure(
+    source: _Source, opts: AnalysisOptions
+) -> tuple[AnalysisResult, dict[str, Any], dict[str, Any]]:
+    """The dynamics (and, for a simulation, the structure): result, summary and figures."""
+    tracks, traj = source.tracks, source.trajectory
     result = analyze_tracks(
         tracks,
-        radius=r_cell,
-        min_lag=min_lag_value,
-        max_lag=None if max_lag is None else int(max_lag),
-        remove_drift=remove_drift,
-        remove_rotation=remove_rotation,
-        n_bootstrap=int(n_bootstrap),
-        seed=int(seed),
+        radius=source.radius,
+        min_lag=source.min_lag,
+        max_lag=opts.max_lag,
+        remove_drift=opts.remove_drift,
+        remove_rotation=opts.remove_rotation,
+        n_bootstrap=opts.n_bootstrap,
+        seed=opts.seed,
     )
-    figures = dynamics_figures(result, T, L)
-    summary: dict[str, Any] = {"input": inputs}
-    if sim_params is not None:
+    figures = dynamics_figures(result, tracks.time_unit, tracks.length_unit)
+    summary: dict[str, Any] = {"input": source.inputs, "options": opts.to_dict()}
+    notes = list(source.notes)
+    if traj is not None:
+        sim_params = traj.parameters
         summary["reading"] = sim_params.get("reading")
         summary["preset"] = sim_params.get("preset")
         summary["simulation_parameters"] = sim_params
     summary.update(result.summary)
     if traj is not None:
-        r_max = G_R_MAX if g_r_max is None else to_unit(g_r_max, "R", what="g_r_max")
+        r_max = G_R_MAX if opts.g_r_max is None else opts.g_r_max
         n_an = tracks.n_frames
         picks = np.unique(
             np.linspace(traj.n_frames - n_an, traj.n_frames - 1, min(10, n_an)).astype(int)
@@ -312,7 +316,7 @@ def analyze_path(
     else:
         summary["phi"] = None
         notes.append("phi not computed: tracks of a subset of cells do not give the packing")
-        if r_cell is None:
+        if source.radius is None:
             notes.append("radius not given: tau_star and cage-breaking events not computed")
     summary["notes"] = [*tracks.notes, *notes]
     try:
@@ -320,6 +324,18 @@ def analyze_path(
     except ImportError:  # pragma: no cover
         __version__ = "unknown"
     summary["activetissue_version"] = __version__
+    return result, summary, figures
+
+
+def _write_outputs(
+    out: Path,
+    result: AnalysisResult,
+    summary: dict[str, Any],
+    figures: dict[str, Any],
+    formats: tuple[str, ...],
+) -> dict[str, Any]:
+    """Write the tables, the figures and ``summary.json`` (each atomically); the summary."""
+    T, L = summary["input"]["time_unit"], summary["input"]["length_unit"]
     outputs: dict[str, Any] = {
         "msd.csv": {
             "lag": T,
@@ -340,7 +356,7 @@ def analyze_path(
         atomic_write(out / "gofr.csv", lambda fh: result.gofr.to_csv(fh, index=False))
         outputs["gofr.csv"] = {"r": "R", "g": "1", "counts": "1"}
     for stem, fig in figures.items():
-        outputs[stem] = [path.name for path in save_figure(fig, out, stem, fmts)]
+        outputs[stem] = [path.name for path in save_figure(fig, out, stem, formats)]
     summary["outputs"] = outputs
     summary = json_clean(summary)
     atomic_write(out / "summary.json", lambda fh: json.dump(summary, fh, indent=2))

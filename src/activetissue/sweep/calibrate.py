@@ -3,7 +3,8 @@
 Targets (the paper's, SI "Calibrating the model")
 -------------------------------------------------
 From tracks (the analysis pipeline measures D and t_c in physical units) or from numbers
-given directly: τ* = D t_c / R² and φ, with the constraints D_sim > 1e-4 R²/τ (the paper's
+given directly, as a :class:`~activetissue.sweep.targets.CalibrationTargets` (or its fields
+as keywords): τ* = D t_c / R² and φ, with the constraints D_sim > 1e-4 R²/τ (the paper's
 proxy for α ≈ 1) and, optionally, α within a range. τ* and φ are dimensionless, so they pin
 two parameters; the third is held at the sweep's value (the paper fixes Γ = 0.04 because D
 and φ barely depend on Γ < 0.05). With ``time_unit`` known (the paper's mesendoderm
@@ -39,6 +40,7 @@ in seconds beside the paper's Table 1 (τ ≈ 4 s, R = 8 µm).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Callable
@@ -49,128 +51,34 @@ import pandas as pd
 
 from activetissue import paper
 from activetissue.errors import UserError
+from activetissue.pipelines.analysis_options import with_keywords
 from activetissue.sweep import refine as rs
-from activetissue.sweep.phase import DEFAULT_CONSTRAINTS, aggregate, axis_key
+from activetissue.sweep.phase import DEFAULT_CONSTRAINTS, Grid, aggregate, axis_key
 from activetissue.sweep.store import read_store, write_json
+from activetissue.sweep.targets import (
+    PAPER_EXPERIMENT,
+    TISSUES,
+    CalibrationTargets,
+    experimental_targets,
+)
 
-PAPER_EXPERIMENT = {t: paper.experiment_targets(t) for t in ("ectoderm", "mesendoderm")}
-"""Experimental values of the paper (D in µm²/min, t_c in min, R in µm), from paper.py."""
-PAPER_TABLE1 = {t: paper.best_fit(t) for t in ("ectoderm", "mesendoderm")}
+PAPER_TABLE1 = {t: paper.best_fit(t) for t in TISSUES}
 """The paper's Table 1 (best-fit parameters and conversion factors), from paper.py."""
 MODEL_READING_KEYS = ("active_scope", "ring_point", "xi_normalization", "renewal")
+PARAMETERS = ("adhesion", "active_force", "persistence_time")
+"""The model parameters a calibration reports (fitted or held)."""
 
-
-def _quantity(value: Any, unit: str, what: str) -> float:
-    from activetissue.units import to_unit
-
-    return to_unit(value, unit, what=what)
-
-
-def experimental_targets(
-    *,
-    tracks: str | Path | None = None,
-    frame_interval: str | float | None = None,
-    length_unit: str | None = None,
-    radius: str | float | None = None,
-    radius_error: float | None = None,
-    D: float | None = None,
-    D_error: float | None = None,
-    t_c: str | float | None = None,
-    t_c_error: float | None = None,
-    phi: float | None = None,
-    phi_error: float = 0.10,
-    t_c_min_lag: str | float | None = None,
-    skip: str | float | None = None,
-    tissue: str | None = None,
-) -> dict[str, Any]:
-    """The experimental targets in µm and minutes (D µm²/min, t_c min, R µm).
-
-    ``tissue="ectoderm"`` / ``"mesendoderm"`` fills in the paper's values; explicit
-    arguments override them. With ``tracks``, D and t_c (with bootstrap errors) are measured
-    by the analysis pipeline; φ cannot be measured from tracks and defaults to 1 (confluent
-    tissue, the paper's value).
-    """
-    base: dict[str, Any] = {}
-    if tissue is not None:
-        if tissue not in PAPER_EXPERIMENT:
-            raise UserError(f"tissue {tissue!r}: expected one of {', '.join(PAPER_EXPERIMENT)}")
-        base = dict(PAPER_EXPERIMENT[tissue])
-    r = _quantity(radius, "um", "radius") if radius is not None else base.get("radius")
-    if r is None or r <= 0:
-        raise UserError("radius: the cell radius is required (e.g. radius='8um')")
-    r_err = (
-        float(radius_error) if radius_error is not None else float(base.get("radius_error", 0.0))
-    )
-    out: dict[str, Any] = {
-        "radius": r,
-        "radius_error": r_err,
-        "curves": None,
-        "source": tissue or "given",
-    }
-    if tracks is not None:
-        from activetissue.analysis.glassy import analyze_tracks
-        from activetissue.io.tracks import read_tracks
-
-        tr = read_tracks(tracks, frame_interval=frame_interval, length_unit=length_unit)
-        from activetissue.units import conversion_factor
-
-        try:
-            lf = conversion_factor(tr.length_unit, "um")
-            tf = conversion_factor(tr.time_unit, "min")
-        except UserError:
-            raise UserError(
-                f"{tracks}: positions in {tr.length_unit} and times in {tr.time_unit} cannot be "
-                "converted to um and min (give length_unit and frame_interval with units)"
-            ) from None
-        if skip is not None:
-            tr = tr.skip(_quantity(skip, "min", "skip") / tf)
-        min_lag = (
-            _quantity(t_c_min_lag, "min", "t_c_min_lag") / tf if t_c_min_lag is not None else 0.0
-        )
-        res = analyze_tracks(tr, radius=r / lf, min_lag=min_lag)
-        s = res.summary
-        for key, given in (("D", D), ("t_c", t_c)):
-            if given is None and s[key].get("resolved") is False:
-                raise UserError(
-                    f"{tracks}: {key} is not resolved by these tracks ({s[key]['reason']}); "
-                    f"give {key} explicitly or longer tracks"
-                )
-        d_val = float(D) if D is not None else s["D"]["value"] * lf**2 / tf
-        d_err = float(D_error or 0.0) if D is not None else (s["D"]["error"] or 0.0) * lf**2 / tf
-        tc_val = _quantity(t_c, "min", "t_c") if t_c is not None else s["t_c"]["value"] * tf
-        tc_err = float(t_c_error or 0.0) if t_c is not None else (s["t_c"]["error"] or 0.0) * tf
-        out.update(
-            D=d_val,
-            D_error=d_err,
-            t_c=tc_val,
-            t_c_error=tc_err,
-            source=str(tracks),
-            alpha=s["alpha"]["value"],
-            n_tracks=s["n_tracks"],
-        )
-        out["curves"] = pd.DataFrame(
-            {"lag": res.msd["lag"] * tf, "msd": res.msd["msd"] * lf**2, "alpha2": res.msd["alpha2"]}
-        )
-    else:
-        out["D"] = float(D) if D is not None else base.get("D")
-        out["D_error"] = float(D_error) if D_error is not None else float(base.get("D_error", 0.0))
-        out["t_c"] = _quantity(t_c, "min", "t_c") if t_c is not None else base.get("t_c")
-        out["t_c_error"] = float(t_c_error) if t_c_error is not None else 0.0
-        for k in ("D", "t_c"):
-            if out[k] is None:
-                raise UserError(f"{k}: required (or give tracks=, or tissue='ectoderm')")
-    if not (out["D"] > 0 and out["t_c"] > 0):
-        raise UserError(f"D = {out['D']:g} um^2/min and t_c = {out['t_c']:g} min must be > 0")
-    out["phi"] = float(phi) if phi is not None else float(base.get("phi", 1.0))
-    out["phi_error"] = float(phi_error) * out["phi"]
-    out["tau_star"] = out["D"] * out["t_c"] / r**2
-    rel = math.sqrt(
-        (out["D_error"] / out["D"]) ** 2
-        + (out["t_c_error"] / out["t_c"]) ** 2
-        + (2 * r_err / r) ** 2
-    )
-    out["tau_star_error"] = out["tau_star"] * rel
-    return out
+__all__ = [
+    "MODEL_READING_KEYS",
+    "PAPER_EXPERIMENT",
+    "PAPER_TABLE1",
+    "PARAMETERS",
+    "CalibrationTargets",
+    "calibrate",
+    "effective_point",
+    "experimental_targets",
+    "spec_of_store",
+]
 
 
 def spec_of_store(sweep_dir: Path) -> Any:
@@ -226,29 +134,30 @@ def _simulated_targets(targets: dict[str, Any], time_unit: float | None) -> list
     return out
 
 
+@dataclasses.dataclass
+class _Problem:
+    """What is matched (targets, measured and simulated) on which grid of the sweep."""
+
+    targets: CalibrationTargets
+    measured: dict[str, Any]  # experimental_targets(targets)
+    simulated: list[rs.Target]  # what the simulation must match
+    constraints: dict[str, Any]  # DEFAULT_CONSTRAINTS with the targets' overrides
+    rows: pd.DataFrame  # the sweep's store
+    grid: Grid  # its seed means over the fitted axes
+
+    @property
+    def reading(self) -> dict[str, Any]:
+        """The model reading of the sweep (its keys in MODEL_READING_KEYS)."""
+        return {k: self.grid.fixed.get(k) for k in MODEL_READING_KEYS}
+
+
 def calibrate(
+    targets: CalibrationTargets | None = None,
     *,
-    tracks: str | Path | None = None,
-    frame_interval: str | float | None = None,
-    length_unit: str | None = None,
-    radius: str | float | None = None,
-    radius_error: float | None = None,
-    D: float | None = None,
-    D_error: float | None = None,
-    t_c: str | float | None = None,
-    t_c_error: float | None = None,
-    phi: float | None = None,
-    phi_error: float = 0.10,
-    t_c_min_lag: str | float | None = None,
-    skip: str | float | None = None,
-    tissue: str | None = None,
-    time_unit: float | None = None,
-    sweep_dir: str | Path | None = None,
     out_dir: str | Path,
+    sweep_dir: str | Path | None = None,
     fit: list[str] | None = None,
     fixed: dict[str, Any] | None = None,
-    constraints: dict[str, Any] | None = None,
-    alpha_range: tuple[float, float] | None = None,
     refine: bool = True,
     seeds: int = 3,
     max_rounds: int = 2,
@@ -257,67 +166,28 @@ def calibrate(
     workers: int | None = None,
     progress: bool = True,
     evaluate: Callable[[list[dict[str, Any]], str], pd.DataFrame] | None = None,
+    **keywords: Any,
 ) -> dict[str, Any]:
     """Find the model parameters that match a tissue (see the module notes).
 
     Parameters
     ----------
-    tracks : path-like, optional
-        A track file (as :func:`activetissue.io.tracks.read_tracks` reads it); D and t_c
-        (with bootstrap errors) are measured from it.
-    frame_interval : str or float, optional
-        For ``tracks``: time between frames, with a unit (``"2min"``) or in the file's time
-        unit (see :func:`activetissue.io.tracks.read_tracks`).
-    length_unit : str, optional
-        For ``tracks``: unit of the positions (e.g. ``"um"``; see
-        :func:`activetissue.io.tracks.read_tracks`).
-    radius : str or float
-        Cell radius R (µm, or with a unit: ``"8um"``). Required unless ``tissue`` gives it.
-    radius_error : float, optional
-        Error of ``radius`` (µm); None takes the ``tissue`` value, else 0.
-    D : float, optional
-        Measured diffusion constant (µm²/min); required when no ``tracks`` or ``tissue``
-        give it, and overrides theirs.
-    D_error : float, optional
-        Error of an explicit ``D`` (µm²/min); None means 0, or the ``tissue`` value when
-        no ``tracks`` are given. A D measured from ``tracks`` has its bootstrap error.
-    t_c : str or float, optional
-        Measured crossover time (min, or with a unit: ``"20min"``); required when no
-        ``tracks`` or ``tissue`` give it, and overrides theirs.
-    t_c_error : float, optional
-        Error of an explicit ``t_c`` (min); None means 0. A t_c measured from ``tracks``
-        has its bootstrap error.
-    phi : float, optional
-        Packing fraction target (dimensionless); None takes the ``tissue`` value, else 1
-        (confluent tissue).
-    phi_error : float
-        Tolerance of ``phi``, relative to it (default 0.10, i.e. 10 %).
-    t_c_min_lag : str or float, optional
-        For ``tracks``: smallest lag at which t_c is looked for (min, or with a unit).
-    skip : str or float, optional
-        For ``tracks``: time discarded at the start of the tracks (min, or with a unit).
-    tissue : str, optional
-        ``"ectoderm"`` or ``"mesendoderm"``: fill in the paper's experimental values
-        (explicit arguments override them).
-    time_unit : float, optional
-        τ (s) if known: adds the target D_sim = D_exp τ / R² (R²/τ), as the paper does for
-        mesendoderm.
+    targets : CalibrationTargets, optional
+        What to match: tracks (and how to read them) or measured D, t_c and φ, or a
+        tissue's, with the radius, a known time unit, an α range and constraint overrides.
+        None: the defaults, with ``keywords`` giving the targets.
+    out_dir : path-like
+        Where ``calibration.json``, ``calibration.txt``, ``calibration.png`` and the
+        refinement runs are written.
     sweep_dir : path-like
         Out dir of a sweep over the fitted parameters (its rows, configuration, droplets).
         Required (None raises).
-    out_dir : path-like
-        Where ``calibration.json``, ``calibration.png`` and the refinement runs are written.
     fit : list of str, optional
         Parameters to fit (model keys); None fits the sweep's varying parameters not in
         ``fixed``. The others stay at ``fixed`` or the sweep's values.
     fixed : dict, optional
         Values of other varying parameters of the sweep to hold (model keys), selecting
         the sweep's rows at those values.
-    constraints : dict, optional
-        Overrides of :data:`activetissue.sweep.phase.DEFAULT_CONSTRAINTS`, e.g. ``D_min``
-        (R²/τ; the paper's 1e-4) and ``unstable_fraction``.
-    alpha_range : (float, float), optional
-        Also require the exponent α (dimensionless) within this range.
     refine : bool
         Run the response-surface refinement near the grid optimum.
     seeds : int
@@ -336,28 +206,77 @@ def calibrate(
         Print progress of the runs on stderr.
     evaluate : callable, optional
         Replaces the simulations: ``evaluate(points, name) -> rows`` (for tests).
+    **keywords
+        Fields of :class:`~activetissue.sweep.targets.CalibrationTargets` replacing those
+        of ``targets``: ``tracks``, ``frame_interval``, ``length_unit``, ``skip``,
+        ``t_c_min_lag``, ``radius`` (µm), ``radius_error``, ``D`` (µm²/min), ``D_error``,
+        ``t_c`` (min), ``t_c_error``, ``phi``, ``phi_error``, ``tissue``, ``time_unit``
+        (s), ``alpha_range``, ``constraints``; e.g. ``calibrate(D=0.22, t_c="20min",
+        radius="8um", sweep_dir=..., out_dir=...)``.
 
     Returns
     -------
     dict
-        The calibration (also written as ``out_dir/calibration.json``): targets, grid and
-        refined optimum, parameters with errors, τ (s) and R (µm), the paper's Table 1, the
-        model reading, the verification and any mismatch.
-    """
-    from activetissue.sweep.report import calibration_figure, format_calibration
+        The calibration (also written as ``out_dir/calibration.json``): the targets as
+        given (``calibration_targets``) and in µm and min (``targets``), grid and refined
+        optimum, parameters with errors, τ (s) and R (µm), the paper's Table 1, the model
+        reading, the verification and any mismatch.
 
+    Raises
+    ------
+    UserError
+        A target out of range or missing (naming the field), no sweep, or a sweep that
+        cannot fit them.
+    TypeError
+        A keyword that is neither a parameter nor a field of the targets.
+    """
+    t = with_keywords(CalibrationTargets, targets, keywords, caller="calibrate")
     if sweep_dir is None:
         raise UserError("sweep_dir: calibration needs a sweep's out dir (run a sweep first)")
-    sweep = Path(sweep_dir)
-    out = Path(out_dir)
+    sweep, out = Path(sweep_dir), Path(out_dir)
+    problem = _problem(t, sweep, fit, fixed)
+    g = rs.grid_optimum(problem.grid, problem.simulated, problem.constraints, t.alpha_range)
+    if not g["best"]:
+        raise UserError(f"{sweep}: no point of the sweep has finite tau* and phi to fit")
     out.mkdir(parents=True, exist_ok=True)
-    targets = experimental_targets(
-        tracks=tracks, frame_interval=frame_interval, length_unit=length_unit, radius=radius,
-        radius_error=radius_error, D=D, D_error=D_error, t_c=t_c, t_c_error=t_c_error, phi=phi,
-        phi_error=phi_error, t_c_min_lag=t_c_min_lag, skip=skip, tissue=tissue,
-    )  # fmt: skip
-    sim_targets = _simulated_targets(targets, time_unit)
-    cons = {**DEFAULT_CONSTRAINTS, **(constraints or {})}
+    result = _record(problem, g)
+    spec = None
+    if (refine or verify) and evaluate is None:
+        spec = spec_of_store(sweep)
+        evaluate = _make_evaluator(
+            spec, problem.grid.fixed, sweep, out, seeds, scheduler, workers, progress
+        )
+    best, errors, predicted = dict(g["best"]), g["errors"], g["observables"]
+    if refine:
+        assert evaluate is not None
+        ref = rs.refine(
+            problem.grid, g["best"], problem.simulated, problem.constraints, t.alpha_range,
+            evaluate, max_rounds=max_rounds,
+        )  # fmt: skip
+        result["refine"] = ref
+        best, errors, predicted = dict(ref["best"]), ref["errors"]["combined"], ref["observables"]
+    if spec is not None:
+        best = _snapped(best, spec.run.dt, problem.grid.fixed.get("renewal"), result["notes"])
+    if verify:
+        assert evaluate is not None
+        sim_rows = evaluate([best], "verify")
+        verification = rs.summarize_rows(sim_rows)
+    else:
+        sim_rows, verification = rs.nearest_rows(problem.rows, problem.grid, best), None
+    _conclude(problem, result, best, errors, predicted, verification)
+    return _write(out, result, sim_rows, problem.measured)
+
+
+def _problem(
+    targets: CalibrationTargets,
+    sweep: Path,
+    fit: list[str] | None,
+    fixed: dict[str, Any] | None,
+) -> _Problem:
+    """The targets measured and the sweep's grid over the fitted axes."""
+    measured = experimental_targets(targets)
+    simulated = _simulated_targets(measured, targets.time_unit)
+    constraints = {**DEFAULT_CONSTRAINTS, **(targets.constraints or {})}
     df = read_store(sweep)
     axes = [axis_key(a) for a in fit] if fit else None
     if axes is None:
@@ -372,58 +291,50 @@ def calibrate(
     for a, v in zip(grid.axes, grid.values, strict=True):
         if len(v) < 2:
             raise UserError(f"fit {a!r}: the sweep has a single value; fix it instead")
-    base_model = {**grid.fixed}
-    reading = {k: base_model.get(k) for k in MODEL_READING_KEYS}
-    g = rs.grid_optimum(grid, sim_targets, cons, alpha_range)
-    if not g["best"]:
-        raise UserError(f"{sweep}: no point of the sweep has finite tau* and phi to fit")
-    result: dict[str, Any] = {
-        "tissue": tissue or targets["source"],
-        "model_reading": reading,
-        "targets": {k: v for k, v in targets.items() if k != "curves"},
-        "simulated_targets": [t.to_dict() for t in sim_targets],
-        "fit_axes": grid.axes,
-        "fixed": {k: v for k, v in grid.fixed.items()},
-        "constraints": cons,
+    return _Problem(targets, measured, simulated, constraints, df, grid)
+
+
+def _record(problem: _Problem, g: dict[str, Any]) -> dict[str, Any]:
+    """The start of ``calibration.json``: what was matched, on which grid, the grid stage."""
+    t, measured = problem.targets, problem.measured
+    return {
+        "tissue": t.tissue or measured["source"],
+        "calibration_targets": t.to_dict(),
+        "model_reading": problem.reading,
+        "targets": {k: v for k, v in measured.items() if k != "curves"},
+        "simulated_targets": [s.to_dict() for s in problem.simulated],
+        "fit_axes": problem.grid.axes,
+        "fixed": dict(problem.grid.fixed),
+        "constraints": problem.constraints,
         "grid": g,
         "refine": None,
         "notes": [],
     }
-    best = dict(g["best"])
-    errors = {a: None for a in grid.axes}
-    predicted = g["observables"]
-    spec = None
-    if refine or verify:
-        if evaluate is None:
-            spec = spec_of_store(sweep)
-            evaluate = _make_evaluator(
-                spec, base_model, sweep, out, seeds, scheduler, workers, progress
-            )
-    if refine:
-        ref = rs.refine(
-            grid, g["best"], sim_targets, cons, alpha_range, evaluate, max_rounds=max_rounds
+
+
+def _snapped(
+    best: dict[str, Any], dt: float, renewal: str | None, notes: list[str]
+) -> dict[str, Any]:
+    """The optimum as the engine runs it (:func:`effective_point`), noting a change."""
+    snapped = effective_point(best, dt, renewal)
+    if abs(snapped.get("persistence_time", 0.0) - best.get("persistence_time", 0.0)) > 1e-9:
+        notes.append(
+            f"persistence_time {best['persistence_time']:.4g} runs as "
+            f"{snapped['persistence_time']:.4g} (deterministic renewal resolves p_t to dt)"
         )
-        result["refine"] = ref
-        best = dict(ref["best"])
-        errors = ref["errors"]["combined"]
-        predicted = ref["observables"]
-    else:
-        errors = g["errors"]
-    if spec is not None:
-        snapped = effective_point(best, spec.run.dt, base_model.get("renewal"))
-        if abs(snapped.get("persistence_time", 0.0) - best.get("persistence_time", 0.0)) > 1e-9:
-            result["notes"].append(
-                f"persistence_time {best['persistence_time']:.4g} runs as "
-                f"{snapped['persistence_time']:.4g} (deterministic renewal resolves p_t to dt)"
-            )
-        best = snapped
-    verification = None
-    sim_rows = None
-    if verify:
-        sim_rows = evaluate([best], "verify")
-        verification = rs.summarize_rows(sim_rows)
-    else:
-        sim_rows = rs.nearest_rows(df, grid, best)
+    return snapped
+
+
+def _conclude(
+    problem: _Problem,
+    result: dict[str, Any],
+    best: dict[str, Any],
+    errors: dict[str, Any],
+    predicted: dict[str, Any],
+    verification: dict[str, Any] | None,
+) -> None:
+    """Add the optimum, its parameters, τ, R, the paper's Table 1 and the mismatches."""
+    grid, measured = problem.grid, problem.measured
     result["best"] = best
     result["parameters"] = {
         k: {
@@ -431,25 +342,34 @@ def calibrate(
             "error": errors.get(k) if k in errors else None,
             "fitted": k in grid.axes,
         }
-        for k in ("adhesion", "active_force", "persistence_time")
+        for k in PARAMETERS
     }
     result["predicted"] = predicted
     result["verification"] = verification
     obs = verification if verification is not None else predicted
     d_sim = (obs.get("D") or {}).get("value") if isinstance(obs.get("D"), dict) else obs.get("D")
-    result["time_unit_s"] = rs.time_unit(d_sim, obs, targets)
-    result["length_unit_um"] = {"value": targets["radius"], "error": targets["radius_error"]}
+    result["time_unit_s"] = rs.time_unit(d_sim, obs, measured)
+    result["length_unit_um"] = {"value": measured["radius"], "error": measured["radius_error"]}
+    tissue = problem.targets.tissue
     paper_key = tissue if tissue in PAPER_TABLE1 else "ectoderm"
     result["paper"] = {"tissue": paper_key, **PAPER_TABLE1[paper_key]}
-    result["mismatch"] = rs.mismatches(obs, sim_targets, cons, reading, time_unit)
-    fig = calibration_figure(sim_rows, targets, result)
-    from activetissue.plots.dynamics import save_figure
+    result["mismatch"] = rs.mismatches(
+        obs, problem.simulated, problem.constraints, problem.reading, problem.targets.time_unit
+    )
 
+
+def _write(
+    out: Path, result: dict[str, Any], sim_rows: pd.DataFrame | None, measured: dict[str, Any]
+) -> dict[str, Any]:
+    """Write the figure, ``calibration.json`` and ``calibration.txt``; the result."""
+    from activetissue.plots.dynamics import save_figure
+    from activetissue.sweep.report import calibration_figure, format_calibration
+
+    fig = calibration_figure(sim_rows, measured, result)
     result["figure"] = str(save_figure(fig, out, "calibration", ["png"])[0])
     result["json"] = str(out / "calibration.json")
     write_json(out / "calibration.json", result)
-    text = format_calibration(result)
-    (out / "calibration.txt").write_text(text + "\n")
+    (out / "calibration.txt").write_text(format_calibration(result) + "\n")
     return result
 
 
