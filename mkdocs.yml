@@ -136,6 +136,13 @@ extra:
       - activetissue.assays.run
       - activetissue.assays.droplet
       - activetissue.assays.compression
+      - activetissue.assays.compression.options
+      - activetissue.assays.compression.setup
+      - activetissue.assays.compression.run
+      - activetissue.assays.compression.measure
+      - activetissue.assays.compression.write
+      - activetissue.assays.compression.reanalyze
+      - activetissue.assays.compression.curve
       - activetissue.assays.fusion
       - activetissue.assays.tension
       - activetissue.assays.common
@@ -149,6 +156,7 @@ extra:
       - activetissue.analysis.msd
       - activetissue.analysis.dynamics
       - activetissue.analysis.structure
+      - activetissue.analysis.compression
     Input and output:
       - activetissue.io.tracks
       - activetissue.io.trajectory

@@ -54,7 +54,8 @@ _EXPORTS = {
     "save_droplet": "activetissue.assays.droplet",
     "run_simulation": "activetissue.assays.run",
     "analyze_path": "activetissue.pipelines.analyze",
-    "run_compression": "activetissue.assays.compression",
+    "run_compression": "activetissue.assays.compression.run",
+    "CompressionOptions": "activetissue.assays.compression.options",
     "run_fusion": "activetissue.assays.fusion",
     # sweeps
     "run_sweep": "activetissue.sweep.execute",

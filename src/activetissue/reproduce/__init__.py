@@ -59,7 +59,8 @@ Layout
     :func:`reproduce`: the stages' options, each stage run or read from its cache, the report.
 ``cache.py``, ``claims.py``, ``context.py``, ``measure.py``, ``sizes.py``, ``render.py``
     Freshness and resume; the agreement rule and the rows' pieces; what a stage is handed;
-    run-and-measure of a droplet and the stages' sweeps; the sizes (``data/reproduce-sizes.toml``); Markdown and HTML.
+    run-and-measure of a droplet and the stages' sweeps; the sizes
+    (``data/reproduce-sizes.toml``); Markdown and HTML.
     The figures are :mod:`activetissue.plots.reproduction`.
 
 "Agrees" in the table means within two combined standard errors (the quoted errors of the

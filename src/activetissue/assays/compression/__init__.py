@@ -5,7 +5,7 @@ The assay in four steps, one module each: the options
 (:mod:`.setup`: the droplet placed, the walls and their targets), the run
 (:mod:`.run`: :func:`run_compression` and its run loop, which returns a record), the
 measurements (:mod:`.measure`, on the pure computations of
-:mod:`activetissue.analysis.tensiometer`) and the files (:mod:`.write`). A finished run is
+:mod:`activetissue.analysis.compression`) and the files (:mod:`.write`). A finished run is
 measured again from its files by :mod:`.reanalyze`; an experimental curve by :mod:`.curve`.
 Every name is loaded on first use, so that ``activetissue compress --help`` (which reads
 the options) does not import numpy.
@@ -97,11 +97,11 @@ _EXPORTS = {
     "compression_geometry_from_trajectory": f"{_HOME}.reanalyze",
     "recorded_options": f"{_HOME}.reanalyze",
     "analyze_compression_curve": f"{_HOME}.curve",
-    "SEED_KEYS": "activetissue.analysis.tensiometer",
-    "combine_seeds": "activetissue.analysis.tensiometer",
-    "compression_measurements": "activetissue.analysis.tensiometer",
-    "hertz_from_loading": "activetissue.analysis.tensiometer",
-    "r1_r2_fitted": "activetissue.analysis.tensiometer",
+    "SEED_KEYS": "activetissue.analysis.compression",
+    "combine_seeds": "activetissue.analysis.compression",
+    "compression_measurements": "activetissue.analysis.compression",
+    "hertz_from_loading": "activetissue.analysis.compression",
+    "r1_r2_fitted": "activetissue.analysis.compression",
 }
 # Names this module used to import from elsewhere, still importable from here.
 _IMPORTED = {

@@ -1,7 +1,7 @@
 """The measurements of a compression as its run ends: the stop, the plates, τ_r, R1–R3, γ.
 
 The computations themselves are pure functions of the force curve and the plateau
-geometry (:mod:`activetissue.analysis.tensiometer`); here they are applied to a run's
+geometry (:mod:`activetissue.analysis.compression`); here they are applied to a run's
 :class:`~activetissue.assays.compression.run.CompressionRecord`, and what a reader should
 know (unbalanced plates, a fit that did not converge) is logged.
 """
@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from activetissue.analysis.compression import compression_measurements
 from activetissue.analysis.relaxation import RelaxationFit
-from activetissue.analysis.tensiometer import compression_measurements
 from activetissue.analysis.tensiometry import SimulationUnits, force_balance
 from activetissue.assays.compression.options import CompressionOptions
 from activetissue.paper import compression_values
@@ -51,7 +51,7 @@ def measure_compression(
 
     The plates' force balance on the plateau (the hold's last ``geometry_window``), the
     cells touching each plate, then every measurement of
-    :func:`~activetissue.analysis.tensiometer.compression_measurements`. A run that failed
+    :func:`~activetissue.analysis.compression.compression_measurements`. A run that failed
     or whose walls never reached their targets has none: ``({}, None)``.
 
     Parameters

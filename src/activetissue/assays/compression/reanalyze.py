@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from activetissue.analysis.compression import compression_measurements
 from activetissue.analysis.shape import CompressionGeometry
-from activetissue.analysis.tensiometer import compression_measurements
 from activetissue.analysis.tensiometry import SimulationUnits, force_balance
 from activetissue.assays.compression.options import CompressionOptions
 from activetissue.errors import UserError
@@ -103,7 +103,7 @@ def analyze_compression_run(
     -------
     dict
         The measurements of
-        :func:`~activetissue.analysis.tensiometer.compression_measurements` beside the
+        :func:`~activetissue.analysis.compression.compression_measurements` beside the
         run's record (seed, cells, parameters, hold, strain, closing, stop time), and the
         single fit under ``_fit``.
     """
