@@ -148,6 +148,7 @@ extra:
       - activetissue.assays.common
     File pipelines:
       - activetissue.pipelines.analyze
+      - activetissue.pipelines.analysis_options
       - activetissue.pipelines.track
       - activetissue.pipelines.tracking_options
       - activetissue.pipelines.render
@@ -167,6 +168,7 @@ extra:
       - activetissue.sweep.phase
       - activetissue.sweep.observables
       - activetissue.sweep.calibrate
+      - activetissue.sweep.targets
       - activetissue.sweep.refine
       - activetissue.sweep.sensitivity
       - activetissue.sweep.report

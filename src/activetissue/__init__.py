@@ -54,6 +54,7 @@ _EXPORTS = {
     "save_droplet": "activetissue.assays.droplet",
     "run_simulation": "activetissue.assays.run",
     "analyze_path": "activetissue.pipelines.analyze",
+    "AnalysisOptions": "activetissue.pipelines.analysis_options",
     "run_compression": "activetissue.assays.compression.run",
     "CompressionOptions": "activetissue.assays.compression.options",
     "run_fusion": "activetissue.assays.fusion",
@@ -61,6 +62,7 @@ _EXPORTS = {
     "run_sweep": "activetissue.sweep.execute",
     "phase_diagram": "activetissue.sweep.phase",
     "calibrate": "activetissue.sweep.calibrate",
+    "CalibrationTargets": "activetissue.sweep.targets",
     "sensitivity": "activetissue.sweep.sensitivity",
     # errors
     "UserError": "activetissue.errors",
