@@ -19,6 +19,10 @@ paragraph of its docstring and a link to its documentation on the page of the mo
 defines it.
 That module is found from the object itself (``__module__``), so the table follows the code;
 a defining module missing from ``extra.api_modules`` gets its page under "More modules".
+
+A module that defines options (subclasses of :class:`activetissue.options.Options`, whose
+fields carry their unit and description) gets a table of each class's fields after its
+reference: key, default, unit, what it does, as ``--set`` takes them.
 """
 
 from __future__ import annotations
@@ -93,7 +97,37 @@ def on_config(config: Any) -> Any:
     return config
 
 
+def options_tables(module: str) -> str:
+    """A Markdown table of the fields of each options class defined in ``module``."""
+    from activetissue.options import Options
+
+    mod = importlib.import_module(module)
+    out = []
+    for name, cls in sorted(vars(mod).items()):
+        if not (
+            inspect.isclass(cls)
+            and issubclass(cls, Options)
+            and cls is not Options
+            and cls.__module__ == module
+        ):
+            continue
+        rows = [
+            f"## The fields of `{name}`",
+            "",
+            "Each is a keyword of the call and a `--set KEY=VALUE` key of its command.",
+            "",
+            "| key | default | unit | what it does |",
+            "|---|---|---|---|",
+        ]
+        for key, default, unit, text in cls.help_rows():
+            text = " ".join(str(text).split()).replace("|", "\\|")
+            rows.append(f"| `{key}` | `{default!r}` | {unit} | {text} |")
+        out.append("\n".join(rows))
+    return "\n\n".join(out)
+
+
 def _content(module: str) -> str:
+    tables = options_tables(module)
     return (
         f"# `{module}`\n\n"
         "Units are stated in each docstring: natural units of the model are length R (mean "
@@ -101,7 +135,7 @@ def _content(module: str) -> str:
         f"::: {module}\n"
         "    options:\n"
         "      show_root_heading: false\n"
-        "      heading_level: 2\n"
+        "      heading_level: 2\n" + (f"\n{tables}\n" if tables else "")
     )
 
 

@@ -97,3 +97,14 @@ def test_cli_reference_lists_the_set_keys():
     compress = text.split("## `activetissue compress`", 1)[1].split("\n## ", 1)[0]
     assert "| key=default | meaning |" in compress
     assert "| `hold_time=500 τ` |" in compress and "| `model.KEY=VALUE` |" in compress
+
+
+def test_an_options_page_tables_every_field() -> None:
+    from activetissue.sweep.targets import CalibrationTargets
+
+    api = _hook("api_pages")
+    table = api.options_tables("activetissue.sweep.targets")
+    keys = re.findall(r"^\| `(\w+)` \|", table, flags=re.M)
+    assert keys == list(CalibrationTargets.field_names())
+    assert "| `phi_error` | `0.1` |" in table
+    assert api.options_tables("activetissue.units") == ""  # no options there
