@@ -1,4 +1,4 @@
-"""Fusion: placement, a short run end to end, checkpoint + resume, experimental movies."""
+"""Fusion: placement, a short run end to end, options or keywords, checkpoint + resume, movies."""
 
 from __future__ import annotations
 
@@ -10,9 +10,10 @@ import pytest
 import tifffile
 from skimage.draw import disk
 
+from activetissue.analysis.fusion import plateau_reached
 from activetissue.analysis.structure import outer_radius
 from activetissue.assays.fusion import (
-    _plateau_reached,
+    FusionOptions,
     analyze_fusion_movie,
     place_droplets,
     run_fusion,
@@ -96,21 +97,25 @@ def test_fusion_under_the_model_runs(tmp_path):
 
 
 def test_checkpoint_resume_continues_identically(tmp_path):
-    kw = dict(parameters=PARAMS, duration=3.0, measure_every=0.25, output_every=0.5,
-              checkpoint_every=1.0, bootstrap=0, quiet=True, figures=False)  # fmt: skip
+    # The straight run in the keyword form; the interrupted one and its resumption with the
+    # options object: the same run, bit for bit.
+    kw = dict(parameters=PARAMS, quiet=True)
+    fields = dict(duration=3.0, measure_every=0.25, output_every=0.5, checkpoint_every=1.0,
+                  bootstrap=0, figures=False)  # fmt: skip
+    options = FusionOptions(**fields)
     a, b = ball_droplet(60, 3), ball_droplet(60, 4)
-    run_fusion(a, b, tmp_path / "straight", **kw)
+    run_fusion(a, b, tmp_path / "straight", **kw, **fields)
 
     def interrupt(t, tmax, status):
         if t >= 1.7:  # after the checkpoint at 1 τ, between checkpoints
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_fusion(a, b, tmp_path / "cut", progress=interrupt, **kw)
+        run_fusion(a, b, tmp_path / "cut", options, progress=interrupt, **kw)
     state, _ = load_checkpoint(tmp_path / "cut" / "checkpoint.npz")
     assert int(state["step"]) == 175  # saved on Ctrl-C
     # Resuming ignores the droplet arguments and continues from the checkpoint.
-    run_fusion(None, None, tmp_path / "cut", resume=True, **kw)
+    run_fusion(None, None, tmp_path / "cut", options, resume=True, **kw)
     s1, _ = load_checkpoint(tmp_path / "straight" / "checkpoint.npz")
     s2, _ = load_checkpoint(tmp_path / "cut" / "checkpoint.npz")
     assert int(s1["step"]) == int(s2["step"]) == 300
@@ -123,25 +128,65 @@ def test_checkpoint_resume_continues_identically(tmp_path):
     r2 = read_trajectory(tmp_path / "cut" / "trajectory.gsd")
     np.testing.assert_array_equal(r1.steps, r2.steps)
     np.testing.assert_array_equal(r1.positions, r2.positions)
-    # A longer duration continues the same run; a changed seed refuses to resume.
-    s = run_fusion(None, None, tmp_path / "cut", resume=True, **{**kw, "duration": 3.5})
+    # A longer duration (a keyword over the options) continues the same run; a changed
+    # seed or view axis refuses to resume.
+    s = run_fusion(None, None, tmp_path / "cut", options, resume=True, duration=3.5, **kw)
     assert s["steps"] == 350 and s["aspect_ratio"]["measurements"] == 15
     with pytest.raises(UserError, match="seed"):
-        run_fusion(None, None, tmp_path / "cut", resume=True, seed=9, **kw)
+        run_fusion(None, None, tmp_path / "cut", options, resume=True, seed=9, **kw)
+    with pytest.raises(UserError, match="view_axis"):
+        run_fusion(None, None, tmp_path / "cut", options, resume=True, view_axis=0, **kw)
     with pytest.raises(UserError, match="no checkpoint"):
-        run_fusion(None, None, tmp_path / "empty", resume=True, **kw)
+        run_fusion(None, None, tmp_path / "empty", resume=True, **kw, **fields)
+
+
+RECORDED_OPTIONS = {
+    # The names a summary's "options" has always held: run_fusion's keywords but the
+    # droplets, the folder, the parameters, dt, seed and progress.
+    "overlap", "duration", "measure_every", "output_every", "checkpoint_every",
+    "plateau_stop", "plateau_factor", "resume", "cells", "droplet_seeds", "droplet_shape",
+    "view_axis", "bootstrap", "radius_ratio", "tension_ratio", "length_unit_um",
+    "time_unit_s", "force_unit_dyn", "figures", "quiet",
+}  # fmt: skip
+
+
+def test_keyword_call_is_the_options_call(tmp_path):
+    # The call form of earlier versions and the options object make the same run, bit for
+    # bit; the summary records the options under the names it always had, and they read
+    # back as the object.
+    a, b = ball_droplet(40, 5), ball_droplet(40, 6)
+    fields = dict(overlap=1.0, duration=1.5, measure_every=0.25, output_every=0.5,
+                  view_axis=1, bootstrap=0, figures=False)  # fmt: skip
+    s1 = run_fusion(a, b, tmp_path / "keywords", parameters=PARAMS, quiet=True, **fields)
+    s2 = run_fusion(a, b, tmp_path / "options", FusionOptions(**fields), parameters=PARAMS,
+                    quiet=True)  # fmt: skip
+    for name in ("aspect_ratio.csv", "trajectory.gsd"):
+        assert (tmp_path / "keywords" / name).read_bytes() == (
+            tmp_path / "options" / name
+        ).read_bytes(), name
+    assert s1 == s2
+    on_disk = json.loads((tmp_path / "options" / "summary.json").read_text())
+    assert set(on_disk["options"]) == RECORDED_OPTIONS
+    assert on_disk["options"]["droplet_seeds"] == [1, 2] and on_disk["options"]["quiet"] is True
+    assert FusionOptions.from_dict(on_disk["options"], strict=False) == FusionOptions(**fields)
+    # An unknown keyword is the TypeError Python gives; a bad value names the option.
+    with pytest.raises(TypeError, match="durtion"):
+        run_fusion(a, b, tmp_path / "x", parameters=PARAMS, durtion=1.0)
+    with pytest.raises(UserError, match=r"^measure_every: "):
+        run_fusion(a, b, tmp_path / "x", FusionOptions(), measure_every=0)
+    assert not (tmp_path / "x").exists()
 
 
 def test_plateau_criterion():
     t = np.arange(0.0, 1000.0, 10.0)
     rows = [[x, 1.2 + 0.8 * np.exp(-x / 100.0)] + [0.0] * 5 for x in t]
-    assert _plateau_reached(rows, 3.0)  # 1000 τ >= 3 τ_f
-    assert not _plateau_reached(rows[:25], 3.0)  # 240 τ < 300 τ
+    assert plateau_reached(rows, 3.0)  # 1000 τ >= 3 τ_f
+    assert not plateau_reached(rows[:25], 3.0)  # 240 τ < 300 τ
     flat = [[x, 2.0 + 1e-3 * np.sin(x)] + [0.0] * 5 for x in t]
-    assert not _plateau_reached(flat, 3.0)
+    assert not plateau_reached(flat, 3.0)
     # a rising AR (a dumbbell filling into a cylinder) is no fusion plateau
     rising = [[x, 3.0 - 0.8 * np.exp(-x / 100.0)] + [0.0] * 5 for x in t]
-    assert not _plateau_reached(rising, 3.0)
+    assert not plateau_reached(rising, 3.0)
 
 
 def test_plateau_criterion_takes_correlated_noise_into_account():
@@ -158,8 +203,8 @@ def test_plateau_criterion_takes_correlated_noise_into_account():
         noise[k] = rho * noise[k - 1] + kicks[k]
     y = 1.98 + 0.19 * np.exp(-t / 6094.0) + noise
     rows = [[x, v] + [0.0] * 5 for x, v in zip(t, y, strict=True)]
-    assert _plateau_reached(rows, 3.0, bootstrap=0)  # the old criterion stops here
-    assert not _plateau_reached(rows, 3.0)
+    assert plateau_reached(rows, 3.0, bootstrap=0)  # the old criterion stops here
+    assert not plateau_reached(rows, 3.0)
 
 
 def test_plateau_stop_ends_the_run(tmp_path, pair150):
@@ -230,6 +275,7 @@ def test_analysis_of_a_run_and_young_rescaling(tmp_path, pair150):
                quiet=True, figures=False)  # fmt: skip
     r = analyze_fusion_run(tmp_path, gamma_sim=0.01, gamma_sim_error=0.002, bootstrap=20)
     assert r["finished"] and r["measurements"] == 41
+    assert r["duration"] == 20.0  # the run's options, read back from its summary
     g = r["geometry"]
     assert len(g["time"]) == 11 and g["neck_radius"][-1] > g["neck_radius"][0]
     # pushed 2 R into each other, the passive pair widens its neck: the AR falls
@@ -254,5 +300,5 @@ def test_analysis_of_a_run_still_in_progress(tmp_path, pair150):
                figures=False)  # fmt: skip
     (tmp_path / "summary.json").unlink()  # as if still running: checkpoint and table only
     r = analyze_fusion_run(tmp_path, bootstrap=0)
-    assert not r["finished"] and r["cells"] == [150, 150]
+    assert not r["finished"] and r["cells"] == [150, 150] and r["duration"] is None
     assert r["aspect_ratio"]["final"] < r["aspect_ratio"]["initial"]

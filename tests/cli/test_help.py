@@ -24,7 +24,7 @@ def test_command_list_starts_with_demo(capsys):
     ("command", "module", "function"),
     [
         ("compress", "activetissue.cli.compression", "CompressKeys"),
-        ("fuse", "activetissue.assays.fusion", "run_fusion"),
+        ("fuse", "activetissue.cli.fusion", "FuseKeys"),
     ],
 )
 def test_every_set_key_is_listed_with_its_default(capsys, command, module, function):

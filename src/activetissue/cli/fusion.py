@@ -3,31 +3,62 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import (
-    UNITS,
-    ProgressBar,
-    print_summary,
-    protocol_kwargs,
-    set_keys_help,
-)
+from activetissue import _checks
+from activetissue.assays.fusion.options import FusionOptions
+from activetissue.cli._common import UNITS, ProgressBar, assay_options, options_help, print_summary
 from activetissue.errors import UserError
+from activetissue.options import Options, option, parse_override
+
+
+def _seed(name: str, value: Any) -> int:
+    return _checks.integer(name, value, minimum=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunKeys(Options):
+    """The ``--set`` keys of ``fuse`` that are arguments of ``run_fusion``, not options."""
+
+    dt: float = option(0.01, unit="τ", help="Time step (τ).", check=_checks.positive)
+    seed: int = option(1, help="Random seed of the dynamics.", check=_seed)
+
+
+@dataclasses.dataclass(frozen=True)
+class FuseKeys(FusionOptions, RunKeys):
+    """Every ``--set`` key of ``fuse``: ``dt`` and ``seed``, then the assay's options."""
+
+    def split(self) -> tuple[FusionOptions, float, int]:
+        """The assay's options, the time step (τ) and the seed."""
+        fields = {name: getattr(self, name) for name in FusionOptions.field_names()}
+        return FusionOptions(**fields), self.dt, self.seed
 
 
 def _cmd_fuse(args: argparse.Namespace) -> int:
     from activetissue.assays.fusion import run_fusion
 
-    kwargs = protocol_kwargs(run_fusion, args.set)
-    kwargs.setdefault("seed", args.seed)
+    keys, parameters = assay_options(FuseKeys, args.set)
+    options, dt, seed = keys.split()
+    if not any(parse_override(text)[0] == "seed" for text in args.set):
+        seed = args.seed  # --set seed=... wins over --seed
     droplets = list(args.droplets or [])
     if len(droplets) not in (0, 2):
         raise UserError(f"--droplets: give two GSD files (or none), got {len(droplets)}")
     a, b = droplets if droplets else (None, None)
     with ProgressBar("fuse", args.quiet) as progress:
         summary = run_fusion(
-            a, b, args.out, resume=args.resume, progress=progress, quiet=args.quiet, **kwargs
+            a,
+            b,
+            args.out,
+            options,
+            parameters=parameters,
+            dt=dt,
+            seed=seed,
+            resume=args.resume,
+            progress=progress,
+            quiet=args.quiet,
         )
     if not args.quiet:
         print(f"fusion: wrote {Path(args.out) / 'summary.json'}, aspect_ratio.csv and figures")
@@ -61,7 +92,7 @@ def add_parsers(sub: Any) -> None:
         "projection) every measure_every τ; fit AR(t) = AR_∞ + A exp(−t/τ_f) and rescale τ_f "
         "to minutes by Young's relation. Long runs checkpoint; --resume continues. Every "
         "--set key is listed below with its default. " + UNITS,
-        epilog_factory=lambda: set_keys_help("activetissue.assays.fusion", "run_fusion"),
+        epilog_factory=lambda: options_help(FuseKeys),
     )
     p.add_argument(
         "--droplets",

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from activetissue.assays.fusion.options import FusionOptions
 from activetissue.paper import paper_values
 from activetissue.reproduce import cache
 from activetissue.reproduce.claims import Claim, agree_text, agreement, fmt, row, stage_rows
@@ -20,6 +21,8 @@ from activetissue.reproduce.context import Context
 from activetissue.reproduce.sizes import DT
 
 NAME = "fusion"
+CACHE_KEYS = ("duration", "cells", "droplet_shape")
+"""The options a run in the stage's folder must share to be reused."""
 
 
 def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
@@ -28,12 +31,35 @@ def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
     return 0.0 if opts.get("run") else 2 * s["cells"] * steps
 
 
+def fusion_options(ctx: Context, s: dict[str, Any]) -> FusionOptions:
+    """The stage's fusion: two balls of ``s["cells"]`` cells carved from a packing and
+    settled under the preset (round droplets), run for ``s["duration"]`` τ."""
+    return FusionOptions.from_overrides(
+        {
+            "cells": s["cells"],
+            "droplet_seeds": (ctx.seed, ctx.seed + 1),
+            "droplet_shape": "ball",
+            "duration": s["duration"],
+            "measure_every": s["measure_every"],
+            "bootstrap": 0,
+            "figures": False,
+            **{k: s[k] for k in ("plateau_stop", "checkpoint_every") if k in s},
+        }
+    )
+
+
+def reusable(d: Path, options: FusionOptions) -> bool:
+    """Whether the run in ``d`` has a summary with the ``options``' length, droplet size and
+    droplet shape (:data:`CACHE_KEYS`): then it is the stage's run, not made again."""
+    return cache.options_match(d, {k: getattr(options, k) for k in CACHE_KEYS})
+
+
 def _simulate(ctx: Context, s: dict[str, Any], d: Path) -> None:
     """Run (or go on with) the fusion in ``d`` unless a run with these options is there."""
     from activetissue.assays.fusion import run_fusion
 
-    want = {"duration": s["duration"], "cells": s["cells"], "droplet_shape": "ball"}
-    if cache.options_match(d, want):
+    options = fusion_options(ctx, s)
+    if reusable(d, options):
         return
     last = {"t": 0.0}
 
@@ -45,26 +71,16 @@ def _simulate(ctx: Context, s: dict[str, Any], d: Path) -> None:
         )
         last["t"] = t
 
-    extra = {k: s[k] for k in ("plateau_stop", "checkpoint_every") if k in s}
-    # Balls carved from a packing, settled under the preset: round droplets
-    # (assays.fusion, ``droplet_shape``).
     run_fusion(
         None,
         None,
         d,
+        options,
         parameters=ctx.params,
-        cells=s["cells"],
-        droplet_seeds=(ctx.seed, ctx.seed + 1),
-        droplet_shape="ball",
         seed=ctx.seed,
-        duration=s["duration"],
-        measure_every=s["measure_every"],
-        bootstrap=0,
-        figures=False,
         resume=cache.resumable(d),
         progress=prog,
         quiet=True,
-        **extra,
     )
 
 

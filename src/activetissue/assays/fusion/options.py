@@ -1,0 +1,198 @@
+"""The fusion assay's options: one frozen object from ``--set`` (or a call) to the summary.
+
+Light on purpose (no numpy): ``activetissue fuse --help`` lists these fields and the
+command line builds the object before anything heavy is imported.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+from typing import Any
+
+from activetissue import _checks
+from activetissue.errors import UserError
+from activetissue.options import Options, option
+
+DROPLET_SHAPES = ("ball", "cube")
+"""How droplets prepared on the fly start (:func:`activetissue.assays.droplet.prepare_droplet`)."""
+
+VIEW_AXES = (0, 1, 2)
+"""Axes the 2D projection may look along (x, y, z)."""
+
+
+def _whole(name: str, value: Any, minimum: int) -> int:
+    """An integer >= ``minimum``; numpy integers count as integers, bools do not."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        value = int(value)
+    return _checks.integer(name, value, minimum=minimum)
+
+
+def _cells(name: str, value: Any) -> int:
+    return _whole(name, value, 1)
+
+
+def _bootstrap(name: str, value: Any) -> int:
+    return _whole(name, value, 0)
+
+
+def _seeds(name: str, value: Any) -> tuple[int, int]:
+    """Two integer seeds, one per droplet."""
+    if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
+        raise UserError(f"{name}: expected two integer seeds, got {value!r}")
+    return (_whole(f"{name}[0]", value[0], 0), _whole(f"{name}[1]", value[1], 0))
+
+
+def _interval(name: str, value: Any) -> float:
+    return _checks.positive(name, value)
+
+
+def _interval_or_unset(name: str, value: Any) -> float | None:
+    return None if value is None else _checks.positive(name, value)
+
+
+def _overlap(name: str, value: Any) -> float:
+    return _checks.positive(name, value, allow_zero=True)
+
+
+def _flag(name: str, value: Any) -> bool:
+    """true or false: ``--set figures=no`` (a bare word) must not read as true."""
+    if isinstance(value, bool):
+        return value
+    raise UserError(f"{name}: expected true or false, got {value!r}")
+
+
+def _droplet_shape(name: str, value: Any) -> str:
+    if value not in DROPLET_SHAPES:
+        raise UserError(f"{name}: {value!r} must be 'ball' or 'cube'")
+    return str(value)
+
+
+def _view_axis(name: str, value: Any) -> int:
+    if value not in VIEW_AXES:
+        raise UserError(f"{name}: {value!r} must be 0, 1 or 2")
+    return int(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class FusionOptions(Options):
+    """How two droplets are placed, how long they fuse, and how the fusion is measured.
+
+    Every field has its unit, a description and a validator
+    (:meth:`~activetissue.options.Options.help_rows`, ``activetissue fuse --help``). The
+    run's identity and plumbing (the two droplets, the output folder, the model
+    parameters, ``dt``, ``seed``, ``resume``, ``progress``, ``quiet``) are not options:
+    they are arguments of :func:`~activetissue.assays.fusion.run_fusion`. A run's
+    ``summary.json`` records :meth:`~activetissue.options.Options.to_dict` under
+    ``options``; :meth:`~activetissue.options.Options.from_dict` reads it back.
+    """
+
+    overlap: float = option(
+        0.5,
+        unit="R",
+        help="Overlap (R) of the droplets' outer radii at the start.",
+        check=_overlap,
+    )
+    duration: float = option(
+        1000.0,
+        unit="τ",
+        help="Total simulated time (τ); a resumed run may be given a longer one.",
+        check=_interval,
+    )
+    measure_every: float = option(
+        10.0,
+        unit="τ",
+        help="Interval (τ) between aspect-ratio measurements.",
+        check=_interval,
+    )
+    output_every: float | None = option(
+        None,
+        unit="τ",
+        help="Interval (τ) between trajectory frames (default 10 × ``measure_every``); "
+        "rounded to a multiple of ``measure_every``, as is ``checkpoint_every``.",
+        check=_interval_or_unset,
+    )
+    checkpoint_every: float = option(
+        500.0, unit="τ", help="Interval (τ) between checkpoints.", check=_interval
+    )
+    plateau_stop: bool = option(
+        False,
+        help="Stop once the fit has converged, τ_f and the amplitude are 3 bootstrap errors "
+        "from zero and t >= ``plateau_factor`` × τ_f. The hull AR can level off before the "
+        "pair has fused: at the ectoderm preset a 2 × 1,000-cell pair's AR settles from "
+        "2.12 to about 2.0 within ~5,000 τ while the centres keep approaching "
+        "(docs/reproduction.md), so check ``geometry`` before trusting a plateau stop.",
+        check=_flag,
+    )
+    plateau_factor: float = option(
+        3.0,
+        help="How many decay times τ_f to run before ``plateau_stop`` stops the run.",
+        check=_interval,
+    )
+    cells: int = option(
+        1000, help="Number of cells of each droplet prepared on the fly.", check=_cells
+    )
+    droplet_seeds: tuple[int, int] = option(
+        (1, 2), help="Seeds of the two droplets prepared on the fly.", check=_seeds
+    )
+    droplet_shape: str = option(
+        "ball",
+        help='How droplets prepared on the fly start: ``"ball"`` (default) carves each from '
+        "a packing and lets its surface settle for 100 τ under ``parameters``; "
+        "``\"cube\"`` is the paper's cube rounded under the reading's rounding parameters, "
+        "which keeps a hull asphericity ~1.8× a ball's "
+        "(:func:`activetissue.assays.droplet.prepare_droplet`). The summary's "
+        "``setup.roundness`` says how round both droplets were.",
+        check=_droplet_shape,
+    )
+    view_axis: int = option(
+        2, help="Axis (0, 1, 2) the 2D projection looks along.", check=_view_axis
+    )
+    bootstrap: int = option(
+        200, help="Block-bootstrap refits for the fit errors.", check=_bootstrap
+    )
+    radius_ratio: float = option(
+        2.0,
+        help="R_exp/R_sim of the aggregates, for the rescaled time (paper: 2).",
+        check=_interval,
+    )
+    tension_ratio: float = option(
+        23.0,
+        help="γ_exp/γ_sim, for the rescaled time (paper: 23).",
+        check=_interval,
+    )
+    length_unit_um: float | None = option(
+        None,
+        unit="µm",
+        help="R in µm; default: that of the parameters' preset (:mod:`activetissue.presets`), "
+        "or of the default preset for a custom set.",
+        check=_interval_or_unset,
+    )
+    time_unit_s: float | None = option(
+        None,
+        unit="s",
+        help="τ in s; default as for ``length_unit_um``.",
+        check=_interval_or_unset,
+    )
+    force_unit_dyn: float | None = option(
+        None,
+        unit="dyn",
+        help="K·R in dyn; default as for ``length_unit_um``.",
+        check=_interval_or_unset,
+    )
+    figures: bool = option(
+        True,
+        help="Draw start.png, end.png and aspect_ratio.png (about a second each).",
+        check=_flag,
+    )
+
+    def steps(self, dt: float) -> tuple[int, int, int, int]:
+        """The intervals in steps of ``dt`` (τ): measure, frame, checkpoint, total.
+
+        Frames and checkpoints fall on measurements: their intervals are rounded to a
+        multiple of the measurement's, which is at least one step.
+        """
+        m = max(1, int(round(self.measure_every / dt)))
+        o = m * max(1, int(round((self.output_every or 10 * self.measure_every) / (m * dt))))
+        c = m * max(1, int(round(self.checkpoint_every / (m * dt))))
+        return m, o, c, int(round(self.duration / dt))
