@@ -144,6 +144,12 @@ extra:
       - activetissue.assays.compression.reanalyze
       - activetissue.assays.compression.curve
       - activetissue.assays.fusion
+      - activetissue.assays.fusion.options
+      - activetissue.assays.fusion.setup
+      - activetissue.assays.fusion.run
+      - activetissue.assays.fusion.measurement
+      - activetissue.assays.fusion.write
+      - activetissue.assays.fusion.movie
       - activetissue.assays.tension
       - activetissue.assays.common
     File pipelines:
@@ -158,6 +164,7 @@ extra:
       - activetissue.analysis.dynamics
       - activetissue.analysis.structure
       - activetissue.analysis.compression
+      - activetissue.analysis.fusion
     Input and output:
       - activetissue.io.tracks
       - activetissue.io.trajectory

@@ -57,7 +57,8 @@ _EXPORTS = {
     "AnalysisOptions": "activetissue.pipelines.analysis_options",
     "run_compression": "activetissue.assays.compression.run",
     "CompressionOptions": "activetissue.assays.compression.options",
-    "run_fusion": "activetissue.assays.fusion",
+    "run_fusion": "activetissue.assays.fusion.run",
+    "FusionOptions": "activetissue.assays.fusion.options",
     # sweeps
     "run_sweep": "activetissue.sweep.execute",
     "phase_diagram": "activetissue.sweep.phase",
