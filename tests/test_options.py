@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 
 import pytest
 
 from activetissue import _checks
 from activetissue.errors import UserError
-from activetissue.options import Options, option, parse_override
+from activetissue.options import Options, model_unit, option, parse_override
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,3 +104,58 @@ def test_the_model_block_is_left_out_where_no_model_runs() -> None:
 
     text = options_help(HoldOptions, model_keys=False)
     assert "hold_time=500 τ" in text and "model." not in text
+
+
+def test_a_call_naming_an_unknown_keyword_is_a_type_error() -> None:
+    o = HoldOptions.from_keywords({"hold_time": 7}, caller="hold")
+    assert o.hold_time == 7.0
+    assert HoldOptions.from_keywords({}, o, caller="hold") == o
+    with pytest.raises(TypeError, match=r"^hold\(\) got an unexpected keyword argument 'hold'"):
+        HoldOptions.from_keywords({"hold": 7}, caller="hold")
+    with pytest.raises(TypeError, match="options must be HoldOptions"):
+        HoldOptions.from_keywords({}, {"hold_time": 7}, caller="hold")
+    with pytest.raises(UserError, match=r"^hold: unknown option \(one of hold_time"):
+        HoldOptions.from_overrides({"hold": 7})  # a mapping is no --set text
+
+
+@dataclasses.dataclass(frozen=True)
+class TableOptions(Options):
+    length_unit_um: float | None = model_unit("µm")
+    limits: Mapping = option(None, help="A table of limits.")
+
+
+def test_tables_round_trip_and_model_units_are_optional_positives() -> None:
+    o = TableOptions.from_overrides({"limits": {"range": [1, 2]}})
+    assert o.limits == {"range": (1, 2)} and o.to_dict()["limits"] == {"range": [1, 2]}
+    assert TableOptions.from_dict(o.to_dict()) == o
+    assert TableOptions.from_overrides({"length_unit_um": 8}).length_unit_um == 8.0
+    with pytest.raises(UserError, match=r"^length_unit_um: 0 must be > 0"):
+        TableOptions.from_overrides({"length_unit_um": 0})
+
+
+@pytest.mark.parametrize(
+    ("check", "value", "expected"),
+    [
+        (_checks.flag, True, True),
+        (_checks.flag, 0, False),
+        (_checks.flag, "no", UserError),
+        (_checks.flag, 2, UserError),
+        (_checks.whole(1), "10", 10),
+        (_checks.whole(1), 0, UserError),
+        (_checks.whole(0), 2.0, UserError),
+        (_checks.optional(_checks.positive), None, None),
+        (_checks.optional(_checks.positive), -1, UserError),
+        (_checks.one_of(("a", "b")), "b", "b"),
+        (_checks.one_of(("a", "b")), "c", UserError),
+        (_checks.non_negative, 0, 0.0),
+    ],
+)
+def test_the_field_checks(check, value, expected) -> None:
+    import numpy as np
+
+    if expected is UserError:
+        with pytest.raises(UserError, match=r"^f: "):
+            check("f", value)
+    else:
+        assert check("f", value) == expected
+    assert _checks.integer("f", np.int64(3)) == 3  # numpy's integers are integers

@@ -19,9 +19,9 @@ The names below are loaded on first use, so ``import activetissue`` stays light.
 
 from __future__ import annotations
 
-from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
+
+from activetissue._lazy import lazy_exports
 
 try:
     __version__ = version("activetissue")
@@ -73,13 +73,8 @@ _EXPORTS = {
 __all__ = ["__version__", *sorted(_EXPORTS)]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        value = getattr(import_module(_EXPORTS[name]), name)
-        globals()[name] = value  # later look-ups skip this function
-        return value
-    raise AttributeError(f"module 'activetissue' has no attribute {name!r}")
+__getattr__, _ = lazy_exports(globals(), _EXPORTS)
 
 
-def __dir__() -> list[str]:
+def __dir__() -> list[str]:  # what a notebook's completion offers: the public names only
     return __all__

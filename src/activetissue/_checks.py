@@ -8,7 +8,8 @@ it without a traceback.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+import numbers
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from activetissue.errors import UserError
@@ -45,9 +46,14 @@ def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
     return float(value)
 
 
+def non_negative(name: str, value: Any) -> float:
+    """A finite number >= 0."""
+    return positive(name, value, allow_zero=True)
+
+
 def integer(name: str, value: Any, *, minimum: int | None = None) -> int:
-    """An integer (not a bool, not a float), optionally bounded below."""
-    if isinstance(value, bool) or not isinstance(value, int):
+    """An integer (not a bool, not a float; numpy's integers count), optionally bounded below."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise UserError(f"{name}: expected an integer, got {value!r}")
     if minimum is not None and value < minimum:
         raise UserError(f"{name}: {value} out of range (must be >= {minimum})")
@@ -69,3 +75,42 @@ def known_keys(table: Mapping[str, Any], allowed: Iterable[str], where: str = ""
         if key not in allowed:
             prefix = f"{where}." if where else ""
             raise UserError(f"{prefix}{key}: unknown key (known: {', '.join(sorted(allowed))})")
+
+
+# Field validators of the options objects (activetissue.options): ``check(name, value)``
+# returns the value, normalised, or raises UserError naming ``name``.
+
+
+def flag(name: str, value: Any) -> bool:
+    """true or false (also 1 or 0): ``--set figures=no``, a bare word, must not read as true."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, numbers.Integral) and value in (0, 1):
+        return bool(value)
+    raise UserError(f"{name}: expected true or false, got {value!r}")
+
+
+def optional(check: Callable[[str, Any], Any]) -> Callable[[str, Any], Any]:
+    """``check``, letting None (unset) pass."""
+
+    def run(name: str, value: Any) -> Any:
+        return None if value is None else check(name, value)
+
+    return run
+
+
+def whole(minimum: int) -> Callable[[str, Any], int]:
+    """An integer at least ``minimum``; a text of digits (``"10"``, from a flag) is read."""
+
+    def run(name: str, value: Any) -> int:
+        if isinstance(value, str) and value.strip().lstrip("+-").isdigit():
+            value = int(value)
+        return integer(name, value, minimum=minimum)
+
+    return run
+
+
+def one_of(allowed: Iterable[str]) -> Callable[[str, Any], str]:
+    """One of ``allowed`` (:func:`choice` as a field check)."""
+    allowed = tuple(allowed)
+    return lambda name, value: choice(name, value, allowed)

@@ -20,11 +20,14 @@ to its use. ::
 from __future__ import annotations
 
 import dataclasses
+import os
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Self
 
+from activetissue import _checks
 from activetissue.errors import UserError
+from activetissue.units import normalize_unit, parse_quantity, to_unit, unit_kind
 
 Check = Callable[[str, Any], Any]
 """A field's validator: ``check(name, value)`` returns the value (normalised, e.g. an int
@@ -71,10 +74,28 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+def model_unit(unit: str) -> Any:
+    """A field holding the physical value of one of the model's units, unset by default.
+
+    ``unit`` is ``"µm"`` (R), ``"s"`` (τ) or ``"dyn"`` (K·R). Unset, an assay takes it from
+    the parameters' preset (:mod:`activetissue.presets`), or from the default preset for a
+    custom set.
+    """
+    text = {
+        "µm": "R in µm; default: that of the parameters' preset (:mod:`activetissue.presets`), "
+        "or of the default preset for a custom set.",
+        "s": "τ in s; default as for ``length_unit_um``.",
+        "dyn": "K·R in dyn; default as for ``length_unit_um``.",
+    }[unit]
+    return option(None, unit=unit, help=text, check=_checks.optional(_checks.positive))
+
+
 def _plain(value: Any) -> Any:
-    """A field's value as JSON/TOML writes it (tuples as lists)."""
+    """A field's value as JSON/TOML writes it (tuples as lists, tables as dicts)."""
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
     return value
 
 
@@ -82,6 +103,8 @@ def _frozen(value: Any) -> Any:
     """A value read back from JSON/TOML as a frozen object stores it (lists as tuples)."""
     if isinstance(value, list):
         return tuple(_frozen(v) for v in value)
+    if isinstance(value, Mapping):
+        return {k: _frozen(v) for k, v in value.items()}
     return value
 
 
@@ -145,21 +168,48 @@ class Options:
         Raises
         ------
         UserError
-            An unknown key (``--set KEY: unknown key (one of ...)``) or a value out of range.
+            An unknown key (``--set KEY: unknown key (one of ...)`` for a text,
+            ``KEY: unknown option (one of ...)`` for a mapping) or a value out of range.
         """
         names = cls.field_names()
-        items = (
-            list(overrides.items())
-            if isinstance(overrides, Mapping)
-            else [parse_override(text) for text in overrides]
-        )
+        texts = not isinstance(overrides, Mapping)
+        items = [parse_override(text) for text in overrides] if texts else list(overrides.items())
         changes = {}
         for key, value in items:
             if key not in names:
-                raise UserError(f"--set {key}: unknown key (one of {', '.join(names)})")
+                what = f"--set {key}: unknown key" if texts else f"{key}: unknown option"
+                raise UserError(f"{what} (one of {', '.join(names)})")
             changes[key] = _frozen(value)
         start = base if base is not None else cls()
         return dataclasses.replace(start, **changes).validate()
+
+    @classmethod
+    def from_keywords(
+        cls, keywords: Mapping[str, Any], base: Self | None = None, *, caller: str
+    ) -> Self:
+        """``base`` (default: the defaults) with the fields a call named as keywords.
+
+        What a function taking ``options=None, **keywords`` does first, so that a call naming
+        the fields (``run_compression(d, out, hold_time=300)``) and one passing the object
+        agree.
+
+        Raises
+        ------
+        TypeError
+            ``base`` of another class, or a keyword that is no field (Python's own message
+            for ``caller``).
+        UserError
+            A value out of range (naming the field).
+        """
+        if base is not None and not isinstance(base, cls):
+            raise TypeError(
+                f"{caller}(): options must be {cls.__name__}, got {type(base).__name__}"
+            )
+        names = cls.field_names()
+        for key in keywords:
+            if key not in names:
+                raise TypeError(f"{caller}() got an unexpected keyword argument {key!r}")
+        return cls.from_overrides(keywords, base=base)
 
     @classmethod
     def help_rows(cls) -> list[tuple[str, Any, str, str]]:
@@ -168,3 +218,55 @@ class Options:
             (f.name, f.default, f.metadata.get("unit", ""), f.metadata.get("help", ""))
             for f in dataclasses.fields(cls)
         ]
+
+
+# Field checks for quantities with units (they need activetissue.units).
+
+
+def quantity(unit: str, *, allow_zero: bool = False) -> Check:
+    """A quantity > 0 (>= 0 with ``allow_zero``), as a float in ``unit``.
+
+    A bare number is taken in ``unit``; a text may carry another unit of the same kind
+    (``"600s"`` for ``unit="min"`` gives 10.0).
+    """
+
+    def run(name: str, value: Any) -> float:
+        return _checks.positive(name, to_unit(value, unit, what=name), allow_zero=allow_zero)
+
+    return run
+
+
+def quantity_text(kind: str, *, allow_zero: bool = False) -> Check:
+    """A number or a text with a unit of ``kind`` (``"time"``, ``"length"``), kept as given.
+
+    For a value whose bare number is in a unit known only later (the file's).
+    """
+
+    def run(name: str, value: Any) -> Any:
+        q = parse_quantity(value, "frame" if kind == "time" else "px", kind=kind, what=name)
+        _checks.positive(name, q.value, allow_zero=allow_zero)
+        return value
+
+    return run
+
+
+def unit_name(kind: str) -> Check:
+    """The name of a unit of ``kind`` (``"um"``, ``"micron"``), kept as given."""
+
+    def run(name: str, value: Any) -> str:
+        try:
+            unit = normalize_unit(value)
+        except UserError as exc:
+            raise UserError(f"{name}: {exc}") from None
+        if unit_kind(unit) != kind:
+            raise UserError(f"{name}: {value!r} is not a unit of {kind}")
+        return str(value)
+
+    return run
+
+
+def path_text(name: str, value: Any) -> str:
+    """A file path, as text (JSON writes it)."""
+    if not isinstance(value, str | os.PathLike):
+        raise UserError(f"{name}: expected a file path, got {value!r}")
+    return os.fspath(value)

@@ -229,7 +229,7 @@ def test_bad_input_is_a_user_error(tmp_path, droplet300):
     with pytest.raises(UserError, match="strain"):
         run_compression(droplet300, tmp_path / "new", parameters=PARAMS, strain=1.5)
     assert not (tmp_path / "new").exists()  # checked before the folder is made
-    with pytest.raises(UserError, match="hold_tme: unknown key"):
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 'hold_tme'"):
         run_compression(droplet300, tmp_path, parameters=PARAMS, hold_tme=3.0)
     with pytest.raises(UserError, match="wall_law"):
         run_compression(droplet300, tmp_path, parameters=PARAMS, wall_law="soft")

@@ -107,7 +107,7 @@ def test_unknown_key_is_one_line_naming_it():
         ("droplet_seeds", [1, "a"], "droplet_seeds[1]: expected an integer"),
         ("bootstrap", -1, "bootstrap: -1 out of range"),
         ("figures", "no", "figures: expected true or false, got 'no'"),
-        ("plateau_stop", 1, "plateau_stop: expected true or false"),
+        ("plateau_stop", 2, "plateau_stop: expected true or false"),
         ("length_unit_um", 0.0, "length_unit_um: 0.0 must be > 0"),
         ("tension_ratio", 0, "tension_ratio: 0 must be > 0"),
     ],

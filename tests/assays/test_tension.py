@@ -56,6 +56,15 @@ def test_run_tension_writes_summary_with_units_seed_and_parameters(tmp_path):
     assert on_disk["surface_tension"]["value"] == pytest.approx(g["value"])
     for name in ("profile.csv", "tension.csv", "tension.png"):
         assert (tmp_path / "t" / name).is_file()
+    # the options object is recorded and reads back as the one a call with it would pass
+    from activetissue.assays.tension_options import TensionOptions
+
+    opts = TensionOptions.from_dict(on_disk["options"])
+    assert (opts.cells, opts.duration, opts.equilibrate) == (200, 40.0, 5.0)
+    again = run_tension(None, opts, seed=3, quiet=True)
+    assert again["surface_tension"]["value"] == g["value"]  # same run, bit for bit
+    with pytest.raises(TypeError, match="unexpected keyword argument 'cell'"):
+        run_tension(None, cell=200)
 
 
 def test_bad_input_leaves_no_folder(tmp_path):

@@ -1,11 +1,9 @@
 """What ``--help`` tells a user: where to start, every --set key, the defaults."""
 
-import inspect
-
 import pytest
 
 from activetissue.cli import main
-from activetissue.cli._common import NOT_SET_KEYS, _toml
+from activetissue.cli._common import _toml
 
 
 def help_text(capsys, argv):
@@ -21,16 +19,17 @@ def test_command_list_starts_with_demo(capsys):
 
 
 @pytest.mark.parametrize(
-    ("command", "module", "function"),
+    ("command", "module", "keys_class"),
     [
         ("compress", "activetissue.cli.compression", "CompressKeys"),
         ("fuse", "activetissue.cli.fusion", "FuseKeys"),
+        ("tension", "activetissue.cli.tension", "TensionKeys"),
     ],
 )
-def test_every_set_key_is_listed_with_its_default(capsys, command, module, function):
+def test_every_set_key_is_listed_with_its_default(capsys, command, module, keys_class):
     import importlib
 
-    func = getattr(importlib.import_module(module), function)
+    cls = getattr(importlib.import_module(module), keys_class)
     text = help_text(capsys, [command])
     assert "…" not in text and "..." not in text.split("--set keys")[1]
     listed = {}
@@ -41,18 +40,14 @@ def test_every_set_key_is_listed_with_its_default(capsys, command, module, funct
         if "=" in word:
             key, value = word.split("=", 1)
             listed[key] = value
-    keys = {
-        name: prm.default
-        for name, prm in inspect.signature(func).parameters.items()
-        if prm.kind is inspect.Parameter.KEYWORD_ONLY and name not in NOT_SET_KEYS
-    }
-    if hasattr(func, "help_rows"):  # an assay's options: its fields, not a signature
-        keys = {name: default for name, default, _, _ in func.help_rows()}
+    keys = {name: default for name, default, _, _ in cls.help_rows()}
     assert set(listed) == set(keys)
     for key, default in keys.items():
         assert listed[key] == _toml(default), key
-    assert ("hold_time=500 τ" in text and "dt=0.01 τ" in text) or command == "fuse"
-    assert "duration=1000 τ" in text or command == "compress"
+    assert "dt=0.01 τ" in text and "seed=1" in text  # the run's keys, before the options
+    assert "hold_time=500 τ" in text or command != "compress"
+    assert "duration=1000 τ" in text or command != "fuse"
+    assert "duration=500 τ" in text or command != "tension"
     assert "model.KEY=VALUE" in text and "active_force=" in text
 
 

@@ -70,7 +70,7 @@ def test_set_texts_are_read_as_toml():
         ({"tissue": "ectoderm", "phi_error": "x"}, "phi_error: expected a finite number"),
         ({"tissue": "ectoderm", "time_unit": "3um"}, "time_unit: '3um' is not a time"),
         ({"tissue": "ectoderm", "length_unit": "parsec"}, "length_unit: unknown unit"),
-        ({"nonsense": 1}, "--set nonsense: unknown key (one of tracks, "),
+        ({"nonsense": 1}, "nonsense: unknown option (one of tracks, "),
     ],
 )
 def test_a_bad_value_is_one_line_naming_the_field(overrides, message):

@@ -32,6 +32,7 @@ from activetissue import _checks
 from activetissue.analysis.tensiometry import preset_units, quantity_with_physical
 from activetissue.analysis.tension import slab_tension
 from activetissue.assays.droplet import minimize_fire
+from activetissue.assays.tension_options import TensionOptions
 from activetissue.errors import UserError
 from activetissue.io.jsonio import json_clean, write_json
 from activetissue.model.parameters import ModelParameters, sample_radii
@@ -104,18 +105,14 @@ def slab_coordinates(z: np.ndarray, side: float) -> np.ndarray:
 
 def run_tension(
     out: str | os.PathLike[str] | None,
+    options: TensionOptions | None = None,
     *,
     parameters: ModelParameters | None = None,
-    cells: int = 500,
     seed: int = 1,
-    tiles: int = 2,
-    equilibrate: float = 100.0,
-    duration: float = 500.0,
-    sample_every: float = 1.0,
-    bins: int = 40,
     dt: float = 0.01,
     progress: Progress | None = None,
     quiet: bool = False,
+    **keywords: Any,
 ) -> dict[str, Any]:
     """Surface tension of a slab of tissue (see the module notes); writes into ``out``.
 
@@ -124,51 +121,42 @@ def run_tension(
     out : path or None
         Output folder: ``summary.json``, ``profile.csv``, ``tension.csv`` and
         ``tension.png`` (None: write nothing, return the summary).
+    options : TensionOptions or None
+        The slab and its sampling (:class:`~activetissue.assays.tension_options.TensionOptions`:
+        ``cells``, ``tiles``, ``equilibrate`` and ``duration`` in τ, ``sample_every`` in τ,
+        ``bins``); default: its defaults.
     parameters : ModelParameters or None
         The model (default: the default preset); the boundary is set to the slab's box.
-    cells : int
-        Number of cells in the slab.
     seed : int
         Seed of the slab and of the run.
-    tiles : int
-        Box side over slab thickness (>= 2): the minimised cube is tiled tiles × tiles in
-        x and y. Default 2.
-    equilibrate : float
-        Time (τ) run before sampling.
-    duration : float
-        Time (τ) over which the virial is sampled.
-    sample_every : float
-        Time (τ) between samples.
-    bins : int
-        Bins in z across the box for the profiles.
     dt : float
         Time step (τ).
     progress : callable(t, total, status) or None
         After every chunk (:data:`activetissue.simulation.Progress`).
     quiet : bool
         No figure when True.
+    **keywords
+        Fields of ``options`` by name (``cells=200, duration=40.0``), replacing its values.
 
     Returns
     -------
     dict
         The summary: ``surface_tension`` {value, error, unit "K", contact, active,
-        physical {value, error, unit "dyn/cm"}} and the run's setup, seed and parameters.
+        physical {value, error, unit "dyn/cm"}}, the run's setup, seed and parameters, and
+        ``options`` (:meth:`TensionOptions.to_dict`).
+
+    Raises
+    ------
+    TypeError
+        A keyword that is no option.
+    UserError
+        A value out of range, naming it.
     """
+    opts = TensionOptions.from_keywords(keywords, options, caller="run_tension")
     params = parameters if parameters is not None else ModelParameters()
-    _checks.integer("cells", cells, minimum=2)
-    _checks.integer("bins", bins, minimum=1)
-    for name, value in (
-        ("equilibrate", equilibrate),
-        ("duration", duration),
-        ("sample_every", sample_every),
-    ):
-        _checks.number(name, value, minimum=0.0, strict=name != "equilibrate")
-    every = max(1, round(sample_every / dt))
-    n_samples = int(round(duration / dt)) // every
-    if n_samples < 20:
-        raise UserError(
-            f"duration: {duration} τ gives {n_samples} samples every {sample_every} τ (need 20)"
-        )
+    cells, tiles, bins = opts.cells, opts.tiles, opts.bins
+    equilibrate, duration = opts.equilibrate, opts.duration
+    every, n_samples = opts.samples(dt)
     params.validate(dt)
     t0 = time.perf_counter()
     slab, side, h = prepare_slab(cells, seed, tiles=tiles)
@@ -223,6 +211,7 @@ def run_tension(
             method="Kirkwood-Buff: <2 W_zz - W_xx - W_yy> / (4 A), 10 blocks in time",
         ),
         "units": dataclasses.asdict(units),
+        "options": opts.to_dict(),
         "wall_time_s": time.perf_counter() - t0,
     }
     if out is not None:

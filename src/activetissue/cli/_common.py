@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import inspect
+import dataclasses
 import re
 import sys
 import textwrap
@@ -12,8 +12,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
+from activetissue import _checks
 from activetissue.errors import UserError
-from activetissue.options import Options
+from activetissue.options import Options, option
 
 if TYPE_CHECKING:
     from activetissue.model.parameters import ModelParameters
@@ -181,29 +182,7 @@ class ProgressBar:
 
 HELP_WIDTH = 88
 """Width of the help text laid out by hand (the ``--set`` keys)."""
-NOT_SET_KEYS = ("progress", "parameters", "quiet", "resume")
-"""Keyword-only options of a protocol that ``--set`` does not reach (the command sets them)."""
-_UNIT = re.compile(r"\((τ|R|R/τ|K·R|µm|s|min|dyn)\)")
 _ROLE = re.compile(r":(?:py:)?\w+:`~?([^`]+)`")
-
-
-def _numpydoc_parameters(doc: str) -> dict[str, str]:
-    """Description of each entry of a numpydoc ``Parameters`` section, joined to one line."""
-    lines = doc.splitlines()
-    out: dict[str, str] = {}
-    if "Parameters" not in lines:
-        return out
-    current = None
-    for i in range(lines.index("Parameters") + 2, len(lines)):
-        line = lines[i]
-        if line.strip() and i + 1 < len(lines) and set(lines[i + 1].strip()) == {"-"}:
-            break  # the next section
-        if line.strip() and not line.startswith(" "):
-            current = line.split(" : ")[0].strip()
-            out[current] = ""
-        elif current is not None and line.strip():
-            out[current] = (out[current] + " " + line.strip()).strip()
-    return out
 
 
 def _toml(value: Any) -> str:
@@ -214,47 +193,13 @@ def _toml(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, float):
         return f"{value:g}"
-    if isinstance(value, tuple | list):
-        return "[" + ",".join(_toml(v) for v in value) + "]"  # one word, as typed
+    if isinstance(value, tuple | list):  # one word, as typed; words quoted, as TOML reads them
+        return "[" + ",".join(f'"{v}"' if isinstance(v, str) else _toml(v) for v in value) + "]"
     return str(value)
 
 
 def _first_sentence(text: str) -> str:
     return re.split(r"(?<=[.;])\s", text, maxsplit=1)[0].rstrip(".;")
-
-
-def set_keys_help(module: str, function: str) -> str:
-    """Every ``--set`` key of a protocol, with its default and unit, for ``--help``.
-
-    Read from the source of ``module.function`` (its keyword-only parameters, their
-    defaults and its numpydoc descriptions) without importing it: the help of a command
-    should not cost the seconds its imports take.
-    """
-    import ast
-    import importlib.util
-
-    spec = importlib.util.find_spec(module)
-    if spec is None or spec.origin is None:  # pragma: no cover - an installed package
-        raise RuntimeError(f"{module}: not found")
-    tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
-    node = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == function)
-    docs = _numpydoc_parameters(ast.get_docstring(node) or "")
-    rows = []
-    for arg, default in zip(node.args.kwonlyargs, node.args.kw_defaults, strict=True):
-        if arg.arg in NOT_SET_KEYS:
-            continue
-        description = docs.get(arg.arg, "")
-        try:
-            python = ast.literal_eval(default) if default is not None else None
-            value = _toml(python) if default is not None else "(required)"
-        except ValueError:  # a name or an expression
-            python, value = None, ast.unparse(default)
-        unit = _UNIT.search(description)
-        if unit and isinstance(python, int | float) and not isinstance(python, bool):
-            value += f" {unit[1]}"
-        text = _help_text(description, value)
-        rows.append((f"{arg.arg}={value}", text))
-    return _layout_set_keys(rows)
 
 
 def _layout_set_keys(rows: list[tuple[str, str]], model_keys: bool = True) -> str:
@@ -327,30 +272,61 @@ def assay_options(options: type[OptionsT], sets: list[str]) -> tuple[OptionsT, M
     return options.from_overrides(dict(keys)), ModelParameters.from_dict(model)
 
 
-def protocol_kwargs(func: Callable[..., Any], sets: list[str]) -> dict[str, Any]:
-    """``--set`` overrides: ``model.KEY=...`` for the model, ``KEY=...`` for ``func``'s options."""
-    from activetissue.model.parameters import ModelParameters
+def options_from_flags(
+    options: type[OptionsT],
+    flags: dict[str, Any],
+    sets: list[str],
+    flag_names: dict[str, str] | None = None,
+) -> OptionsT:
+    """Options from a command's own flags (None: not given) and its ``--set KEY=VALUE``.
+
+    A key given both ways is refused: which one would win is not obvious. ``flag_names``
+    (key -> ``--flag``) names the flag in that message.
+    """
     from activetissue.options import parse_override
 
-    allowed = {
-        name
-        for name, prm in inspect.signature(func).parameters.items()
-        if prm.kind is inspect.Parameter.KEYWORD_ONLY and name not in NOT_SET_KEYS
-    }
-    model: dict[str, Any] = {}
-    kwargs: dict[str, Any] = {}
-    for text in sets:
-        key, value = parse_override(text)
-        if key.startswith("model."):
-            model[key[len("model.") :]] = value
-        elif key in allowed:
-            kwargs[key] = value
-        else:
-            raise UserError(
-                f"--set {key}: unknown key (model.* or one of {', '.join(sorted(allowed))})"
+    given = {key: value for key, value in flags.items() if value is not None}
+    overrides = dict(parse_override(text) for text in sets)
+    names = options.field_names()
+    for key in overrides:
+        if key not in names:
+            raise UserError(f"--set {key}: unknown key (one of {', '.join(names)})")
+        if key in given:
+            how = (
+                f"as {flag_names[key]}" if flag_names and key in flag_names else "by its own option"
             )
-    kwargs["parameters"] = ModelParameters.from_dict(model)
-    return kwargs
+            raise UserError(f"--set {key}: also given {how}; give it once")
+    return options.from_overrides({**given, **overrides})
+
+
+@dataclasses.dataclass(frozen=True)
+class RunKeys(Options):
+    """The ``--set`` keys of a run's identity: arguments of an assay, not its options.
+
+    A command's keys are ``class CompressKeys(CompressionOptions, RunKeys)``: ``dt`` and
+    ``seed`` first (a dataclass lists its bases' fields first), then the assay's options.
+    """
+
+    dt: float = option(0.01, unit="τ", help="Time step (τ).", check=_checks.positive)
+    seed: int = option(1, help="Random seed of the run.", check=_checks.whole(0))
+
+
+def assay_run(
+    keys: type[RunKeys], options: type[OptionsT], args: argparse.Namespace
+) -> tuple[OptionsT, ModelParameters, float, int]:
+    """An assay command's options, model parameters, time step (τ) and seed.
+
+    From ``args.set`` (``model.KEY=`` to the model; ``dt``, ``seed`` and the fields of
+    ``options``) and ``args.seed``; ``--set seed=...`` wins over ``--seed``.
+    """
+    from activetissue.options import parse_override
+
+    every, parameters = assay_options(keys, args.set)
+    fields = {name: getattr(every, name) for name in options.field_names()}
+    seed = every.seed
+    if not any(parse_override(text)[0] == "seed" for text in args.set):
+        seed = args.seed
+    return options(**fields), parameters, every.dt, seed
 
 
 def print_summary(summary: dict[str, Any], keys: Sequence[str]) -> None:

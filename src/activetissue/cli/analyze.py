@@ -4,44 +4,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any
 
-from activetissue.cli._common import UNITS, options_help
+from activetissue.cli._common import UNITS, options_from_flags, options_help
 from activetissue.errors import UserError
-
-if TYPE_CHECKING:
-    from activetissue.options import Options
-
-OptionsT = TypeVar("OptionsT", bound="Options")
-
-
-def options_from_flags(options: type[OptionsT], flags: dict[str, Any], sets: list[str]) -> OptionsT:
-    """Options from a command's own flags (None: not given) and its ``--set KEY=VALUE``.
-
-    A key given both ways is refused: which one would win is not obvious.
-    """
-    from activetissue.options import parse_override
-
-    given = {key: value for key, value in flags.items() if value is not None}
-    overrides = dict(parse_override(text) for text in sets)
-    for key in overrides:
-        if key in given:
-            raise UserError(f"--set {key}: also given by its own option; give it once")
-    return options.from_overrides({**given, **overrides})
-
-
-def options_epilog(options: type[Options]) -> str:
-    """The ``--set`` keys of a command whose options hold no model keys, for ``--help``."""
-    # options_help ends with the model's keys, which only assays take: cut them off.
-    lines = options_help(options).splitlines()
-    cut = next(i for i, line in enumerate(lines) if line.lstrip().startswith("model.KEY="))
-    return "\n".join(lines[:cut])
 
 
 def _analysis_epilog() -> str:
     from activetissue.pipelines.analysis_options import AnalysisOptions
 
-    return options_epilog(AnalysisOptions)
+    return options_help(AnalysisOptions, model_keys=False)
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:

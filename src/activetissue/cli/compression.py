@@ -7,42 +7,26 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from activetissue import _checks
 from activetissue.assays.compression.options import CompressionOptions
-from activetissue.cli._common import UNITS, ProgressBar, assay_options, options_help, print_summary
-from activetissue.options import Options, option, parse_override
-
-
-@dataclasses.dataclass(frozen=True)
-class RunKeys(Options):
-    """The ``--set`` keys of a run's identity that are arguments, not options, of the assay."""
-
-    dt: float = option(
-        0.01,
-        unit="τ",
-        help="Time step (τ).",
-        check=lambda name, v: _checks.number(name, v, minimum=0.0, strict=True),
-    )
-    seed: int = option(1, help="Random seed of the run.", check=_checks.integer)
+from activetissue.cli._common import (
+    UNITS,
+    ProgressBar,
+    RunKeys,
+    assay_run,
+    options_help,
+    print_summary,
+)
 
 
 @dataclasses.dataclass(frozen=True)
 class CompressKeys(CompressionOptions, RunKeys):
     """Every ``--set`` key of ``compress``: ``dt`` and ``seed``, then the assay's options."""
 
-    def split(self) -> tuple[CompressionOptions, float, int]:
-        """The assay's options, the time step (τ) and the seed."""
-        fields = {name: getattr(self, name) for name in CompressionOptions.field_names()}
-        return CompressionOptions(**fields), self.dt, self.seed
-
 
 def _cmd_compress(args: argparse.Namespace) -> int:
     from activetissue.assays.compression import run_compression
 
-    keys, parameters = assay_options(CompressKeys, args.set)
-    options, dt, seed = keys.split()
-    if not any(parse_override(text)[0] == "seed" for text in args.set):
-        seed = args.seed  # --set seed=... wins over --seed
+    options, parameters, dt, seed = assay_run(CompressKeys, CompressionOptions, args)
     with ProgressBar("compress", args.quiet) as progress:
         summary = run_compression(
             args.droplet,

@@ -7,42 +7,27 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from activetissue import _checks
 from activetissue.assays.fusion.options import FusionOptions
-from activetissue.cli._common import UNITS, ProgressBar, assay_options, options_help, print_summary
+from activetissue.cli._common import (
+    UNITS,
+    ProgressBar,
+    RunKeys,
+    assay_run,
+    options_help,
+    print_summary,
+)
 from activetissue.errors import UserError
-from activetissue.options import Options, option, parse_override
-
-
-def _seed(name: str, value: Any) -> int:
-    return _checks.integer(name, value, minimum=0)
-
-
-@dataclasses.dataclass(frozen=True)
-class RunKeys(Options):
-    """The ``--set`` keys of ``fuse`` that are arguments of ``run_fusion``, not options."""
-
-    dt: float = option(0.01, unit="τ", help="Time step (τ).", check=_checks.positive)
-    seed: int = option(1, help="Random seed of the dynamics.", check=_seed)
 
 
 @dataclasses.dataclass(frozen=True)
 class FuseKeys(FusionOptions, RunKeys):
     """Every ``--set`` key of ``fuse``: ``dt`` and ``seed``, then the assay's options."""
 
-    def split(self) -> tuple[FusionOptions, float, int]:
-        """The assay's options, the time step (τ) and the seed."""
-        fields = {name: getattr(self, name) for name in FusionOptions.field_names()}
-        return FusionOptions(**fields), self.dt, self.seed
-
 
 def _cmd_fuse(args: argparse.Namespace) -> int:
     from activetissue.assays.fusion import run_fusion
 
-    keys, parameters = assay_options(FuseKeys, args.set)
-    options, dt, seed = keys.split()
-    if not any(parse_override(text)[0] == "seed" for text in args.set):
-        seed = args.seed  # --set seed=... wins over --seed
+    options, parameters, dt, seed = assay_run(FuseKeys, FusionOptions, args)
     droplets = list(args.droplets or [])
     if len(droplets) not in (0, 2):
         raise UserError(f"--droplets: give two GSD files (or none), got {len(droplets)}")

@@ -15,7 +15,7 @@ import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from activetissue.cli._common import HELP_WIDTH
+from activetissue.cli._common import HELP_WIDTH, options_from_flags
 from activetissue.errors import UserError
 from activetissue.pipelines.tracking_options import DEFAULT_MEMORY, REFINE_METHODS
 
@@ -55,15 +55,10 @@ def track_options(args: argparse.Namespace) -> TrackingOptions:
     UserError
         ``--set`` of a key also given by its flag, an unknown key, or a value out of range.
     """
-    from activetissue.options import parse_override
     from activetissue.pipelines.tracking_options import TrackingOptions
 
-    flags = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k) is not None}
-    sets = dict(parse_override(text) for text in args.set)
-    for key in sets:
-        if key in flags:
-            raise UserError(f"--set {key}: also given as {TRACK_FLAGS[key]}; give it once")
-    return TrackingOptions.from_overrides({**flags, **sets})
+    flags = {k: getattr(args, k) for k in TRACK_FLAGS}
+    return options_from_flags(TrackingOptions, flags, args.set, TRACK_FLAGS)
 
 
 def _cmd_track(args: argparse.Namespace) -> int:

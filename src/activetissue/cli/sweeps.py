@@ -6,11 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import (
-    UNITS,
-    add_cluster_options,
-)
-from activetissue.cli.analyze import options_epilog, options_from_flags
+from activetissue.cli._common import UNITS, add_cluster_options, options_from_flags, options_help
 from activetissue.errors import UserError
 
 # The defaults of sweep.sensitivity.DEFAULT_RUN, stated in --help without importing it (it
@@ -55,7 +51,7 @@ def _cmd_phase_diagram(args: argparse.Namespace) -> int:
 def _calibrate_epilog() -> str:
     from activetissue.sweep.targets import CalibrationTargets
 
-    return options_epilog(CalibrationTargets)
+    return options_help(CalibrationTargets, model_keys=False)
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:

@@ -3,20 +3,43 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import UNITS, ProgressBar, print_summary, protocol_kwargs
+from activetissue.assays.tension_options import TensionOptions
+from activetissue.cli._common import (
+    UNITS,
+    ProgressBar,
+    RunKeys,
+    assay_run,
+    options_help,
+    print_summary,
+)
+from activetissue.options import parse_override
+
+
+@dataclasses.dataclass(frozen=True)
+class TensionKeys(TensionOptions, RunKeys):
+    """Every ``--set`` key of ``tension``: ``dt`` and ``seed``, then the slab's options."""
 
 
 def _cmd_tension(args: argparse.Namespace) -> int:
     from activetissue.assays.tension import run_tension
 
-    kwargs = protocol_kwargs(run_tension, args.set)
-    kwargs.setdefault("seed", args.seed)
-    kwargs.setdefault("cells", args.cells)
+    options, parameters, dt, seed = assay_run(TensionKeys, TensionOptions, args)
+    if not any(parse_override(text)[0] == "cells" for text in args.set):
+        options = dataclasses.replace(options, cells=args.cells).validate()
     with ProgressBar("tension", args.quiet) as progress:
-        summary = run_tension(args.out, progress=progress, quiet=args.quiet, **kwargs)
+        summary = run_tension(
+            args.out,
+            options,
+            parameters=parameters,
+            seed=seed,
+            dt=dt,
+            progress=progress,
+            quiet=args.quiet,
+        )
     if not args.quiet:
         out = Path(args.out)
         print(f"tension: wrote {out / 'summary.json'}, profile.csv, tension.csv, tension.png")
@@ -36,11 +59,13 @@ def add_parsers(sub: Any) -> None:
         "sampled every sample_every τ for duration τ, and γ = <2 W_zz − W_xx − W_yy>/(4A) "
         "(K; dyn/cm by the preset's units), its error by 10 blocks in time. Writes "
         "summary.json, profile.csv (density and P_N − P_T across the slab), tension.csv "
-        "(γ per sample) and tension.png. --set keys: model.KEY (any model parameter), "
-        "tiles (box side / slab thickness, default 2), equilibrate (τ, 100), duration "
-        "(τ, 500), sample_every (τ, 1), bins (40), dt (τ, 0.01). " + UNITS,
+        "(γ per sample) and tension.png. Every --set key is listed below with its default. "
+        + UNITS,
+        epilog_factory=lambda: options_help(TensionKeys),
     )
-    p.add_argument("--cells", type=int, default=500, help="cells in the slab (default 500)")
+    p.add_argument(
+        "--cells", type=int, default=500, help="cells in the slab (default 500; or --set cells=)"
+    )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.add_argument(

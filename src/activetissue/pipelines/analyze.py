@@ -31,7 +31,7 @@ from activetissue.analysis.glassy import (
 from activetissue.errors import UserError
 from activetissue.io.jsonio import atomic_write, json_clean
 from activetissue.io.tracks import Tracks, read_tracks
-from activetissue.pipelines.analysis_options import AnalysisOptions, with_keywords
+from activetissue.pipelines.analysis_options import AnalysisOptions
 from activetissue.plots.dynamics import (
     plot_alpha2,
     plot_msd,
@@ -171,7 +171,7 @@ def analyze_path(
     TypeError
         A keyword that is no field of the options.
     """
-    opts = with_keywords(AnalysisOptions, options, keywords, caller="analyze_path")
+    opts = AnalysisOptions.from_keywords(keywords, options, caller="analyze_path")
     source = _read_source(Path(path), opts)
     result, summary, figures = _measure(source, opts)
     return _write_outputs(Path(out_dir), result, summary, figures, opts.formats)

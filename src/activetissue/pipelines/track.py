@@ -345,13 +345,7 @@ def _options(
     UserError
         A value out of range, naming the field.
     """
-    overrides = dict(overrides or {})
-    unknown = sorted(set(overrides) - set(TrackingOptions.field_names()))
-    if unknown:
-        raise TypeError(f"track_movie() got an unexpected keyword argument {unknown[0]!r}")
-    if options is not None and not isinstance(options, TrackingOptions):
-        raise TypeError(f"options: expected TrackingOptions, got {type(options).__name__}")
-    return TrackingOptions.from_overrides(overrides, base=options)
+    return TrackingOptions.from_keywords(overrides or {}, options, caller="track_movie")
 
 
 def _open_movie(

@@ -62,20 +62,6 @@ def _interval(name: str, value: Any) -> float | None:
     return parse_interval(value, what=name)
 
 
-def _optional(check: Check) -> Check:
-    """``check``, letting an unset value (None) through."""
-    return lambda name, value: None if value is None else check(name, value)
-
-
-def _switch(name: str, value: Any) -> bool:
-    """true or false (also 1 or 0)."""
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, int) and value in (0, 1):
-        return bool(value)
-    raise UserError(f"{name}: expected true or false, got {value!r}")
-
-
 def _text(name: str, value: Any) -> str:
     if not isinstance(value, str) or not value.strip():
         raise UserError(f"{name}: expected a word, got {value!r}")
@@ -138,13 +124,13 @@ class TrackingOptions(Options):
         None,
         unit="counts",
         help="Smallest integrated brightness (band-passed); unset: chosen from the movie.",
-        check=_optional(lambda name, v: _checks.number(name, v, minimum=0.0)),
+        check=_checks.optional(lambda name, v: _checks.number(name, v, minimum=0.0)),
     )
     threshold: float | None = option(
         None,
         unit="counts",
         help="Band-pass clip level; unset: 3 noise standard deviations.",
-        check=_optional(lambda name, v: _checks.number(name, v, minimum=0.0)),
+        check=_checks.optional(lambda name, v: _checks.number(name, v, minimum=0.0)),
     )
     refine: str = option(
         "auto",
@@ -152,8 +138,12 @@ class TrackingOptions(Options):
         "most 5 voxels), com (centroid only) or gaussian (the fit along every axis).",
         check=lambda name, v: _checks.choice(name, v, REFINE_METHODS),
     )
-    aggregate: bool = option(True, help="Keep only nuclei inside the aggregate.", check=_switch)
-    edges: bool = option(True, help="Keep only nuclei not cut by the stack's faces.", check=_switch)
+    aggregate: bool = option(
+        True, help="Keep only nuclei inside the aggregate.", check=_checks.flag
+    )
+    edges: bool = option(
+        True, help="Keep only nuclei not cut by the stack's faces.", check=_checks.flag
+    )
     search_range: float | str | None = option(
         None,
         unit="µm",
@@ -188,10 +178,10 @@ class TrackingOptions(Options):
     channel: int | None = option(
         None,
         help="Channel of a multichannel file.",
-        check=_optional(lambda name, v: _checks.integer(name, v, minimum=0)),
+        check=_checks.optional(lambda name, v: _checks.integer(name, v, minimum=0)),
     )
     axes: str | None = option(
-        None, help="Axes of a file without axis metadata, e.g. TZYX.", check=_optional(_text)
+        None, help="Axes of a file without axis metadata, e.g. TZYX.", check=_checks.optional(_text)
     )
 
     def search_range_um(self) -> tuple[float, str]:

@@ -51,7 +51,6 @@ import pandas as pd
 
 from activetissue import paper
 from activetissue.errors import UserError
-from activetissue.pipelines.analysis_options import with_keywords
 from activetissue.sweep import refine as rs
 from activetissue.sweep.phase import DEFAULT_CONSTRAINTS, Grid, aggregate, axis_key
 from activetissue.sweep.store import read_store, write_json
@@ -230,7 +229,7 @@ def calibrate(
     TypeError
         A keyword that is neither a parameter nor a field of the targets.
     """
-    t = with_keywords(CalibrationTargets, targets, keywords, caller="calibrate")
+    t = CalibrationTargets.from_keywords(keywords, targets, caller="calibrate")
     if sweep_dir is None:
         raise UserError("sweep_dir: calibration needs a sweep's out dir (run a sweep first)")
     sweep, out = Path(sweep_dir), Path(out_dir)

@@ -22,14 +22,13 @@ from typing import Any
 
 from activetissue import _checks, paper
 from activetissue.errors import UserError
-from activetissue.options import Check, Options, option
-from activetissue.pipelines.analysis_options import (
-    optional,
+from activetissue.options import (
+    Options,
+    option,
     path_text,
     quantity,
     quantity_text,
     unit_name,
-    with_keywords,
 )
 
 TISSUES = ("ectoderm", "mesendoderm")
@@ -38,10 +37,6 @@ PAPER_EXPERIMENT = {t: paper.experiment_targets(t) for t in TISSUES}
 """Experimental values of the paper (D in µm²/min, t_c in min, R in µm), from paper.py."""
 TRACK_READING = ("frame_interval", "length_unit", "skip", "t_c_min_lag")
 """The fields that say how to read ``tracks`` (meaningless without them)."""
-
-
-def _positive(*, allow_zero: bool = False) -> Check:
-    return lambda name, value: _checks.positive(name, value, allow_zero=allow_zero)
 
 
 def _alpha_range(name: str, value: Any) -> tuple[float, float]:
@@ -87,90 +82,90 @@ class CalibrationTargets(Options):
         None,
         help="Track table (CSV/Parquet/TrackMate) from which D and t_c (with bootstrap "
         "errors) are measured; unset: D and t_c are given, or the tissue's.",
-        check=optional(path_text),
+        check=_checks.optional(path_text),
     )
     frame_interval: str | float | None = option(
         None,
         help="For tracks: time between frames, e.g. 2min (a bare number is in the file's "
         "time unit); unset: the file's.",
-        check=optional(quantity_text("time")),
+        check=_checks.optional(quantity_text("time")),
     )
     length_unit: str | None = option(
         None,
         help="For tracks: unit of the positions, e.g. um; unset: the file's.",
-        check=optional(unit_name("length")),
+        check=_checks.optional(unit_name("length")),
     )
     skip: float | None = option(
         None,
         unit="min",
         help="For tracks: time discarded at their start, min (or with a unit, e.g. 20min); "
         "unset: none.",
-        check=optional(quantity("min", allow_zero=True)),
+        check=_checks.optional(quantity("min", allow_zero=True)),
     )
     t_c_min_lag: float | None = option(
         None,
         unit="min",
         help="For tracks: smallest lag at which t_c (the peak of α₂) is looked for, min (or "
         "with a unit, e.g. 4min); unset: 0.",
-        check=optional(quantity("min", allow_zero=True)),
+        check=_checks.optional(quantity("min", allow_zero=True)),
     )
     radius: float | None = option(
         None,
         unit="µm",
         help="Mean cell radius R, µm (or with a unit, e.g. 8um); unset: the tissue's "
         "(required without a tissue).",
-        check=optional(quantity("um")),
+        check=_checks.optional(quantity("um")),
     )
     radius_error: float | None = option(
         None,
         unit="µm",
         help="Error of the radius, µm; unset: the tissue's, else 0.",
-        check=optional(quantity("um", allow_zero=True)),
+        check=_checks.optional(quantity("um", allow_zero=True)),
     )
     D: float | None = option(
         None,
         unit="µm²/min",
         help="Measured diffusion constant, µm²/min; unset: measured from the tracks, or "
         "the tissue's (overrides both when given).",
-        check=optional(_positive()),
+        check=_checks.optional(_checks.positive),
     )
     D_error: float | None = option(
         None,
         unit="µm²/min",
         help="Error of a given D, µm²/min; unset: 0, or the tissue's when no tracks are "
         "given (a D measured from tracks has its bootstrap error).",
-        check=optional(_positive(allow_zero=True)),
+        check=_checks.optional(_checks.non_negative),
     )
     t_c: float | None = option(
         None,
         unit="min",
         help="Measured crossover time, min (or with a unit, e.g. 20min); unset: measured "
         "from the tracks, or the tissue's (overrides both when given).",
-        check=optional(quantity("min")),
+        check=_checks.optional(quantity("min")),
     )
     t_c_error: float | None = option(
         None,
         unit="min",
         help="Error of a given t_c, min; unset: 0 (a t_c measured from tracks has its "
         "bootstrap error).",
-        check=optional(quantity("min", allow_zero=True)),
+        check=_checks.optional(quantity("min", allow_zero=True)),
     )
     phi: float | None = option(
         None,
         help="Packing fraction to match; unset: the tissue's, else 1 (confluent tissue; "
         "tracks do not measure it).",
-        check=optional(_positive()),
+        check=_checks.optional(_checks.positive),
     )
     phi_error: float = option(
         0.10,
         help="Tolerance of phi, relative to it (0.1: the paper's 10 %).",
-        check=_positive(allow_zero=True),
+        check=_checks.non_negative,
     )
     tissue: str | None = option(
         None,
         help="ectoderm or mesendoderm: the paper's measured values for this tissue (the "
         "fields given override them) and its Table 1 beside the fit; unset: none.",
-        check=optional(lambda name, value: _checks.choice(name, value, TISSUES)),
+        check=_checks.optional(lambda name, value: _checks.choice(name, value, TISSUES)),
     )
     time_unit: float | None = option(
         None,
@@ -178,20 +173,20 @@ class CalibrationTargets(Options):
         help="τ if known, s (or with a unit, e.g. 78s): D_sim = D τ / R² becomes a third "
         "target, as the paper calibrates mesendoderm with the ectoderm's τ; unset: not a "
         "target.",
-        check=optional(quantity("s")),
+        check=_checks.optional(quantity("s")),
     )
     alpha_range: tuple[float, float] | None = option(
         None,
         help="Also require the MSD exponent α within [low, high], e.g. [0.8, 1.2]; "
         "unset: no constraint.",
-        check=optional(_alpha_range),
+        check=_checks.optional(_alpha_range),
     )
     constraints: Mapping[str, Any] | None = option(
         None,
         help="Overrides of the paper's constraints (activetissue.sweep.phase."
         "DEFAULT_CONSTRAINTS), e.g. {D_min = 1e-5} (R²/τ) or {unstable_fraction = 0.3}; "
         "unset: the paper's.",
-        check=optional(_constraints),
+        check=_checks.optional(_constraints),
     )
 
     def check_together(self) -> None:
@@ -247,7 +242,7 @@ def experimental_targets(targets: CalibrationTargets | None = None, **keywords: 
         ``tau_star_error``, ``source`` and ``curves`` (the tracks' MSD and α₂ in µm and
         min, a DataFrame, or None); with tracks also ``alpha`` and ``n_tracks``.
     """
-    t = with_keywords(CalibrationTargets, targets, keywords, caller="experimental_targets")
+    t = CalibrationTargets.from_keywords(keywords, targets, caller="experimental_targets")
     base: dict[str, Any] = dict(PAPER_EXPERIMENT[t.tissue]) if t.tissue is not None else {}
     r = t.radius if t.radius is not None else base["radius"]
     r_err = t.radius_error if t.radius_error is not None else float(base.get("radius_error", 0.0))

@@ -71,8 +71,7 @@ tensiometer curve, with the modified Laplace law and a Hertz fit of the loading.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from activetissue._lazy import lazy_exports
 
 _HOME = "activetissue.assays.compression"
 # name -> module that defines it
@@ -145,17 +144,4 @@ _IMPORTED = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        value = getattr(import_module(_EXPORTS[name]), name)
-    elif name in _IMPORTED:
-        module, attribute = _IMPORTED[name]
-        value = getattr(import_module(module), attribute)
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value  # later look-ups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS, *_IMPORTED})
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS, _IMPORTED)

@@ -13,22 +13,10 @@ from typing import Any
 
 from activetissue import _checks
 from activetissue.errors import UserError
-from activetissue.options import Options, option
+from activetissue.options import Options, model_unit, option
 
 CLOSINGS = ("both", "top")
 """How the plates close: both towards the droplet's middle, or the top one only (paper)."""
-
-
-def _positive(name: str, value: Any) -> float:
-    return _checks.positive(name, value)
-
-
-def _non_negative(name: str, value: Any) -> float:
-    return _checks.positive(name, value, allow_zero=True)
-
-
-def _positive_or_unset(name: str, value: Any) -> float | None:
-    return None if value is None else _checks.positive(name, value)
 
 
 def _fraction(name: str, value: Any) -> float:
@@ -52,16 +40,6 @@ def _steps(name: str, value: Any) -> int:
     return int(value)
 
 
-def _switch(name: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise UserError(f"{name}: expected true or false, got {value!r}")
-    return value
-
-
-def _closing(name: str, value: Any) -> str:
-    return _checks.choice(name, value, CLOSINGS)
-
-
 def _wall_law(name: str, value: Any) -> str:
     from activetissue.model.walls import WALL_LAWS
 
@@ -72,10 +50,6 @@ def _profile_mode(name: str, value: Any) -> str:
     from activetissue.analysis.shape import PROFILE_MODES
 
     return _checks.choice(name, value, PROFILE_MODES)
-
-
-def _count(minimum: int) -> Any:
-    return lambda name, value: _checks.integer(name, value, minimum=minimum)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,7 +68,7 @@ class CompressionOptions(Options):
         unit="R/τ",
         help="Speed (R/τ) at which the gap between the walls closes: of the top wall alone, "
         "or half of it for each wall when both close.",
-        check=_positive,
+        check=_checks.positive,
     )
     closing: str = option(
         "both",
@@ -104,7 +78,7 @@ class CompressionOptions(Options):
         "paper's protocol, the bottom wall fixed just below the droplet and the top wall "
         "moving at ``wall_speed``; the droplet is then pushed down at F/N against the "
         "background until it rests on the bottom wall.",
-        check=_closing,
+        check=_checks.one_of(CLOSINGS),
     )
     strain: float = option(
         0.10,
@@ -112,13 +86,16 @@ class CompressionOptions(Options):
         check=_fraction,
     )
     hold_time: float = option(
-        500.0, unit="τ", help="Time the wall is held after it stops (τ).", check=_positive
+        500.0, unit="τ", help="Time the wall is held after it stops (τ).", check=_checks.positive
     )
     wall_radius: float = option(
-        0.5, unit="R", help="Radius R_w of the wall particles (R).", check=_positive
+        0.5, unit="R", help="Radius R_w of the wall particles (R).", check=_checks.positive
     )
     wall_stiffness: float = option(
-        1.0, unit="K·R", help="Stiffness k_w of the wall–cell contact (K·R).", check=_positive
+        1.0,
+        unit="K·R",
+        help="Stiffness k_w of the wall–cell contact (K·R).",
+        check=_checks.positive,
     )
     wall_law: str = option(
         "inverse_cube",
@@ -129,25 +106,25 @@ class CompressionOptions(Options):
         None,
         unit="R",
         help="Lattice spacing of the wall particles (R); default: area fraction 1.",
-        check=_positive_or_unset,
+        check=_checks.optional(_checks.positive),
     )
     initial_gap: float = option(
         0.5,
         unit="R",
         help="Clearance (R) between the top wall and the highest cell at the start.",
-        check=_non_negative,
+        check=_checks.non_negative,
     )
     bottom_gap: float = option(
         0.05,
         unit="R",
         help="Clearance (R) between the bottom wall and the lowest cell at the start (kept "
         "small, see the module notes).",
-        check=_non_negative,
+        check=_checks.non_negative,
     )
     orient: bool = option(
         True,
         help="Turn the droplet onto its flattest bottom first (``rest_orientation``).",
-        check=_switch,
+        check=_checks.flag,
     )
     record_every: int = option(
         1, help="Steps between rows of force.csv (1: every step).", check=_steps
@@ -156,7 +133,7 @@ class CompressionOptions(Options):
         5.0,
         unit="τ",
         help="Interval (τ) between trajectory frames and geometry samples.",
-        check=_positive,
+        check=_checks.positive,
     )
     geometry_window: float = option(
         0.5,
@@ -169,7 +146,7 @@ class CompressionOptions(Options):
         help="Start the relaxation fit this long (τ) after the stop (default 0, the "
         "paper's). A few τ leave out the fast microscopic transient that follows a fast "
         "compression, which otherwise dominates a single-exponential fit.",
-        check=_non_negative,
+        check=_checks.non_negative,
     )
     profile_mode: str = option(
         "centres",
@@ -178,37 +155,21 @@ class CompressionOptions(Options):
         check=_profile_mode,
     )
     profile_bin: float = option(
-        1.0, unit="R", help="z-bin width of the profile (R).", check=_positive
+        1.0, unit="R", help="z-bin width of the profile (R).", check=_checks.positive
     )
     profile_margin: float = option(
         0.5,
         unit="R",
         help="Margin (R) of the profile left out next to each contact layer.",
-        check=_non_negative,
+        check=_checks.non_negative,
     )
-    sectors: int = option(8, help="Azimuthal sectors of the profile.", check=_count(1))
+    sectors: int = option(8, help="Azimuthal sectors of the profile.", check=_checks.whole(1))
     bootstrap: int = option(
-        200, help="Block-bootstrap refits for the relaxation fit's errors.", check=_count(0)
+        200, help="Block-bootstrap refits for the relaxation fit's errors.", check=_checks.whole(0)
     )
-    length_unit_um: float | None = option(
-        None,
-        unit="µm",
-        help="R in µm; default: that of the parameters' preset (:mod:`activetissue.presets`), "
-        "or of the default preset for a custom set.",
-        check=_positive_or_unset,
-    )
-    time_unit_s: float | None = option(
-        None,
-        unit="s",
-        help="τ in s; default as for ``length_unit_um``.",
-        check=_positive_or_unset,
-    )
-    force_unit_dyn: float | None = option(
-        None,
-        unit="dyn",
-        help="K·R in dyn; default as for ``length_unit_um``.",
-        check=_positive_or_unset,
-    )
+    length_unit_um: float | None = model_unit("µm")
+    time_unit_s: float | None = model_unit("s")
+    force_unit_dyn: float | None = model_unit("dyn")
 
     def check_together(self) -> None:
         """The hold's measuring window must hold at least one output frame."""

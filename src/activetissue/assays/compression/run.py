@@ -260,12 +260,14 @@ def run_compression(
 
     Raises
     ------
+    TypeError
+        A keyword that is no option (as Python reports an unknown keyword argument).
     UserError
-        An unknown option or a value out of range, naming it; a missing droplet file.
+        A value out of range, naming it; a missing droplet file.
     SimulationUnstable
         After the outputs of the steps done are written.
     """
-    opts = CompressionOptions.from_overrides(overrides, base=options)
+    opts = CompressionOptions.from_keywords(overrides, options, caller="run_compression")
     params = parameters if parameters is not None else ModelParameters()
     params.validate(dt)  # as the engine will, but before the folder is made
     units = preset_units(params, opts.length_unit_um, opts.time_unit_s, opts.force_unit_dyn)

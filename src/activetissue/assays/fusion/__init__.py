@@ -33,8 +33,7 @@ The names below are loaded on first use: ``activetissue.assays.fusion.options`` 
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from activetissue._lazy import lazy_exports
 
 # name -> module that defines it
 _EXPORTS = {
@@ -109,17 +108,4 @@ _ALIASES = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        home, attr = _EXPORTS[name], name
-    elif name in _ALIASES:
-        home, attr = _ALIASES[name]
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(import_module(home), attr)
-    globals()[name] = value  # later look-ups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS, *_ALIASES})
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS, _ALIASES)

@@ -7,12 +7,11 @@ command line builds the object before anything heavy is imported.
 from __future__ import annotations
 
 import dataclasses
-import numbers
 from typing import Any
 
 from activetissue import _checks
 from activetissue.errors import UserError
-from activetissue.options import Options, option
+from activetissue.options import Options, model_unit, option
 
 DROPLET_SHAPES = ("ball", "cube")
 """How droplets prepared on the fly start (:func:`activetissue.assays.droplet.prepare_droplet`)."""
@@ -21,45 +20,14 @@ VIEW_AXES = (0, 1, 2)
 """Axes the 2D projection may look along (x, y, z)."""
 
 
-def _whole(name: str, value: Any, minimum: int) -> int:
-    """An integer >= ``minimum``; numpy integers count as integers, bools do not."""
-    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
-        value = int(value)
-    return _checks.integer(name, value, minimum=minimum)
-
-
-def _cells(name: str, value: Any) -> int:
-    return _whole(name, value, 1)
-
-
-def _bootstrap(name: str, value: Any) -> int:
-    return _whole(name, value, 0)
-
-
 def _seeds(name: str, value: Any) -> tuple[int, int]:
     """Two integer seeds, one per droplet."""
     if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
         raise UserError(f"{name}: expected two integer seeds, got {value!r}")
-    return (_whole(f"{name}[0]", value[0], 0), _whole(f"{name}[1]", value[1], 0))
-
-
-def _interval(name: str, value: Any) -> float:
-    return _checks.positive(name, value)
-
-
-def _interval_or_unset(name: str, value: Any) -> float | None:
-    return None if value is None else _checks.positive(name, value)
-
-
-def _overlap(name: str, value: Any) -> float:
-    return _checks.positive(name, value, allow_zero=True)
-
-
-def _flag(name: str, value: Any) -> bool:
-    """true or false: ``--set figures=no`` (a bare word) must not read as true."""
-    if isinstance(value, bool):
-        return value
-    raise UserError(f"{name}: expected true or false, got {value!r}")
+    return (
+        _checks.integer(f"{name}[0]", value[0], minimum=0),
+        _checks.integer(f"{name}[1]", value[1], minimum=0),
+    )
 
 
 def _droplet_shape(name: str, value: Any) -> str:
@@ -91,29 +59,29 @@ class FusionOptions(Options):
         0.5,
         unit="R",
         help="Overlap (R) of the droplets' outer radii at the start.",
-        check=_overlap,
+        check=_checks.non_negative,
     )
     duration: float = option(
         1000.0,
         unit="τ",
         help="Total simulated time (τ); a resumed run may be given a longer one.",
-        check=_interval,
+        check=_checks.positive,
     )
     measure_every: float = option(
         10.0,
         unit="τ",
         help="Interval (τ) between aspect-ratio measurements.",
-        check=_interval,
+        check=_checks.positive,
     )
     output_every: float | None = option(
         None,
         unit="τ",
         help="Interval (τ) between trajectory frames (default 10 × ``measure_every``); "
         "rounded to a multiple of ``measure_every``, as is ``checkpoint_every``.",
-        check=_interval_or_unset,
+        check=_checks.optional(_checks.positive),
     )
     checkpoint_every: float = option(
-        500.0, unit="τ", help="Interval (τ) between checkpoints.", check=_interval
+        500.0, unit="τ", help="Interval (τ) between checkpoints.", check=_checks.positive
     )
     plateau_stop: bool = option(
         False,
@@ -122,15 +90,15 @@ class FusionOptions(Options):
         "pair has fused: at the ectoderm preset a 2 × 1,000-cell pair's AR settles from "
         "2.12 to about 2.0 within ~5,000 τ while the centres keep approaching "
         "(docs/reproduction.md), so check ``geometry`` before trusting a plateau stop.",
-        check=_flag,
+        check=_checks.flag,
     )
     plateau_factor: float = option(
         3.0,
         help="How many decay times τ_f to run before ``plateau_stop`` stops the run.",
-        check=_interval,
+        check=_checks.positive,
     )
     cells: int = option(
-        1000, help="Number of cells of each droplet prepared on the fly.", check=_cells
+        1000, help="Number of cells of each droplet prepared on the fly.", check=_checks.whole(1)
     )
     droplet_seeds: tuple[int, int] = option(
         (1, 2), help="Seeds of the two droplets prepared on the fly.", check=_seeds
@@ -149,41 +117,25 @@ class FusionOptions(Options):
         2, help="Axis (0, 1, 2) the 2D projection looks along.", check=_view_axis
     )
     bootstrap: int = option(
-        200, help="Block-bootstrap refits for the fit errors.", check=_bootstrap
+        200, help="Block-bootstrap refits for the fit errors.", check=_checks.whole(0)
     )
     radius_ratio: float = option(
         2.0,
         help="R_exp/R_sim of the aggregates, for the rescaled time (paper: 2).",
-        check=_interval,
+        check=_checks.positive,
     )
     tension_ratio: float = option(
         23.0,
         help="γ_exp/γ_sim, for the rescaled time (paper: 23).",
-        check=_interval,
+        check=_checks.positive,
     )
-    length_unit_um: float | None = option(
-        None,
-        unit="µm",
-        help="R in µm; default: that of the parameters' preset (:mod:`activetissue.presets`), "
-        "or of the default preset for a custom set.",
-        check=_interval_or_unset,
-    )
-    time_unit_s: float | None = option(
-        None,
-        unit="s",
-        help="τ in s; default as for ``length_unit_um``.",
-        check=_interval_or_unset,
-    )
-    force_unit_dyn: float | None = option(
-        None,
-        unit="dyn",
-        help="K·R in dyn; default as for ``length_unit_um``.",
-        check=_interval_or_unset,
-    )
+    length_unit_um: float | None = model_unit("µm")
+    time_unit_s: float | None = model_unit("s")
+    force_unit_dyn: float | None = model_unit("dyn")
     figures: bool = option(
         True,
         help="Draw start.png, end.png and aspect_ratio.png (about a second each).",
-        check=_flag,
+        check=_checks.flag,
     )
 
     def steps(self, dt: float) -> tuple[int, int, int, int]:

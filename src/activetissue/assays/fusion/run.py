@@ -231,11 +231,7 @@ def evolve(
 
 def _options(options: FusionOptions | None, overrides: Mapping[str, Any]) -> FusionOptions:
     """``options`` (default: the defaults) with the keyword overrides of the older call form."""
-    names = FusionOptions.field_names()
-    for key in overrides:
-        if key not in names:  # as Python reports an unknown keyword
-            raise TypeError(f"run_fusion() got an unexpected keyword argument {key!r}")
-    return FusionOptions.from_overrides(overrides, base=options)
+    return FusionOptions.from_keywords(overrides, options, caller="run_fusion")
 
 
 def run_fusion(
