@@ -151,6 +151,7 @@ extra:
       - activetissue.assays.fusion.write
       - activetissue.assays.fusion.movie
       - activetissue.assays.tension
+      - activetissue.assays.tension_options
       - activetissue.assays.common
     File pipelines:
       - activetissue.pipelines.analyze

@@ -59,6 +59,10 @@ _EXPORTS = {
     "CompressionOptions": "activetissue.assays.compression.options",
     "run_fusion": "activetissue.assays.fusion.run",
     "FusionOptions": "activetissue.assays.fusion.options",
+    "run_tension": "activetissue.assays.tension",
+    "TensionOptions": "activetissue.assays.tension_options",
+    "track_movie": "activetissue.pipelines.track",
+    "TrackingOptions": "activetissue.pipelines.tracking_options",
     # sweeps
     "run_sweep": "activetissue.sweep.execute",
     "phase_diagram": "activetissue.sweep.phase",

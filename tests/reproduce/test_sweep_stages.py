@@ -158,3 +158,14 @@ def test_reproduce_takes_a_scheduler(tmp_path, monkeypatch):
     argv = ["reproduce", "--out", str(tmp_path), "--scheduler", "tcp://h:8786", "--workers", "3"]
     assert main([*argv, "--quiet"]) == 0
     assert (seen["scheduler"], seen["workers"]) == ("tcp://h:8786", 3)
+
+
+def test_a_droplet_is_the_same_prepared_or_cached(tmp_path):
+    import numpy as np
+
+    ctx = _context(tmp_path)
+    fresh = ctx.droplet(60, 7)  # prepared now
+    cached = ctx.droplet(60, 7)  # read from DIR/droplets/
+    assert fresh.positions.dtype == cached.positions.dtype
+    assert np.array_equal(fresh.positions, cached.positions)
+    assert np.array_equal(fresh.radii, cached.radii)

@@ -82,20 +82,21 @@ class Context:
 
         d = self.sizes["droplet"]
         path = self.droplet_path(cells, seed, shape)
-        if path.is_file():
-            pos, radii, _ = read_frame(path)
-            return Tissue(pos, radii)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tissue, report = prepare_droplet(
-            cells,
-            seed,
-            initial_shape=shape,
-            rounding=self.params if shape == "ball" else None,
-            min_rounding_time=d["min_rounding_time"],
-            max_rounding_time=d["max_rounding_time"],
-        )
-        save_droplet(path, tissue, report)
-        return tissue
+        if not path.is_file():
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tissue, report = prepare_droplet(
+                cells,
+                seed,
+                initial_shape=shape,
+                rounding=self.params if shape == "ball" else None,
+                min_rounding_time=d["min_rounding_time"],
+                max_rounding_time=d["max_rounding_time"],
+            )
+            save_droplet(path, tissue, report)
+        # Always the stored (float32) positions: a stage's result must not depend on
+        # whether its droplet was just prepared or found in the cache.
+        pos, radii, _ = read_frame(path)
+        return Tissue(pos, radii)
 
     def droplet_path(self, cells: int, seed: int, shape: str = "cube") -> Path:
         """Where :meth:`droplet` keeps the droplet of ``cells`` cells and ``seed``."""
