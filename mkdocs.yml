@@ -41,6 +41,7 @@ nav:
   - Reproducing the paper: reproduction.md
   - Performance: performance.md
   - Scaling past one machine: scaling.md
+  - How activetissue is built: architecture.md
   # The module pages under "API reference" are generated from extra.api_modules below
   # (docs/hooks/api_pages.py); api/index.md documents the top-level names.
   - API reference:

@@ -1,7 +1,8 @@
 """The code of the documentation runs, so the docs cannot rot.
 
-For each page (``docs/index.md`` and every ``docs/tutorials/*.md``) the fenced blocks are run
-in the order of the page, inside a fresh temporary working directory:
+For each page (``docs/index.md``, ``docs/architecture.md`` and every
+``docs/tutorials/*.md``) the fenced blocks are run in the order of the page, inside a fresh
+temporary working directory:
 
 * ```` ```python ```` blocks are executed in one namespace per page (later blocks see the
   names of earlier ones);
@@ -38,7 +39,7 @@ from pathlib import Path
 import pytest
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
-PAGES = [DOCS / "index.md", *sorted((DOCS / "tutorials").glob("*.md"))]
+PAGES = [DOCS / "index.md", DOCS / "architecture.md", *sorted((DOCS / "tutorials").glob("*.md"))]
 SKIP = "<!-- skip -->"
 FENCE = re.compile(r"^(?P<fence>`{3,}|~{3,})\s*(?P<lang>[\w+-]*)(?P<info>.*)$")
 TITLE = re.compile(r'title="(?P<title>[^"]+)"')
@@ -207,6 +208,7 @@ def test_pages_found() -> None:
     names = {p.name for p in PAGES}
     expected = {
         "index.md",
+        "architecture.md",
         "first-simulation.md",
         "your-tracks.md",
         "microscopy.md",
