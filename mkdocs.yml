@@ -128,6 +128,7 @@ extra:
       - activetissue.model.state
       - activetissue.model.walls
     Units, presets, errors:
+      - activetissue.options
       - activetissue.units
       - activetissue.presets
       - activetissue.errors

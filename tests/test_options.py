@@ -159,3 +159,14 @@ def test_the_field_checks(check, value, expected) -> None:
     else:
         assert check("f", value) == expected
     assert _checks.integer("f", np.int64(3)) == 3  # numpy's integers are integers
+
+
+def test_a_record_that_todays_checks_refuse_still_reads(caplog) -> None:
+    good = HoldOptions.from_overrides({"hold_time": 30})
+    assert HoldOptions.from_record({**good.to_dict(), "later": 1}) == good
+    old = {"hold_time": 30, "closing": "sideways", "sectors": 4, "window": [2, 1]}
+    with caplog.at_level("WARNING"):
+        o = HoldOptions.from_record(old)
+    # the refused value takes its default; the others are kept, not judged together
+    assert (o.hold_time, o.closing, o.sectors, o.window) == (30.0, "both", 4, (2, 1))
+    assert "closing = 'sideways' is read as the default 'both'" in caplog.text

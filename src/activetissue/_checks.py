@@ -114,3 +114,20 @@ def one_of(allowed: Iterable[str]) -> Callable[[str, Any], str]:
     """One of ``allowed`` (:func:`choice` as a field check)."""
     allowed = tuple(allowed)
     return lambda name, value: choice(name, value, allowed)
+
+
+FIGURE_FORMATS = ("png", "svg", "pdf")
+"""The figure formats every figure writer takes (matplotlib's, without a browser)."""
+
+
+def figure_formats(name: str, value: Any) -> tuple[str, ...]:
+    """Figure formats from ``"png,svg"`` or a list (case and a leading dot ignored)."""
+    if isinstance(value, str):
+        value = [f for f in value.replace(" ", "").split(",") if f]
+    if not isinstance(value, Iterable):
+        raise UserError(f"{name}: expected formats such as png,svg, got {value!r}")
+    out = tuple(str(f).lower().lstrip(".") for f in value)
+    for f in out:
+        if f not in FIGURE_FORMATS:
+            raise UserError(f"{name}: {f!r} is not one of {', '.join(FIGURE_FORMATS)}")
+    return out

@@ -31,7 +31,8 @@ from activetissue.units import normalize_unit, parse_quantity, to_unit, unit_kin
 
 Check = Callable[[str, Any], Any]
 """A field's validator: ``check(name, value)`` returns the value (normalised, e.g. an int
-to a float) or raises :class:`~activetissue.errors.UserError` naming ``name``."""
+to a float, or None for "unset") or raises :class:`~activetissue.errors.UserError` naming
+``name``. What it returns is what the field holds."""
 
 
 def option(
@@ -125,7 +126,7 @@ class Options:
             check = f.metadata.get("check")
             if check is not None:
                 value = check(f.name, getattr(self, f.name))
-                if value is not None and value is not getattr(self, f.name):
+                if value is not getattr(self, f.name):
                     changes[f.name] = value
         out = dataclasses.replace(self, **changes) if changes else self
         out.check_together()
@@ -155,6 +156,43 @@ class Options:
         if strict and unknown:
             raise UserError(f"{unknown[0]}: unknown option (one of {', '.join(names)})")
         return cls(**{k: _frozen(v) for k, v in data.items() if k in names}).validate()
+
+    @classmethod
+    def from_record(cls, data: Mapping[str, Any]) -> Self:
+        """The options a finished run recorded, read back without refusing it.
+
+        Unlike :meth:`from_dict`, for a record already written: unknown keys (a later
+        version's) are ignored, and a value today's checks refuse but an earlier version
+        accepted (``orient = "no"``, ``output_every = 0``) takes the field's default, with
+        a warning: the run happened, and its analysis must still read it. A record that
+        today's checks accept reads as :meth:`from_dict` reads it.
+        """
+        import logging
+
+        try:
+            return cls.from_dict(data, strict=False)
+        except UserError:
+            pass
+        defaults = cls()
+        values = {}
+        for f in dataclasses.fields(cls):
+            if f.name not in data:
+                continue
+            value, check = _frozen(data[f.name]), f.metadata.get("check")
+            try:
+                checked = check(f.name, value) if check is not None else value
+            except UserError as exc:
+                logging.getLogger(__name__).warning(
+                    "%s: the record's %s = %r is read as the default %r (%s)",
+                    cls.__name__,
+                    f.name,
+                    value,
+                    getattr(defaults, f.name),
+                    exc,
+                )
+                continue
+            values[f.name] = checked
+        return cls(**values)  # as it ran: the fields' rules together are not asked again
 
     @classmethod
     def from_overrides(

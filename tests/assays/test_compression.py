@@ -219,7 +219,7 @@ def test_keyword_call_is_the_options_call(tmp_path, droplet300):
     assert len(pd.read_csv(tmp_path / "kw" / "force.csv")) < a["setup"]["steps"] / 2
     assert a["options"] == b["options"] == c["options"]
     # The summary records every option by its name; the object reads back from it.
-    assert list(a["options"]) == list(CompressionOptions.field_names())
+    assert list(a["options"]) == [*CompressionOptions.field_names(), "quiet"]  # as before
     spacing = a["options"]["wall_spacing"]  # resolved: area fraction 1
     assert spacing == pytest.approx(0.5 * math.sqrt(2 * math.pi / 3**0.5))
     assert recorded_options(a) == dataclasses.replace(opts, wall_spacing=spacing)

@@ -91,8 +91,8 @@ def test_an_unknown_key_is_a_one_line_error_naming_it():
         ("hold_time", -1, "hold_time: -1 must be > 0"),
         ("wall_speed", True, "wall_speed: expected a finite number, got True"),
         ("geometry_window", 1.5, r"geometry_window: 1.5 must be in \(0, 1\]"),
-        ("record_every", 0, "record_every: expected an integer >= 1, got 0"),
-        ("record_every", 2.0, "record_every: expected an integer >= 1, got 2.0"),
+        ("record_every", 0, "record_every: 0 out of range"),
+        ("record_every", 2.0, "record_every: expected an integer, got 2.0"),
         ("wall_law", "soft", "wall_law: 'soft' is not one of inverse_cube, harmonic"),
         ("closing", "bottom", "closing: 'bottom' is not one of both, top"),
         ("profile_mode", "hull", "profile_mode: 'hull' is not one of"),
@@ -120,3 +120,11 @@ def test_help_rows_carry_units_and_defaults():
     assert rows["hold_time"] == (500.0, "τ") and rows["wall_speed"] == (1.0, "R/τ")
     assert rows["wall_stiffness"] == (1.0, "K·R") and rows["closing"] == ("both", "")
     assert all(text for *_, text in CompressionOptions.help_rows())
+
+
+def test_an_older_record_with_a_value_now_refused_still_reads():
+    from activetissue.assays.compression.reanalyze import recorded_options
+
+    # `--set orient=no` was recorded as the word (and ran as true); `closing` predates both
+    opts = recorded_options({"options": {"orient": "no", "hold_time": 30, "quiet": True}})
+    assert (opts.orient, opts.hold_time, opts.closing) == (True, 30.0, "top")

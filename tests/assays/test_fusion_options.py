@@ -100,7 +100,7 @@ def test_unknown_key_is_one_line_naming_it():
         ("view_axis", 3, "view_axis: 3 must be 0, 1 or 2"),
         ("droplet_shape", "disc", "droplet_shape: 'disc' must be 'ball' or 'cube'"),
         # fields that were not checked before
-        ("output_every", 0.0, "output_every: 0.0 must be > 0"),
+        ("output_every", -1.0, "output_every: -1.0 must be > 0"),
         ("cells", 0, "cells: 0 out of range"),
         ("cells", 80.5, "cells: expected an integer"),
         ("droplet_seeds", [1], "droplet_seeds: expected two integer seeds"),
@@ -206,3 +206,9 @@ def test_the_reproduction_reuses_a_run_recorded_before(tmp_path):
     del recorded["droplet_shape"]  # made before the droplets were balls: not this run
     (tmp_path / "summary.json").write_text(json.dumps({"options": recorded}))
     assert not reusable(tmp_path, options)
+
+
+def test_output_every_zero_is_unset_as_it_always_was():
+    assert FusionOptions.from_overrides(["output_every=0"]).output_every is None
+    # and a summary written with it still reads back
+    assert FusionOptions.from_record({"output_every": 0, "resume": False}).output_every is None

@@ -132,14 +132,14 @@ def set_keys(text):
 def check_set_keys_help(capsys, command, options):
     """``command --help`` lists every field of ``options`` with its default, and no model
     keys (the command runs no model); returns the help text."""
-    from activetissue.cli._common import _toml
+    from activetissue.cli._common import typed_default
 
     assert main([command, "--help"]) == 0
     text = capsys.readouterr().out
     listed = set_keys(text)
     assert list(listed) == list(options.field_names())
     for name, default, _, _ in options.help_rows():
-        assert listed[name] == _toml(default), name
+        assert listed[name] == typed_default(default), name
     assert "model.KEY" not in text
     return text
 

@@ -3,7 +3,7 @@
 import pytest
 
 from activetissue.cli import main
-from activetissue.cli._common import _toml
+from activetissue.cli._common import typed_default
 
 
 def help_text(capsys, argv):
@@ -43,7 +43,14 @@ def test_every_set_key_is_listed_with_its_default(capsys, command, module, keys_
     keys = {name: default for name, default, _, _ in cls.help_rows()}
     assert set(listed) == set(keys)
     for key, default in keys.items():
-        assert listed[key] == _toml(default), key
+        assert listed[key] == typed_default(default), key
+    # each default as the help writes it, typed back after --set, is that default
+    from activetissue.cli._common import assay_options
+
+    for key, shown in listed.items():
+        if shown != "(unset)":
+            opts, _ = assay_options(cls, [f"{key}={shown}"])
+            assert getattr(opts, key) == getattr(cls().validate(), key), key
     assert "dt=0.01 τ" in text and "seed=1" in text  # the run's keys, before the options
     assert "hold_time=500 τ" in text or command != "compress"
     assert "duration=1000 τ" in text or command != "fuse"

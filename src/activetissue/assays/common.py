@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from activetissue import _checks
 from activetissue.errors import UserError
 from activetissue.io.jsonio import atomic_write
 from activetissue.io.trajectory import read_frame
@@ -45,12 +46,4 @@ def parse_formats(formats: str | Iterable[str]) -> tuple[str, ...]:
     UserError
         A format that :func:`activetissue.plots.dynamics.save_figure` does not write.
     """
-    from activetissue.plots.dynamics import FORMATS
-
-    if isinstance(formats, str):
-        formats = [f for f in formats.replace(" ", "").split(",") if f]
-    out = tuple(f.lower().lstrip(".") for f in formats)
-    for f in out:
-        if f not in FORMATS:
-            raise UserError(f"formats: {f!r} is not one of {', '.join(FORMATS)}")
-    return out
+    return _checks.figure_formats("formats", formats)

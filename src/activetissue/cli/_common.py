@@ -185,7 +185,7 @@ HELP_WIDTH = 88
 _ROLE = re.compile(r":(?:py:)?\w+:`~?([^`]+)`")
 
 
-def _toml(value: Any) -> str:
+def typed_default(value: Any) -> str:
     """A default as it is written after ``--set KEY=`` (TOML)."""
     if value is None:
         return "(unset)"
@@ -194,7 +194,11 @@ def _toml(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:g}"
     if isinstance(value, tuple | list):  # one word, as typed; words quoted, as TOML reads them
-        return "[" + ",".join(f'"{v}"' if isinstance(v, str) else _toml(v) for v in value) + "]"
+        return (
+            "["
+            + ",".join(f'"{v}"' if isinstance(v, str) else typed_default(v) for v in value)
+            + "]"
+        )
     return str(value)
 
 
@@ -217,7 +221,9 @@ def _layout_set_keys(rows: list[tuple[str, str]], model_keys: bool = True) -> st
     from activetissue.presets import DEFAULT_PRESET
 
     model = ModelParameters()
-    values = ", ".join(f"{k}={_toml(getattr(model, k))}" for k in model.to_dict() if k != "preset")
+    values = ", ".join(
+        f"{k}={typed_default(getattr(model, k))}" for k in model.to_dict() if k != "preset"
+    )
     lines += [
         f"  model.KEY=VALUE: any model parameter; default the {DEFAULT_PRESET} preset:",
         *(f"    {chunk}" for chunk in textwrap.wrap(values, HELP_WIDTH - 4)),
@@ -243,7 +249,7 @@ def options_help(options: type[Options], *, model_keys: bool = True) -> str:
     """
     rows = []
     for name, default, unit, description in options.help_rows():
-        value = _toml(default)
+        value = typed_default(default)
         if unit and isinstance(default, int | float) and not isinstance(default, bool):
             value += f" {unit}"
         rows.append((f"{name}={value}", _help_text(description, value)))

@@ -15,7 +15,7 @@ import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from activetissue.cli._common import HELP_WIDTH, options_from_flags
+from activetissue.cli._common import HELP_WIDTH, options_from_flags, typed_default
 from activetissue.errors import UserError
 from activetissue.pipelines.tracking_options import DEFAULT_MEMORY, REFINE_METHODS
 
@@ -118,15 +118,6 @@ def _float_or_none(text: str) -> float | None:
     return None if text.lower() in ("none", "off", "") else float(text)
 
 
-def _default_text(value: Any) -> str:
-    """A default as typed after ``--set KEY=`` (TOML: true, 2, [8,8,12])."""
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, tuple | list):
-        return "[" + ",".join(_default_text(v) for v in value) + "]"
-    return f"{value:g}" if isinstance(value, float) else str(value)
-
-
 def track_set_keys() -> str:
     """The ``--set`` block of ``track --help``: every option, its default, unit and flag."""
     import dataclasses
@@ -135,7 +126,7 @@ def track_set_keys() -> str:
 
     rows = []
     for f in dataclasses.fields(TrackingOptions):
-        default = _default_text(f.default)
+        default = typed_default(f.default)
         if f.default is None:
             default = "(unset)"
             try:  # a field whose check refuses None must be given

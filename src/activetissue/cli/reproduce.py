@@ -160,6 +160,11 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--workers", type=int, default=None, help="workers of --scheduler local (default: cores)"
     )
-    p.add_argument("--force", action="store_true", help="re-run selected stages despite a cache")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="re-run selected stages despite a cache (the phase and sensitivity points kept "
+        "in DIR/<stage>/runs-* are reused: delete those folders to run them again)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or table")
     p.set_defaults(func=_cmd_reproduce)

@@ -13,12 +13,10 @@ Its fields are checked by the shared validators of :mod:`activetissue._checks` a
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, TypeVar
+from typing import Any
 
 from activetissue import _checks
 from activetissue.options import Options, option, quantity, quantity_text, unit_name
-
-OptionsT = TypeVar("OptionsT", bound=Options)
 
 MIN_TRACK_LENGTH = 10
 """Default shortest track kept, in frames: ``activetissue.io.tracks.DEFAULT_MIN_TRACK_LENGTH``,
@@ -28,11 +26,9 @@ DUPLICATES = ("error", "first", "mean")
 
 
 def _formats(name: str, value: Any) -> tuple[str, ...]:
-    from activetissue.assays.common import parse_formats  # imports matplotlib: at use only
-
     if isinstance(value, str):  # "png,svg", or "[png,svg]" typed without quotes
         value = value.strip("[]").replace('"', "").replace("'", "")
-    return parse_formats(value)
+    return _checks.figure_formats(name, value)
 
 
 @dataclasses.dataclass(frozen=True)

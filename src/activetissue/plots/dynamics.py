@@ -20,9 +20,10 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
+from activetissue import _checks
 from activetissue.errors import UserError
 
-FORMATS = ("png", "svg", "pdf")
+FORMATS = _checks.FIGURE_FORMATS
 
 _PRETTY = {"um": "µm", "tau": "τ", "frame": "frames", "px": "px"}
 

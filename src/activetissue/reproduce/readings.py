@@ -179,4 +179,5 @@ def _write_markdown(path: Path, rows: list[dict[str, Any]]) -> None:
 
 
 def load_rows(out_dir: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """The rows of a finished :func:`run_readings` (its ``readings.json``), one per reading."""
     return json.loads((Path(out_dir) / "readings.json").read_text())["rows"]

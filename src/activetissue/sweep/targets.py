@@ -338,4 +338,4 @@ def recorded_targets(calibration: Mapping[str, Any] | str | Path) -> Calibration
         calibration = json.loads(path.read_text())
     if "calibration_targets" not in calibration:
         raise UserError("calibration: no calibration_targets recorded (an older calibration)")
-    return CalibrationTargets.from_dict(calibration["calibration_targets"], strict=False)
+    return CalibrationTargets.from_record(calibration["calibration_targets"])

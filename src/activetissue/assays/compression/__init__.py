@@ -7,8 +7,8 @@ The assay in four steps, one module each: the options
 measurements (:mod:`.measure`, on the pure computations of
 :mod:`activetissue.analysis.compression`) and the files (:mod:`.write`). A finished run is
 measured again from its files by :mod:`.reanalyze`; an experimental curve by :mod:`.curve`.
-Every name is loaded on first use, so that ``activetissue compress --help`` (which reads
-the options) does not import numpy.
+Every name is loaded on first use, so that reading the options (``activetissue compress
+--help`` builds its key list from them) imports nothing numerical.
 
 Simulated protocol (the walls: docs/model.md, "Tensiometer walls")
 ------------------------------------------------------------------

@@ -33,13 +33,6 @@ def _window(name: str, value: Any) -> float:
     return float(value)
 
 
-def _steps(name: str, value: Any) -> int:
-    """An integer >= 1 (bools are not)."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise UserError(f"{name}: expected an integer >= 1, got {value!r}")
-    return int(value)
-
-
 def _wall_law(name: str, value: Any) -> str:
     from activetissue.model.walls import WALL_LAWS
 
@@ -127,7 +120,7 @@ class CompressionOptions(Options):
         check=_checks.flag,
     )
     record_every: int = option(
-        1, help="Steps between rows of force.csv (1: every step).", check=_steps
+        1, help="Steps between rows of force.csv (1: every step).", check=_checks.whole(1)
     )
     output_every: float = option(
         5.0,

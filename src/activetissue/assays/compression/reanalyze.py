@@ -33,11 +33,10 @@ def recorded_options(summary: Mapping[str, Any]) -> CompressionOptions:
     """The options a run's ``summary.json`` records, as the object it ran with.
 
     Keys a later version added are ignored; a key the record predates takes its value of
-    then (:data:`RECORD_DEFAULTS`), else its default.
+    then (:data:`RECORD_DEFAULTS`), else its default; a value an earlier version accepted
+    and today's checks refuse takes its default (:meth:`~activetissue.options.Options.from_record`).
     """
-    return CompressionOptions.from_dict(
-        {**RECORD_DEFAULTS, **(summary.get("options") or {})}, strict=False
-    )
+    return CompressionOptions.from_record({**RECORD_DEFAULTS, **(summary.get("options") or {})})
 
 
 def compression_geometry_from_trajectory(

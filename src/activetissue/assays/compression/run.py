@@ -277,7 +277,7 @@ def run_compression(
     setup = place_droplet(tissue, opts, dt)
     # Recorded as run: an unset wall spacing is that of area fraction 1.
     opts = dataclasses.replace(opts, wall_spacing=setup.walls.lattice_spacing)
-    header = run_header(opts, params, dt=dt, seed=seed)
+    header = run_header(opts, params, dt=dt, seed=seed, quiet=quiet)
     trajectory = out / "trajectory.gsd"
     record = compress(
         setup, opts, params, trajectory, dt=dt, seed=seed, header=header, progress=progress

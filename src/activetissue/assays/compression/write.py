@@ -29,16 +29,24 @@ FORCE_COLUMNS = ("time", "top_wall_z", "force_top", "force_bottom", "bottom_wall
 
 
 def run_header(
-    options: CompressionOptions, parameters: ModelParameters, *, dt: float, seed: int
+    options: CompressionOptions,
+    parameters: ModelParameters,
+    *,
+    dt: float,
+    seed: int,
+    quiet: bool = False,
 ) -> dict[str, Any]:
-    """The run's identity: protocol, seed, dt, model parameters and options (as recorded)."""
+    """The run's identity: protocol, seed, dt, model parameters and options (as recorded).
+
+    ``quiet`` is not an option; earlier records held it beside them, and still do.
+    """
     return {
         "protocol": "compression",
         "seed": int(seed),
         "dt": float(dt),
         "parameters": parameters.to_dict(),
         **parameters.describe(),
-        "options": options.to_dict(),
+        "options": {**options.to_dict(), "quiet": bool(quiet)},
     }
 
 

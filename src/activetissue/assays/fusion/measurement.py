@@ -172,7 +172,7 @@ def analyze_fusion_run(
     table = pd.read_csv(table_path)
     summary, run = recorded_run(d)
     options = (
-        FusionOptions.from_dict(summary["options"], strict=False)
+        FusionOptions.from_record(summary["options"])
         if summary is not None and "options" in summary
         else None
     )

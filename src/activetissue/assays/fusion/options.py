@@ -30,6 +30,13 @@ def _seeds(name: str, value: Any) -> tuple[int, int]:
     )
 
 
+def _unset_or_interval(name: str, value: Any) -> float | None:
+    """An interval > 0 (τ); 0 or None leave it unset, as ``--set output_every=0`` always has."""
+    if value is None or (not isinstance(value, bool) and value == 0):
+        return None
+    return _checks.positive(name, value)
+
+
 def _droplet_shape(name: str, value: Any) -> str:
     if value not in DROPLET_SHAPES:
         raise UserError(f"{name}: {value!r} must be 'ball' or 'cube'")
@@ -76,9 +83,9 @@ class FusionOptions(Options):
     output_every: float | None = option(
         None,
         unit="τ",
-        help="Interval (τ) between trajectory frames (default 10 × ``measure_every``); "
+        help="Interval (τ) between trajectory frames (default, or 0: 10 × ``measure_every``); "
         "rounded to a multiple of ``measure_every``, as is ``checkpoint_every``.",
-        check=_checks.optional(_checks.positive),
+        check=_unset_or_interval,
     )
     checkpoint_every: float = option(
         500.0, unit="τ", help="Interval (τ) between checkpoints.", check=_checks.positive
