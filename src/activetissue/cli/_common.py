@@ -318,21 +318,25 @@ class RunKeys(Options):
 
 
 def assay_run(
-    keys: type[RunKeys], options: type[OptionsT], args: argparse.Namespace
+    keys: type[RunKeys],
+    options: type[OptionsT],
+    args: argparse.Namespace,
+    flags: dict[str, Any] | None = None,
 ) -> tuple[OptionsT, ModelParameters, float, int]:
     """An assay command's options, model parameters, time step (τ) and seed.
 
     From ``args.set`` (``model.KEY=`` to the model; ``dt``, ``seed`` and the fields of
-    ``options``) and ``args.seed``; ``--set seed=...`` wins over ``--seed``.
+    ``options``), ``args.seed`` and the command's other ``flags`` (key -> the flag's value,
+    which has a default): a key given with ``--set`` wins over its flag.
     """
     from activetissue.options import parse_override
 
     every, parameters = assay_options(keys, args.set)
+    named = {parse_override(text)[0] for text in args.set}
+    given = {k: v for k, v in {"seed": args.seed, **(flags or {})}.items() if k not in named}
+    every = dataclasses.replace(every, **given).validate()
     fields = {name: getattr(every, name) for name in options.field_names()}
-    seed = every.seed
-    if not any(parse_override(text)[0] == "seed" for text in args.set):
-        seed = args.seed
-    return options(**fields), parameters, every.dt, seed
+    return options(**fields), parameters, every.dt, every.seed
 
 
 def print_summary(summary: dict[str, Any], keys: Sequence[str]) -> None:

@@ -91,7 +91,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from activetissue.io.config import parse_override
+    from activetissue.options import parse_override
     from activetissue.sweep.sensitivity import sensitivity
 
     at: dict[str, float | str] = {}

@@ -16,7 +16,6 @@ from activetissue.cli._common import (
     options_help,
     print_summary,
 )
-from activetissue.options import parse_override
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,9 +26,8 @@ class TensionKeys(TensionOptions, RunKeys):
 def _cmd_tension(args: argparse.Namespace) -> int:
     from activetissue.assays.tension import run_tension
 
-    options, parameters, dt, seed = assay_run(TensionKeys, TensionOptions, args)
-    if not any(parse_override(text)[0] == "cells" for text in args.set):
-        options = dataclasses.replace(options, cells=args.cells).validate()
+    flags = {"cells": args.cells}
+    options, parameters, dt, seed = assay_run(TensionKeys, TensionOptions, args, flags)
     with ProgressBar("tension", args.quiet) as progress:
         summary = run_tension(
             args.out,
