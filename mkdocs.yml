@@ -53,11 +53,14 @@ not_in_nav: |
 
 exclude_docs: |
   hooks/
+  /data/*.json
 
 hooks:
   - docs/hooks/api_pages.py
   - docs/hooks/cli_reference.py
   - docs/hooks/sphinx_roles.py
+  # A page whose marked numbers its result files (docs/data/) no longer give fails --strict.
+  - docs/hooks/page_numbers.py
 
 plugins:
   - search

@@ -286,9 +286,13 @@ def calibrations(root: Path) -> str:
             continue
         r = calibration_row(c)
         sig, pt = c["parameters"]["active_force"], c["parameters"]["persistence_time"]
+        # With --time-unit the fit holds τ (as the presets record it); the τ its D implies
+        # is beside it, not in its place.
+        held = (c.get("calibration_targets") or {}).get("time_unit")
+        tau = r["tau"] if held in (None, "") else f"{held} held (its D gives {r['tau']})"
         lines.append(
             f"| `{folder.name}` ({c['tissue']}) | {fmt(sig['value'], sig['error'])} "
-            f"| {fmt(pt['value'], pt['error'])} | {r['tau']} "
+            f"| {fmt(pt['value'], pt['error'])} | {tau} "
             f"| {r['D']} | {r['t_c']} | {r['tau_star']} | {r['phi']} | {r['alpha']} |"
         )
     return "\n".join(lines) + "\n"
@@ -708,19 +712,21 @@ def block(root: Path, name: str) -> str:
     if name.startswith("sweep:"):
         from evidence_tables import table
 
-        return table(str(root / name.split(":", 1)[1])).split("\n", 2)[2]
+        # The whole table, its header and separator rows included (without them Markdown
+        # shows the rows as text), then the line of run counts.
+        return table(str(root / name.split(":", 1)[1])) + "\n"
     raise SystemExit(f"unknown block {name!r}")
 
 
 def update(page: Path, root: Path) -> None:
     import re
 
+    from activetissue.io.jsonio import atomic_write
+
     text = page.read_text()
     pattern = re.compile(r"(<!-- BEGIN (\S+) -->\n).*?(<!-- END \2 -->)", re.S)
     new = pattern.sub(lambda m: m.group(1) + block(root, m.group(2)) + m.group(3), text)
-    tmp = page.with_name(page.name + ".tmp")
-    tmp.write_text(new)
-    tmp.replace(page)
+    atomic_write(page, lambda fh: fh.write(new))
 
 
 def main() -> None:

@@ -15,13 +15,18 @@ def test_readme_notebook_example(tmp_path):
     gd = at.GlassyDynamics(radius=1.0, remove_rotation=True).compute(tracks)
     msd_ax, alpha2_ax = gd.plot()
     assert msd_ax.get_xlabel().startswith("lag time") and alpha2_ax.get_lines()
-    assert gd.summary["D"]["unit"] == "R^2/tau" and gd.D > 0
+    # 40 τ is far too short for the diffusive window: "not resolved", with a bound; the
+    # paper's window (shown beside it) reads a number from the last lags regardless.
+    d = gd.summary["D"]
+    assert d["unit"] == "R^2/tau" and d["resolved"] is False and d["upper_bound"] > 0
+    assert gd.D_paper > 0
     # A DataFrame round trip keeps every position and the units.
     df = tracks.to_dataframe()
     back = at.Tracks.from_dataframe(df)
     assert (back.time_unit, back.length_unit) == ("tau", "R")
     assert np.array_equal(back.positions, tracks.positions)
-    assert at.GlassyDynamics(radius=1.0, remove_rotation=True).compute(back).D == gd.D
+    again = at.GlassyDynamics(radius=1.0, remove_rotation=True).compute(back)
+    assert again.D_paper == gd.D_paper and again.summary["D"] == d
 
 
 def test_top_level_names_resolve_and_unknown_ones_do_not():

@@ -69,7 +69,10 @@ def test_toy_stages_ran_and_give_units(toy):
     for name in ("tracks", "phase", "sensitivity", "compression", "fusion"):
         assert st[name]["status"] == "ok", st[name].get("reason")
     tracks = st["tracks"]["result"]
-    assert tracks["D_physical"]["unit"] == "um^2/min" and tracks["D_physical"]["value"] > 0
+    # Toy runs of a few τ: the diffusive window has no lags (D "not resolved", with a bound);
+    # the paper's window reads a number from the last lags.
+    assert tracks["D_physical"]["unit"] == "um^2/min" and tracks["D"]["not_resolved"] == 2
+    assert tracks["D_paper_physical"]["value"] > 0 and tracks["D"]["upper_bound"] > 0
     comb = st["compression"]["result"]["combined"]
     assert comb["runs"] == 3
     assert comb["surface_tension_R3"]["physical"]["unit"] == "dyn/cm"
@@ -84,10 +87,13 @@ def test_report_rows_match_summary_json(toy):
     start = md.index(lines[0])
     assert md[start : start + len(lines)] == lines
     # the numbers in the text are those of the stage results
-    d_row = next(r for r in on_disk["rows"] if r["claim"].startswith("D ("))
-    d = on_disk["stages"]["tracks"]["result"]["D_physical"]
+    d_row = next(r for r in on_disk["rows"] if r["claim"].startswith("D (µm²/min) by the paper"))
+    d = on_disk["stages"]["tracks"]["result"]["D_paper_physical"]
     assert fmt(d["value"], d["error"]) in d_row["activetissue"]
     assert d_row["values"]["activetissue"]["value"] == d["value"]
+    bound = on_disk["stages"]["tracks"]["result"]["D"]["upper_bound"]
+    d_row = next(r for r in on_disk["rows"] if r["claim"].startswith("D (µm²/min), diffusive"))
+    assert d_row["activetissue"].startswith("not resolved") and fmt(bound) in d_row["activetissue"]
     tau_row = next(r for r in on_disk["rows"] if r["claim"].startswith("τ_r"))
     q = on_disk["stages"]["compression"]["result"]["combined"]["relaxation_time"]
     if q["value"] is not None:

@@ -46,6 +46,7 @@ _EXPORTS = {
     "read_tracks": "activetissue.io.tracks",
     # analysis
     "GlassyDynamics": "activetissue.analysis.glassy",
+    "DiffusiveWindow": "activetissue.analysis.dynamics",
     "analyze_tracks": "activetissue.analysis.glassy",
     "pair_correlation": "activetissue.analysis.structure",
     "packing_fraction": "activetissue.analysis.structure",

@@ -97,10 +97,15 @@ def test_bootstrap_error_matches_scatter_between_samples():
         steps = rng.normal(0, np.sqrt(2 * 0.5), size=(40, 150, 3))
         res = mean_squared_displacement(np.cumsum(steps, axis=1), per_track=True)
         pt = res.per_track
-        reps = bootstrap_over_cells(res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1)
+        reps = bootstrap_over_cells(
+            res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1, estimator="paper"
+        )
         estimates.append(window_estimates(res.lag, res.msd, 3).D)
         errors.append(np.std(reps["D"], ddof=1))
-        again = bootstrap_over_cells(res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1)
+        np.testing.assert_array_equal(reps["D"], reps["D_paper"])
+        again = bootstrap_over_cells(
+            res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1, estimator="paper"
+        )
         np.testing.assert_array_equal(again["D"], reps["D"])  # seeded: reproducible
     scatter = np.std(estimates, ddof=1)
     assert 0.4 * scatter < np.mean(errors) < 2.5 * scatter
@@ -170,3 +175,79 @@ def test_summary_of_caged_tracks_never_reports_a_negative_d():
     assert result.summary["alpha"]["value"] is None
     assert result.summary["tau_star"]["value"] is None
     assert "not resolved" in format_summary({"input": {}, **result.summary})
+
+
+# -- the diffusive estimator ------------------------------------------------------------
+
+
+def _estimates(pos, radius=0.5, window=None):
+    from activetissue.analysis.dynamics import (
+        diffusive_estimate,
+        gyration_squared,
+        paper_estimate,
+    )
+
+    res = mean_squared_displacement(pos, remove_drift=False)
+    t_c = crossover_time(res.lag, res.alpha2)
+    new = diffusive_estimate(
+        res.lag, res.msd, t_c, 3, radius=radius, window=window, gyration2=gyration_squared(pos)
+    )
+    return new, paper_estimate(res.lag, res.msd, t_c, 3), t_c
+
+
+def test_diffusive_estimate_recovers_the_d_of_caged_hopping():
+    # Caged, then diffusive: a plateau of 6·0.15² R², hops of 1 R every 300 frames; the
+    # long-time D is exactly rate·jump²/6 and the α₂ peak lies near 40 frames.
+    rate, jump = 1 / 300, 1.0
+    # Spread over a ball far larger than their paths: free space, an aggregate's R_g of 155.
+    pos, _ = caged_walkers(400, 3000, cage=0.15, rate=rate, jump=jump, seed=1, ball=200.0)
+    new, paper, t_c = _estimates(pos)
+    assert 25 <= t_c <= 60
+    assert new.resolved, new.reason
+    assert new.D == pytest.approx(rate * jump**2 / 6, rel=0.05)
+    # The window: beyond 3 t_c and MSD >= 1 R² (radius 0.5: 0.25), up to a third of the run.
+    assert new.lag_min >= 3 * t_c and new.lag_max == pytest.approx(1000, abs=1)
+    assert 0.85 < new.alpha < 1.02
+    assert "least-squares line" in new.description and paper.estimator == "paper"
+
+
+def test_diffusive_estimate_is_not_resolved_on_a_run_too_short():
+    rate, jump = 1 / 300, 1.0
+    pos, _ = caged_walkers(200, 240, cage=0.15, rate=rate, jump=jump, seed=2, ball=200.0)
+    new, paper, _ = _estimates(pos)
+    assert not new.resolved and "run too short" in new.reason, new.reason
+    assert np.isnan(new.D) and new.upper_bound > rate * jump**2 / 6
+    assert paper.resolved  # the paper's window gives a number on any run: a biased one
+
+
+def test_diffusive_estimate_is_not_resolved_where_cells_stay_within_a_radius():
+    pos, _ = caged_walkers(200, 1200, cage=0.15, rate=1 / 2000, jump=0.5, seed=3, ball=200.0)
+    new, _, _ = _estimates(pos, radius=1.0)
+    assert not new.resolved and "move less than 1 R" in new.reason, new.reason
+    assert new.upper_bound > 0
+
+
+def test_paper_window_loses_d_in_a_finite_aggregate_the_diffusive_window_keeps_it():
+    """In a finite aggregate the paper's lags (0.8–0.9 T) reach the size plateau: its D
+    falls with the run's length; the diffusive window stops at MSD = R_g²/10 and does not."""
+    free = (1 / 25) * 0.5**2 / 6
+    new, old = [], []
+    for t in (3000, 9000):
+        pos, _ = caged_walkers(300, t, cage=0.15, rate=1 / 25, jump=0.5, seed=4, ball=10.0)
+        a, b, _ = _estimates(pos)
+        new.append(a.D)
+        old.append(b.D)
+    assert new[1] == pytest.approx(new[0], rel=0.05)  # independent of the run's length
+    assert new[1] == pytest.approx(free, rel=0.2)  # a ball of 10 jumps: close to free space
+    assert old[1] < 0.8 * old[0] and old[1] < 0.7 * new[1]
+
+
+def test_diffusive_window_checks_its_fields():
+    from activetissue.analysis.dynamics import DiffusiveWindow
+
+    for field, value in (("min_lag_tc", -1.0), ("max_lag_fraction", 1.5), ("min_span", 1.0)):
+        with pytest.raises(UserError, match=field):
+            DiffusiveWindow(**{field: value})
+    with pytest.raises(UserError, match="max_lag_tc"):
+        DiffusiveWindow(min_lag_tc=3.0, max_lag_tc=2.0)
+    assert "t_c" in DiffusiveWindow().describe()

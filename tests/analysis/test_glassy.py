@@ -11,10 +11,11 @@ from activetissue.io.tracks import Tracks
 
 
 def brownian_tracks(n: int = 400, frames: int = 400, D: float = 0.25, dt: float = 2.0, seed=0):
-    """3D random walks with diffusion constant D (µm²/min), frames every dt min."""
+    """3D random walks with diffusion constant D (µm²/min), frames every dt min, spread over
+    a tissue 400 µm across (far larger than their paths)."""
     rng = np.random.default_rng(seed)
     steps = rng.normal(scale=np.sqrt(2 * D * dt), size=(n, frames, 3))
-    pos = np.cumsum(steps, axis=1)
+    pos = rng.uniform(-200, 200, size=(n, 1, 3)) + np.cumsum(steps, axis=1)
     rows = [
         {"particle": i, "frame": f, "x": pos[i, f, 0], "y": pos[i, f, 1], "z": pos[i, f, 2]}
         for i in range(n)

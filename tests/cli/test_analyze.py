@@ -180,3 +180,27 @@ def test_a_bad_setting_is_one_line(tmp_path, trackpy_csv, capsys, extra, message
     assert code == 2 and len(err) == 1, err
     assert err[0].startswith(f"activetissue: error: {message}"), err[0]
     assert not out.exists()
+
+
+def test_a_bad_table_names_the_flag_that_repairs_it(trackpy_csv, tmp_path, capsys):
+    from activetissue.errors import UserError
+    from activetissue.io.tracks import read_tracks
+
+    df = pd.read_csv(trackpy_csv)
+    nan, dup = df.copy(), pd.concat([df, df.iloc[[3]]])
+    nan.loc[5, "x"] = np.nan
+    units = ["--frame-interval", "2min", "--length-unit", "um", "--quiet"]
+    for table, flag, keyword in (
+        (nan, "--drop-nan", "drop_nan=True"),
+        (dup, "--duplicates first", "duplicates='first'"),
+    ):
+        path = tmp_path / "bad.csv"
+        table.to_csv(path, index=False)
+        assert main(["analyze", str(path), "--out", str(tmp_path / "a"), *units]) == 2
+        err = capsys.readouterr().err.strip()
+        assert f"give {flag}" in err and "=" not in err.split(";")[-1], err
+        with pytest.raises(UserError, match=keyword):  # in Python, the argument
+            read_tracks(path, frame_interval="2min")
+        repair = flag.split()
+        out = str(tmp_path / f"b{len(repair)}")
+        assert main(["analyze", str(path), "--out", out, *units, *repair]) == 0

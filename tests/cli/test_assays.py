@@ -35,6 +35,7 @@ def test_compress_command(tmp_path, small_droplet_file, capsys):
                 str(small_droplet_file),
                 "--out",
                 str(out),
+                "--force",
                 "--set",
                 "strain=2",
             ]
@@ -67,7 +68,7 @@ def test_fuse_command(tmp_path, small_droplet_file, capsys):
     ]
     assert main(argv) == 0
     assert (out / "aspect_ratio.csv").exists() and (out / "summary.json").exists()
-    assert main(["fuse", "--droplets", drops[0], "--out", str(out)]) == 2
+    assert main(["fuse", "--droplets", drops[0], "--out", str(out), "--force"]) == 2
     assert "two GSD files" in capsys.readouterr().err
 
 

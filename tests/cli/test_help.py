@@ -87,3 +87,71 @@ def test_failed_commands_leave_no_folder(tmp_path, capsys):
         assert main(argv) == 2
         assert "no such GSD file" in capsys.readouterr().err
         assert not out.exists(), argv
+
+
+def _subcommands():
+    import argparse
+
+    from activetissue.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+def test_every_default_is_written_one_way():
+    """An option with a default says "(default X)", never a bare "(X)"."""
+    import argparse
+
+    flags = (argparse._HelpAction, argparse._StoreConstAction, argparse._AppendAction)
+    for name, parser in _subcommands().items():
+        for action in parser._actions:
+            if not action.option_strings or isinstance(action, flags) or action.default is None:
+                continue
+            shown = f"{action.default:g}" if isinstance(action.default, float) else action.default
+            assert "default" in action.help, (name, action.option_strings)
+            assert not action.help.endswith(f"({shown})"), (name, action.help)
+
+
+def test_set_keys_are_not_cut_at_an_abbreviation(capsys):
+    text = help_text(capsys, ["analyze"])
+    formats = next(line for line in text.splitlines() if line.strip().startswith("formats="))
+    assert formats.count("(") == formats.count(")"), formats  # not cut at "(e.g"
+
+
+def test_measured_curves_state_their_units_and_defaults(capsys):
+    curve = " ".join(help_text(capsys, ["analyze-compression"]).split())
+    assert "Units:" in curve
+    assert "undeformed radius of the aggregate for the Hertz fit, e.g. 160um (default: R1)" in curve
+    assert "(default um)" in curve and "(default s)" in curve and "(default dyn)" in curve
+    movie = " ".join(help_text(capsys, ["analyze-fusion"]).split())
+    assert "Units:" in movie and "(default 2)" in movie and "(default auto" in movie
+
+
+def test_run_lists_the_configuration_keys(capsys):
+    import dataclasses
+
+    from activetissue.io.config import RunConfig
+
+    text = help_text(capsys, ["run"])
+    keys = text.split("Keys of the configuration", 1)[1]
+    for field in dataclasses.fields(RunConfig):
+        if field.name != "model":
+            shown = "(required)" if field.default == "" else typed_default(field.default)
+            assert f"{field.name}={shown}" in keys, field.name
+    assert "model.KEY=VALUE" in keys
+
+
+def test_compress_says_which_walls_move(capsys):
+    from activetissue.assays.compression.options import CompressionOptions
+
+    text = " ".join(help_text(capsys, ["compress"]).split())
+    assert CompressionOptions().closing == "both"
+    assert "by default both walls move" in text and "closing=top" in text
+
+
+def test_reproduce_states_the_fusion_it_runs(capsys):
+    from activetissue.reproduce.sizes import stage_sizes
+
+    full = stage_sizes("full")["fusion"]
+    text = " ".join(help_text(capsys, ["reproduce"]).split())
+    assert f"2 × {full['cells']:,} cells over {full['duration']:,.0f} τ" in text

@@ -152,7 +152,11 @@ def test_analyze_tracks_and_bad_table(tmp_path, capsys):
     ]
     assert main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["D"]["unit"] and summary["D"]["value"] > 0
+    # 80 min of 8 µm cells moving 0.9 µm a frame: within a radius, D is "not resolved" with
+    # a bound from the diffusive window's end; the paper's window gives a number beside it.
+    d = summary["D"]
+    assert d["unit"] == "um^2/min" and (d["value"] or d["upper_bound"]) > 0
+    assert summary["D_paper"]["value"] > 0 and summary["window"]["estimator"] == "diffusive"
     bad = tmp_path / "bad.csv"
     pd.DataFrame(rows).drop(columns="frame").to_csv(bad, index=False)
     line = one_line_error(
@@ -182,3 +186,26 @@ def test_droplet_from_a_ball(tmp_path, capsys):
     assert len(pos) == 150 and log["initial_shape"] == "ball"
     assert roundness(pos)["round"]
     assert "invalid choice" in one_line_error(capsys, ["droplet", "--shape", "disc", "--out", "x"])
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["demo", "--cells", "40", "--time", "-10"], "time: -10"),
+        (["demo", "--cells", "40", "--time", "15"], "time: 15"),  # shorter than the transient
+        (["demo", "--cells", "1"], "cells"),
+        (["demo", "--cells", "40", "--seed", "-1"], "seed"),
+        (["droplet", "--cells", "40", "--max-rounding-time", "-5"], "max_rounding_time"),
+    ],
+)
+def test_options_are_checked_before_any_work(tmp_path, capsys, monkeypatch, argv, needle):
+    import activetissue.assays.droplet as droplet
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("a droplet was prepared before the options were checked")
+
+    monkeypatch.setattr(droplet, "minimize_fire", no_work)
+    out = tmp_path / "out"
+    line = one_line_error(capsys, [*argv, "--out", str(out)])
+    assert needle in line
+    assert not out.exists()

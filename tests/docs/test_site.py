@@ -108,3 +108,28 @@ def test_an_options_page_tables_every_field() -> None:
     assert keys == list(CalibrationTargets.field_names())
     assert "| `phi_error` | `0.1` |" in table
     assert api.options_tables("activetissue.units") == ""  # no options there
+
+
+def test_relative_roles_resolve_against_the_page_module():
+    from types import SimpleNamespace
+
+    roles = _hook("sphinx_roles")
+
+    def page(module):
+        return SimpleNamespace(file=SimpleNamespace(src_uri=f"api/{module}.md"))
+
+    html = "(:mod:<code>.setup</code>) and :func:<code>~.write.run_header</code>"
+    package = roles.on_page_content(html, page("activetissue.assays.compression"), None, None)
+    module = roles.on_page_content(html, page("activetissue.assays.compression.run"), None, None)
+    for out in (package, module):
+        assert ":mod:" not in out and ":func:" not in out
+        assert 'identifier="activetissue.assays.compression.setup"' in out
+        assert 'identifier="activetissue.assays.compression.write.run_header"' in out
+        assert "<code>.setup</code>" not in out and "<code>run_header</code>" in out
+    # off the API pages a relative role still loses its role, linked by its own name
+    assert ":mod:" not in roles.on_page_content(html, SimpleNamespace(), None, None)
+
+
+def test_wide_tables_are_set_to_fit():
+    css = (DOCS / "stylesheets" / "extra.css").read_text(encoding="utf-8")
+    assert ":has(tr > :nth-child(10))" in css and "font-size" in css

@@ -31,3 +31,32 @@ def test_failed_write_keeps_the_old_file(tmp_path):
         atomic_write(path, broken)
     assert json.loads(path.read_text()) == {"ok": True}
     assert [p.name for p in tmp_path.iterdir()] == ["s.json"]
+
+
+@pytest.mark.parametrize(("umask", "mode"), [(0o022, 0o644), (0o002, 0o664), (0o077, 0o600)])
+def test_written_files_get_the_mode_open_would_give(tmp_path, umask, mode):
+    """0666 less the umask, whatever mode the writer made its temporary file with."""
+    import os
+    import stat
+
+    from activetissue.io.jsonio import atomic_path, default_file_mode
+    from activetissue.io.trajectory import TrajectoryWriter, make_frame
+
+    old = os.umask(umask)
+    try:
+        assert default_file_mode() == mode
+        paths = [write_json(tmp_path / "a.json", {"x": 1})]
+        paths.append(atomic_write(tmp_path / "b.csv", lambda fh: fh.write("x\n1\n")))
+        with atomic_path(tmp_path / "c.bin") as tmp:
+            tmp.write_bytes(b"1")
+            tmp.chmod(0o600)  # as tempfile.mkstemp makes it
+        paths.append(tmp_path / "c.bin")
+        with TrajectoryWriter(tmp_path / "d.gsd") as w:  # gsd makes its files 0660 less umask
+            w.append(make_frame(np.zeros((2, 3)), np.ones(2), step=0, time=0.0))
+        paths.append(tmp_path / "d.gsd")
+        assert {p.name: stat.S_IMODE(p.stat().st_mode) for p in paths} == {
+            p.name: mode for p in paths
+        }
+    finally:
+        os.umask(old)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.csv", "c.bin", "d.gsd"]

@@ -36,8 +36,9 @@ def check_outputs(out, figures):
 
 @pytest.fixture
 def track_csv(tmp_path):
-    # Caged cells in µm: R = 8 µm, cages of 0.8 µm, hops of 16 µm, frames every 2 min.
-    pos, _ = caged_walkers(40, 120, cage=0.1, rate=0.01, jump=2.0, seed=3)
+    # Caged cells in µm: R = 8 µm, cages of 0.8 µm, hops of 16 µm, frames every 2 min, spread
+    # over an explant 480 µm across.
+    pos, _ = caged_walkers(40, 120, cage=0.1, rate=0.01, jump=2.0, seed=3, ball=30.0)
     pos = 8.0 * pos + 100.0
     n, t, _ = pos.shape
     df = pd.DataFrame(
@@ -73,13 +74,15 @@ def test_track_csv(tmp_path, track_csv):
     assert summary["n_tracks"] == 40 and summary["n_frames"] == 118  # 2 frames skipped
     assert summary["input"]["kind"] == "experiment"
     assert summary["D"]["unit"] == "um^2/min" and summary["t_c"]["unit"] == "min"
-    for key in ("D", "D_fit", "alpha", "t_c", "tau_star"):
+    for key in ("D", "D_paper", "alpha", "t_c", "tau_star"):
         assert summary[key]["value"] is not None and summary[key]["error"] is not None
+    assert summary["window"]["estimator"] == "diffusive" and summary["window"]["unit"] == "min"
+    assert summary["window"]["lag_min"] >= 3 * summary["t_c"]["value"]
     assert summary["t_c"]["value"] >= 4.0
     D, t_c = summary["D"]["value"], summary["t_c"]["value"]
     assert summary["tau_star"]["value"] == pytest.approx(D * t_c / 64.0)
     # Hops of 16 µm at a rate of 0.01 per 2-min frame: D = rate ℓ² / 6 per frame interval.
-    assert summary["D_fit"]["value"] == pytest.approx(0.01 * 16**2 / 6 / 2.0, rel=0.35)
+    assert summary["D"]["value"] == pytest.approx(0.01 * 16**2 / 6 / 2.0, rel=0.35)
     assert summary["phi"] is None
     assert summary["caging"]["n_events"] > 5
     assert (out / "events.csv").is_file()
@@ -88,7 +91,7 @@ def test_track_csv(tmp_path, track_csv):
     assert "um^2/min" in text and "tau*" in text and len(text.splitlines()) >= 5
 
 
-def write_gsd(path, n=300, frames=60, diff=0.005, seed=0):
+def write_gsd(path, n=300, frames=140, diff=0.02, seed=0):
     rng = np.random.default_rng(seed)
     pts = rng.uniform(-1, 1, size=(4 * n, 3))
     pts = pts[np.sum(pts**2, axis=1) < 1][:n] * n ** (1 / 3)
@@ -110,9 +113,9 @@ def test_gsd_trajectory(tmp_path):
     check_outputs(out, ["msd.png", "alpha2.png", "gofr.png"])
     assert summary["input"]["kind"] == "simulation"
     assert summary["simulation_parameters"] == {"seed": 0, "dt": 0.01}
-    assert summary["n_tracks"] == 300 and summary["n_frames"] == 40  # first 20 tau skipped
+    assert summary["n_tracks"] == 300 and summary["n_frames"] == 120  # first 20 tau skipped
     assert summary["D"]["unit"] == "R^2/tau"
-    assert summary["D"]["value"] == pytest.approx(0.005, rel=0.25)
+    assert summary["D"]["value"] == pytest.approx(0.02, rel=0.25)
     assert summary["alpha"]["value"] == pytest.approx(1.0, abs=0.2)
     assert summary["arrested"] is False
     expected = packing_fraction(last, radii).phi
@@ -220,3 +223,26 @@ def test_the_default_track_length_is_the_readers():
 
     assert MIN_TRACK_LENGTH == DEFAULT_MIN_TRACK_LENGTH
     assert AnalysisOptions().min_track_length == DEFAULT_MIN_TRACK_LENGTH
+
+
+def test_the_estimator_defaults_are_the_analysis():
+    from activetissue.analysis.dynamics import ESTIMATORS, DiffusiveWindow
+    from activetissue.pipelines import analysis_options as ao
+
+    assert ao.ESTIMATORS == ESTIMATORS
+    assert ao.DIFFUSIVE_WINDOW == DiffusiveWindow().to_dict()
+    assert ao.AnalysisOptions().diffusive_window() == DiffusiveWindow()
+
+
+def test_the_estimator_and_its_window_are_options(tmp_path, track_csv):
+    common = dict(frame_interval="2min", length_unit="um", radius="8um", n_bootstrap=0)
+    paper = analyze_path(track_csv, tmp_path / "p", estimator="paper", **common)
+    assert paper["window"]["estimator"] == "paper"
+    assert paper["D"]["value"] == paper["D_paper"]["value"]
+    assert paper["options"]["estimator"] == "paper"
+    narrow = analyze_path(track_csv, tmp_path / "n", diffusive_max_lag_fraction=0.2, **common)
+    # 238 min of tracks: by a fifth of them (48 min) the cells have barely moved one radius.
+    assert narrow["D"]["resolved"] is False and "less than 1 R" in narrow["D"]["reason"]
+    assert narrow["window"]["rule"]["max_lag_fraction"] == 0.2
+    with pytest.raises(UserError, match="diffusive_max_lag_tc"):
+        analyze_path(track_csv, tmp_path / "x", diffusive_max_lag_tc=2.0, **common)

@@ -95,6 +95,9 @@ def _dynamics(path, out, n_frames):
         skip=0,
         max_lag=n_frames // 2,  # lags with at least half the movie's time origins
         n_bootstrap=0,
+        # A 2-hour movie at τ = 78 s is a few t_c: the diffusive window cannot resolve D,
+        # so compare the paper's window, the same estimator on both.
+        estimator="paper",
     )
     # The same estimator on both: the α₂ maximum, also where it is "not resolved" (at the
     # end of a short movie's lags), in which case it is reported as the lower bound.

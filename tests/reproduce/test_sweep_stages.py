@@ -55,7 +55,8 @@ def _direct(ctx: Context, seed: int, **values) -> dict:
     s = SIZES["phase"]
     drop = ctx.droplet(s["cells"], seed)  # read back from DIR/droplets/
     params = replace(ctx.params, **values)
-    return run_and_measure(ctx, drop, params, s["duration"], s["transient"], seed)
+    out = run_and_measure(ctx, drop, params, s["duration"], s["transient"], seed)
+    return json.loads(json.dumps(json_clean(out)))  # as a cache holds it: NaN is null
 
 
 def test_phase_points_run_as_run_and_measure(serial):

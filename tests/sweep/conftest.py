@@ -36,14 +36,20 @@ def sweep_text(
     extra: str = "",
     model: str = "persistence_time = 0.1",
     cells: int | None = None,
+    estimator: str = "paper",
 ) -> str:
-    """A tiny sweep: 48-cell cluster, 1 τ transient, frames every 0.1 τ."""
+    """A tiny sweep: 48-cell cluster, 1 τ transient, frames every 0.1 τ.
+
+    Runs of a few τ have no diffusive window (D "not resolved"), so the plumbing is tested
+    with the paper's window unless ``estimator`` says otherwise.
+    """
     run_cells = f"cells = {cells}\n" if cells else ""
     drop = f'path = "{droplet}"' if droplet is not None else "seed = 0"
     return (
         f'name = "tiny"\nseed = 7\nseeds = {seeds}\n{extra}\n'
         f"[run]\ndt = 0.01\nduration = {duration}\ntransient = 1.0\noutput_interval = 0.1\n"
         f"{run_cells}\n[model]\n{model}\n\n[axes]\n{axes}\n\n[droplet]\n{drop}\n"
+        f'\n[observables]\nestimator = "{estimator}"\n'
     )
 
 

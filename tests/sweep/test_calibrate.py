@@ -67,12 +67,10 @@ def test_paper_targets_and_time_unit():
         experimental_targets(D=0.2, radius="8um")
 
 
-def test_targets_from_tracks(tmp_path):
-    """Brownian tracks with D = 0.25 µm²/min: the pipeline's D comes back in µm²/min."""
-    rng = np.random.default_rng(0)
-    n, frames, dt, d = 200, 40, 2.0, 0.25
+def _brownian_tracks(path, rng, n, frames, dt, d):
+    """Brownian tracks (µm, frames of ``dt`` min) spread over a tissue 400 µm across."""
     steps = rng.normal(0, math.sqrt(2 * d * dt), size=(n, frames, 3))
-    pos = np.cumsum(steps, axis=1)
+    pos = rng.uniform(-200, 200, size=(n, 1, 3)) + np.cumsum(steps, axis=1)
     table = pd.DataFrame(
         {
             "particle": np.repeat(np.arange(n), frames),
@@ -82,17 +80,26 @@ def test_targets_from_tracks(tmp_path):
             "z": pos[..., 2].ravel(),
         }
     )
-    path = tmp_path / "tracks.csv"
     table.to_csv(path, index=False)
-    # Brownian tracks have no crossover: t_c is "not resolved" and must be given.
+    return path
+
+
+def test_targets_from_tracks(tmp_path):
+    """Brownian tracks with D = 0.25 µm²/min: the pipeline's D comes back in µm²/min."""
+    rng = np.random.default_rng(0)
+    d = 0.25
+    # 80 min: α₂ is noise that peaks at the last lags, t_c is "not resolved" and must be given.
+    short = _brownian_tracks(tmp_path / "short.csv", rng, 200, 40, 2.0, d)
     with pytest.raises(UserError, match="t_c is not resolved"):
-        experimental_targets(tracks=path, frame_interval="2min", length_unit="um", radius="8um")
+        experimental_targets(tracks=short, frame_interval="2min", length_unit="um", radius="8um")
+    # 300 min: the cells move several radii.
+    path = _brownian_tracks(tmp_path / "tracks.csv", rng, 200, 150, 2.0, d)
     t = experimental_targets(
         tracks=path, frame_interval="2min", length_unit="um", radius="8um", t_c="20min"
     )
     assert t["t_c"] == 20.0
-    # The paper's window (lags 80–90 % of the longest) has few time origins: compare with the
-    # bootstrap error the pipeline reports.
+    # D from the diffusive window (lags 60-100 min: 3 t_c to a third of the tracks), within
+    # the bootstrap error the pipeline reports.
     assert 0 < t["D_error"] < 0.3 * d
     assert abs(t["D"] - d) < 3 * t["D_error"]
     assert t["curves"]["lag"].iloc[1] == pytest.approx(2.0)

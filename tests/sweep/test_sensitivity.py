@@ -56,13 +56,24 @@ def test_design_points():
         design_points(AT, ["adhesion"], 1.5)
 
 
+def test_design_points_run_persistence_times_as_the_engine_does():
+    # 0.07 ± 10 % is 0.077 and 0.063: at dt 0.01 τ the engine runs 8 and 6 steps.
+    pts = design_points(AT, ["persistence_time"], 0.1, dt=0.01)
+    assert [p["persistence_time"] for p in pts] == [0.07, 0.08, 0.06]
+    pts = design_points({**AT, "persistence_time": 0.047}, ["active_force"], 0.1, dt=0.01)
+    assert {p["persistence_time"] for p in pts} == {0.05}  # the centre as it runs
+    with pytest.raises(UserError, match="less than one time step"):
+        design_points({**AT, "persistence_time": 0.04}, ["persistence_time"], 0.1, dt=0.02)
+
+
 def test_central_differences_known_answer(tmp_path):
     res = sensitivity(AT, seeds=2, step=0.1, out_dir=tmp_path, evaluate=power_law(), progress=False)
     for o, powers in POWERS.items():
         for x, a in powers.items():
             s = res["sensitivity"][o][x]
-            # Linear central difference of x^a with a ±10 % step, exactly:
-            assert s["value"] == pytest.approx((1.1**a - 0.9**a) / 0.2, rel=1e-9)
+            # Linear central difference of x^a, exactly, over the step run (p_t: 0.06-0.08).
+            hi, lo = (8 / 7, 6 / 7) if x == "persistence_time" else (1.1, 0.9)
+            assert s["value"] == pytest.approx((hi**a - lo**a) / (hi - lo), rel=1e-9)
             assert s["log_estimate"] == pytest.approx(a, rel=1e-9)
             assert s["error"] == pytest.approx(0.0, abs=1e-12)  # no seed scatter
     assert res["center"]["D"]["value"] == pytest.approx(2.1e-4)
@@ -72,6 +83,9 @@ def test_central_differences_known_answer(tmp_path):
     assert "6.6" in text and "sigma" in text
 
 
+# p_t(1 ± 0.1) = 0.077 and 0.063 are not whole numbers of steps of 0.01 τ: the power-law
+# evaluator answers at the values asked, the engine would run 0.08 and 0.06.
+@pytest.mark.rounds_persistence
 def test_error_bars_from_seed_scatter():
     res = sensitivity(AT, seeds=8, evaluate=power_law(noise=0.05, seed=3), progress=False)
     s = res["sensitivity"]["D"]["active_force"]

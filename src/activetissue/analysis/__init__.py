@@ -1,8 +1,8 @@
 """Analysis of simulated and experimental cell tracks.
 
 * :mod:`.msd` — MSD and fourth moment by FFT, drift and rotation removal;
-* :mod:`.dynamics` — α(t), the paper's window estimators of α and D, long-time fit of D,
-  non-Gaussian parameter α₂, t_c, τ*, bootstrap over cells;
+* :mod:`.dynamics` — α(t), the estimators of α and D (the diffusive window, the default, and
+  the paper's rank window), non-Gaussian parameter α₂, t_c, τ*, bootstrap over cells;
 * :mod:`.caging` — cage-breaking events;
 * :mod:`.structure` — g(r) with edge correction, outer radius, packing fraction, Voronoi
   volumes, asphericity;
@@ -14,11 +14,16 @@ Reading files, drawing and writing live above, in :mod:`activetissue.pipelines.a
 
 from activetissue.analysis.caging import cage_breaking_events
 from activetissue.analysis.dynamics import (
+    ESTIMATORS,
     FIT_WINDOW,
     PAPER_WINDOW,
+    DiffusionEstimate,
+    DiffusiveWindow,
     WindowEstimate,
     bootstrap_over_cells,
     crossover_time,
+    diffusive_estimate,
+    estimate_diffusion,
     fit_diffusion,
     local_slope,
     non_gaussian_parameter,
@@ -46,9 +51,12 @@ from activetissue.analysis.structure import (
 )
 
 __all__ = [
+    "ESTIMATORS",
     "FIT_WINDOW",
     "PAPER_WINDOW",
     "AnalysisResult",
+    "DiffusionEstimate",
+    "DiffusiveWindow",
     "GlassyDynamics",
     "Gyration",
     "MSDResult",
@@ -61,6 +69,8 @@ __all__ = [
     "bootstrap_over_cells",
     "cage_breaking_events",
     "crossover_time",
+    "diffusive_estimate",
+    "estimate_diffusion",
     "fit_diffusion",
     "hull_depth",
     "local_slope",

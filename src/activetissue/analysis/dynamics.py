@@ -14,9 +14,36 @@ Paper's estimators (Schötz et al. 2013, SI "Calibrating the model")
 * t_c: lag of the maximum of α₂(t) at lags ≥ ``min_lag`` (:func:`crossover_time`).
 * τ* = D t_c / R² (:func:`tau_star`).
 
-Also offered: D from a least-squares line through the long-time MSD (:func:`fit_diffusion`,
-default window: ranks [0.5, 0.9)) and bootstrap uncertainties of all of these from resampling
-cells with replacement (:func:`bootstrap_over_cells`).
+The diffusive estimator (the default, :func:`diffusive_estimate`)
+-----------------------------------------------------------------
+On a run of length T the paper's window lies at lags 0.8–0.9 T, where each cell contributes
+fewer than two independent displacements and every time origin lies in the first fifth of the
+run: a droplet that still relaxes there (its size or shape drifting after preparation) or a
+slow collective deformation adds a displacement that grows faster than diffusion, the local
+slope climbs above 1 and D comes out too large, by an amount that shrinks as the run grows.
+The diffusive estimator reads D where the MSD is diffusive and well sampled instead:
+
+* lags from ``max(min_lag_tc · t_c, the first lag with MSD ≥ min_msd · R²)`` (beyond the
+  cage escape, and after the cells have moved a cell radius, below which the paper finds α
+  unreliable) up to ``max_lag_fraction · T`` (by default T/3: at least three independent
+  displacements per cell, origins spread over two thirds of the run), ``max_lag_tc · t_c``
+  if given, or the first lag where the MSD reaches ``max_msd_rg`` times the aggregate's
+  squared radius of gyration R_g² (by default R_g²/10, a displacement of a third of R_g:
+  beyond it the aggregate's finite size bends the MSD over, towards its plateau of about
+  2 R_g²), whichever comes first;
+* D from the least-squares line MSD = 2 d D t + c over those lags (the intercept absorbs the
+  cage plateau), α from the least-squares slope of log MSD against log t over the same lags;
+* "not resolved" — with the apparent D at the window's end, MSD/(2 d t), as an upper bound
+  (it is one wherever the MSD grows sub-diffusively towards its diffusive line) — when t_c is
+  not resolved (no cage escape in the data; where α₂ stays below :data:`NO_CAGE_ALPHA2` up to
+  the window's end the displacements are Gaussian, there is no cage, and the window starts at
+  the MSD bound alone), when the MSD stays below ``min_msd`` · R² up to
+  the window's end, or when the window spans less than a factor ``min_span`` in lag (the run
+  is too short; the reason says how long it must be).
+
+Also offered: :func:`fit_diffusion` (a least-squares line over any window) and bootstrap
+uncertainties of all of these from resampling cells with replacement
+(:func:`bootstrap_over_cells`).
 """
 
 from __future__ import annotations
@@ -30,7 +57,89 @@ from activetissue.errors import UserError
 PAPER_WINDOW = (0.8, 0.9)
 """Rank fractions of the MSD values that make the paper's window for α and D."""
 FIT_WINDOW = (0.5, 0.9)
-"""Default rank fractions for the linear fit of the long-time MSD."""
+"""Default rank fractions of :func:`fit_diffusion` when no lag range is given."""
+ESTIMATORS = ("diffusive", "paper")
+NO_CAGE_ALPHA2 = 0.05
+"""Where α₂ stays below this up to the diffusive window's end the displacements are Gaussian
+(no caging): the window then does not wait for a crossover time."""
+"""Estimators of D and α: the diffusive window (default) and the paper's rank window."""
+
+
+@dataclass(frozen=True)
+class DiffusiveWindow:
+    """Where the diffusive estimator reads D and α (:func:`diffusive_estimate`).
+
+    Attributes
+    ----------
+    min_lag_tc : float
+        The window starts at least this many crossover times t_c in (default 3: beyond the
+        cage escape).
+    min_msd : float
+        ... and where the MSD has reached this many squared cell radii (default 1: the cells
+        have moved one radius). Ignored when no cell radius is known.
+    max_lag_fraction : float
+        The window ends at this fraction of the longest lag T (default 1/3: three
+        independent displacements per cell).
+    max_lag_tc : float or None
+        ... or at this many t_c, if earlier (to compare runs of different lengths over the
+        same window in units of t_c); None: no such bound.
+    max_msd_rg : float or None
+        ... or where the MSD reaches this many times the aggregate's squared radius of
+        gyration (default 0.1), if earlier; None: no such bound.
+    min_span : float
+        Fewest factor between the window's last and first lag (default 1.5); a shorter
+        window means the run is too short (or the aggregate too small for its cells'
+        mobility), and D is not resolved.
+    """
+
+    min_lag_tc: float = 3.0
+    min_msd: float = 1.0
+    max_lag_fraction: float = 1.0 / 3.0
+    max_lag_tc: float | None = None
+    max_msd_rg: float | None = 0.1
+    min_span: float = 1.5
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.min_lag_tc) and self.min_lag_tc >= 0):
+            raise UserError(f"min_lag_tc: {self.min_lag_tc} out of range (must be >= 0)")
+        if not (np.isfinite(self.min_msd) and self.min_msd >= 0):
+            raise UserError(f"min_msd: {self.min_msd} out of range (must be >= 0)")
+        if not 0 < self.max_lag_fraction <= 1:
+            raise UserError(
+                f"max_lag_fraction: {self.max_lag_fraction} out of range (must be in (0, 1])"
+            )
+        if self.max_lag_tc is not None and not self.max_lag_tc > self.min_lag_tc:
+            raise UserError(
+                f"max_lag_tc: {self.max_lag_tc} out of range (must be > min_lag_tc, "
+                f"{self.min_lag_tc})"
+            )
+        if self.max_msd_rg is not None and not self.max_msd_rg > 0:
+            raise UserError(f"max_msd_rg: {self.max_msd_rg} out of range (must be > 0)")
+        if not self.min_span > 1:
+            raise UserError(f"min_span: {self.min_span} out of range (must be > 1)")
+
+    def describe(self) -> str:
+        """The window's rule in words (recorded in summaries)."""
+        ends = [f"{self.max_lag_fraction:.3g} of the longest lag"]
+        if self.max_lag_tc is not None:
+            ends.append(f"{self.max_lag_tc:g} t_c")
+        if self.max_msd_rg is not None:
+            ends.append(f"MSD = {self.max_msd_rg:g} R_g^2")
+        end = ends[0] if len(ends) == 1 else f"the earliest of {', '.join(ends)}"
+        return (
+            f"lags from max({self.min_lag_tc:g} t_c, MSD >= {self.min_msd:g} R^2) to {end}, "
+            f"spanning at least a factor {self.min_span:g}"
+        )
+
+    def to_dict(self) -> dict[str, float | None]:
+        return {
+            "min_lag_tc": self.min_lag_tc,
+            "min_msd": self.min_msd,
+            "max_lag_fraction": self.max_lag_fraction,
+            "max_lag_tc": self.max_lag_tc,
+            "max_msd_rg": self.max_msd_rg,
+            "min_span": self.min_span,
+        }
 
 
 def non_gaussian_parameter(msd: np.ndarray, msd4: np.ndarray, dim: int = 3) -> np.ndarray:
@@ -185,6 +294,246 @@ def fit_diffusion(
     return float(slope / (2 * dim)), float(intercept), window
 
 
+@dataclass(frozen=True)
+class DiffusionEstimate:
+    """D and α read from one window of lags, by one estimator, or why they are not resolved.
+
+    Attributes
+    ----------
+    estimator : str
+        ``"diffusive"`` or ``"paper"`` (:data:`ESTIMATORS`).
+    D : float
+        Diffusion constant, L²/T (NaN when the window is empty).
+    alpha : float
+        Log–log slope of the MSD over the window (dimensionless).
+    lag_min : float
+        The window's first lag, in T (NaN when there is none).
+    lag_max : float
+        The window's last lag, in T (NaN when there is none).
+    window : ndarray of bool
+        Which lags are in the window.
+    resolved : bool
+        Whether D and α are results (see the module notes for when they are not).
+    reason : str
+        Why not; empty when resolved.
+    upper_bound : float
+        The apparent D, MSD/(2 d t), at the window's end (diffusive estimator) or at the
+        longest lag (paper's): reported in place of D when D is not resolved, in L²/T.
+    description : str
+        The estimator and its lags in words, for summaries.
+    """
+
+    estimator: str
+    D: float
+    alpha: float
+    lag_min: float
+    lag_max: float
+    window: np.ndarray
+    resolved: bool
+    reason: str
+    upper_bound: float
+    description: str
+
+
+def gyration_squared(positions: np.ndarray) -> float:
+    """Mean over frames of the squared radius of gyration of the cells present, in L².
+
+    Parameters
+    ----------
+    positions : ndarray (n_tracks, n_frames, dim)
+        NaN where a track has no detection.
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    present = np.isfinite(pos[..., 0])
+    count = present.sum(axis=0)
+    keep = count >= 2
+    if not keep.any():
+        return float("nan")
+    filled = np.where(present[..., None], pos, 0.0)
+    centre = filled.sum(axis=0) / np.maximum(count, 1)[:, None]
+    dev2 = np.where(present, ((filled - centre[None]) ** 2).sum(axis=-1), 0.0)
+    return float(np.mean(dev2.sum(axis=0)[keep] / count[keep]))
+
+
+def _apparent_d(lag: np.ndarray, msd: np.ndarray, at: float, dim: int) -> float:
+    """MSD(t)/(2 d t) at the lag nearest ``at`` (L²/T), NaN without data."""
+    if len(lag) == 0 or not np.isfinite(at):
+        return float("nan")
+    k = int(np.argmin(np.abs(lag - at)))
+    return float(max(msd[k], 0.0) / (2 * dim * lag[k]))
+
+
+def diffusive_estimate(
+    lag: np.ndarray,
+    msd: np.ndarray,
+    t_c: float,
+    dim: int = 3,
+    *,
+    radius: float | None = None,
+    window: DiffusiveWindow | None = None,
+    t_c_resolved: bool = True,
+    gyration2: float | None = None,
+    alpha2: np.ndarray | None = None,
+) -> DiffusionEstimate:
+    """D and α from the diffusive, well-sampled part of the MSD (see the module notes).
+
+    Parameters
+    ----------
+    lag : ndarray
+        Lags in T (lag 0 allowed; it is never in the window).
+    msd : ndarray
+        MSD in L².
+    t_c : float
+        Crossover time (T), the lag of the α₂ maximum (:func:`crossover_time`).
+    dim : int
+        Spatial dimension.
+    radius : float, optional
+        Cell radius R in L, for the ``min_msd`` bound (no such bound without it).
+    window : DiffusiveWindow, optional
+        The window's rule (default :class:`DiffusiveWindow()`).
+    t_c_resolved : bool
+        Whether t_c is a result (:func:`resolution`); D is not resolved without one.
+    gyration2 : float, optional
+        The aggregate's squared radius of gyration R_g² in L² (:func:`gyration_squared`),
+        for the ``max_msd_rg`` bound (no such bound without it).
+    alpha2 : ndarray, optional
+        α₂ at each lag: where it stays below :data:`NO_CAGE_ALPHA2` up to the window's end
+        there is no cage and no crossover to wait for (without it, a cage is assumed).
+    """
+    rule = window or DiffusiveWindow()
+    lag = np.asarray(lag, dtype=np.float64)
+    msd = np.asarray(msd, dtype=np.float64)
+    ok = (lag > 0) & np.isfinite(msd)
+    nan = float("nan")
+    empty = np.zeros(len(lag), dtype=bool)
+    if not ok.any():
+        return DiffusionEstimate(
+            "diffusive", nan, nan, nan, nan, empty, False, "no MSD", nan, rule.describe()
+        )
+    lg, ms = lag[ok], msd[ok]
+    longest = float(lg.max())
+    hi = rule.max_lag_fraction * longest
+    if rule.max_lag_tc is not None and np.isfinite(t_c):
+        hi = min(hi, rule.max_lag_tc * t_c)
+    if rule.max_msd_rg is not None and gyration2 is not None and gyration2 > 0:
+        beyond = np.flatnonzero(ms >= rule.max_msd_rg * gyration2)
+        if len(beyond):
+            hi = min(hi, float(lg[beyond[0]]))
+    upper = _apparent_d(lg, ms, hi, dim)
+    lo = float(lg.min())
+    reason = ""
+    caged = True
+    if alpha2 is not None:
+        a2 = np.asarray(alpha2, dtype=np.float64)
+        early = (lag > 0) & (lag <= hi) & np.isfinite(a2)
+        caged = not (early.any() and np.max(a2[early]) < NO_CAGE_ALPHA2)
+    if caged and not (t_c_resolved and np.isfinite(t_c)):
+        reason = "no crossover time (alpha2 still rising at the end of the data)"
+    else:
+        if caged:
+            lo = max(lo, rule.min_lag_tc * t_c)
+        if radius and rule.min_msd > 0:
+            reached = np.flatnonzero(ms >= rule.min_msd * float(radius) ** 2)
+            if len(reached) == 0 or lg[reached[0]] > hi:
+                reason = (
+                    f"the cells move less than {np.sqrt(rule.min_msd):g} R by the window's "
+                    f"end (MSD {_at(lg, ms, hi):.3g} at {hi:.4g})"
+                )
+            else:
+                lo = max(lo, float(lg[reached[0]]))
+        if not reason and hi < rule.min_span * lo:
+            need = rule.min_span * lo / rule.max_lag_fraction
+            reason = (
+                f"run too short: the window {lo:.4g}-{hi:.4g} spans less than a factor "
+                f"{rule.min_span:g} (it needs data to a lag of about {need:.3g})"
+            )
+    mask = ok & (lag >= lo) & (lag <= hi)
+    if not reason and mask.sum() < 3:
+        reason = f"fewer than 3 lags in the window {lo:.4g}-{hi:.4g}"
+    text = f"least-squares line MSD = {2 * dim} D t + c over {rule.describe()}"
+    if reason:
+        return DiffusionEstimate("diffusive", nan, nan, nan, nan, empty, False, reason, upper, text)
+    slope, _ = np.polyfit(lag[mask], msd[mask], 1)
+    pos = mask & (msd > 0)
+    alpha = float(np.polyfit(np.log(lag[pos]), np.log(msd[pos]), 1)[0]) if pos.sum() >= 2 else nan
+    d = float(slope / (2 * dim))
+    resolved = d > 0
+    return DiffusionEstimate(
+        "diffusive",
+        d,
+        alpha,
+        float(lag[mask].min()),
+        float(lag[mask].max()),
+        mask,
+        resolved,
+        "" if resolved else "no positive MSD slope in the window",
+        upper,
+        text,
+    )
+
+
+def _at(lag: np.ndarray, values: np.ndarray, at: float) -> float:
+    return float(values[int(np.argmin(np.abs(lag - at)))])
+
+
+def paper_estimate(
+    lag: np.ndarray,
+    msd: np.ndarray,
+    t_c: float,
+    dim: int = 3,
+    *,
+    ranks: tuple[float, float] = PAPER_WINDOW,
+) -> DiffusionEstimate:
+    """The paper's α and D (:func:`window_estimates`) with :func:`resolution`'s verdict."""
+    est = window_estimates(lag, msd, dim, ranks)
+    res = resolution(lag, msd, est, t_c, dim)
+    lo, hi = (int(round(100 * x)) for x in ranks)
+    return DiffusionEstimate(
+        "paper",
+        est.D,
+        est.alpha,
+        est.lag_min,
+        est.lag_max,
+        est.window,
+        res.D,
+        res.D_reason,
+        res.D_upper_bound,
+        f"mean of (1/{2 * dim}) dMSD/dt over lags whose MSD ranks {lo}-{hi} % (the paper's)",
+    )
+
+
+def estimate_diffusion(
+    lag: np.ndarray,
+    msd: np.ndarray,
+    t_c: float,
+    dim: int = 3,
+    *,
+    estimator: str = "diffusive",
+    radius: float | None = None,
+    window: DiffusiveWindow | None = None,
+    ranks: tuple[float, float] = PAPER_WINDOW,
+    t_c_resolved: bool = True,
+    gyration2: float | None = None,
+    alpha2: np.ndarray | None = None,
+) -> DiffusionEstimate:
+    """D and α by the named estimator (``"diffusive"``, the default, or ``"paper"``)."""
+    if estimator == "diffusive":
+        return diffusive_estimate(
+            lag,
+            msd,
+            t_c,
+            dim,
+            radius=radius,
+            window=window,
+            t_c_resolved=t_c_resolved,
+            gyration2=gyration2,
+            alpha2=alpha2,
+        )
+    if estimator == "paper":
+        return paper_estimate(lag, msd, t_c, dim, ranks=ranks)
+    raise UserError(f"estimator: {estimator!r} is not one of {', '.join(ESTIMATORS)}")
+
+
 def crossover_time(lag: np.ndarray, alpha2: np.ndarray, min_lag: float = 0.0) -> float:
     """t_c: the lag (in T) of the maximum of α₂(t) among lags > 0 and ≥ ``min_lag``.
 
@@ -214,15 +563,18 @@ def bootstrap_over_cells(
     *,
     n_boot: int = 200,
     seed: int = 0,
+    estimator: str = "diffusive",
+    window: DiffusiveWindow | None = None,
     ranks: tuple[float, float] = PAPER_WINDOW,
-    fit_ranks: tuple[float, float] = FIT_WINDOW,
     min_lag: float = 0.0,
     radius: float = 1.0,
+    gyration2: float | None = None,
 ) -> dict[str, np.ndarray]:
-    """Bootstrap replicates of α, D, D_fit, t_c and τ* from resampling cells.
+    """Bootstrap replicates of α, D, t_c and τ* (and the paper's α and D) from resampling cells.
 
     Each replicate draws n_tracks cells with replacement, pools their pairs into a new MSD
-    and fourth moment, and applies the same estimators.
+    and fourth moment, and applies the same estimators (t_c first, then D and α by
+    ``estimator`` with that replicate's t_c).
 
     Parameters
     ----------
@@ -240,20 +592,24 @@ def bootstrap_over_cells(
         Replicates.
     seed : int
         Seed of the resampling.
+    estimator : str
+        Estimator of D and α (:data:`ESTIMATORS`).
+    window : DiffusiveWindow, optional
+        The diffusive estimator's window rule.
     ranks : (float, float)
         Rank window of the paper's estimator of α and D.
-    fit_ranks : (float, float)
-        Rank window of the linear fit of D.
     min_lag : float
         Smallest lag (T) at which t_c may lie.
     radius : float
-        Cell radius R (L), for τ*.
+        Cell radius R (L), for τ* and the diffusive window's MSD bound.
+    gyration2 : float, optional
+        The aggregate's squared radius of gyration (L²), for the window's confinement bound.
 
     Returns
     -------
     dict of ndarray (n_boot,)
-        Keys ``alpha``, ``D``, ``D_fit``, ``t_c``, ``tau_star``; the standard deviation of
-        each is its bootstrap error.
+        Keys ``alpha``, ``D``, ``t_c``, ``tau_star``, ``alpha_paper``, ``D_paper``; the
+        standard deviation of each (over the finite replicates) is its bootstrap error.
     """
     n_tracks = n_pairs.shape[0]
     rng = np.random.default_rng(seed)
@@ -264,14 +620,32 @@ def bootstrap_over_cells(
         msd = np.where(count > 0, (weights @ sum2) / count, np.nan)
         msd4 = np.where(count > 0, (weights @ sum4) / count, np.nan)
     msd[:, 0] = 0.0
-    out = {k: np.empty(n_boot) for k in ("alpha", "D", "D_fit", "t_c", "tau_star")}
+    keys = ("alpha", "D", "t_c", "tau_star", "alpha_paper", "D_paper")
+    out = {k: np.empty(n_boot) for k in keys}
     for b in range(n_boot):
-        est = window_estimates(lag, msd[b], dim, ranks)
+        a2 = non_gaussian_parameter(msd[b], msd4[b], dim)
+        t_c = crossover_time(lag, a2, min_lag)
+        t_c_ok = resolution(lag, msd[b], window_estimates(lag, msd[b], dim, ranks), t_c, dim).t_c
+        est = estimate_diffusion(
+            lag,
+            msd[b],
+            t_c,
+            dim,
+            estimator=estimator,
+            radius=radius,
+            window=window,
+            ranks=ranks,
+            t_c_resolved=t_c_ok,
+            gyration2=gyration2,
+            alpha2=np.where(lag >= min_lag, a2, np.nan),
+        )
+        paper = paper_estimate(lag, msd[b], t_c, dim, ranks=ranks)
         out["alpha"][b] = est.alpha
         out["D"][b] = est.D
-        out["D_fit"][b] = fit_diffusion(lag, msd[b], dim, ranks=fit_ranks)[0]
-        out["t_c"][b] = crossover_time(lag, non_gaussian_parameter(msd[b], msd4[b], dim), min_lag)
-        out["tau_star"][b] = tau_star(est.D, out["t_c"][b], radius)
+        out["t_c"][b] = t_c
+        out["tau_star"][b] = tau_star(est.D, t_c, radius)
+        out["alpha_paper"][b] = paper.alpha
+        out["D_paper"][b] = paper.D
     return out
 
 

@@ -26,14 +26,17 @@ import pandas as pd
 from activetissue import paper
 from activetissue.analysis.caging import cage_breaking_events
 from activetissue.analysis.dynamics import (
-    FIT_WINDOW,
+    ESTIMATORS,
     PAPER_WINDOW,
+    DiffusionEstimate,
+    DiffusiveWindow,
     Resolution,
-    WindowEstimate,
     bootstrap_over_cells,
     crossover_time,
-    fit_diffusion,
+    estimate_diffusion,
+    gyration_squared,
     local_slope,
+    paper_estimate,
     resolution,
     tau_star,
     window_estimates,
@@ -46,6 +49,7 @@ from activetissue.analysis.structure import (
     pair_correlation,
     voronoi_volumes,
 )
+from activetissue.errors import UserError
 from activetissue.io.tracks import Tracks
 from activetissue.units import diffusion_unit, quantity_dict
 
@@ -74,13 +78,54 @@ def not_resolved(field: dict[str, Any], ok: bool, reason: str, **bound: float) -
     return out
 
 
+def _alpha_text(est: DiffusionEstimate) -> str:
+    if est.estimator == "paper":
+        return "mean of d log MSD/d log t, same window"
+    return "least-squares slope of log MSD against log t, same window"
+
+
+def _estimate_field(
+    est: DiffusionEstimate, value: float, error: float, unit: str, text: str, *, bound: bool = True
+) -> dict[str, Any]:
+    """One estimate as a summary quantity, or "not resolved" with the reason (and bound)."""
+    extra = {"upper_bound": est.upper_bound} if bound else {}
+    return not_resolved(
+        quantity_dict(value, error, unit, estimator=text), est.resolved, est.reason, **extra
+    )
+
+
+def _window_field(
+    est: DiffusionEstimate, unit: str, rule: DiffusiveWindow | None
+) -> dict[str, Any]:
+    """The lags an estimate read (in ``unit``), and the rule that chose them."""
+    idx = np.flatnonzero(est.window)
+    out: dict[str, Any] = {
+        "estimator": est.estimator,
+        "lag_min": est.lag_min if len(idx) else None,
+        "lag_max": est.lag_max if len(idx) else None,
+        "n_lags": len(idx),
+        "contiguous": bool(len(idx) > 0 and np.ptp(idx) + 1 == len(idx)),
+        "unit": unit,
+    }
+    if rule is not None:
+        out["rule"] = rule.to_dict()
+    return out
+
+
 class GlassyDynamics:
-    """MSD, α(t), the paper's window D and α, α₂(t), t_c and τ* of a set of tracks.
+    """MSD, α(t), D and α, α₂(t), t_c and τ* of a set of tracks.
+
+    D and α come from the diffusive window by default (lags beyond 3 t_c where the MSD has
+    reached one cell radius squared, up to a third of the longest lag:
+    :func:`~activetissue.analysis.dynamics.diffusive_estimate`), or from the paper's rank
+    window (``estimator="paper"``); the paper's values are always computed too, as
+    ``D_paper`` and ``alpha_paper``, for comparison.
 
     Parameters
     ----------
     radius : float, optional
-        Cell radius R in the tracks' length unit (1 for simulations); needed for τ*.
+        Cell radius R in the tracks' length unit (1 for simulations); needed for τ* and
+        for the diffusive window's MSD bound.
     min_lag : float
         Smallest lag (the tracks' time unit) at which t_c may lie (skips the short-lag α₂
         peak of noisy data).
@@ -96,11 +141,17 @@ class GlassyDynamics:
         Bootstrap replicates over cells for the errors (0: no errors, fastest).
     seed : int
         Seed of the bootstrap.
+    estimator : {"diffusive", "paper"}
+        Which estimator gives D and α (and so τ*).
+    diffusive_window : DiffusiveWindow, optional
+        The diffusive estimator's window rule (default :class:`DiffusiveWindow()`).
     window_ranks : (float, float)
         Rank window of the paper's estimator of α and D (by default the MSD ranks
         80–90 %).
-    fit_ranks : (float, float)
-        Rank window of the least-squares fit of D (by default the MSD ranks 50–90 %).
+    known_t_c : float, optional
+        A crossover time known from elsewhere (the tracks' time unit), used for the
+        diffusive window and τ* in place of the measured one (which is still reported as
+        ``t_c``); for tracks too short or noisy to show their own.
     fft_workers : int
         Threads of the MSD's FFTs (-1: all cores).
 
@@ -109,24 +160,33 @@ class GlassyDynamics:
     msd_result : MSDResult
         Lags (time unit), MSD (length unit²), fourth moment and α₂. This and the
         attributes below are set by :meth:`compute`.
-    window : WindowEstimate
-        The paper's window estimate (D in length²/time, α).
+    window : DiffusionEstimate
+        The chosen estimator's reading (D in length²/time, α, its lags, whether resolved).
+    paper : DiffusionEstimate
+        The paper's window estimate, whichever estimator is chosen.
     D : float
-        Diffusion constant of the paper's window, in length²/time.
-    D_fit : float
-        Diffusion constant of the least-squares fit, in length²/time.
+        Diffusion constant of the chosen estimator, in length²/time.
     alpha : float
-        Mean log–log slope of the MSD over the window (dimensionless).
+        Log–log slope of the MSD over the chosen window (dimensionless).
+    D_paper : float
+        D from the paper's window, in length²/time.
+    alpha_paper : float
+        α from the paper's window (dimensionless).
     t_c : float
         Crossover time: the lag of the maximum of α₂, in the time unit.
     tau_star : float
         τ* = D t_c / R² (dimensionless; NaN without ``radius``).
     alpha2_max : float
         Maximum of α₂ (dimensionless).
+    gyration_radius : float
+        The tracked cells' radius of gyration about their centroid, mean over frames
+        (length unit): the aggregate's size, for the diffusive window's confinement bound.
     resolved : Resolution
-        Whether D and t_c are results or artefacts (plateau, α₂ still rising).
+        Whether D and t_c are results or artefacts (too short a run, a plateau, α₂ still
+        rising).
     errors : dict
-        Bootstrap standard errors of alpha, D, D_fit, t_c, tau_star (NaN without bootstrap).
+        Bootstrap standard errors of alpha, D, t_c, tau_star, alpha_paper, D_paper (NaN
+        without bootstrap).
     """
 
     def __init__(
@@ -139,10 +199,14 @@ class GlassyDynamics:
         remove_rotation: bool = False,
         n_bootstrap: int = 0,
         seed: int = 0,
+        estimator: str = "diffusive",
+        diffusive_window: DiffusiveWindow | None = None,
         window_ranks: tuple[float, float] = PAPER_WINDOW,
-        fit_ranks: tuple[float, float] = FIT_WINDOW,
+        known_t_c: float | None = None,
         fft_workers: int = -1,
     ) -> None:
+        if estimator not in ESTIMATORS:
+            raise UserError(f"estimator: {estimator!r} is not one of {', '.join(ESTIMATORS)}")
         self.radius = radius
         self.min_lag = float(min_lag)
         self.max_lag = max_lag
@@ -150,8 +214,10 @@ class GlassyDynamics:
         self.remove_rotation = bool(remove_rotation)
         self.n_bootstrap = int(n_bootstrap)
         self.seed = int(seed)
+        self.estimator = estimator
+        self.diffusive_window = diffusive_window or DiffusiveWindow()
         self.window_ranks = tuple(window_ranks)
-        self.fit_ranks = tuple(fit_ranks)
+        self.known_t_c = None if known_t_c is None else float(known_t_c)
         self.fft_workers = int(fft_workers)
         self._tracks: Tracks | None = None
 
@@ -170,11 +236,30 @@ class GlassyDynamics:
         )
         dim = res.dim
         alpha2 = res.alpha2
-        win = window_estimates(res.lag, res.msd, dim, self.window_ranks)
-        d_fit, _, _ = fit_diffusion(res.lag, res.msd, dim, ranks=self.fit_ranks)
         t_c = crossover_time(res.lag, alpha2, min_lag)
+        paper = paper_estimate(res.lag, res.msd, t_c, dim, ranks=self.window_ranks)
+        rg2 = gyration_squared(tracks.positions)
         a2_ok = np.isfinite(alpha2) & (res.lag >= min_lag) & (res.lag > 0)
-        err = dict.fromkeys(("alpha", "D", "D_fit", "t_c", "tau_star"), float("nan"))
+        a2_max = float(np.max(alpha2[a2_ok])) if a2_ok.any() else math.nan
+        t_c_check = resolution(
+            res.lag, res.msd, window_estimates(res.lag, res.msd, dim, self.window_ranks), t_c, dim
+        )
+        known = self.known_t_c is not None
+        est = estimate_diffusion(
+            res.lag,
+            res.msd,
+            self.known_t_c if known else t_c,
+            dim,
+            estimator=self.estimator,
+            radius=radius,
+            window=self.diffusive_window,
+            ranks=self.window_ranks,
+            t_c_resolved=known or t_c_check.t_c,
+            gyration2=rg2,
+            alpha2=None if known else np.where(res.lag >= min_lag, alpha2, np.nan),
+        )
+        keys = ("alpha", "D", "t_c", "tau_star", "alpha_paper", "D_paper")
+        err = dict.fromkeys(keys, float("nan"))
         if self.n_bootstrap > 0 and res.per_track is not None and tracks.n_tracks >= 2:
             reps = bootstrap_over_cells(
                 res.lag,
@@ -184,23 +269,36 @@ class GlassyDynamics:
                 dim,
                 n_boot=self.n_bootstrap,
                 seed=self.seed,
+                estimator=self.estimator,
+                window=self.diffusive_window,
                 ranks=self.window_ranks,
-                fit_ranks=self.fit_ranks,
                 min_lag=min_lag,
                 radius=radius or 1.0,
+                gyration2=rg2,
             )
             err = {k: _std(v) for k, v in reps.items()}
         self._tracks = tracks
         self.msd_result: MSDResult = res
+        self.gyration_radius = float(np.sqrt(rg2))
         self.local_slope = local_slope(res.lag, res.msd)
-        self.window: WindowEstimate = win
-        self.D = float(win.D)
-        self.alpha = float(win.alpha)
-        self.D_fit = float(d_fit)
+        self.window: DiffusionEstimate = est
+        self.paper: DiffusionEstimate = paper
+        self.D = float(est.D)
+        self.alpha = float(est.alpha)
+        self.D_paper = float(paper.D)
+        self.alpha_paper = float(paper.alpha)
         self.t_c = float(t_c)
-        self.alpha2_max = float(np.max(alpha2[a2_ok])) if a2_ok.any() else math.nan
-        self.tau_star = float(tau_star(win.D, t_c, radius)) if radius else math.nan
-        self.resolved: Resolution = resolution(res.lag, res.msd, win, t_c, dim)
+        self.alpha2_max = a2_max
+        t_c_used = self.known_t_c if known else t_c
+        self.tau_star = float(tau_star(est.D, t_c_used, radius)) if radius else math.nan
+        self.resolved: Resolution = Resolution(
+            D=est.resolved,
+            t_c=known or t_c_check.t_c,
+            D_reason=est.reason,
+            t_c_reason=t_c_check.t_c_reason,
+            D_upper_bound=est.upper_bound,
+            t_c_lower_bound=t_c_check.t_c_lower_bound,
+        )
         self.errors = err
         return self
 
@@ -212,13 +310,16 @@ class GlassyDynamics:
     # -- results ------------------------------------------------------------------------
     @property
     def summary(self) -> dict[str, Any]:
-        """D, D_fit, α, t_c, α₂ max, τ* with errors and units, "not resolved" where so."""
+        """D, α, t_c, α₂ max, τ* with errors, units and the estimator; "not resolved" where so.
+
+        ``D``, ``alpha`` and ``window`` are the chosen estimator's; ``D_paper``,
+        ``alpha_paper`` and ``window_paper`` the paper's rank window, for comparison.
+        """
         tracks = self._need()
         T, L = tracks.time_unit, tracks.length_unit
-        dim, win, resolved, err = self.msd_result.dim, self.window, self.resolved, self.errors
+        dim, resolved, err = self.msd_result.dim, self.resolved, self.errors
         du = diffusion_unit(L, T)
-        lo, hi = (int(round(100 * x)) for x in self.window_ranks)
-        fit_lo, fit_hi = self.fit_ranks
+        est, paper = self.window, self.paper
         return {
             "dim": dim,
             "n_tracks": tracks.n_tracks,
@@ -226,49 +327,19 @@ class GlassyDynamics:
             "n_frames": tracks.n_frames,
             "n_detections": int(tracks.present.sum()),
             "duration": quantity_dict(tracks.times[-1] - tracks.times[0], None, T),
-            "D": not_resolved(
-                quantity_dict(
-                    self.D,
-                    err["D"],
-                    du,
-                    estimator=f"mean of (1/{2 * dim}) dMSD/dt over lags whose MSD ranks "
-                    f"{lo}-{hi} %",
-                ),
-                resolved.D,
-                resolved.D_reason,
-                upper_bound=resolved.D_upper_bound,
+            "estimator": est.estimator,
+            "D": _estimate_field(est, est.D, err["D"], du, est.description),
+            "alpha": _estimate_field(
+                est, est.alpha, err["alpha"], "1", _alpha_text(est), bound=False
             ),
-            "D_fit": not_resolved(
-                quantity_dict(
-                    self.D_fit,
-                    err["D_fit"],
-                    du,
-                    estimator=f"least-squares line through MSD ranks {fit_lo:.0%}-{fit_hi:.0%}",
-                ),
-                resolved.D,
-                resolved.D_reason,
-                upper_bound=resolved.D_upper_bound,
+            "window": _window_field(
+                est, T, self.diffusive_window if est.estimator == "diffusive" else None
             ),
-            "alpha": not_resolved(
-                quantity_dict(
-                    self.alpha,
-                    err["alpha"],
-                    "1",
-                    estimator="mean of d log MSD/d log t, same window",
-                ),
-                resolved.D,
-                resolved.D_reason,
+            "D_paper": _estimate_field(paper, paper.D, err["D_paper"], du, paper.description),
+            "alpha_paper": _estimate_field(
+                paper, paper.alpha, err["alpha_paper"], "1", _alpha_text(paper), bound=False
             ),
-            "window": {
-                "lag_min": win.lag_min,
-                "lag_max": win.lag_max,
-                "n_lags": int(win.window.sum()),
-                "contiguous": bool(
-                    len(np.flatnonzero(win.window)) > 0
-                    and np.ptp(np.flatnonzero(win.window)) + 1 == win.window.sum()
-                ),
-                "unit": T,
-            },
+            "window_paper": _window_field(paper, T, None),
             "t_c": not_resolved(
                 quantity_dict(self.t_c, err["t_c"], T, estimator="lag of the maximum of alpha2"),
                 resolved.t_c,
@@ -277,7 +348,12 @@ class GlassyDynamics:
             ),
             "alpha2_max": quantity_dict(self.alpha2_max, None, "1"),
             "tau_star": not_resolved(
-                quantity_dict(self.tau_star, err["tau_star"] if self.radius else None, "1"),
+                quantity_dict(
+                    self.tau_star,
+                    err["tau_star"] if self.radius else None,
+                    "1",
+                    estimator=f"D t_c / R^2 with the {est.estimator} D",
+                ),
                 resolved.tau_star,
                 resolved.D_reason or resolved.t_c_reason,
             ),
@@ -332,7 +408,15 @@ class GlassyDynamics:
             ["| quantity | value |", "|---|---|"]
             + [
                 f"| {name} | {format_quantity(self.summary.get(name))} |"
-                for name in ("D", "D_fit", "alpha", "t_c", "alpha2_max", "tau_star")
+                for name in (
+                    "D",
+                    "alpha",
+                    "D_paper",
+                    "alpha_paper",
+                    "t_c",
+                    "alpha2_max",
+                    "tau_star",
+                )
             ]
         )
 
@@ -367,8 +451,10 @@ def analyze_tracks(
     remove_rotation: bool = False,
     n_bootstrap: int = 200,
     seed: int = 0,
+    estimator: str = "diffusive",
+    diffusive_window: DiffusiveWindow | None = None,
     window_ranks: tuple[float, float] = PAPER_WINDOW,
-    fit_ranks: tuple[float, float] = FIT_WINDOW,
+    known_t_c: float | None = None,
 ) -> AnalysisResult:
     """Dynamics of a set of tracks (:class:`GlassyDynamics`) and cage-breaking events.
 
@@ -383,8 +469,10 @@ def analyze_tracks(
         remove_rotation=remove_rotation,
         n_bootstrap=n_bootstrap,
         seed=seed,
+        estimator=estimator,
+        diffusive_window=diffusive_window,
         window_ranks=window_ranks,
-        fit_ranks=fit_ranks,
+        known_t_c=known_t_c,
     ).compute(tracks)
     L, T = tracks.length_unit, tracks.time_unit
     summary = gd.summary
@@ -519,15 +607,27 @@ def arrested_verdict(D: dict[str, Any] | None) -> tuple[bool | None, str]:
     return bool(D["value"] < JAMMING_D), ""
 
 
+def _window_text(window: dict[str, Any] | None) -> str:
+    """ "   (diffusive, lags 900-2000 τ)" for a summary's window; empty without one."""
+    if not window or window.get("lag_min") is None:
+        return f"   ({window['estimator']} estimator)" if window else ""
+    unit = window.get("unit") or ""
+    return (
+        f"   ({window['estimator']}, lags {window['lag_min']:.4g}-{window['lag_max']:.4g}"
+        f"{' ' + unit if unit else ''})"
+    )
+
+
 def format_summary(summary: dict[str, Any]) -> str:
     """A few human-readable lines: D, α, t_c, τ*, φ with units and errors."""
     inp = summary.get("input", {})
     lines = [
         f"{inp.get('path', '')}: {summary.get('n_tracks')} tracks, {summary.get('n_frames')} "
         f"frames (dropped {summary.get('n_tracks_dropped', 0)} tracks)",
-        f"D     = {format_quantity(summary.get('D'))}   "
-        f"(linear fit: {format_quantity(summary.get('D_fit'))})",
+        f"D     = {format_quantity(summary.get('D'))}{_window_text(summary.get('window'))}",
         f"alpha = {format_quantity(summary.get('alpha'))}",
+        f"        (the paper's 80-90 % window: D = {format_quantity(summary.get('D_paper'))}, "
+        f"alpha = {format_quantity(summary.get('alpha_paper'))})",
         f"t_c   = {format_quantity(summary.get('t_c'))}",
         f"tau*  = {format_quantity(summary.get('tau_star'))}",
         f"phi   = {format_quantity(summary.get('phi'))}",

@@ -24,13 +24,13 @@ starts from balls by default (docs/reproduction.md).
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from activetissue import _checks
 from activetissue.analysis.structure import asphericity
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
@@ -288,6 +288,13 @@ def prepare_droplet(
     """
     if initial_shape not in INITIAL_SHAPES:
         raise ValueError(f"initial_shape: {initial_shape!r} is not one of {INITIAL_SHAPES}")
+    # The times are checked before the minimisation, which takes seconds for large droplets.
+    _checks.positive("dt", dt)
+    _checks.non_negative("min_rounding_time", min_rounding_time)
+    _checks.non_negative("max_rounding_time", max_rounding_time)
+    _checks.positive("check_every", check_every)
+    _checks.positive("window", window)
+    _checks.non_negative("tolerance", tolerance)
     ball = initial_shape == "ball"
     n_packed = math.ceil(BALL_MARGIN * 6.0 / math.pi * n_cells) if ball else n_cells
     cube, box = random_cube(n_packed, seed, radius_width, radius_width_reading)
@@ -355,11 +362,9 @@ def _stationary(recent: np.ndarray, tolerance: float) -> bool:
 
 def save_droplet(path: str | Path, tissue: Tissue, report: DropletReport) -> None:
     """Write a droplet as a one-frame GSD file (atomic), its preparation in the log."""
+    from activetissue.io.jsonio import atomic_path
     from activetissue.io.trajectory import TrajectoryWriter, make_frame
 
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
     info = {"protocol": "droplet", **{k: v for k, v in report.to_dict().items() if k != "history"}}
-    with TrajectoryWriter(tmp) as writer:
+    with atomic_path(path) as tmp, TrajectoryWriter(tmp) as writer:
         writer.append(make_frame(tissue.positions, tissue.radii, step=0, time=0.0, parameters=info))
-    os.replace(tmp, p)

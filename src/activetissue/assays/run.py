@@ -3,7 +3,9 @@
 Outputs in the run's folder:
 
 - ``trajectory.gsd``: a frame at step 0 and every ``output_every`` steps (flushed);
-- ``checkpoint.npz``: the full state every ``checkpoint_every`` steps and at the end;
+- ``checkpoint.npz``: the full state at the start, every ``checkpoint_every`` steps and at
+  the end (with ``checkpoint_every = 0``, at the end only), so a run stopped at any point
+  can be resumed;
 - ``run.json``: parameters, seed, version, steps, wall time, particle-steps per second
   and the run's status (``finished``, ``running``, ``unstable`` with step and reason).
 
@@ -115,11 +117,14 @@ def run_simulation(
     if resume:
         resume_from_checkpoint(sim, ckpt_path, config.to_dict(), traj_path)
     writer = GSDWriter(traj_path, config.output_every, params_record, mode="a" if resume else "w")
-    if not resume:
-        writer(sim)
     actions: list[Any] = [writer]
     if config.checkpoint_every:
-        actions.append(Checkpointer(ckpt_path, config.checkpoint_every, config.to_dict()))
+        checkpointer = Checkpointer(ckpt_path, config.checkpoint_every, config.to_dict())
+        actions.append(checkpointer)
+    if not resume:
+        writer(sim)
+        if config.checkpoint_every:
+            checkpointer(sim)  # step 0: an interrupt before the first period can be resumed
     start_step = sim.step
     t0 = time.perf_counter()
     write_json(out / RECORD, _record(config, sim, "running", 0.0, 0))

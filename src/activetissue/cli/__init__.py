@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -29,12 +31,13 @@ from activetissue.cli import (
     sweeps,
     tension,
 )
-from activetissue.cli._common import UNITS, Parser
-from activetissue.errors import SimulationUnstable, UserError
+from activetissue.cli._common import UNITS, Parser, interrupted_message, refuse_overwrite
+from activetissue.errors import SimulationUnstable, Terminated, UserError
 
 EXIT_USER_ERROR = 2
 EXIT_UNSTABLE = 3
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process killed by it
 COMMAND_MODULES = (simulate, analyze, compression, fusion, tension, sweeps, imaging, reproduce)
 
 
@@ -79,22 +82,40 @@ def _log_to_stderr(quiet: bool) -> None:
     logger.setLevel(logging.WARNING if quiet else logging.INFO)
 
 
+def _terminate(signum: int, _frame: Any) -> None:
+    raise Terminated(f"signal {signum}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    SIGTERM is handled as Ctrl-C is (:class:`~activetissue.errors.Terminated`): the run
+    records that it stopped and keeps its last checkpoint; the status is 143.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help, --version or a one-line usage error
         return int(exc.code or 0)
     _log_to_stderr(bool(getattr(args, "quiet", False)))
+    # Signal handlers can only be set from the main thread (main() may run in another).
+    handles = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGTERM) if handles else None
+    if handles:
+        signal.signal(signal.SIGTERM, _terminate)
     try:
+        refuse_overwrite(args)
         return int(args.func(args))
     except UserError as exc:
-        print(f"activetissue: error: {exc}", file=sys.stderr)
+        print(f"activetissue: error: {exc.cli_message()}", file=sys.stderr)
         return EXIT_USER_ERROR
     except SimulationUnstable as exc:
         print(f"activetissue: {exc} (frames written so far are kept)", file=sys.stderr)
         return EXIT_UNSTABLE
-    except KeyboardInterrupt:
-        print("activetissue: interrupted (a run continues with --resume)", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        terminated = isinstance(exc, Terminated)
+        print(f"activetissue: {interrupted_message(args, terminated)}", file=sys.stderr)
+        return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
+    finally:
+        if handles:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)

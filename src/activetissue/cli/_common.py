@@ -1,4 +1,5 @@
-"""What every command shares: units, the parser class, one progress adapter, --set, summaries."""
+"""What every command shares: units, the parser class, one progress adapter, --set, summaries,
+and the refusal to write over an earlier run's results (:func:`add_outputs`)."""
 
 from __future__ import annotations
 
@@ -202,15 +203,34 @@ def typed_default(value: Any) -> str:
     return str(value)
 
 
+_ABBREVIATIONS = ("e.g.", "i.e.", "cf.", "vs.", "etc.")
+"""Abbreviations whose full stop does not end a sentence."""
+
+
 def _first_sentence(text: str) -> str:
-    return re.split(r"(?<=[.;])\s", text, maxsplit=1)[0].rstrip(".;")
+    """The text up to its first full stop or semicolon followed by a space (abbreviations
+    such as "e.g." and anything within parentheses do not end it)."""
+    depth = 0
+    for i, char in enumerate(text):
+        depth += {"(": 1, ")": -1}.get(char, 0)
+        if char not in ".;" or depth > 0 or not text[i + 1 : i + 2].isspace():
+            continue
+        if char == "." and text[: i + 1].endswith(_ABBREVIATIONS):
+            continue
+        return text[:i].rstrip(".;")
+    return text.rstrip(".;")
 
 
-def _layout_set_keys(rows: list[tuple[str, str]], model_keys: bool = True) -> str:
+SET_KEYS_TITLE = "--set keys (KEY=VALUE, repeatable), with their defaults:"
+
+
+def _layout_set_keys(
+    rows: list[tuple[str, str]], model_keys: bool = True, title: str = SET_KEYS_TITLE
+) -> str:
     """The ``--set`` block of ``--help``: ``KEY=DEFAULT  text`` rows, then (``model_keys``)
     the model's keys."""
     width = max(len(k) for k, _ in rows) + 2
-    lines = ["--set keys (KEY=VALUE, repeatable), with their defaults:"]
+    lines = textwrap.wrap(title, HELP_WIDTH)
     for key, text in rows:
         wrapped = textwrap.wrap(text, max(30, HELP_WIDTH - 2 - width)) or [""]
         lines.append(f"  {key.ljust(width)}{wrapped[0]}")
@@ -254,6 +274,32 @@ def options_help(options: type[Options], *, model_keys: bool = True) -> str:
             value += f" {unit}"
         rows.append((f"{name}={value}", _help_text(description, value)))
     return _layout_set_keys(rows, model_keys)
+
+
+def run_config_help() -> str:
+    """The keys of a run configuration (``activetissue run``), with their defaults, from
+    :class:`~activetissue.io.config.RunConfig` and its documented attributes."""
+    import inspect
+
+    from activetissue.io.config import RunConfig
+
+    doc = inspect.getdoc(RunConfig) or ""
+    texts = dict(re.findall(r"^(\w+) : [^\n]*\n((?:    .*\n?)+)", doc, flags=re.M))
+    rows = []
+    for f in dataclasses.fields(RunConfig):
+        if f.name == "model":
+            continue
+        default = f.default if f.default is not dataclasses.MISSING else None
+        value = "(required)" if default == "" else typed_default(default)
+        if f.name == "dt":
+            value += " τ"
+        text = " ".join(texts.get(f.name, "").split())
+        rows.append((f"{f.name}={value}", _help_text(text, value)))
+    title = (
+        "Keys of the configuration (TOML; [model] holds the model's), also given as --set "
+        "KEY=VALUE (repeatable), with their defaults:"
+    )
+    return _layout_set_keys(rows, title=title)
 
 
 def assay_options(options: type[OptionsT], sets: list[str]) -> tuple[OptionsT, ModelParameters]:
@@ -357,6 +403,103 @@ def print_run(record: dict[str, Any], out: Path) -> None:
         f"({record['particle_steps_per_s'] or 0:.3g} particle-steps/s); "
         f"wrote {out / 'trajectory.gsd'}"
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class Outputs:
+    """Where a command writes, and the files there that say an earlier run left results.
+
+    ``resume_from`` names the file (or folder) from which ``--resume`` continues, for a
+    command that has that flag; ``kept`` says what an interrupted run keeps for the next
+    (``"finished stages are cached"``), for a command that goes on from it by itself.
+    """
+
+    folder: Path
+    names: tuple[str, ...]
+    resume_from: str | None = None
+    kept: str | None = None
+
+    def existing(self) -> list[str]:
+        """The names of ``names`` already in the folder."""
+        return [n for n in self.names if (self.folder / n).exists()]
+
+    def resumable(self) -> bool:
+        """Whether ``--resume`` finds something to continue from."""
+        return self.resume_from is not None and (self.folder / self.resume_from).exists()
+
+
+FORCE_HELP = (
+    "write over the results of an earlier run in the output folder (without it, a folder "
+    "that holds them is refused)"
+)
+
+
+def add_outputs(
+    p: argparse.ArgumentParser,
+    outputs: Callable[[argparse.Namespace], Outputs],
+    *,
+    force: str | None = FORCE_HELP,
+) -> None:
+    """Declare where a command writes; ``--force`` (help ``force``; None: no such flag).
+
+    :func:`refuse_overwrite` then refuses, before any work, to write where an earlier run
+    left results, unless ``--force`` (or, for a command with ``--resume``, ``--resume``).
+    """
+    if force is not None:
+        p.add_argument("--force", action="store_true", help=force)
+    p.set_defaults(outputs=outputs)
+
+
+def refuse_overwrite(args: argparse.Namespace) -> None:
+    """Refuse to write over an earlier run's results (one line naming the folder and flags).
+
+    Raises
+    ------
+    UserError
+        The folder holds results and neither ``--force`` nor ``--resume`` was given, or
+        both were.
+    """
+    declared = getattr(args, "outputs", None)
+    if declared is None:
+        return
+    where = declared(args)
+    resume, force = getattr(args, "resume", None), getattr(args, "force", None)
+    if resume and force:
+        raise UserError("--resume and --force: give one (continue the run, or start it again)")
+    found = where.existing()
+    if not found or resume or force:
+        return
+    ways = []
+    if resume is not None:
+        ways.append("--resume to continue it")
+    if force is not None:
+        ways.append("--force to write over it")
+    given = getattr(args, "out", None)
+    label = f"--out {given}" if given else f"{where.folder} (the default --out)"
+    raise UserError(
+        f"{label}: holds the results of an earlier run ({', '.join(found)}); give "
+        + " or ".join(ways)
+        + ", or choose another folder"
+    )
+
+
+def interrupted_message(args: argparse.Namespace | None, terminated: bool) -> str:
+    """What an interrupt (or SIGTERM) leaves, and how to go on, in one line."""
+    how = "terminated" if terminated else "interrupted"
+    declared = getattr(args, "outputs", None)
+    if declared is None:
+        return how
+    where = declared(args)
+    if where.resumable():
+        return f"{how}: the same command with --resume continues it from {where.folder}"
+    if where.kept is not None:
+        return f"{how}: {where.kept}; the same command goes on from them"
+    again = "run the command again"
+    if where.existing() and getattr(args, "force", None) is not None:
+        again += " with --force"
+    if getattr(args, "resume", None) is not None:
+        return f"{how} before its first checkpoint, so there is nothing to resume: {again}"
+    return f"{how}: {again}"
 
 
 def add_cluster_options(p: argparse.ArgumentParser) -> None:

@@ -6,8 +6,15 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import UNITS, options_from_flags, options_help
+from activetissue.cli._common import UNITS, Outputs, add_outputs, options_from_flags, options_help
 from activetissue.errors import UserError
+
+ANALYZE_FILES = ("summary.json", "msd.csv")
+
+
+def _out(args: argparse.Namespace) -> Path:
+    """The output folder: --out, or PATH's folder/analysis."""
+    return Path(args.out) if args.out else Path(args.path).with_suffix("").parent / "analysis"
 
 
 def _analysis_epilog() -> str:
@@ -37,7 +44,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         "assume_pixels": args.assume_pixels or None,
     }
     options = options_from_flags(AnalysisOptions, flags, args.set)
-    out = Path(args.out) if args.out else Path(args.path).with_suffix("").parent / "analysis"
+    out = _out(args)
     try:
         summary = analyze_path(args.path, out, options)
     except UnitsNotGiven as exc:
@@ -114,5 +121,6 @@ def add_parsers(sub: Any) -> None:
         metavar="KEY=VALUE",
         help="any setting below, e.g. n_bootstrap=50, max_lag=60, g_r_max=3 (repeatable)",
     )
+    add_outputs(p, lambda a: Outputs(_out(a), ANALYZE_FILES))
     p.add_argument("--quiet", action="store_true", help="no summary")
     p.set_defaults(func=_cmd_analyze)

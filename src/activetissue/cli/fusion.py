@@ -10,13 +10,18 @@ from typing import Any
 from activetissue.assays.fusion.options import FusionOptions
 from activetissue.cli._common import (
     UNITS,
+    Outputs,
     ProgressBar,
     RunKeys,
+    add_outputs,
     assay_run,
     options_help,
     print_summary,
 )
 from activetissue.errors import UserError
+
+FUSE_FILES = ("summary.json", "aspect_ratio.csv", "trajectory.gsd", "checkpoint.npz")
+MOVIE_FILES = ("summary.json", "aspect_ratio.csv")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,6 +95,12 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
     p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    add_outputs(
+        p,
+        lambda a: Outputs(Path(a.out), FUSE_FILES, resume_from="checkpoint.npz"),
+        force="start the fusion again in a folder that holds one (without it, or --resume, "
+        "such a folder is refused)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_fuse)
 
@@ -98,17 +109,29 @@ def add_parsers(sub: Any) -> None:
         help="aspect ratio of fusing aggregates in a 2D TIFF movie",
         description="Segment the aggregate in each frame (Gaussian smoothing, Otsu threshold, "
         "largest component, holes filled), take its convex hull, measure the aspect ratio "
-        "and fit AR(t) = AR_∞ + A exp(−t/τ_f).",
+        "and fit AR(t) = AR_∞ + A exp(−t/τ_f). Writes summary.json (τ_f in min), "
+        "aspect_ratio.csv, aspect_ratio.png and overlay.png. Units: lengths in µm (a bare "
+        "number is µm; '0.86um' also works), times in minutes (a bare number is min; '2min', "
+        "'120s' also work).",
     )
     p.add_argument("movie", help="TIFF stack (frames × height × width)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--pixel-size", required=True, help="pixel size, e.g. 0.86um")
-    p.add_argument("--frame-interval", required=True, help="time between frames, e.g. 2min")
-    p.add_argument("--sigma", type=float, default=2.0, help="Gaussian smoothing, pixels (2)")
+    p.add_argument("--pixel-size", required=True, help="pixel size, e.g. 0.86um (required)")
+    p.add_argument(
+        "--frame-interval", required=True, help="time between frames, e.g. 2min (required)"
+    )
+    p.add_argument(
+        "--sigma",
+        type=float,
+        default=2.0,
+        help="width of the Gaussian smoothing, in pixels (default 2)",
+    )
     p.add_argument(
         "--polarity",
         choices=["auto", "bright", "dark"],
         default="auto",
-        help="aggregate brighter or darker than the background (auto)",
+        help="aggregate brighter or darker than the background (default auto: found from the "
+        "image)",
     )
+    add_outputs(p, lambda a: Outputs(Path(a.out), MOVIE_FILES))
     p.set_defaults(func=_cmd_analyze_fusion)

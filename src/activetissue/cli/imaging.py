@@ -15,7 +15,13 @@ import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from activetissue.cli._common import HELP_WIDTH, options_from_flags, typed_default
+from activetissue.cli._common import (
+    HELP_WIDTH,
+    Outputs,
+    add_outputs,
+    options_from_flags,
+    typed_default,
+)
 from activetissue.errors import UserError
 from activetissue.pipelines.tracking_options import DEFAULT_MEMORY, REFINE_METHODS
 
@@ -112,6 +118,13 @@ def _cmd_render(args: argparse.Namespace) -> int:
             f"wrote {out}, {out.parent / record['truth']} (true positions, um)"
         )
     return 0
+
+
+def _render_outputs(args: argparse.Namespace) -> Outputs:
+    """The movie and the two files written beside it (MOVIE.truth.parquet, .render.json)."""
+    movie = Path(args.out)
+    stem = movie.name[: -len(movie.suffix)] if movie.suffix else movie.name
+    return Outputs(movie.parent, (movie.name, f"{stem}.truth.parquet", f"{stem}.render.json"))
 
 
 def _float_or_none(text: str) -> float | None:
@@ -267,7 +280,8 @@ def _add_track(sub: Any) -> None:
         "given by its flag as well",
     )
     p.add_argument("--workers", type=int, default=1, help="processes for detection (default 1)")
-    p.add_argument("--format", default="png", help="figure formats, e.g. png,svg,pdf")
+    p.add_argument("--format", default="png", help="figure formats, e.g. png,svg,pdf (default png)")
+    add_outputs(p, lambda a: Outputs(Path(a.out), ("track.json", "tracks.parquet")))
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_track)
 
@@ -297,8 +311,9 @@ def _add_render(sub: Any) -> None:
     p.add_argument(
         "--tau",
         default=None,
-        help="the time unit τ, e.g. 78s (a bare number is s): movie frames are then taken "
-        "from the trajectory every frame interval",
+        help="the time unit τ, e.g. 3.7s (a bare number is s): movie frames are then taken "
+        "from the trajectory every frame interval (default: none, one trajectory frame per "
+        "movie frame)",
     )
     p.add_argument("--frames", default=None, help="subset of frames, START:STOP:STEP")
     p.add_argument(
@@ -337,7 +352,10 @@ def _add_render(sub: Any) -> None:
         help="log-normal spread of nuclear brightness (default 0.15)",
     )
     p.add_argument(
-        "--bleaching", type=float, default=0.0, help="fraction of signal lost per frame (0)"
+        "--bleaching",
+        type=float,
+        default=0.0,
+        help="fraction of signal lost per frame (default 0)",
     )
     p.add_argument(
         "--attenuation-length",
@@ -346,5 +364,10 @@ def _add_render(sub: Any) -> None:
         help="depth in µm over which the signal falls by e (default: none)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    add_outputs(
+        p,
+        _render_outputs,
+        force="write over MOVIE.tif and the files beside it (refused without it)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_render)

@@ -10,13 +10,17 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import ProgressBar
+from activetissue.cli._common import Outputs, ProgressBar, add_outputs
 from activetissue.errors import UserError
 
 UNITS = (
     "Units: length R (mean cell radius), time τ = b/K, force K·R; physical units from the "
     "preset (R in µm, τ in s, K·R in dyn)."
 )
+
+
+FULL_FUSION_TIME = 50_000
+"""τ of the --full fusion (data/reproduce-sizes.toml; tests/cli/test_help.py checks it)."""
 
 
 def _readings(text: str | None) -> bool | list[tuple[str, str]]:
@@ -94,8 +98,9 @@ def add_parsers(sub: Any) -> None:
         "DIR/report.md, a self-contained DIR/report.html and DIR/summary.json with one table of "
         "claims: paper (simulation), experiment, activetissue, agrees. Each stage is cached in "
         "DIR/<stage>/ and skipped when its cache matches (resumable). --quick (default) takes "
-        "about 10 minutes on 2 cores at reduced sizes; --full uses the paper's sizes (hours to "
-        "days: the fusion alone is ~10^5 τ of 2,000 cells). " + UNITS,
+        "about 10 minutes on 2 cores at reduced sizes; --full uses the paper's sizes (hours: "
+        f"the fusion alone is 2 × 1,000 cells over {FULL_FUSION_TIME:,} τ, as long as the "
+        "paper's). " + UNITS,
     )
     p.add_argument("--out", required=True, help="output folder")
     size = p.add_mutually_exclusive_group()
@@ -135,7 +140,9 @@ def add_parsers(sub: Any) -> None:
         default=None,
         help="multiply every run length (e.g. 0.1 for a toy run)",
     )
-    p.add_argument("--seed", type=int, default=1, help="first seed (replicate k: seed + k)")
+    p.add_argument(
+        "--seed", type=int, default=1, help="first seed, replicate k: seed + k (default 1)"
+    )
     p.add_argument(
         "--compression-runs",
         nargs="+",
@@ -160,10 +167,11 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--workers", type=int, default=None, help="workers of --scheduler local (default: cores)"
     )
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help="re-run selected stages despite a cache (the phase and sensitivity points kept "
+    add_outputs(
+        p,
+        lambda a: Outputs(Path(a.out), (), kept="its finished stages are cached"),
+        force="re-run the selected stages despite a cache, and replace a stage that ran "
+        "with other settings (refused without it; the phase and sensitivity points kept "
         "in DIR/<stage>/runs-* are reused: delete those folders to run them again)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar or table")

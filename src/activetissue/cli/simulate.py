@@ -9,10 +9,18 @@ from typing import Any
 
 from activetissue.cli._common import (
     UNITS,
+    Outputs,
     ProgressBar,
+    add_outputs,
     print_run,
+    run_config_help,
 )
 from activetissue.errors import UserError
+
+# What each command writes in its folder: a folder that holds any of these is refused
+# without --force (or --resume).
+DEMO_FILES = ("demo.json", "droplet.gsd", "run", "analysis")
+RUN_FILES = ("run.json", "trajectory.gsd", "checkpoint.npz")
 
 
 def _cmd_droplet(args: argparse.Namespace) -> int:
@@ -123,7 +131,10 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--out", default="demo", help="output folder (default ./demo)")
     p.add_argument("--cells", type=int, default=1000, help="number of cells (default 1000)")
     p.add_argument(
-        "--time", type=float, default=420.0, help="run length in τ, 20 τ transient included (420)"
+        "--time",
+        type=float,
+        default=420.0,
+        help="run length in τ, the 20 τ transient included (default 420)",
     )
     p.add_argument(
         "--preset",
@@ -131,6 +142,7 @@ def add_parsers(sub: Any) -> None:
         help="parameter preset: ectoderm (default), mesendoderm, paper",
     )
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    add_outputs(p, lambda a: Outputs(Path(a.out), DEMO_FILES))
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_demo)
 
@@ -170,6 +182,7 @@ def add_parsers(sub: Any) -> None:
         default=300.0,
         help="longest rounding stage, in τ (default 300; it stops once stationary, after 100)",
     )
+    add_outputs(p, lambda a: Outputs(Path(a.out), ("droplet.gsd",)))
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_droplet)
 
@@ -178,7 +191,8 @@ def add_parsers(sub: Any) -> None:
         help="run the model from a TOML configuration",
         description="Run the model (explicit Euler, dt in τ) from the last frame "
         "of the configuration's initial GSD file; writes DIR/trajectory.gsd, "
-        "DIR/checkpoint.npz and DIR/run.json. " + UNITS,
+        "DIR/checkpoint.npz and DIR/run.json. The configuration's keys are listed below. " + UNITS,
+        epilog_factory=run_config_help,
     )
     p.add_argument("config", help="run configuration (TOML)")
     p.add_argument("--out", required=True, help="output folder")
@@ -191,5 +205,11 @@ def add_parsers(sub: Any) -> None:
         help="override a key, e.g. model.active_force=0.5 (repeatable)",
     )
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    add_outputs(
+        p,
+        lambda a: Outputs(Path(a.out), RUN_FILES, resume_from="checkpoint.npz"),
+        force="start the run again in a folder that holds one (without it, or --resume, such "
+        "a folder is refused)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_run)

@@ -6,13 +6,27 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import UNITS, add_cluster_options, options_from_flags, options_help
+from activetissue.cli._common import (
+    UNITS,
+    Outputs,
+    add_cluster_options,
+    add_outputs,
+    options_from_flags,
+    options_help,
+)
 from activetissue.errors import UserError
 
 # The defaults of sweep.sensitivity.DEFAULT_RUN, stated in --help without importing it (it
 # costs pandas); tests/cli/test_help.py checks that they agree.
 SENSITIVITY_CELLS = 1000
 SENSITIVITY_DURATION = 520.0
+SWEEP_FILES = ("rows",)
+CALIBRATION_FILES = ("calibration.json", "calibration.txt", "calibration.png")
+SENSITIVITY_FILES = ("sensitivity.json", "sensitivity.txt")
+REUSED = (
+    "; the runs already in the folder are kept and reused, as an interrupted run's are (other "
+    "targets or another point belong in another folder)"
+)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -73,16 +87,26 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         "time_unit": args.time_unit,
     }
     targets = options_from_flags(CalibrationTargets, flags, args.set)
-    result = calibrate(
-        targets,
-        sweep_dir=args.sweep,
-        out_dir=args.out,
-        refine=not args.no_refine,
-        seeds=args.seeds,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        progress=not args.quiet,
-    )
+    try:
+        result = calibrate(
+            targets,
+            sweep_dir=args.sweep,
+            out_dir=args.out,
+            refine=not args.no_refine,
+            seeds=args.seeds,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            progress=not args.quiet,
+        )
+    except UserError as exc:
+        if exc.cli_hint is None:
+            raise
+        # A repair that `analyze` offers as a flag (--drop-nan, ...): calibrate has none.
+        raise UserError(
+            exc.message,
+            cli_hint="calibrate reads a track table as it is: repair it, or analyse it with "
+            "`activetissue analyze` (which can) and give its D and t_c as --D and --t-c",
+        ) from None
     from activetissue.sweep.report import format_calibration
 
     print(format_calibration(result))  # the table is the result; --quiet silences progress
@@ -134,6 +158,8 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--out", required=True, help="result folder")
     p.add_argument("--resume", action="store_true", help="skip points already finished")
     p.add_argument("--resolution", default=None, help="'full' applies the file's [full] table")
+    # No --force: a sweep store is only ever extended (--resume); a new sweep needs a new folder.
+    add_outputs(p, lambda a: Outputs(Path(a.out), SWEEP_FILES, resume_from="rows"), force=None)
     add_cluster_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
@@ -150,7 +176,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--y", required=True, help="y axis, e.g. model.persistence_time or p_t")
     p.add_argument("--color", default="D", help="D, phi, or 'D,phi' (default D)")
     p.add_argument("--out", default=None, help="output folder (default: the sweep folder)")
-    p.add_argument("--format", default="png", help="figure formats, e.g. png,pdf")
+    p.add_argument("--format", default="png", help="figure formats, e.g. png,pdf (default png)")
     p.set_defaults(func=_cmd_phase_diagram)
 
     p = sub.add_parser(
@@ -182,13 +208,20 @@ def add_parsers(sub: Any) -> None:
     p.add_argument(
         "--time-unit",
         default=None,
-        help="τ if known, e.g. 78s (a bare number is in s): D_sim = D τ / R² becomes a third "
-        "target, as the paper calibrates mesendoderm with the ectoderm's τ",
+        help="τ if known, e.g. 3.7s (a bare number is in s): D_sim = D τ / R² becomes a "
+        "third target, as the paper calibrates mesendoderm with the ectoderm's τ (default: "
+        "τ is fitted)",
     )
     p.add_argument("--sweep", required=True, help="finished sweep folder to calibrate on")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--no-refine", action="store_true", help="grid stage only")
-    p.add_argument("--seeds", type=int, default=3, help="seeds per refinement point (3)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per refinement point (default 3)")
+    add_outputs(
+        p,
+        lambda a: Outputs(Path(a.out), CALIBRATION_FILES),
+        force="calibrate again into a folder that holds a calibration (refused without it): "
+        "calibration.json, .txt and .png are replaced" + REUSED,
+    )
     p.add_argument(
         "--set",
         action="append",
@@ -237,6 +270,12 @@ def add_parsers(sub: Any) -> None:
         default=None,
         help="output folder for the runs, sensitivity.json and .txt (default: a temporary "
         "folder, deleted afterwards; the table is printed either way)",
+    )
+    add_outputs(
+        p,
+        lambda a: Outputs(Path(a.out or "."), SENSITIVITY_FILES if a.out else ()),
+        force="write into an --out that holds sensitivities (refused without it): "
+        "sensitivity.json and .txt are replaced" + REUSED,
     )
     add_cluster_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -10,12 +10,16 @@ from typing import Any
 from activetissue.assays.tension_options import TensionOptions
 from activetissue.cli._common import (
     UNITS,
+    Outputs,
     ProgressBar,
     RunKeys,
+    add_outputs,
     assay_run,
     options_help,
     print_summary,
 )
+
+TENSION_FILES = ("summary.json", "profile.csv", "tension.csv", "tension.png")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,5 +77,6 @@ def add_parsers(sub: Any) -> None:
         metavar="KEY=VALUE",
         help="override: model.KEY=VALUE or an option KEY=VALUE (repeatable)",
     )
+    add_outputs(p, lambda a: Outputs(Path(a.out), TENSION_FILES))
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=_cmd_tension)

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from activetissue.errors import UserError
+from activetissue.io.jsonio import atomic_path
 
 _META = "__meta__"
 
@@ -24,15 +25,10 @@ def save_checkpoint(
     path: str | os.PathLike[str], state: dict[str, Any], meta: dict[str, Any]
 ) -> None:
     """Write ``state`` (arrays and scalars) and ``meta`` (JSON-able) to ``path``."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp.npz")
     arrays = {k: np.asarray(v) for k, v in state.items()}
     arrays[_META] = np.array(json.dumps(meta, sort_keys=True))
-    with open(tmp, "wb") as fh:
+    with atomic_path(path, fsync=True) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, p)
 
 
 def load_checkpoint(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict[str, Any]]:

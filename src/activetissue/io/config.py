@@ -44,7 +44,8 @@ class RunConfig:
     output_every : int
         Steps between trajectory frames.
     checkpoint_every : int
-        Steps between checkpoints (0: only at the end).
+        Steps between checkpoints, written also at the start and at the end (0: only at
+        the end).
     seed : int
         Seed of the run's random numbers.
     model : ModelParameters

@@ -24,7 +24,6 @@ import glob
 import math
 import os
 import re
-import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
@@ -34,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from activetissue.errors import UserError
+from activetissue.io.jsonio import atomic_path
 from activetissue.units import conversion_factor, normalize_unit, parse_quantity
 
 TIFF_SUFFIXES = (".tif", ".tiff")
@@ -619,10 +619,7 @@ def write_movie(
                 yield from np.asarray(frame, dtype=np.uint16)
 
         data = planes()
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(p) as tmp:
         tifffile.imwrite(
             tmp,
             data,
@@ -637,8 +634,4 @@ def write_movie(
                 "finterval": float(frame_interval) * 60.0,
             },
         )
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return p

@@ -566,8 +566,9 @@ def _build(
         col = pos_cols[int(np.flatnonzero(np.isnan(xyz[i]))[0])]
         if not drop_nan:
             raise UserError(
-                f"{path}: {row_label} {lines[i]}: column {col!r}: missing position (NaN); "
-                "pass drop_nan=True to drop such rows"
+                f"{path}: {row_label} {lines[i]}: column {col!r}: missing position (NaN)",
+                hint="pass drop_nan=True to drop such rows",
+                cli_hint="give --drop-nan to drop such rows",
             )
         notes.append(f"dropped {int(nan_rows.sum())} rows with a missing position (drop_nan)")
         keep = ~nan_rows
@@ -592,7 +593,9 @@ def _build(
         if duplicates == "error":
             raise UserError(
                 f"{path}: {row_label}s {lines[i]} and {lines[i + 1]}: two rows for track "
-                f"{uniques[codes[i]]} in frame {frame[i]}; pass duplicates='first' or 'mean'"
+                f"{uniques[codes[i]]} in frame {frame[i]}",
+                hint="pass duplicates='first' or 'mean'",
+                cli_hint="give --duplicates first or --duplicates mean",
             )
         uk, start = np.unique(key, return_index=True)
         if duplicates == "mean":

@@ -22,6 +22,7 @@ import gsd.hoomd
 import numpy as np
 
 from activetissue.errors import UserError
+from activetissue.io.jsonio import atomic_path, default_file_mode
 from activetissue.io.tracks import Tracks, tracks_from_frames
 
 TIME_KEY = "activetissue/time"
@@ -238,6 +239,8 @@ class TrajectoryWriter:
     def __init__(self, path: str | os.PathLike[str], mode: str = "w") -> None:
         self.path = Path(path)
         self._file = gsd.hoomd.open(str(self.path), mode=mode)
+        if mode == "w":  # gsd creates its files 0660 less the umask: give the usual mode
+            os.chmod(self.path, default_file_mode())
 
     def append(self, frame: gsd.hoomd.Frame) -> None:
         self._file.append(frame)
@@ -265,12 +268,11 @@ def truncate_after_step(path: str | os.PathLike[str], last_step: int) -> int:
     p = Path(path)
     if not p.exists():
         return 0
-    tmp = p.with_name(p.name + ".tmp")
     kept = 0
-    with gsd.hoomd.open(str(p), mode="r") as src, gsd.hoomd.open(str(tmp), mode="w") as dst:
-        for frame in src:
-            if int(frame.configuration.step or 0) <= last_step:
-                dst.append(frame)
-                kept += 1
-    os.replace(tmp, p)
+    with atomic_path(p) as tmp:
+        with gsd.hoomd.open(str(p), mode="r") as src, gsd.hoomd.open(str(tmp), mode="w") as dst:
+            for frame in src:
+                if int(frame.configuration.step or 0) <= last_step:
+                    dst.append(frame)
+                    kept += 1
     return kept

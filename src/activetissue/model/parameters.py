@@ -7,6 +7,7 @@ parameters: ``adhesion`` Γ, ``active_force`` σ and ``persistence_time`` p_t.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
@@ -30,6 +31,10 @@ DEFAULT_RING_POINT = "per_step"
 along that ring" (docs/reproduction.md, the scorecard)."""
 DEFAULT_SCOPE = "per_cell"
 """The default reading of "which contacts are active" (docs/reproduction.md, the scorecard)."""
+
+logger = logging.getLogger(__name__)
+_rounded_windows: set[tuple[float, float]] = set()
+"""(p_t, dt) pairs already warned about in this process: one warning each, not one per run."""
 
 
 def _from_default_preset(key: str) -> Callable[[], Any]:
@@ -76,7 +81,9 @@ class ModelParameters:
         σ, magnitude of the active contractile force (force K·R). Paper best fit 0.88.
     persistence_time : float
         p_t, time (τ) a contact keeps its active force before renewing. Paper best fit
-        0.07 (ectoderm), 0.08 (mesendoderm). Must be >= dt.
+        0.07 (ectoderm), 0.08 (mesendoderm). Must be >= dt. Under deterministic renewal
+        a window is a whole number of steps, round(p_t/dt): a p_t that is not a multiple
+        of dt runs as the nearest one, with a warning that names the window used.
     active_scope : {"per_cell", "per_pair"}
         ``per_cell`` (default): every cell pulls on one of its contacts, chosen at random
         at each renewal. ``per_pair``: every overlapping pair carries one active force,
@@ -148,6 +155,8 @@ class ModelParameters:
         _checks.choice("model.xi_normalization", self.xi_normalization, XI_NORMALIZATIONS)
         _checks.choice("model.renewal", self.renewal, RENEWAL_RULES)
         _checks.choice("model.boundary", self.boundary, BOUNDARIES)
+        if self.renewal == "deterministic":
+            self._warn_if_rounded(dt)
         if self.boundary == "periodic":
             if self.box_length is None:
                 raise UserError("model.box_length: required for a periodic boundary")
@@ -162,6 +171,23 @@ class ModelParameters:
     def renewal_steps(self, dt: float) -> int:
         """Steps per persistence window for the deterministic rule, round(p_t/dt) >= 1."""
         return max(1, round(self.persistence_time / dt))
+
+    def _warn_if_rounded(self, dt: float) -> None:
+        """Warn (once per value) when deterministic renewal rounds p_t to whole steps."""
+        ratio = self.persistence_time / dt
+        steps = self.renewal_steps(dt)
+        key = (float(self.persistence_time), float(dt))
+        if abs(ratio - steps) <= 1e-6 * max(1.0, ratio) or key in _rounded_windows:
+            return
+        _rounded_windows.add(key)
+        logger.warning(
+            "model.persistence_time: %g τ is not a whole number of steps of dt = %g τ; "
+            "deterministic renewal uses %d steps, a window of %g τ",
+            self.persistence_time,
+            dt,
+            steps,
+            round(steps * dt, 12),
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -16,13 +16,33 @@ import dataclasses
 from typing import Any
 
 from activetissue import _checks
+from activetissue.errors import UserError
 from activetissue.options import Options, option, quantity, quantity_text, unit_name
 
 MIN_TRACK_LENGTH = 10
 """Default shortest track kept, in frames: ``activetissue.io.tracks.DEFAULT_MIN_TRACK_LENGTH``,
 stated here without importing pandas (a test checks that they agree)."""
+ESTIMATORS = ("diffusive", "paper")
+"""Estimators of D and α, as ``activetissue.analysis.dynamics.ESTIMATORS`` (a test checks)."""
+DIFFUSIVE_WINDOW = {
+    "min_lag_tc": 3.0,
+    "min_msd": 1.0,
+    "max_lag_fraction": 1.0 / 3.0,
+    "max_lag_tc": None,
+    "max_msd_rg": 0.1,
+    "min_span": 1.5,
+}
+"""The diffusive window's defaults, as ``activetissue.analysis.dynamics.DiffusiveWindow()``'s
+fields, stated here without importing numpy (a test keeps them equal)."""
 DUPLICATES = ("error", "first", "mean")
 """What to do with two rows for the same track and frame (as ``read_tracks`` takes it)."""
+
+
+def _fraction(name: str, value: Any) -> float:
+    value = _checks.non_negative(name, value)
+    if not 0 < value <= 1:
+        raise UserError(f"{name}: {value} out of range (must be in (0, 1])")
+    return value
 
 
 def _formats(name: str, value: Any) -> tuple[str, ...]:
@@ -36,6 +56,8 @@ class AnalysisOptions(Options):
     """How a trajectory or a track table is read and analysed (``activetissue analyze``).
 
     Each field is declared with its unit, default and description (``--help`` lists them).
+    The ``diffusive_*`` fields are those of
+    :class:`~activetissue.analysis.dynamics.DiffusiveWindow` (:meth:`diffusive_window`).
     Values given with a unit (``skip="10min"``) are kept as given: a bare number is in the
     file's unit, known only once the file is read.
     """
@@ -95,6 +117,52 @@ class AnalysisOptions(Options):
     remove_drift: bool = option(
         True, help="Remove the centre-of-mass drift before the MSD.", check=_checks.flag
     )
+    estimator: str = option(
+        "diffusive",
+        help="Estimator of D and α: diffusive (a line through the MSD from the later of "
+        "3 t_c and MSD = R² to a third of the tracks' length, or not resolved) or paper "
+        "(the paper's window of the lags whose MSD ranks 80-90 %); the other is reported "
+        "beside it.",
+        check=_checks.one_of(ESTIMATORS),
+    )
+    diffusive_min_lag_tc: float = option(
+        DIFFUSIVE_WINDOW["min_lag_tc"],
+        unit="t_c",
+        help="The diffusive window starts at least this many crossover times in.",
+        check=_checks.non_negative,
+    )
+    diffusive_min_msd: float = option(
+        DIFFUSIVE_WINDOW["min_msd"],
+        unit="R²",
+        help="... and where the MSD has reached this many squared cell radii (needs the radius).",
+        check=_checks.non_negative,
+    )
+    diffusive_max_lag_fraction: float = option(
+        DIFFUSIVE_WINDOW["max_lag_fraction"],
+        help="The diffusive window ends at this fraction of the longest lag.",
+        check=lambda name, value: _fraction(name, value),
+    )
+    diffusive_max_lag_tc: float | None = option(
+        DIFFUSIVE_WINDOW["max_lag_tc"],
+        unit="t_c",
+        help="... or at this many crossover times, if earlier (the same window in units of "
+        "t_c for runs of different lengths); unset: no such bound.",
+        check=_checks.optional(_checks.non_negative),
+    )
+    diffusive_max_msd_rg: float | None = option(
+        DIFFUSIVE_WINDOW["max_msd_rg"],
+        unit="R_g²",
+        help="... or where the MSD reaches this many squared radii of gyration of the "
+        "tracked cells, if earlier (the aggregate's size bends the MSD over); unset: no "
+        "such bound.",
+        check=_checks.optional(_checks.non_negative),
+    )
+    diffusive_min_span: float = option(
+        DIFFUSIVE_WINDOW["min_span"],
+        help="Fewest factor between the diffusive window's last and first lag; a shorter "
+        "window leaves D not resolved.",
+        check=_checks.non_negative,
+    )
     n_bootstrap: int = option(
         200,
         help="Bootstrap replicates over cells for the errors (0: no errors).",
@@ -121,3 +189,18 @@ class AnalysisOptions(Options):
         "frames (summary.json records it under input.units_assumed).",
         check=_checks.flag,
     )
+
+    def diffusive_window(self) -> Any:
+        """The ``diffusive_*`` fields as one
+        :class:`~activetissue.analysis.dynamics.DiffusiveWindow`."""
+        from activetissue.analysis.dynamics import DiffusiveWindow
+
+        return DiffusiveWindow(
+            **{key: getattr(self, f"diffusive_{key}") for key in DIFFUSIVE_WINDOW}
+        )
+
+    def check_together(self) -> None:
+        try:
+            self.diffusive_window()  # the window's own checks (e.g. max_lag_tc > min_lag_tc)
+        except UserError as exc:
+            raise UserError(f"diffusive_{exc}") from None

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from activetissue.analysis.dynamics import FIT_WINDOW, PAPER_WINDOW
+from activetissue.analysis.dynamics import PAPER_WINDOW
 from activetissue.analysis.glassy import (
     G_R_MAX,
     JAMMING_D,
@@ -213,8 +213,9 @@ def _read_source(p: Path, opts: AnalysisOptions) -> _Source:
         remove_rotation=opts.remove_rotation,
         n_bootstrap=opts.n_bootstrap,
         seed=opts.seed,
+        estimator=opts.estimator,
+        diffusive_window=opts.diffusive_window().to_dict(),
         window_ranks=list(PAPER_WINDOW),
-        fit_ranks=list(FIT_WINDOW),
     )
     return dataclasses.replace(source, tracks=tracks, min_lag=min_lag_value)
 
@@ -281,6 +282,8 @@ def _measure(
         remove_rotation=opts.remove_rotation,
         n_bootstrap=opts.n_bootstrap,
         seed=opts.seed,
+        estimator=opts.estimator,
+        diffusive_window=opts.diffusive_window(),
     )
     figures = dynamics_figures(result, tracks.time_unit, tracks.length_unit)
     summary: dict[str, Any] = {"input": source.inputs, "options": opts.to_dict()}

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from activetissue.errors import UserError
-from activetissue.io.jsonio import json_clean
+from activetissue.io.jsonio import atomic_path, json_clean
 from activetissue.io.movie import parse_interval, parse_lengths
 from activetissue.pipelines.track import progress_bar, version_string
 
@@ -266,13 +266,12 @@ def _write_rendered(
             if progress is not None:
                 progress(k + 1, n_frames)
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp_truth = truth_path.with_name(f".{truth_path.name}.tmp")
-    tmp_json = json_path.with_name(f".{json_path.name}.tmp")
-    try:
+    # The record says the set is complete: it is renamed into place last (the blocks end
+    # inner first), and only once the movie and the truth are.
+    with atomic_path(json_path) as tmp_json, atomic_path(truth_path) as tmp_truth:
         truth.to_parquet(tmp_truth, index=False)
         tmp_json.write_text(json.dumps(json_clean(record), indent=2) + "\n", encoding="utf-8")
-        json_path.unlink(missing_ok=True)  # the record says the set is complete: it goes last
+        json_path.unlink(missing_ok=True)
         with bar:
             write_movie(
                 out,
@@ -281,8 +280,3 @@ def _write_rendered(
                 frame_interval=record["frame_interval"]["value"],
                 shape=(n_frames, *stack_shape),
             )
-        os.replace(tmp_truth, truth_path)
-        os.replace(tmp_json, json_path)
-    finally:
-        tmp_truth.unlink(missing_ok=True)
-        tmp_json.unlink(missing_ok=True)

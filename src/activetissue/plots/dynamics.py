@@ -7,9 +7,9 @@ canonical names of :mod:`activetissue.units` and drawn as µm, τ, R, ….
 
 from __future__ import annotations
 
+import functools
 import math
 import os
-import tempfile
 import textwrap
 from collections.abc import Iterable
 from pathlib import Path
@@ -22,6 +22,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from activetissue import _checks
 from activetissue.errors import UserError
+from activetissue.io.jsonio import atomic_write
 
 FORMATS = _checks.FIGURE_FORMATS
 
@@ -273,14 +274,8 @@ def save_figure(
         if fmt not in FORMATS:
             raise UserError(f"figure format {fmt!r}: expected one of {', '.join(FORMATS)}")
         target = out / f"{stem}.{fmt}"
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{stem}.", suffix=f".{fmt}.tmp")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fig.savefig(fh, format=fmt, dpi=dpi if dpi is not None else "figure")
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        resolution = dpi if dpi is not None else "figure"
+        atomic_write(target, functools.partial(fig.savefig, format=fmt, dpi=resolution), "wb")
         written.append(target)
     return written
 

@@ -14,6 +14,10 @@
   (:func:`activetissue.sweep.store.finished_keys`) and runs only the others.
 * A run analysed in place (``compression_runs``, ``fusion_run``) enters the options through
   :func:`file_stamp` (sizes and modification times), so a run that grew is analysed again.
+* A stage that succeeded under other settings (another mode, preset, seed, size, or other
+  runs analysed) is not replaced unless asked (:func:`settings_changed`); the stamps of
+  the runs analysed and the γ handed to the fusion change between runs by design, and do
+  not count.
 """
 
 from __future__ import annotations
@@ -37,6 +41,24 @@ def cached_result(out: Path, stage: str, options: dict[str, Any]) -> dict[str, A
     if cached is None or cached.get("options") != json_clean(options):
         return None
     return cached if cached.get("status") == "ok" else None
+
+
+VOLATILE = ("stamp", "stamps", "gamma_sim")
+"""Options that change between runs of the same report (a growing run, a new γ)."""
+
+
+def settings_changed(out: Path, stage: str, options: dict[str, Any]) -> str | None:
+    """The first setting in which the stage's cached success differs from ``options``
+    (``"mode"``), or None when there is no such record or it ran with these settings."""
+    path = result_path(out, stage)
+    cached = json.loads(path.read_text()) if path.is_file() else None
+    if cached is None or cached.get("status") != "ok":
+        return None
+    made, want = cached.get("options") or {}, json_clean(options)
+    for key in sorted(set(made) | set(want)):
+        if key not in VOLATILE and made.get(key) != want.get(key):
+            return key
+    return None
 
 
 def save_result(out: Path, stage: str, record: dict[str, Any]) -> dict[str, Any]:

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from activetissue import _checks
 from activetissue.analysis.contacts import contact_network
 from activetissue.assays.droplet import prepare_droplet, save_droplet
 from activetissue.assays.run import run_simulation
@@ -23,6 +24,8 @@ from activetissue.pipelines.analyze import analyze_path
 from activetissue.presets import load_preset
 
 DEMO_DT = 0.01
+DEMO_TRANSIENT = 20.0
+"""τ discarded at the start of the demo's run before it is analysed (the paper's)."""
 
 
 def run_demo(
@@ -58,17 +61,13 @@ def run_demo(
         of the last frame), ``comparison`` (rows: quantity, simulation in natural units,
         in physical units, experiment), ``preset`` and ``droplet``.
     """
+    # Every argument is checked before the droplet is made: a refused one leaves nothing.
+    _checks.integer("cells", cells, minimum=2)
+    _checks.number("time", time, minimum=DEMO_TRANSIENT, strict=True)
+    _checks.integer("seed", seed, minimum=0)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     p = load_preset(preset)
     params = ModelParameters.from_dict({"preset": preset})
-
-    def rounding(t: float, t_max: float, _status: str) -> None:
-        if progress is not None:
-            progress("rounding", int(t), int(t_max))
-
-    tissue, report = prepare_droplet(cells, seed, progress=rounding)
-    save_droplet(out / "droplet.gsd", tissue, report)
     steps = round(time / DEMO_DT)
     config = RunConfig(
         initial=str(out / "droplet.gsd"),
@@ -79,6 +78,15 @@ def run_demo(
         seed=seed,
         model=params,
     )
+    config.validate()
+
+    def rounding(t: float, t_max: float, _status: str) -> None:
+        if progress is not None:
+            progress("rounding", int(t), int(t_max))
+
+    tissue, report = prepare_droplet(cells, seed, progress=rounding)
+    out.mkdir(parents=True, exist_ok=True)
+    save_droplet(out / "droplet.gsd", tissue, report)
 
     def running(t: float, total: float, _status: str) -> None:
         if progress is not None:

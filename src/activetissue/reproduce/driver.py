@@ -168,6 +168,19 @@ def write_report(summary: dict[str, Any], out: Path) -> None:
     (out / "report.html").write_text(render_html(summary, out), encoding="utf-8")
 
 
+def _refuse_other_settings(out: Path, chosen: list[str], opts: dict[str, Any]) -> None:
+    """A stage's earlier result made with other settings is not replaced without ``force``."""
+    changed = {s: cache.settings_changed(out, s, opts[s]) for s in chosen}
+    changed = {s: key for s, key in changed.items() if key is not None}
+    if changed:
+        which = ", ".join(f"{s} (its {key})" for s, key in changed.items())
+        raise UserError(
+            f"{out}: holds stages run with other settings: {which}",
+            hint="pass force=True to run them again and replace them, or choose another folder",
+            cli_hint="give --force to run them again and replace them, or choose another --out",
+        )
+
+
 def reproduce(
     out_dir: str | os.PathLike[str],
     *,
@@ -210,8 +223,10 @@ def reproduce(
     compression_runs, fusion_run
         Analyse these existing runs instead of simulating.
     force : bool
-        Re-run selected stages even when their cache matches (the phase and sensitivity
-        stages still take their finished points from their stores, ``DIR/<stage>/runs-*``).
+        Re-run selected stages even when their cache matches, and replace a stage that
+        succeeded under other settings (without it, such a stage is refused before anything
+        runs); the phase and sensitivity stages still take their finished points from their
+        stores, ``DIR/<stage>/runs-*``.
     progress : callable(t, total, status), optional
         See the package notes.
     scheduler : str, optional
@@ -228,7 +243,6 @@ def reproduce(
         The content of summary.json.
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     sizes = stage_sizes(mode, cells=cells, time_scale=time_scale)
     base = ModelParameters.from_dict({"preset": preset})
     params = base if reading is None else replace(base, active_scope=reading)
@@ -253,6 +267,9 @@ def reproduce(
         fusion_run=fusion_run,
         readings=readings,
     )
+    if not force:
+        _refuse_other_settings(out, chosen, opts)
+    out.mkdir(parents=True, exist_ok=True)  # once every argument is known to be good
     total = sum(work(s, opts[s]["sizes"], opts[s]) for s in chosen)
     tracker = Tracker(total, progress)
     ctx = Context(out, params, preset, sizes, tracker, seed, scheduler=scheduler, workers=workers)

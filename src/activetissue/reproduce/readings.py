@@ -23,6 +23,7 @@ from activetissue.analysis.contacts import contact_network
 from activetissue.assays.run import run_simulation, write_json
 from activetissue.errors import SimulationUnstable
 from activetissue.io.config import RunConfig
+from activetissue.io.jsonio import atomic_write
 from activetissue.io.trajectory import read_frame
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
@@ -173,9 +174,8 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 
 def _write_markdown(path: Path, rows: list[dict[str, Any]]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(format_table(rows))
-    os.replace(tmp, path)
+    text = format_table(rows)
+    atomic_write(path, lambda fh: fh.write(text))
 
 
 def load_rows(out_dir: str | os.PathLike[str]) -> list[dict[str, Any]]:

@@ -80,6 +80,18 @@ __all__ = [
 ]
 
 
+def store_observables(df: Any) -> dict[str, Any]:
+    """How a store's runs were measured: its ``[observables]`` table, as recorded per row.
+
+    A store written before the diffusive estimator records none: its D is the paper's
+    window's (``estimator = "paper"``).
+    """
+    if len(df) == 0:
+        return {"estimator": "paper"}
+    obs = json.loads(df["parameters"].iloc[0]).get("observables", {})
+    return {"estimator": "paper", **obs}
+
+
 def spec_of_store(sweep_dir: Path) -> Any:
     """The sweep spec recorded in a finished sweep folder (``sweep.json``)."""
     from activetissue.sweep.spec import spec_from_dict
@@ -272,11 +284,15 @@ def _problem(
     fit: list[str] | None,
     fixed: dict[str, Any] | None,
 ) -> _Problem:
-    """The targets measured and the sweep's grid over the fitted axes."""
-    measured = experimental_targets(targets)
+    """The targets measured and the sweep's grid over the fitted axes.
+
+    Tracks are read with the estimator of D (and window) that the sweep's runs were read
+    with, so that simulation and experiment are compared alike.
+    """
+    df = read_store(sweep)
+    measured = experimental_targets(targets, observables=store_observables(df))
     simulated = _simulated_targets(measured, targets.time_unit)
     constraints = {**DEFAULT_CONSTRAINTS, **(targets.constraints or {})}
-    df = read_store(sweep)
     axes = [axis_key(a) for a in fit] if fit else None
     if axes is None:
         from activetissue.sweep.phase import varying_parameters

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from activetissue.errors import UserError
+from activetissue.io.jsonio import atomic_path
 from activetissue.sweep.observables import base_row, prepare_droplet_arrays, run_task
 from activetissue.sweep.spec import DropletSource, SweepSpec, Task, derive_seed, load_spec
 from activetissue.sweep.store import (
@@ -339,15 +340,12 @@ def _droplet_cached(path: Path) -> dict[str, Any] | None:
 def _save_droplet(path: Path, droplet: dict[str, Any]) -> None:
     from activetissue.io.trajectory import TrajectoryWriter, make_frame
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with TrajectoryWriter(tmp) as w:
+    with atomic_path(path) as tmp, TrajectoryWriter(tmp) as w:
         w.append(
             make_frame(
                 droplet["positions"], droplet["radii"], step=0, time=0.0, parameters=droplet["info"]
             )
         )
-    os.replace(tmp, path)
 
 
 def execute_spec(
@@ -557,8 +555,6 @@ def run_sweep(
     spec = load_spec(sweep_toml, resolution=resolution)
     out = Path(out_dir)
     execute_spec(spec, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
-    with contextlib.suppress(OSError, shutil.SameFileError):
-        tmp = out / ".sweep.toml.tmp"
+    with contextlib.suppress(OSError, shutil.SameFileError), atomic_path(out / "sweep.toml") as tmp:
         shutil.copyfile(sweep_toml, tmp)
-        os.replace(tmp, out / "sweep.toml")
     return out

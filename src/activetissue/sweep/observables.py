@@ -4,9 +4,11 @@
 transient (20 τ by default), records the cell centres every ``output_interval`` and, from
 them, measures (:func:`measure`):
 
-* the MSD (time-origin averaged over all cells, centre-of-mass drift removed) and from it the
-  paper's window estimators of α and D (lags whose MSD ranks between the 80 % and 90 %
-  largest), D in R²/τ;
+* the MSD (time-origin averaged over all cells, centre-of-mass drift removed) and from it D
+  (R²/τ) and α by the sweep's estimator (``observables.estimator``: the diffusive window by
+  default, :func:`~activetissue.analysis.dynamics.diffusive_estimate`), with the window's
+  lags, and the paper's window estimates (lags whose MSD ranks between the 80 % and 90 %
+  largest) beside them as ``D_paper`` and ``alpha_paper``;
 * the non-Gaussian parameter α₂(t) and t_c, the lag (τ) of its maximum at lags ≥
   ``t_c_min_lag``; τ* = D t_c / R² with R = 1 (the mean cell radius);
 * φ = Σ V_i / V_aggregate, averaged over ``phi_frames`` frames evenly spread over the
@@ -229,9 +231,11 @@ def measure(
     Returns
     -------
     dict
-        Row columns: D (R²/τ), alpha, t_c (τ), tau_star, phi, phi_error, D_fit (R²/τ),
-        alpha2_max, D_resolved, t_c_resolved (:func:`~activetissue.analysis.dynamics.resolution`;
-        the raw D and t_c are kept), curve_lag (τ), curve_msd (R²), curve_alpha2; ``clusters`` and
+        Row columns: D (R²/τ), alpha, t_c (τ), tau_star, phi, phi_error, alpha2_max,
+        D_resolved, t_c_resolved (the raw t_c is kept; D is NaN where not resolved),
+        D_upper_bound (R²/τ), D_lag_min and D_lag_max (τ, the window read), D_paper (R²/τ)
+        and alpha_paper (the paper's window), curve_lag (τ), curve_msd (R²), curve_alpha2;
+        ``clusters`` and
         ``largest_cluster`` (fraction of the cells) of the last frame's contact network;
         ``detached``: cells without any contact for 10 τ or more.
     """
@@ -242,10 +246,14 @@ def measure(
     wanted = set(config.get("measure", ()))
     out: dict[str, Any] = {}
     if wanted & {"D", "alpha", "t_c", "tau_star"}:
+        from activetissue.analysis.dynamics import DiffusiveWindow
+
         gd = GlassyDynamics(
             radius=1.0,
             min_lag=float(config.get("t_c_min_lag", 0.0)),
             remove_rotation=bool(config.get("remove_rotation", False)),
+            estimator=str(config.get("estimator", "diffusive")),
+            diffusive_window=DiffusiveWindow(**config.get("diffusive_window", {})),
             fft_workers=fft_workers,
         ).compute(tracks_from_frames(frames, times))
         out.update(D_resolved=gd.resolved.D, t_c_resolved=gd.resolved.t_c)
@@ -254,8 +262,12 @@ def measure(
             alpha=gd.alpha,
             t_c=gd.t_c,
             tau_star=gd.tau_star,
-            D_fit=gd.D_fit,
             alpha2_max=gd.alpha2_max,
+            D_upper_bound=gd.window.upper_bound,
+            D_lag_min=gd.window.lag_min,
+            D_lag_max=gd.window.lag_max,
+            D_paper=gd.D_paper,
+            alpha_paper=gd.alpha_paper,
         )
         res = gd.msd_result
         idx = _curve_indices(len(res.lag), curve_points)

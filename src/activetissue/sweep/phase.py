@@ -416,6 +416,7 @@ def phase_diagram(
     list of Path
         The figures written (and, beside them, the aggregated grid as CSV).
     """
+    from activetissue.io.jsonio import atomic_write
     from activetissue.plots.dynamics import save_figure
     from activetissue.sweep.store import write_json
 
@@ -438,9 +439,7 @@ def phase_diagram(
         fig = plot_phase(grid, c, constraints=constraints, best_fit=best_fit)
         written.extend(save_figure(fig, directory, stem, fmts))
     table = directory / f"phase-{grid.axes[0]}-{grid.axes[1]}.csv"
-    tmp = table.with_name(f".{table.name}.tmp")
-    grid.to_frame().to_csv(tmp, index=False)
-    tmp.replace(table)
+    atomic_write(table, lambda fh: grid.to_frame().to_csv(fh, index=False))
     write_json(
         directory / f"phase-{grid.axes[0]}-{grid.axes[1]}.json",
         {"fixed": grid.fixed, "constraints": {**DEFAULT_CONSTRAINTS, **(constraints or {})}},

@@ -44,17 +44,38 @@ DEFAULT_RUN = {
 
 
 def design_points(
-    at: dict[str, float], parameters: Sequence[str], step: float
+    at: dict[str, float],
+    parameters: Sequence[str],
+    step: float,
+    *,
+    dt: float | None = None,
 ) -> list[dict[str, Any]]:
-    """The centre, then x₀(1 + h) and x₀(1 − h) of each parameter (h absolute if x₀ = 0)."""
+    """The centre, then x₀(1 + h) and x₀(1 − h) of each parameter (h absolute if x₀ = 0).
+
+    With ``dt`` (deterministic renewal), every persistence time is snapped to the whole
+    number of steps the engine runs it as, and the derivative uses the snapped values: p_t
+    0.04 ± 10 % at dt 0.01 τ would otherwise run as 0.04 on both sides.
+    """
     if not 0 < step < 1:
         raise UserError(f"step: {step} out of range (a relative step in (0, 1))")
-    points = [{"role": "center", **at}]
+
+    def snapped(q: dict[str, Any]) -> dict[str, Any]:
+        if dt is not None and "persistence_time" in q:
+            q["persistence_time"] = round(max(1, round(q["persistence_time"] / dt)) * dt, 9)
+        return q
+
+    points = [snapped({"role": "center", **at})]
     for x in parameters:
-        x0 = float(at[x])
+        x0 = float(points[0][x]) if x == "persistence_time" else float(at[x])
         dx = abs(x0) * step if x0 != 0 else step
-        points.append({"role": f"{x}+", **at, x: x0 + dx})
-        points.append({"role": f"{x}-", **at, x: max(x0 - dx, 0.0)})
+        points.append(snapped({**points[0], "role": f"{x}+", x: x0 + dx}))
+        points.append(snapped({**points[0], "role": f"{x}-", x: max(x0 - dx, 0.0)}))
+        plus, minus = points[-2][x], points[-1][x]
+        if plus == minus:
+            raise UserError(
+                f"step: {step:g} of {x} = {x0:g} is less than one time step either side "
+                f"(dt = {dt:g}); take a larger step"
+            )
     return points
 
 
@@ -282,7 +303,10 @@ def sensitivity(
     base_dir = data.pop("_base_dir")
     # The reading given in ``at`` is the base model too, so droplets round under it.
     data.setdefault("model", {}).update({k: v for k, v in at.items() if isinstance(v, str)})
-    points = design_points(at, params, step)
+    model = {**data.get("model", {}), **at}
+    deterministic = model.get("renewal", "deterministic") == "deterministic"
+    dt = float(data.get("run", {}).get("dt", 0.01)) if deterministic else None
+    points = design_points(at, params, step, dt=dt)
     data.update(
         name="sensitivity",
         seeds=int(seeds),

@@ -18,7 +18,10 @@ A sweep file holds
   ``seeds`` (droplets of ``run.cells`` cells prepared on the fly and cached in the out dir);
   replicate k starts from droplet k mod (number of droplets);
 * ``[observables]``: ``measure`` (subset of :data:`OBSERVABLES`), ``t_c_min_lag`` (τ),
-  ``remove_rotation``, ``phi_method`` (``"hull"`` or ``"radial"``), ``phi_frames``;
+  ``remove_rotation``, ``phi_method`` (``"hull"`` or ``"radial"``), ``phi_frames``,
+  ``estimator`` of D and α (``"diffusive"``, the default, or ``"paper"``) and
+  ``diffusive_window`` (a table of :class:`~activetissue.analysis.dynamics.DiffusiveWindow`'s
+  fields);
 * ``[output]``: ``trajectories`` (keep a GSD per run), ``curve_points`` (lags kept of each MSD);
 * ``[execution]``: ``scheduler``, ``workers``, ``shared_filesystem``, ``slurm`` (keyword
   arguments of dask-jobqueue's SLURMCluster), ``threads`` (numba and FFT threads of each run
@@ -45,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from activetissue import _checks
+from activetissue.analysis.dynamics import ESTIMATORS, DiffusiveWindow
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters
 
@@ -70,7 +74,15 @@ _TOP_KEYS = {
 }
 _RUN_KEYS = {"dt", "duration", "steps", "transient", "output_interval", "cells"}
 _DROPLET_KEYS = {"path", "paths", "seed", "seeds", "max_rounding_time", "rounding"}
-_OBS_KEYS = {"measure", "t_c_min_lag", "remove_rotation", "phi_method", "phi_frames"}
+_OBS_KEYS = {
+    "measure",
+    "t_c_min_lag",
+    "remove_rotation",
+    "phi_method",
+    "phi_frames",
+    "estimator",
+    "diffusive_window",
+}
 _OUTPUT_KEYS = {"trajectories", "curve_points"}
 _EXEC_KEYS = {"scheduler", "workers", "shared_filesystem", "slurm", "threads"}
 _RANGE_KEYS = {"start", "stop", "num", "step", "log"}
@@ -495,6 +507,20 @@ def _observables(table: dict[str, Any]) -> dict[str, Any]:
     method = table.get("phi_method", "hull")
     if method not in ("hull", "radial"):
         raise UserError(f"observables.phi_method: {method!r} is not one of hull, radial")
+    estimator = table.get("estimator", "diffusive")
+    if estimator not in ESTIMATORS:
+        raise UserError(
+            f"observables.estimator: {estimator!r} is not one of {', '.join(ESTIMATORS)}"
+        )
+    rule = table.get("diffusive_window", {})
+    if not isinstance(rule, dict):
+        raise UserError("observables.diffusive_window: expected a table")
+    known = set(DiffusiveWindow().to_dict())
+    _checks.known_keys(rule, known, "observables.diffusive_window")
+    try:
+        window = DiffusiveWindow(**rule).to_dict()
+    except UserError as exc:
+        raise UserError(f"observables.diffusive_window.{exc}") from None
     return {
         "measure": [m for m in OBSERVABLES if m in measure],
         "t_c_min_lag": _number(table.get("t_c_min_lag", 0.0), "observables.t_c_min_lag"),
@@ -505,6 +531,8 @@ def _observables(table: dict[str, Any]) -> dict[str, Any]:
                 table.get("phi_frames", 20), "observables.phi_frames", positive=True, integer=True
             )
         ),
+        "estimator": estimator,
+        "diffusive_window": window,
     }
 
 

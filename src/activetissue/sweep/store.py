@@ -16,7 +16,8 @@ half-written one; resuming reads the keys of the rows present and runs only the 
 
 Each row holds the run's key, point index, replicate, seed, status (``ok``, ``unstable``:
 the run blew up, with the step and reason; ``error``: an exception, with its message), the
-observables (D in R²/τ, α, t_c in τ, τ* = D t_c / R², φ, the largest and mean overlap in R,
+observables (D in R²/τ and α by the sweep's estimator with the lags it read, the paper's
+window D and α beside them, t_c in τ, τ* = D t_c / R², φ, the largest and mean overlap in R,
 contacts per cell), the wall time (s), the package version, the run configuration, the full
 model parameters (one ``model.<key>`` column each, and all of them with the seed and run
 configuration as JSON in ``parameters``) and a log-spaced sample of the MSD and α₂ curves.
@@ -26,8 +27,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -37,7 +36,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from activetissue.errors import UserError
-from activetissue.io.jsonio import json_clean, write_json  # noqa: F401  (re-exported)
+from activetissue.io.jsonio import atomic_path, json_clean, write_json  # noqa: F401  (re-exported)
 from activetissue.model.parameters import ModelParameters
 
 STATUSES = ("ok", "unstable", "error")
@@ -72,8 +71,12 @@ ROW_SCHEMA = pa.schema(
         ("max_overlap", pa.float64()),
         ("mean_overlap", pa.float64()),
         ("contacts_per_cell", pa.float64()),
-        ("D_fit", pa.float64()),
         ("alpha2_max", pa.float64()),
+        ("D_upper_bound", pa.float64()),
+        ("D_lag_min", pa.float64()),
+        ("D_lag_max", pa.float64()),
+        ("D_paper", pa.float64()),
+        ("alpha_paper", pa.float64()),
         ("D_resolved", pa.bool_()),
         ("t_c_resolved", pa.bool_()),
         ("clusters", pa.float64()),
@@ -108,8 +111,12 @@ OBSERVABLE_COLUMNS = (
     "max_overlap",
     "mean_overlap",
     "contacts_per_cell",
-    "D_fit",
     "alpha2_max",
+    "D_upper_bound",
+    "D_lag_min",
+    "D_lag_max",
+    "D_paper",
+    "alpha_paper",
     "clusters",
     "largest_cluster",
     "detached",
@@ -168,14 +175,8 @@ def write_row(directory: str | Path, row: dict[str, Any]) -> Path:
     d.mkdir(parents=True, exist_ok=True)
     key = str(row["key"])
     target = d / f"{key}.parquet"
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{key}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(target) as tmp:
         pq.write_table(row_table([row]), tmp)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return target
 
 
@@ -227,14 +228,8 @@ def consolidate(out_dir: str | Path) -> Path:
     out = Path(out_dir)
     df = read_store(out)
     target = out / "results.parquet"
-    fd, tmp = tempfile.mkstemp(dir=out, prefix=".results.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(target) as tmp:
         pq.write_table(pa.Table.from_pandas(df, schema=ROW_SCHEMA, preserve_index=False), tmp)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return target
 
 

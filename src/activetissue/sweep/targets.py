@@ -218,7 +218,12 @@ class CalibrationTargets(Options):
                     )
 
 
-def experimental_targets(targets: CalibrationTargets | None = None, **keywords: Any) -> dict:
+def experimental_targets(
+    targets: CalibrationTargets | None = None,
+    *,
+    observables: Mapping[str, Any] | None = None,
+    **keywords: Any,
+) -> dict:
     """The experimental targets in µm and minutes (D µm²/min, t_c min, R µm).
 
     ``tissue="ectoderm"`` / ``"mesendoderm"`` fills in the paper's values; fields given
@@ -230,6 +235,9 @@ def experimental_targets(targets: CalibrationTargets | None = None, **keywords: 
     ----------
     targets : CalibrationTargets, optional
         The targets; None: the defaults (then ``keywords`` must give them).
+    observables : mapping, optional
+        A sweep's ``[observables]`` table: tracks are read with its ``estimator`` of D and
+        its ``diffusive_window`` (default: the diffusive window), as the simulations were.
     **keywords
         Fields of :class:`CalibrationTargets` replacing those of ``targets``, e.g.
         ``D=0.22, t_c="20min", radius="8um"`` or ``tissue="ectoderm"``.
@@ -253,7 +261,7 @@ def experimental_targets(targets: CalibrationTargets | None = None, **keywords: 
         "source": t.tissue or "given",
     }
     if t.tracks is not None:
-        out.update(_measured(t, r))
+        out.update(_measured(t, r, observables or {}))
     else:
         out["D"] = t.D if t.D is not None else base["D"]
         out["D_error"] = t.D_error if t.D_error is not None else float(base.get("D_error", 0.0))
@@ -273,10 +281,11 @@ def experimental_targets(targets: CalibrationTargets | None = None, **keywords: 
     return out
 
 
-def _measured(t: CalibrationTargets, r: float) -> dict[str, Any]:
+def _measured(t: CalibrationTargets, r: float, observables: Mapping[str, Any]) -> dict[str, Any]:
     """D and t_c (µm²/min, min, with errors) of the tracks, and their MSD and α₂ curves."""
     import pandas as pd
 
+    from activetissue.analysis.dynamics import DiffusiveWindow
     from activetissue.analysis.glassy import analyze_tracks
     from activetissue.io.tracks import read_tracks
     from activetissue.units import conversion_factor
@@ -293,9 +302,17 @@ def _measured(t: CalibrationTargets, r: float) -> dict[str, Any]:
     if t.skip is not None:
         tr = tr.skip(t.skip / tf)
     min_lag = t.t_c_min_lag / tf if t.t_c_min_lag is not None else 0.0
-    res = analyze_tracks(tr, radius=r / lf, min_lag=min_lag)
+    known_t_c = t.t_c / tf if t.t_c is not None else None
+    res = analyze_tracks(
+        tr,
+        radius=r / lf,
+        min_lag=min_lag,
+        known_t_c=known_t_c,
+        estimator=str(observables.get("estimator", "diffusive")),
+        diffusive_window=DiffusiveWindow(**observables.get("diffusive_window", {})),
+    )
     s = res.summary
-    for key in ("D", "t_c"):
+    for key in ("t_c", "D"):
         if getattr(t, key) is None and s[key].get("resolved") is False:
             raise UserError(
                 f"{t.tracks}: {key} is not resolved by these tracks ({s[key]['reason']}); "
@@ -307,6 +324,8 @@ def _measured(t: CalibrationTargets, r: float) -> dict[str, Any]:
         "t_c": t.t_c if t.t_c is not None else s["t_c"]["value"] * tf,
         "t_c_error": (t.t_c_error or 0.0) if t.t_c is not None else (s["t_c"]["error"] or 0.0) * tf,
         "source": str(t.tracks),
+        "estimator": s["estimator"],
+        "window": s["window"],
         "alpha": s["alpha"]["value"],
         "n_tracks": s["n_tracks"],
         "curves": pd.DataFrame(

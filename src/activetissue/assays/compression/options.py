@@ -79,7 +79,7 @@ class CompressionOptions(Options):
         check=_fraction,
     )
     hold_time: float = option(
-        500.0, unit="τ", help="Time the wall is held after it stops (τ).", check=_checks.positive
+        500.0, unit="τ", help="Time the walls are held after they stop (τ).", check=_checks.positive
     )
     wall_radius: float = option(
         0.5, unit="R", help="Radius R_w of the wall particles (R).", check=_checks.positive

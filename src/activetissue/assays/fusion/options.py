@@ -115,8 +115,8 @@ class FusionOptions(Options):
         help='How droplets prepared on the fly start: ``"ball"`` (default) carves each from '
         "a packing and lets its surface settle for 100 τ under ``parameters``; "
         "``\"cube\"`` is the paper's cube rounded under the reading's rounding parameters, "
-        "which keeps a hull asphericity ~1.8× a ball's "
-        "(:func:`activetissue.assays.droplet.prepare_droplet`). The summary's "
+        "which keeps a hull asphericity ~1.8× a ball's (activetissue.prepare_droplet). "
+        "The summary's "
         "``setup.roundness`` says how round both droplets were.",
         check=_droplet_shape,
     )

@@ -85,7 +85,13 @@ def _result(r: dict[str, Any]) -> dict[str, Any]:
         v = r.get(key)
         return None if v is None or not math.isfinite(v) else float(v)
 
-    return {"D": num("D"), "phi": num("phi"), "alpha": num("alpha"), "status": "ok"}
+    return {
+        "D": num("D"),
+        "D_upper_bound": num("D_upper_bound"),
+        "phi": num("phi"),
+        "alpha": num("alpha"),
+        "status": "ok",
+    }
 
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
@@ -113,12 +119,17 @@ def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     best = done[(base.adhesion, base.active_force, snap(base.persistence_time))]
     jam = paper_values()["simulation"]["constraints"]["jamming_D"]
     sp = out["sigma_pt"]
-    arrested = [
-        {"active_force": x, "persistence_time": y, "D": sp["D"][i][j]}
-        for i, y in enumerate(sp["y"])
-        for j, x in enumerate(sp["x"])
-        if math.isfinite(sp["D"][i][j]) and sp["D"][i][j] < jam
-    ]
+    arrested = []
+    for y in sp["y"]:
+        for x in sp["x"]:
+            r = done[slice_point(sp, x, y)]
+            # D below the line, or not resolved with a bound below it (the cells stayed in
+            # their cages): arrested either way.
+            d, bound = r.get("D"), r.get("D_upper_bound")
+            if (d is not None and d < jam) or (d is None and bound is not None and bound < jam):
+                arrested.append(
+                    {"active_force": x, "persistence_time": y, "D": d, "D_bound": bound}
+                )
     return {
         "slices": out,
         "best_fit": best,
@@ -145,8 +156,13 @@ def rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
 def _rows(r: dict[str, Any], c: list[Claim], summary: dict[str, Any]) -> list[dict[str, Any]]:
     d0 = r["best_fit"].get("D")
     jam = r["jamming_D"]
-    fluid = "—" if d0 is None else ("yes" if d0 > jam else "no")
-    out = [row(NAME, *c[0], fmt(d0), fluid, {"activetissue": d0})]
+    if d0 is not None:
+        text, fluid = fmt(d0), "yes" if d0 > jam else "no"
+    else:
+        bound = r["best_fit"].get("D_upper_bound")
+        text = "not resolved" + (f" (D < {fmt(bound)})" if bound is not None else "")
+        fluid = "no (arrested)" if bound is not None and bound < jam else "not decided"
+    out = [row(NAME, *c[0], text, fluid, {"activetissue": d0})]
     arr = r["arrested"]
     p = summary["parameters"]
     below = [

@@ -64,7 +64,7 @@ def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     def label(task: Task) -> str:
         return f"sensitivity {pts[task.point]['role']} seed {task.replicate}"
 
-    vals: dict[str, dict[str, list[float]]] = {"D": {}, "phi": {}}
+    vals: dict[str, dict[str, list[float]]] = {"D": {}, "phi": {}, "D_upper_bound": {}}
     rows = []
     for r in run_points(ctx, spec, label):  # point by point, replicates in order
         role = pts[r["point"]]["role"]
@@ -73,6 +73,8 @@ def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
         d, phi = (r["D"], r["phi"]) if ok else (math.nan, math.nan)
         vals["D"].setdefault(role, []).append(d)
         vals["phi"].setdefault(role, []).append(phi)
+        bound = r.get("D_upper_bound", math.nan) if ok else math.nan
+        vals["D_upper_bound"].setdefault(role, []).append(bound)
         rows.append(
             {
                 "point": r["point"],
@@ -123,6 +125,8 @@ def _rows(r: dict[str, Any], _c: list[Claim], summary: dict[str, Any]) -> list[d
         ref = sim["sensitivity"][o][x]
         ag = against("paper", q.get("value"), q.get("error"), ref)
         text = fmt(q.get("value"), q.get("error"), 2)
+        if q.get("value") is None:
+            text, ag = "not resolved (D or φ missing at a design point)", "not decided"
         out.append(row(NAME, claim, f"{ref:g}", "—", text, ag, {"activetissue": q, "paper": ref}))
     jam = sim["constraints"]["jamming_D"]
     step = r["step"]
@@ -130,7 +134,17 @@ def _rows(r: dict[str, Any], _c: list[Claim], summary: dict[str, Any]) -> list[d
         pt = next((p for p in r["points"] if p["role"] == f"{x}-"), None)
         claim = f"{SYMBOLS[x]} − {step:.0%} arrests the tissue (D < 1e-4)"
         if pt is None or pt.get("D") is None or not math.isfinite(pt["D"]):
-            out.append(row(NAME, claim, "yes (−20 %)", "—", "not determined", "—", {}))
+            bounds = [
+                b
+                for b in r["values"].get("D_upper_bound", {}).get(f"{x}-", [])
+                if b is not None and math.isfinite(b)
+            ]
+            if bounds and max(bounds) < jam:  # caged for the whole run: arrested
+                text = f"D not resolved, < {fmt(max(bounds), None, 2)} in every run"
+                out.append(row(NAME, claim, "yes (−20 %)", "—", text, "yes", {}))
+            else:
+                text = "not determined (D not resolved)"
+                out.append(row(NAME, claim, "yes (−20 %)", "—", text, "not decided", {}))
             continue
         out.append(
             row(

@@ -1,6 +1,8 @@
 """Tracks: droplets at the preset, run and measured as the paper does (Fig. 2E–F, g(r)).
 
-``seeds`` droplets, D and α from the 80–90 % MSD-rank window, t_c at the α₂ peak,
+``seeds`` droplets, D and α from the diffusive window (lags from the later of 3 t_c and
+MSD = R² to a third of the run; "not resolved" where the run is too short for one), the
+paper's 80–90 % MSD-rank window beside them for comparison, t_c at the α₂ peak,
 τ* = D t_c/R², φ from the hull, the rigid rotation removed; g(r) of the interior at the
 preset and at a jammed point (the paper's jammed example, σ 0.57, p_t 0.01, scaled by the
 preset's σ/0.88 and p_t/0.07). Physical units from the preset.
@@ -67,16 +69,21 @@ def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
         status="tracks jammed g(r)",
     )
     res: dict[str, Any] = {"runs": [{k: v for k, v in r.items() if k != "gofr"} for r in runs]}
-    for key in ("D", "alpha", "t_c", "tau_star", "phi", "alpha2_max"):
+    for key in ("D", "alpha", "t_c", "tau_star", "phi", "alpha2_max", "D_paper", "alpha_paper"):
         m, sd, n = mean_sd([r.get(key) for r in runs])
         res[key] = {"value": m, "error": sd, "n": n}
+    bounds = [r.get("D_upper_bound") for r in runs if not r.get("D_resolved")]
+    res["D"]["not_resolved"] = len(bounds)
+    res["D"]["upper_bound"] = max((b for b in bounds if b is not None), default=None)
+    res["duration"] = s["duration"] - s["transient"]
     u = ctx.units
     d_phys = u.length_um**2 / u.time_min(1.0)
-    res["D_physical"] = {
-        "value": None if res["D"]["value"] is None else res["D"]["value"] * d_phys,
-        "error": None if res["D"]["error"] is None else res["D"]["error"] * d_phys,
-        "unit": "um^2/min",
-    }
+    for key in ("D", "D_paper"):
+        res[f"{key}_physical"] = {
+            "value": None if res[key]["value"] is None else res[key]["value"] * d_phys,
+            "error": None if res[key]["error"] is None else res[key]["error"] * d_phys,
+            "unit": "um^2/min",
+        }
     res["t_c_physical"] = {
         "value": None if res["t_c"]["value"] is None else u.time_min(res["t_c"]["value"]),
         "error": None if res["t_c"]["error"] is None else u.time_min(res["t_c"]["error"]),
@@ -97,11 +104,16 @@ def claims() -> list[Claim]:
     d_exp = exp["D_um2_per_min"]
     return [
         (
-            "D (µm²/min)",
+            "D (µm²/min), diffusive window",
             f"{bf['D']:g} R²/τ = {d_paper_phys:.2g}",
             fmt(d_exp["value"], d_exp["error"]),
         ),
-        ("α (MSD slope in the 80–90 % window)", "≈ 1", "≈ 1"),
+        (
+            "D (µm²/min) by the paper's 80–90 % window, same runs",
+            f"{bf['D']:g} R²/τ = {d_paper_phys:.2g}",
+            fmt(d_exp["value"], d_exp["error"]),
+        ),
+        ("α above t_c (log–log MSD slope, diffusive window)", "≈ 1", "≈ 1"),
         ("t_c, peak of α₂ (min)", "—", f"~{exp['crossover_time_min']}"),
         ("τ* = D t_c / R²", "0.03–0.08 (constraint)", f"{exp['tau_star']}"),
         ("φ, packing fraction", "within 10 % of 1", f"{exp['packing_fraction']:g}"),
@@ -120,25 +132,51 @@ def _rows(r: dict[str, Any], c: list[Claim], summary: dict[str, Any]) -> list[di
     d_exp = exp["D_um2_per_min"]
     dq = r["D_physical"]
     out = []
-    ag = against("experiment", dq["value"], dq["error"], d_exp["value"], d_exp["error"])
+    d = r["D"]
+    if d["value"] is None or d.get("not_resolved"):
+        bound = d.get("upper_bound")
+        text = (
+            f"not resolved in {d.get('not_resolved', 0)} of {len(r['runs'])} runs of "
+            f"{fmt(r.get('duration'))} τ"
+            + (f" (D < {fmt(bound)} R²/τ)" if bound is not None else "")
+        )
+        out.append(row(NAME, *c[0], text, "not decided (runs too short)", {"sim": d}))
+    else:
+        ag = against("experiment", dq["value"], dq["error"], d_exp["value"], d_exp["error"])
+        out.append(
+            row(
+                NAME,
+                *c[0],
+                f"{fmt(d['value'], d['error'])} R²/τ = {fmt(dq['value'], dq['error'])}",
+                ag + " (τ was calibrated on D)",
+                {"activetissue": dq, "sim": d},
+            )
+        )
+    pq = r["D_paper_physical"]
+    dp = r["D_paper"]
+    ag = against("experiment", pq["value"], pq["error"], d_exp["value"], d_exp["error"])
     out.append(
         row(
             NAME,
-            *c[0],
-            f"{fmt(r['D']['value'], r['D']['error'])} R²/τ = {fmt(dq['value'], dq['error'])}",
-            ag + " (τ was calibrated on D)",
-            {"activetissue": dq, "sim": r["D"]},
+            *c[1],
+            f"{fmt(dp['value'], dp['error'])} R²/τ = {fmt(pq['value'], pq['error'])} "
+            f"(runs of {fmt(r.get('duration'))} τ; α {fmt(r['alpha_paper']['value'])})",
+            ag,
+            {"activetissue": pq, "sim": dp},
         )
     )
     a = r["alpha"]
-    ag = against("paper", a["value"], a["error"], 1.0)
-    out.append(row(NAME, *c[1], fmt(a["value"], a["error"]), ag, {"activetissue": a}))
+    if a["value"] is None:
+        out.append(row(NAME, *c[2], "not resolved (no diffusive window)", "not decided", {}))
+    else:
+        ag = against("paper", a["value"], a["error"], 1.0)
+        out.append(row(NAME, *c[2], fmt(a["value"], a["error"]), ag, {"activetissue": a}))
     tc = r["t_c_physical"]
     ag = against("experiment", tc["value"], tc["error"], float(exp["crossover_time_min"]))
     out.append(
         row(
             NAME,
-            *c[2],
+            *c[3],
             f"{fmt(r['t_c']['value'], r['t_c']['error'])} τ = {fmt(tc['value'], tc['error'])}"
             f" (seeds: {', '.join(fmt(x.get('t_c')) for x in r['runs'])} τ)",
             ag,
@@ -155,12 +193,14 @@ def _rows(r: dict[str, Any], c: list[Claim], summary: dict[str, Any]) -> list[di
     )
     seeds = ", ".join(fmt(x.get("tau_star"), None, 2) for x in r["runs"])
     text = fmt(ts["value"], ts["error"]) + f" (seeds: {seeds})"
-    out.append(row(NAME, *c[3], text, ag, {"activetissue": ts}))
+    if ts["value"] is None:
+        text, ag = "not resolved (D not resolved)", "not decided"
+    out.append(row(NAME, *c[4], text, ag, {"activetissue": ts}))
     ph = r["phi"]
     tol = sim["constraints"]["packing_fraction_tolerance"]
     ag = against("paper", ph["value"], ph["error"], None, ref_range=(1 - tol, 1 + tol))
-    out.append(row(NAME, *c[4], fmt(ph["value"], ph["error"]), ag, {"activetissue": ph}))
-    out.append(_gofr_row(r, c[5]))
+    out.append(row(NAME, *c[5], fmt(ph["value"], ph["error"]), ag, {"activetissue": ph}))
+    out.append(_gofr_row(r, c[6]))
     return out
 
 

@@ -1,0 +1,448 @@
+"""The tables of docs/reproduction.md, generated from the committed evidence files.
+
+The evidence lives in ``docs/data/evidence/`` (``runs.csv`` and ``curves.csv`` from
+``tools/readings_evidence.py``, ``synthetic.csv`` from ``tools/estimator_evidence.py``,
+``calibration.json``, ``tensiometer.csv``, ``tension.csv`` and ``fusion.csv`` from the
+assays at the preset). Each table sits between ``<!-- BEGIN name -->`` and
+``<!-- END name -->`` markers on the page; ``--update`` rewrites them, ``--check`` fails
+when the page differs from what the files give (the documentation tests run it).
+
+    python tools/readings_report.py --update docs/reproduction.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parent.parent
+EVIDENCE = ROOT / "docs" / "data" / "evidence"
+PAPER = {
+    "D": 2.1e-4,
+    "tau_star_range": (0.03, 0.08),
+    "phi_tolerance": 0.10,
+    "jamming_D": 1e-4,
+    "sensitivity": {
+        "D": {"adhesion": 0.95, "active_force": 6.6, "persistence_time": 2.07},
+        "phi": {"adhesion": 0.04, "active_force": 0.36, "persistence_time": -0.17},
+    },
+}
+"""The paper's numbers the tables compare with (as in paper-values.toml)."""
+CHI3_MEAN = 2.0 * math.sqrt(2.0 / math.pi)
+CHI3_SD = math.sqrt(3.0 - CHI3_MEAN**2)
+SCALE = {"unit_variance": 1.0 / CHI3_SD, "chi": 1.0, "unit_mean": 1.0 / CHI3_MEAN}
+"""ξ = scale · χ₃ under each normalisation."""
+READINGS = ("unit_variance", "chi", "unit_mean")
+SYMBOL = {"active_force": "σ", "persistence_time": "p_t", "adhesion": "Γ"}
+POINT = {"active_force": 0.88, "persistence_time": 0.07, "adhesion": 0.04}
+"""The paper's Table 1 point."""
+
+
+# -- numbers as text ----------------------------------------------------------------------
+def fmt(x: float | None, err: float | None = None, digits: int = 2) -> str:
+    """A number (and its error) for a table; "—" when missing."""
+    if x is None or not np.isfinite(x):
+        return "—"
+    s = f"{x:.{digits}g}"
+    if err is not None and np.isfinite(err) and err > 0:
+        s += f" ± {err:.{max(digits - 1, 1)}g}"
+    return s
+
+
+def stats(values: pd.Series) -> tuple[float, float, int]:
+    """Mean, standard error over seeds (NaN for one) and count of the finite values."""
+    v = pd.to_numeric(values, errors="coerce").dropna().to_numpy(dtype=float)
+    if len(v) == 0:
+        return math.nan, math.nan, 0
+    se = float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.nan
+    return float(np.mean(v)), se, len(v)
+
+
+def verdict(ok: bool | None, text: str = "") -> str:
+    word = {True: "agrees", False: "does not agree", None: "not decided"}[ok]
+    return f"**{word}**" + (f" ({text})" if text else "")
+
+
+def against(value: float, error: float, ref: float, k: float = 2.0) -> str:
+    """Within ``k`` errors of ``ref`` (the paper states none), else the ratio."""
+    if not np.isfinite(value):
+        return verdict(None)
+    e = error if np.isfinite(error) else 0.0
+    if abs(value - ref) <= k * e:
+        return verdict(True)
+    return verdict(False, f"{value / ref:.2g}×")
+
+
+def in_range(value: float, error: float, lo: float, hi: float) -> str:
+    if not np.isfinite(value):
+        return verdict(None)
+    e = 2 * error if np.isfinite(error) else 0.0
+    return verdict(value + e >= lo and value - e <= hi)
+
+
+# -- the evidence -------------------------------------------------------------------------
+def runs() -> pd.DataFrame:
+    df = pd.read_csv(EVIDENCE / "runs.csv")
+    df["D_reason"] = df["D_reason"].fillna("")
+    return df
+
+
+def select(df: pd.DataFrame, sweep: str | None = None, **model: Any) -> pd.DataFrame:
+    """The runs of ``sweep`` (any, if None) at the given model values."""
+    m = pd.Series(True, index=df.index)
+    if sweep is not None:
+        m &= df["sweep"] == sweep
+    for key, value in model.items():
+        if isinstance(value, str):
+            m &= df[key] == value
+        else:
+            m &= np.isclose(df[key].astype(float), float(value), rtol=1e-9, atol=1e-12)
+    return df[m]
+
+
+def point_stats(rows: pd.DataFrame) -> dict[str, Any]:
+    """Seed statistics of one point: D (resolved runs), bounds, α, t_c, τ*, φ, paper's D."""
+    out: dict[str, Any] = {"n": len(rows)}
+    for key in ("D", "alpha", "t_c", "tau_star", "phi", "D_paper", "D_paper_500"):
+        out[key] = stats(rows[key]) if key in rows else (math.nan, math.nan, 0)
+    unresolved = rows[rows["D"].isna()]
+    out["unresolved"] = len(unresolved)
+    out["bound"] = float(unresolved["D_upper_bound"].max()) if len(unresolved) else math.nan
+    out["reason"] = unresolved["D_reason"].iloc[0] if len(unresolved) else ""
+    out["duration"] = float(rows["duration"].max()) if len(rows) else math.nan
+    return out
+
+
+def d_text(p: dict[str, Any]) -> str:
+    """D over seeds, or "not resolved" with the largest bound."""
+    d, e, n = p["D"]
+    if p["unresolved"]:
+        text = f"not resolved in {p['unresolved']} of {p['n']} runs (D < {fmt(p['bound'])})"
+        return text if n == 0 else f"{fmt(d, e)} ({n} runs); {text}"
+    return fmt(d, e)
+
+
+def arrested(p: dict[str, Any]) -> bool | None:
+    """The paper's criterion D < 1e-4 R²/τ, from D or, where D is not resolved, its bound."""
+    d, e, _ = p["D"]
+    if p["unresolved"] == p["n"] and p["n"]:
+        return True if p["bound"] < PAPER["jamming_D"] else None
+    if p["unresolved"]:
+        return None
+    e = e if np.isfinite(e) else 0.0
+    if d + 2 * e < PAPER["jamming_D"]:
+        return True
+    return None if d - 2 * e < PAPER["jamming_D"] else False
+
+
+# -- tables -------------------------------------------------------------------------------
+def table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def block_synthetic() -> str:
+    df = pd.read_csv(EVIDENCE / "synthetic.csv")
+    rows = []
+    for (case, length), g in df.groupby(["case", "length"], sort=False):
+        dm, de, _ = stats(g["diffusive"])
+        pm, pe, _ = stats(g["paper"])
+        rows.append(
+            [
+                case,
+                f"{length:,}",
+                f"{g['t_c'].mean():.0f}",
+                f"{fmt(dm, de, 3)} (lags {g['diffusive_lags'].iloc[0]})",
+                f"{fmt(pm, pe, 3)} (lags {g['paper_lags'].iloc[0]})",
+                f"{np.std(g['diffusive'], ddof=1):.2g} / {np.std(g['paper'], ddof=1):.2g}",
+            ]
+        )
+    n = df.groupby(["case", "length"]).size().iloc[0]
+    return (
+        table(
+            [
+                "caged hopping",
+                "run (frames)",
+                "t_c (frames)",
+                "diffusive window: D / D_true",
+                "paper's window: D / D_true",
+                "scatter between sets (diffusive / paper's)",
+            ],
+            rows,
+        )
+        + f"\n\n{n} independent sets of 300 tracks per row; ± is the standard error over sets."
+    )
+
+
+def block_run_length() -> str:
+    df = runs()
+    rows = []
+    points = (
+        df.groupby(["sweep", "xi_normalization", "active_force", "persistence_time", "adhesion"])
+        .size()
+        .reset_index()
+    )
+    for _, pt in points.iterrows():
+        g = select(
+            df,
+            pt["sweep"],
+            xi_normalization=pt["xi_normalization"],
+            active_force=pt["active_force"],
+            persistence_time=pt["persistence_time"],
+            adhesion=pt["adhesion"],
+        )
+        if g["duration"].max() < 5000 or pt["sweep"] != "paper_point":
+            continue
+        cells = [f"`{pt['xi_normalization']}` σ {pt['active_force']:g}, p_t "
+                 f"{pt['persistence_time']:g}, Γ {pt['adhesion']:g}"]  # fmt: skip
+        for col in ("D_paper_500", "D_paper_1500", "D_paper_3000", "D_paper"):
+            cells.append(fmt(*stats(g[col])[:2]))
+        for col in ("D_1500", "D_3000", "D"):
+            m, e, n = stats(g[col])
+            cells.append(
+                fmt(m, e)
+                if n == len(g)
+                else ("not resolved" if n == 0 else fmt(m, e) + f" ({n} of {len(g)})")
+            )
+        rows.append(cells)
+    return table(
+        [
+            "point",
+            "paper's window, 500 τ",
+            "1,500 τ",
+            "3,000 τ",
+            "6,000 τ",
+            "diffusive window, 1,500 τ",
+            "3,000 τ",
+            "6,000 τ",
+        ],
+        rows,
+    ) + (
+        "\n\nD in R²/τ, mean ± standard error over 3 runs (3 droplets, 3 seeds); each run's "
+        'first 500, 1,500 and 3,000 τ are read as runs of that length. "Not resolved": the '
+        "diffusive window is empty (the run is too short for the cells to move a radius "
+        "beyond 3 t_c within a third of it)."
+    )
+
+
+def block_scale() -> str:
+    rows = []
+    for r in READINGS:
+        rows.append(
+            [
+                f"`{r}`",
+                f"{SCALE[r]:.4g}",
+                f"{0.88 * SCALE[r] * CHI3_MEAN:.3g}",
+                f"{0.88 * SCALE[r]:.4g}",
+            ]
+        )
+    return table(
+        [
+            "ξ normalisation",
+            "ξ / χ₃",
+            "mean active force σ⟨ξ⟩ at σ 0.88 (K·R)",
+            "the same force as `chi` σ",
+        ],
+        rows,
+    )
+
+
+def _scorecard_point(df: pd.DataFrame, reading: str, sweep: str, model: dict) -> dict:
+    return point_stats(select(df, sweep, xi_normalization=reading, **model))
+
+
+def block_paper_point() -> str:
+    df = runs()
+    base = {r: _scorecard_point(df, r, "paper_point", POINT) for r in READINGS}
+    lo, hi = PAPER["tau_star_range"]
+    tol = PAPER["phi_tolerance"]
+    header = ["claim of the paper (its Table 1 point)", *[f"`{r}`" for r in READINGS]]
+    rows: list[list[str]] = []
+
+    def add(claim: str, cell: Callable[[str, dict], str]) -> None:
+        rows.append([claim, *[cell(r, base[r]) for r in READINGS]])
+
+    def d_cell(r: str, p: dict) -> str:
+        d, e, n = p["D"]
+        if n == 0:
+            return f"{d_text(p)}: {verdict(False, 'arrested')}" if arrested(p) else d_text(p)
+        return f"{fmt(d, e)}: {against(d, e, PAPER['D'])}"
+
+    add("D = 2.1e-4 R²/τ (diffusive window, 6,000 τ)", d_cell)
+
+    def d500(r: str, p: dict) -> str:
+        d, e, _ = p["D_paper_500"]
+        return f"{fmt(d, e)}: {against(d, e, PAPER['D'])}"
+
+    add("D = 2.1e-4 R²/τ by the paper's recipe on 500 τ, as the paper ran", d500)
+
+    def alpha_cell(r: str, p: dict) -> str:
+        a, e, n = p["alpha"]
+        if n == 0:
+            return verdict(None, "D not resolved")
+        return f"{fmt(a, e)}: {verdict(abs(a - 1) <= 0.1 + 2 * (e if np.isfinite(e) else 0))}"
+
+    add("α ≈ 1 beyond t_c (within 0.1)", alpha_cell)
+
+    def tc_cell(r: str, p: dict) -> str:
+        t, e, _ = p["t_c"]
+        implied = 0.07 / PAPER["D"]
+        return f"{fmt(t, e)} τ (the paper's τ* and D imply {implied:.0f} τ)"
+
+    add("t_c (τ)", tc_cell)
+
+    def ts_cell(r: str, p: dict) -> str:
+        t, e, n = p["tau_star"]
+        if n == 0:
+            return verdict(None, "D not resolved")
+        return f"{fmt(t, e)}: {in_range(t, e, lo, hi)}"
+
+    add(f"τ* inside {lo:g}–{hi:g}", ts_cell)
+
+    def phi_cell(r: str, p: dict) -> str:
+        f, e, _ = p["phi"]
+        return f"{fmt(f, e, 3)}: {in_range(f, e, 1 - tol, 1 + tol)}"
+
+    add(f"φ within {tol:.0%} of 1", phi_cell)
+    for x, label in (("active_force", "σ"), ("persistence_time", "p_t")):
+
+        def lower(r: str, p: dict, x: str = x) -> str:
+            target = POINT[x] * 0.8
+            sweep = "paper_point_pt" if x == "persistence_time" else "paper_point"
+            q = _scorecard_point(df, r, sweep, {**POINT, x: round(target, 6)})
+            if q["n"] == 0:
+                if p["n"] and arrested(p):
+                    return f"the point is already arrested: {verdict(None)}"
+                return "not run"
+            a = arrested(q)
+            text = d_text(q)
+            return f"D {text}: " + (verdict(a) if a is not None else verdict(None))
+
+        add(f"{label} − 20 % arrests the tissue (D < 1e-4)", lower)
+    return table(header, rows) + (
+        "\n\nMean ± standard error over 3 runs of 1,000 cells (3 droplets, 3 seeds), 6,000 τ "
+        'after a 20 τ transient; "agrees": within two standard errors of the paper\'s value '
+        "(which has none), or inside its range."
+    )
+
+
+def sensitivities(df: pd.DataFrame, reading: str, center: dict, sweeps: tuple[str, ...]):
+    """S(O, x) = Δ ln O / Δ ln x between the points either side of ``center``, with errors."""
+    out = {}
+    for x in ("adhesion", "active_force", "persistence_time"):
+        sub = df[df["sweep"].isin(sweeps) & (df["xi_normalization"] == reading)]
+        others = [k for k in center if k != x]
+        for k in others:
+            sub = sub[np.isclose(sub[k], center[k])]
+        xs = sorted(v for v in sub[x].unique() if not np.isclose(v, center[x]))
+        lo = [v for v in xs if v < center[x]]
+        hi = [v for v in xs if v > center[x]]
+        if not lo or not hi:
+            continue
+        a, b = max(lo), min(hi)
+        for o in ("D", "phi"):
+            pa, pb = sub[np.isclose(sub[x], a)][o], sub[np.isclose(sub[x], b)][o]
+            ma, ea, na = stats(pa)
+            mb, eb, nb = stats(pb)
+            if na < len(pa) or nb < len(pb) or not (ma > 0 and mb > 0):
+                out[(o, x)] = (math.nan, math.nan, a, b, "not resolved at a step")
+                continue
+            dl = math.log(b / a)
+            s = math.log(mb / ma) / dl
+            err = math.hypot(ea / ma, eb / mb) / dl
+            out[(o, x)] = (s, err, a, b, "")
+    return out
+
+
+def block_sensitivity() -> str:
+    df = runs()
+    rows = []
+    for r in READINGS:
+        sweeps = ("paper_point", "paper_point_fluid")
+        sens = sensitivities(df, r, POINT, sweeps)
+        for o in ("D", "phi"):
+            for x in ("adhesion", "active_force", "persistence_time"):
+                ref = PAPER["sensitivity"][o][x]
+                if (o, x) not in sens:
+                    rows.append(
+                        [
+                            f"`{r}`",
+                            f"S({o if o == 'D' else 'φ'}, {SYMBOL[x]})",
+                            "not run",
+                            f"{ref:g}",
+                            "—",
+                        ]
+                    )
+                    continue
+                s, e, a, b, why = sens[(o, x)]
+                text = fmt(s, e) + f" ({SYMBOL[x]} {a:g} → {b:g})"
+                ag = verdict(None, why) if why else against(s, e, ref)
+                rows.append(
+                    [
+                        f"`{r}`",
+                        f"S({o if o == 'D' else 'φ'}, {SYMBOL[x]})",
+                        text if not why else why,
+                        f"{ref:g}",
+                        ag,
+                    ]
+                )
+    return table(
+        ["reading", "sensitivity at the paper's point", "activetissue", "paper", "verdict"], rows
+    )
+
+
+BLOCKS: dict[str, Callable[[], str]] = {
+    "estimator_synthetic": block_synthetic,
+    "run_length": block_run_length,
+    "readings_scale": block_scale,
+    "paper_point": block_paper_point,
+    "readings_sensitivity": block_sensitivity,
+}
+
+
+def render(page: str) -> str:
+    """The page with every known block regenerated (unknown blocks are left alone)."""
+
+    def sub(m: re.Match) -> str:
+        name = m.group(1)
+        if name not in BLOCKS:
+            return m.group(0)
+        return f"<!-- BEGIN {name} -->\n{BLOCKS[name]()}\n<!-- END {name} -->"
+
+    return re.sub(r"<!-- BEGIN (\S+) -->\n.*?<!-- END \1 -->", sub, page, flags=re.S)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("page", type=Path)
+    group = ap.add_mutually_exclusive_group(required=True)
+    group.add_argument("--update", action="store_true", help="rewrite the page's blocks")
+    group.add_argument("--check", action="store_true", help="fail if the page is stale")
+    group.add_argument("--print", dest="show", choices=sorted(BLOCKS), help="print one block")
+    args = ap.parse_args(argv)
+    if args.show:
+        print(BLOCKS[args.show]())
+        return 0
+    text = args.page.read_text(encoding="utf-8")
+    new = render(text)
+    if args.update:
+        if new != text:
+            args.page.write_text(new, encoding="utf-8")
+        return 0
+    if new != text:
+        print(f"{args.page}: generated tables differ from {EVIDENCE}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
