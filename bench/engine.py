@@ -9,8 +9,9 @@ droplet, and the passive part alone on a FIRE-minimised packing.
     python bench/engine.py --scaling [--sizes 1000 8000 64000 216000 1000000]
     python bench/engine.py --memory 1000000      # peak memory of a run, per cell
 
-``--layer workqueue|omp`` picks numba's threading layer (``--layer omp`` with
-``OMP_WAIT_POLICY=passive``); the default is ``workqueue``, whose idle workers sleep.
+``--layer omp|workqueue`` picks numba's threading layer; the default is ``omp`` with
+``OMP_WAIT_POLICY=passive`` (idle workers sleep, and a launch costs a fifth of
+``workqueue``'s), as :func:`activetissue.model.integrator.quiet_threads` sets it.
 Droplets are cached in ``bench/.cache`` (prepared once; large ones take minutes). Above
 8,000 cells a droplet is k³ touching copies of the 8,000-cell one.
 """
@@ -37,6 +38,7 @@ from activetissue.assays.droplet import (
     save_droplet,
 )
 from activetissue.io.trajectory import read_frame
+from activetissue.model import integrator
 from activetissue.model.integrator import Engine, quiet_threads
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
@@ -109,32 +111,54 @@ def count_rebuilds(sim: Engine) -> list[int]:
     rebuilds = [0]
     build = sim._rebuild
 
-    def counted() -> None:
+    def counted(*args: bool) -> None:
         rebuilds[0] += 1
-        build()
+        build(*args)
 
     sim._rebuild = counted  # type: ignore[method-assign]
     return rebuilds
 
 
 def engine_rate(
-    tissue: Tissue, steps: int, threads: int, params=BEST_FIT, repeats: int = 3
+    tissue: Tissue,
+    steps: int,
+    threads: int,
+    params=BEST_FIT,
+    repeats: int = 3,
+    adaptive: bool = True,
 ) -> tuple[float, dict]:
-    """Best of ``repeats`` timed stretches of ``steps`` steps (and the spread)."""
+    """Best of ``repeats`` timed stretches of ``steps`` steps (and the spread).
+
+    ``adaptive=False`` keeps several blocks on numba's threads throughout (the engine
+    otherwise runs them on the calling thread when that has been faster). ``info["cpu"]``
+    is the best rate by the process's CPU time (all threads), which the other jobs of a
+    loaded machine disturb much less than the wall-clock rate.
+    """
     numba.set_num_threads(threads)
-    sim = Engine(tissue, params, seed=2)
-    sim.advance(20)  # compile, settle the list capacity
-    rebuilds = count_rebuilds(sim)
-    rates = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sim.advance(steps)
-        rates.append(steps * sim.n_cells / (time.perf_counter() - t0))
+    before = integrator.ADAPTIVE_THREADS
+    integrator.ADAPTIVE_THREADS = adaptive
+    try:
+        sim = Engine(tissue, params, seed=2)
+        sim.advance(20)  # compile, settle the list capacity
+        if sim._nblocks > 1 and adaptive:
+            sim.advance(40 * 20)  # time both ways of running the blocks, and choose
+        rebuilds = count_rebuilds(sim)
+        rates, cpu = [], []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            c0 = time.process_time()
+            sim.advance(steps)
+            rates.append(steps * sim.n_cells / (time.perf_counter() - t0))
+            cpu.append(steps * sim.n_cells / (time.process_time() - c0))
+    finally:
+        integrator.ADAPTIVE_THREADS = before
     i, _ = sim.contacts()
     info = {
         "contacts_per_cell": 2 * len(i) / sim.n_cells,
         "steps_per_rebuild": repeats * steps / max(1, rebuilds[0]),
         "worst": min(rates),
+        "cpu": max(cpu),
+        "threaded": bool(sim._nblocks > 1 and (not adaptive or sim._threads.best)),
     }
     return max(rates), info
 
@@ -183,7 +207,7 @@ def main() -> None:
     parser.add_argument("--no-numpy", action="store_true", help="skip the numpy baseline")
     parser.add_argument("--scaling", action="store_true", help="engine only, every size")
     parser.add_argument("--memory", type=int, default=0, help="peak memory of one run of N")
-    parser.add_argument("--layer", default="workqueue", choices=["workqueue", "omp", "tbb"])
+    parser.add_argument("--layer", default="omp", choices=["omp", "workqueue", "tbb"])
     args = parser.parse_args()
     layer = quiet_threads(args.layer)
     if args.memory:

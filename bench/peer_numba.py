@@ -14,8 +14,13 @@ whole time loop is one njit function; the list is a cell-list-built half Verlet 
 
 Prints one table: the peer's particle-steps per second (one thread: it has none) beside
 the engine's on each ``--threads`` count, steps per rebuild and contacts per cell, with
-the load average; ``--profile`` adds the engine's phases on one thread
-(``bench/profile.py``), in ns per particle-step.
+the load average. Above one thread the engine is timed twice: as it runs by default
+(choosing, by measured speed, between its blocks on numba's threads and on the calling
+thread; the column says which it chose) and with the blocks on the threads throughout.
+One-thread rates are also given by CPU time ("on-CPU"), which other jobs disturb less.
+``--profile`` adds the engine's phases on one thread (``bench/profile.py``), in ns per
+particle-step. numba's threads are made to sleep while they wait
+(:func:`activetissue.model.integrator.quiet_threads`, passive OpenMP).
 """
 
 from __future__ import annotations
@@ -239,23 +244,25 @@ def run(pos, radii, steps, amp, window, adhesion, dt, skin, seed):
     return rebuilds, contacts
 
 
-def peer_rate(tissue, steps: int, repeats: int = 3) -> tuple[float, float, float]:
-    """Best rate of the peer over ``repeats`` runs (particle-steps/s), steps per rebuild,
-    contacts per cell."""
+def peer_rate(tissue, steps: int, repeats: int = 3) -> tuple[float, float, float, float]:
+    """Best rate of the peer over ``repeats`` runs (particle-steps/s of wall-clock time and
+    of the process's CPU time), steps per rebuild, contacts per cell."""
     p = ModelParameters()
     amp = p.active_force * xi_scale(p.xi_normalization)
     window = p.renewal_steps(0.01)
     n = tissue.n_cells
     run(tissue.positions.copy(), tissue.radii, 20, amp, window, p.adhesion, 0.01, p.skin, 1)
-    rates, info = [], (0.0, 0.0)
+    rates, cpu, info = [], [], (0.0, 0.0)
     for rep in range(repeats):
         pos = tissue.positions.copy()
         t0 = time.perf_counter()
+        c0 = time.process_time()
         rebuilds, contacts = run(pos, tissue.radii, steps, amp, window, p.adhesion, 0.01,
                                  p.skin, rep + 1)  # fmt: skip
         rates.append(steps * n / (time.perf_counter() - t0))
+        cpu.append(steps * n / (time.process_time() - c0))
         info = (steps / max(rebuilds, 1), 2 * contacts / n)
-    return max(rates), *info
+    return max(rates), max(cpu), *info
 
 
 def main() -> None:
@@ -265,44 +272,73 @@ def main() -> None:
     ap.add_argument("--threads", type=int, nargs="+", default=[1], help="engine thread counts")
     ap.add_argument("--profile", action="store_true", help="add the engine's phase profile")
     args = ap.parse_args()
-    quiet_threads()
+    layer = quiet_threads()
     p = ModelParameters()
     window = p.renewal_steps(0.01)
-    print(f"load average at the start {os.getloadavg()[0]:.2f}; {args.steps} steps per stretch")
+    print(
+        f"load average at the start {os.getloadavg()[0]:.2f}; {args.steps} steps per stretch;"
+        f" numba's {layer} layer"
+    )
     rows, phases = [], []
     for n in args.cells:
         tissue = droplet(n)
         nb.set_num_threads(1)
-        peer, peer_spr, contacts = peer_rate(tissue, args.steps)
+        peer, peer_cpu, peer_spr, contacts = peer_rate(tissue, args.steps)
         eng = {}
         for t in args.threads:
             eng[t] = engine_rate(tissue, args.steps, t)
+            if t > 1:
+                eng[-t] = engine_rate(tissue, args.steps, t, adaptive=False)
         nb.set_num_threads(1)
         load = os.getloadavg()[0]
-        rows.append((n, load, peer, peer_spr, contacts, eng))
+        rows.append((n, load, peer, peer_cpu, peer_spr, contacts, eng))
         if args.profile:
             prof = profile(p, n, args.steps)
             prof["renewal (per step)"] = prof["cell pass, renewal"] / window
             phases.append((n, os.getloadavg()[0], prof))
-    head = " | ".join(f"engine, {t} thread{'s' if t > 1 else ''}" for t in args.threads)
+
+    def name(t: int) -> str:
+        if t == 1:
+            return "engine, 1 thread"
+        if t > 1:
+            return f"engine, {t} threads (its choice)"
+        return f"engine, {-t} threads, on the threads throughout"
+
+    cols = [t for t in args.threads for t in ((t, -t) if t > 1 else (t,))]
+    head = " | ".join(name(t) for t in cols)
     print(f"\n| cells | load average | peer, 1 thread | {head} | engine / peer (1 thread) | "
           "steps per rebuild, engine / peer | contacts per cell |")  # fmt: skip
-    print("|---" * (6 + len(args.threads)) + "|")
-    for n, load, peer, peer_spr, contacts, eng in rows:
-        e_cols = " | ".join(f"{eng[t][0] / 1e6:.2f} M" for t in args.threads)
+    print("|---" * (6 + len(cols)) + "|")
+    for n, load, peer, peer_cpu, peer_spr, contacts, eng in rows:
+
+        def cell(t: int, eng: dict = eng) -> str:
+            rate, info = eng[t]
+            text = f"{rate / 1e6:.2f} M"
+            if t == 1:
+                text += f" ({info['cpu'] / 1e6:.2f} M on-CPU)"
+            elif t > 1:
+                text += " (threads)" if info["threaded"] else " (calling thread)"
+            return text
+
+        e_cols = " | ".join(cell(t) for t in cols)
         one = eng[args.threads[0]]
-        print(f"| {n:,} | {load:.2f} | {peer / 1e6:.2f} M | {e_cols} | {one[0] / peer:.2f} | "
-              f"{one[1]['steps_per_rebuild']:.1f} / {peer_spr:.1f} | {contacts:.1f} |")  # fmt: skip
+        ratio = f"{one[0] / peer:.2f} ({one[1]['cpu'] / peer_cpu:.2f} on-CPU)"
+        print(f"| {n:,} | {load:.2f} | {peer / 1e6:.2f} M ({peer_cpu / 1e6:.2f} M on-CPU) | "
+              f"{e_cols} | {ratio} | {one[1]['steps_per_rebuild']:.1f} / {peer_spr:.1f} | "
+              f"{contacts:.1f} |")  # fmt: skip
+    print("(on-CPU: particle-steps per second of the process's CPU time, which the other jobs")
+    print(" of a loaded machine disturb much less than the wall-clock rate)")
     if phases:
-        keys = ["run", "cell pass", "renewal (per step)", "pair pass", "gather",
+        keys = ["run", "run, on-CPU", "cell pass", "renewal (per step)", "pair pass", "gather",
                 "rebuild (per step)"]  # fmt: skip
-        print("\nengine, 1 thread, ns per particle-step (renewal: per renewing cell / window)")
+        print("\nengine, 1 thread, ns per particle-step (renewal: per renewing cell / window;")
+        print("the passes timed by the thread's CPU time)")
         print("| cells | load average | " + " | ".join(keys) + " | sum of phases |")
         print("|---" * (len(keys) + 3) + "|")
         for n, load, prof in phases:
-            total = sum(prof[k] for k in keys[1:])
-            cols = " | ".join(f"{prof[k]:.0f}" for k in keys)
-            print(f"| {n:,} | {load:.2f} | {cols} | {total:.0f} |")
+            total = sum(prof[k] for k in keys[2:])
+            cols_ = " | ".join(f"{prof[k]:.0f}" for k in keys)
+            print(f"| {n:,} | {load:.2f} | {cols_} | {total:.0f} |")
 
 
 if __name__ == "__main__":

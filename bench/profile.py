@@ -3,16 +3,18 @@
     python bench/profile.py [--cells 8000] [--steps 400] [--threads 1]
     python bench/profile.py --skin 0.3 0.5 0.8 1.2     # cost per step against the skin
     python bench/profile.py --parts                    # a rebuild and a renewal in pieces
+    python bench/profile.py --cold                     # compile time from an empty cache
 
 On a prepared droplet at the default preset (and at each ring-point reading), after a
 warm-up run: the engine's real rate over ``--steps`` steps (rebuilds included) and the
 number of steps per list rebuild; then each pass on its own at fixed positions, in
 ns per particle-step:
 
-* ``cell pass, renewal``: the per_cell pass when every cell renews (choice of partner,
-  χ₃ and ring draws), minus the pass without renewals: the renewal's cost per renewal;
-* ``cell pass``: the per_cell pass without renewals (the pulls, and the per_step angle);
-* ``pair pass``: contacts and pulls over the half neighbour list;
+* ``cell pass, renewal``: the pair pass when every cell renews (choice of partner among
+  its contacts, χ₃ and ring draws, made in the cell's row of the pair pass) minus the pass
+  when none does: the renewal's cost per renewal;
+* ``cell pass``: the per_cell pulls (the pull's geometry, and the per_step angle);
+* ``pair pass``: the contacts over the half neighbour list (``per_pair``: and the pulls);
 * ``gather``: summing the accumulators and the Euler move (dt = 0 here);
 * ``rebuild``: one list rebuild (spatial sort, half list, pair-state carry-over), per cell,
   and divided by the steps per rebuild, its share of a step.
@@ -28,7 +30,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -45,13 +49,18 @@ from activetissue.model.parameters import ModelParameters
 from activetissue.model.random import chi3
 from engine import count_rebuilds, droplet
 
+ZERO = np.int64(0)  # the block index as the engine passes it (one compiled version)
 
-def best(fn, repeats: int = 3) -> float:
+
+def best(fn, repeats: int = 3, clock=time.thread_time) -> float:
+    """Least time of ``repeats`` calls, by ``clock``: by default the calling thread's CPU
+    time, which other jobs on a loaded machine disturb far less than the wall clock (the
+    passes timed here run on the calling thread)."""
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times)
 
 
@@ -61,8 +70,9 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
     build = sim._rebuild
     rebuilds = count_rebuilds(sim)
     n = sim.n_cells
-    t_run = best(lambda: sim.advance(steps))
-    per_rebuild = 3 * steps / max(1, rebuilds[0])
+    t_run = best(lambda: sim.advance(steps), clock=time.perf_counter)
+    t_cpu = best(lambda: sim.advance(steps))
+    per_rebuild = 6 * steps / max(1, rebuilds[0])  # two timings of 3 stretches each
     sim._rebuild = build  # type: ignore[method-assign]
     sim._pull_public()
     sim._rebuild()
@@ -73,36 +83,47 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
     ip, fp = sim._ip, sim._fp
     step0 = sim.step
     reps = 50
+    scope = ip[K.IP_SCOPE]
+    next_renewal = sim._cstate[:, 2].copy()
 
-    def cell(renew: bool):
+    def pairs(renew: bool):
+        rows = K._pair_rows_per_pair if scope == 1 else K._pair_block
+
         def run() -> None:
             for k in range(reps):
-                if renew:
-                    sim._cstate[:, 2] = 0  # every cell renews at this call
-                K._cell_block(0, cells, nlist, renewal, step0 + k, ip, fp)
+                # every cell renews at this call, or none does
+                sim._cstate[:, 2] = 0 if renew else 2**62
+                rows(ZERO, cells, nlist, renewal, step0 + k, ip, fp)
 
         return run
 
-    def pair() -> None:
+    def reset() -> None:
+        for _ in range(reps):
+            sim._cstate[:, 2] = 0
+
+    def cell() -> None:
         for k in range(reps):
-            K._pair_block(0, cells, nlist, renewal, step0 + k, ip, fp)
+            K._cell_block(ZERO, cells, nlist, renewal, step0 + k, ip, fp)
 
     def gather() -> None:
         for _ in range(reps):
-            K._gather_block(0, cells, nlist, ip, fp, 0.0)
+            K._gather_block(ZERO, cells, nlist, ip, fp, 0.0)
 
-    scope = ip[K.IP_SCOPE]
     out = {
         "run": t_run / (steps * n) * 1e9,
+        "run, on-CPU": t_cpu / (steps * n) * 1e9,
         "steps_per_rebuild": per_rebuild,
         "list slots per cell": neighbors.shape[0] / n,
     }
+    t_pairs = best(pairs(False)) / (reps * n) * 1e9
     if scope == 2:
-        t_cell = best(cell(False)) / (reps * n) * 1e9
-        t_renew = best(cell(True)) / (reps * n) * 1e9
-        out["cell pass"] = t_cell
-        out["cell pass, renewal"] = t_renew - t_cell
-    out["pair pass"] = best(pair) / (reps * n) * 1e9
+        t_renew = best(pairs(True)) / (reps * n) * 1e9
+        t_reset = best(reset) / (reps * n) * 1e9
+        out["cell pass, renewal"] = t_renew - t_pairs
+        sim._cstate[:, 2] = next_renewal
+        out["cell pass"] = best(cell) / (reps * n) * 1e9
+        t_pairs -= t_reset
+    out["pair pass"] = t_pairs
     out["gather"] = best(gather) / (reps * n) * 1e9
     t_build = best(sim._rebuild) / n * 1e9
     out["rebuild (per rebuild)"] = t_build
@@ -113,9 +134,11 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
 @numba.njit
 def _renewal_pieces(pos, radii, ids, offsets, neighbors, t_off, t_src, seed_h, epoch, what):
     """One piece of a renewal for every cell (the engine's inline functions): 0 the cell
-    key, 1 the contact test over the list neighbours, 2 the test and the choice hashes,
-    3 the χ₃ draw."""
+    key, 1 the contact test over the transposed row (the earlier cells; the pair pass has
+    found the contacts of the cell's own row), 2 that test and the choice hashes of the
+    transposed row and of the own row's contacts, 3 the χ₃ draw."""
     acc = 0.0
+    own = np.empty(neighbors.shape[0] + 1, dtype=np.int64)
     for i in range(ids.shape[0]):
         key = K.cell_key(seed_h, ids[i], epoch)
         if what == 0:
@@ -123,18 +146,23 @@ def _renewal_pieces(pos, radii, ids, offsets, neighbors, t_off, t_src, seed_h, e
         elif what == 3:
             acc += chi3(key)
         else:
+            c = 0
+            for k in range(offsets[i], offsets[i + 1]):  # as the pair pass leaves them
+                j = np.int64(neighbors[k])
+                own[c] = j
+                c += np.int64(K._in_contact(pos, radii, i, j, False, 0.0))
             base = K.mix64(key ^ K._CHOICE)
             best = K._NONE
-            for t in range(t_off[i], t_off[i + 1] + offsets[i + 1] - offsets[i]):
-                j = (
-                    np.int64(t_src[t])
-                    if t < t_off[i + 1]
-                    else np.int64(neighbors[offsets[i] + t - t_off[i + 1]])
-                )
+            for t in range(t_off[i], t_off[i + 1]):
+                j = np.int64(t_src[t])
                 touch = K._in_contact(pos, radii, i, j, False, 0.0)
                 h = K._choice_hash(base, ids[j]) if what == 2 else np.uint64(0)
                 h = h if touch else K._NONE
                 best = h if h < best else best
+            if what == 2:
+                for m in range(c):
+                    h = K._choice_hash(base, ids[own[m]])
+                    best = h if h < best else best
             acc += float(best >> np.uint64(60))
     return acc
 
@@ -185,7 +213,7 @@ def parts(cells: int) -> None:
         print(f"  {k:<44} {v:9.1f}")
     seed_h = K.mix64(np.uint64(sim.seed) + K._GOLDEN)
     args = (sim._pos, sim._rad, sim._ids, offsets, neighbors, t_off, t_src, seed_h)
-    names = ["cell key", "contact test over the neighbours", "test and choice hashes", "χ₃"]
+    names = ["cell key", "contact test over the transposed row", "test and choice hashes", "χ₃"]
     print(
         f"a renewal in pieces (ns per cell; {(neighbors.size * 2 + 0.0) / n:.1f} list "
         f"neighbours and {2 * len(sim.contacts()[0]) / n:.1f} contacts per cell):"
@@ -196,12 +224,63 @@ def parts(cells: int) -> None:
         raw.append(us(lambda w=what: _renewal_pieces(*args, 2, w), 20) * 1e3 / n)
     pieces = {
         f"{names[0]} (and the call)": raw[0],
-        names[1]: raw[1] - raw[0],
+        f"{names[1]} (and the own row's contacts, as the pair pass finds them)": raw[1] - raw[0],
         "the choice hashes": raw[2] - raw[1],
         names[3]: raw[3] - raw[0],
     }
     for name, t in pieces.items():
         print(f"  {name:<44} {t:9.1f}")
+
+
+_COLD = """
+import sys, time
+import numba
+import numpy as np
+from activetissue.model import integrator
+from activetissue.model import kernels as K
+from activetissue.model.integrator import Engine, ThreadChoice
+from activetissue.model.parameters import ModelParameters
+from activetissue.model.state import Tissue
+
+
+class Alternate(ThreadChoice):
+    calls = 0
+
+    def pick(self):
+        self.calls += 1
+        return self.calls % 2 == 0
+
+
+scope, threads = sys.argv[1], int(sys.argv[2])
+numba.set_num_threads(threads)
+integrator.SERIAL_BELOW = 0
+rng = np.random.default_rng(0)
+tissue = Tissue(rng.uniform(0, 6, (200, 3)), np.ones(200))
+t0, c0 = time.perf_counter(), time.process_time()
+sim = Engine(tissue, ModelParameters(active_scope=scope), seed=1)
+if threads > 1:
+    sim._threads = Alternate()  # both ways of running the blocks, as a threaded run does
+sim.advance(100)
+wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+kernels = (K._block_forces, K._pair_rows_per_pair, K._cell_block, K._gather_block)
+print(wall, cpu, max(len(k.signatures) for k in kernels))
+"""
+
+
+def cold() -> None:
+    """Compile time of the engine from an empty numba cache, by kind of run (fresh process)."""
+    print(f"load average {os.getloadavg()[0]:.2f}; the first run after an install or upgrade")
+    print("| run | wall (s) | CPU (s) | versions of a block kernel |")
+    print("|---|---|---|---|")
+    for scope in ("per_cell", "per_pair"):
+        for threads in (1, 2):
+            with tempfile.TemporaryDirectory() as cache:
+                env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+                cmd = [sys.executable, "-c", _COLD, scope, str(threads)]
+                out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+            wall, cpu, versions = out.stdout.split()
+            kind = "one block" if threads == 1 else "blocks, threads and calling thread"
+            print(f"| {scope}, {kind} | {float(wall):.1f} | {float(cpu):.1f} | {versions} |")
 
 
 def main() -> None:
@@ -211,7 +290,11 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--skin", type=float, nargs="+", help="profile the default at these skins")
     ap.add_argument("--parts", action="store_true", help="a rebuild and a renewal in pieces")
+    ap.add_argument("--cold", action="store_true", help="compile time from an empty cache")
     args = ap.parse_args()
+    if args.cold:
+        cold()
+        return
     quiet_threads()
     numba.set_num_threads(args.threads)
     if args.parts:
@@ -232,6 +315,7 @@ def main() -> None:
     rows = {name: profile(p, args.cells, args.steps) for name, p in cases.items()}
     keys = [
         "run",
+        "run, on-CPU",
         "steps_per_rebuild",
         "list slots per cell",
         "cell pass",

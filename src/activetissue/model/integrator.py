@@ -19,15 +19,24 @@ arrays ``positions``, ``radii`` and ``force`` stay in the original order: they a
 into the engine's order when a call starts and written back when it returns, so a caller
 may read or modify ``positions`` between calls as before.
 
-Threads: the kernels run on numba's threads (``numba.set_num_threads``). numba's default
-OpenMP layer busy-waits between parallel regions, which on a loaded machine can make two
-threads slower than one; :func:`quiet_threads` selects a layer that sleeps instead. It
-must be called before the first kernel runs; nothing is changed at import.
+Threads: with several numba threads (``numba.set_num_threads``) and at least
+``SERIAL_BELOW`` cells, a step's passes are split into blocks, and :class:`ThreadChoice`
+runs them on the threads or one after the other on the calling thread, whichever has
+been faster (the trajectory is the same either way). numba's default OpenMP layer
+busy-waits between parallel regions, which on a loaded machine makes two threads several
+times slower than one; :func:`quiet_threads` selects a layer that sleeps instead. It must
+be called before the first kernel runs; nothing is changed at import.
+
+Compiling: numba compiles the kernels on the first run after an install or upgrade and
+caches them; :func:`cold_start_message` says so, and the engine logs it (INFO, logger
+``activetissue.model.integrator``) the first time a process needs the compilation.
 """
 
 from __future__ import annotations
 
+import logging
 import os
+import time
 from typing import Any
 
 import numba
@@ -58,6 +67,152 @@ SERIAL_BELOW = 4096
 count: a step is then shorter than waking the other threads is worth."""
 
 
+logger = logging.getLogger(__name__)
+
+COMPILE_SECONDS = {False: 15, True: 25}
+"""Seconds of one core the engine's kernels take to compile, for one block and for several
+(both ways of running them), on the reference machine (``python bench/profile.py --cold``)."""
+_announced: set[tuple[bool, bool]] = set()
+
+
+def kernels_cached(per_pair: bool = False, threaded: bool = False) -> bool:
+    """Whether the step kernels a run needs are compiled in this process or in numba's cache.
+
+    Parameters
+    ----------
+    per_pair : bool
+        The run's active scope is ``per_pair`` (its kernels are compiled apart).
+    threaded : bool
+        The run has several blocks: it needs both ways of running them
+        (:class:`ThreadChoice`).
+
+    Returns
+    -------
+    bool
+        True also when it cannot be told (numba's caching internals changed, or caching
+        is off).
+    """
+    return all(_cached(K.STEPPERS[per_pair, way][0]) for way in {False, threaded})
+
+
+def _cached(dispatcher: Any) -> bool:
+    if dispatcher.signatures:
+        return True
+    try:
+        cache = dispatcher._cache
+        want = cache._index_key(None, dispatcher.targetctx.codegen())[1:]
+        return any(key[1:] == want for key in cache._cache_file._load_index())
+    except Exception:  # private numba API: not knowing is no reason to speak
+        return True
+
+
+def cold_start_message(per_pair: bool = False, threaded: bool = False) -> str | None:
+    """What to tell the user before a run whose kernels must first be compiled, or None.
+
+    numba compiles the engine on its first run after an install or an upgrade and keeps
+    the result in its cache (``__pycache__`` beside the package, or ``NUMBA_CACHE_DIR``).
+    :class:`Engine` logs the message itself (INFO) the first time a process needs it.
+
+    Parameters
+    ----------
+    per_pair : bool
+        The run's active scope is ``per_pair``.
+    threaded : bool
+        The run has several blocks (several numba threads, at least ``SERIAL_BELOW`` cells).
+
+    Returns
+    -------
+    str or None
+        One line naming what is compiled and about how long it takes (seconds of one core
+        on the reference machine), or None when the kernels are compiled or cached.
+    """
+    if kernels_cached(per_pair, threaded):
+        return None
+    what = "the per_pair engine" if per_pair else "the engine"
+    where = " for several threads" if threaded else ""
+    return (
+        f"compiling {what}{where} (numba): about {COMPILE_SECONDS[threaded]} s of one core, "
+        "once after an install or upgrade; later runs load it from numba's cache"
+    )
+
+
+ADAPTIVE_THREADS = True
+"""With several blocks, time the two ways of running them (on numba's threads, or one after
+the other on the calling thread) and run the faster (:class:`ThreadChoice`); False always
+runs them on the threads. The trajectory is the same either way."""
+
+
+class ThreadChoice:
+    """Chooses, list lifetime by list lifetime, whether a run's blocks go to numba's threads.
+
+    A way's cost is its time per particle-step over a list lifetime (rebuild and steps; the
+    first lifetime of each way, which may compile, is not counted). Both ways are timed
+    ``SAMPLES`` times; then the one with the lower median runs, and the other is tried
+    once after ``TRY_FIRST`` lifetimes, then after twice as many each time it loses (up to
+    ``TRY_MOST``). A try that beats the median of the way running takes over. So a change
+    in the machine's load is found, and a steady one costs little. Why: on a machine
+    whose other cores are busy, two threads can run a step several times slower than one
+    (each launch and barrier waits for a descheduled thread); the trajectory does not
+    depend on the way.
+    """
+
+    SAMPLES = 5
+    TRY_FIRST = 16
+    TRY_MOST = 512
+    MIN_WORK = 20_000  # particle-steps: shorter calls are not timed
+
+    def __init__(self) -> None:
+        self.costs: dict[bool, list[float]] = {True: [], False: []}
+        self.seen = {True: 0, False: 0}
+        self.ready = False
+        self.best = True
+        self.wait = 0
+        self.interval = self.TRY_FIRST
+
+    def pick(self) -> bool:
+        """True to run the next list lifetime on the threads."""
+        if not self.ready:
+            return len(self.costs[True]) <= len(self.costs[False])
+        self.wait += 1
+        if self.wait >= self.interval:
+            self.wait = 0
+            return not self.best
+        return self.best
+
+    def record(self, threaded: bool, seconds: float, work: int) -> None:
+        """Count a timed list lifetime.
+
+        Parameters
+        ----------
+        threaded : bool
+            It ran on numba's threads.
+        seconds : float
+            Its wall-clock time (s), rebuild included.
+        work : int
+            Its particle-steps (steps times cells).
+        """
+        if work < self.MIN_WORK:
+            return
+        self.seen[threaded] += 1
+        if self.seen[threaded] == 1:
+            return  # may include compiling
+        cost = seconds / work
+        if self.ready and threaded != self.best:  # a try of the other way
+            if cost < float(np.median(self.costs[self.best])):
+                self.best = threaded
+                self.costs[threaded] = [cost]
+                self.interval = self.TRY_FIRST
+            else:
+                self.interval = min(2 * self.interval, self.TRY_MOST)
+            return
+        costs = self.costs[threaded]
+        costs.append(cost)
+        del costs[: -self.SAMPLES]
+        if not self.ready and min(len(c) for c in self.costs.values()) >= self.SAMPLES:
+            self.ready = True
+            self.best = float(np.median(self.costs[True])) <= float(np.median(self.costs[False]))
+
+
 CELL_WEIGHT = 4
 """A cell's own work in a step (its pull, its gather and move) in units of one pair slot's,
 as measured on the default workload; blocks are split by slots plus this per cell."""
@@ -75,26 +230,34 @@ def split_blocks(offsets: np.ndarray, nblocks: int) -> np.ndarray:
     return np.concatenate(([0], inner, [n])).astype(np.int64)
 
 
-def quiet_threads(layer: str = "workqueue") -> str:
+def quiet_threads(layer: str = "omp") -> str:
     """Make numba's worker threads sleep, not spin, while they wait. Call before any kernel.
 
-    ``layer="workqueue"`` (default) selects numba's own pool, whose workers wait on a
-    condition variable; ``"omp"`` keeps the OpenMP layer with ``OMP_WAIT_POLICY=passive``
-    (and ``KMP_BLOCKTIME=0`` for Intel's runtime); ``"tbb"`` needs the ``tbb`` package.
-    The same can be had without code, before Python starts:
-    ``NUMBA_THREADING_LAYER=workqueue``, or ``OMP_WAIT_POLICY=passive``. Returns the
-    layer that will run (numba's choice is fixed at the first parallel call, so calling
-    this later changes nothing and says which layer is already running).
+    ``layer="omp"`` (default) keeps numba's OpenMP layer with ``OMP_WAIT_POLICY=passive``
+    (and ``KMP_BLOCKTIME=0`` for Intel's runtime), and falls back to ``"workqueue"`` where
+    numba has no OpenMP; ``"workqueue"`` selects numba's own pool, whose workers wait on a
+    condition variable; ``"tbb"`` needs the ``tbb`` package. Passive OpenMP launches a
+    parallel region 5–15 times faster than ``workqueue`` on the reference machine (16–20
+    against 95–244 µs, ``python bench/threads.py --launch``), and the engine launches two
+    per step. The same can be had without code, before
+    Python starts: ``OMP_WAIT_POLICY=passive``, or ``NUMBA_THREADING_LAYER=workqueue``.
+    Returns the layer that will run (numba's choice is fixed at the first parallel call,
+    so calling this later changes nothing and says which layer is already running).
     """
     from numba.np.ufunc import parallel
 
     if parallel._is_initialized:
         return numba.threading_layer()
+    if layer not in ("omp", "workqueue", "tbb"):
+        raise UserError(f"threading layer: {layer!r} is not one of omp, workqueue, tbb")
     if layer == "omp":
+        # Before OpenMP's runtime is loaded: it reads its settings once, when it loads.
         os.environ.setdefault("OMP_WAIT_POLICY", "passive")
         os.environ.setdefault("KMP_BLOCKTIME", "0")
-    elif layer not in ("workqueue", "tbb"):
-        raise UserError(f"threading layer: {layer!r} is not one of workqueue, omp, tbb")
+        try:
+            from numba.np.ufunc import omppool  # noqa: F401
+        except ImportError:
+            layer = "workqueue"
     numba.config.THREADING_LAYER = layer
     return layer
 
@@ -183,6 +346,7 @@ class Engine:
         self._status = np.zeros(n, dtype=np.int8)
         self._wall_fz = np.zeros((n, 2))
         self._pull = np.zeros((n, 3), dtype=np.int64)
+        self._keys = K.cell_keys(self.seed, self._ids)
         self._cstate = np.zeros((n, 3), dtype=np.int64)
         self._cstate[:, 0] = -1
         self._cstate[:, 1] = -1
@@ -191,7 +355,27 @@ class Engine:
         self._neighbors = np.zeros(0, dtype=np.int32)
         self._pstate = np.zeros((0, 3), dtype=np.int64)
         self._pfstate = np.zeros((0, K.N_DRAW))
+        self._threads = ThreadChoice()
+        self._announce_compile()
         self._rebuild()
+
+    def _announce_compile(self) -> None:
+        """Log, once per process and kind of run, that the kernels are being compiled."""
+        kind = (self._ip[K.IP_SCOPE] == 1, self._block_count() > 1)
+        if kind in _announced:
+            return
+        _announced.add(kind)
+        message = cold_start_message(*kind)
+        if message:
+            logger.info(message)
+
+    def _block_count(self) -> int:
+        """Blocks of the passes: one on the calling thread, several on numba's threads."""
+        n = self.n_cells
+        threads = numba.get_num_threads()
+        if threads == 1 or n < SERIAL_BELOW:
+            return 1
+        return min(threads * BLOCKS_PER_THREAD, max(1, n // 16))
 
     # -- parameters -------------------------------------------------------------------
     def _set_parameters(self, p: ModelParameters) -> None:
@@ -204,8 +388,13 @@ class Engine:
             ip[K.IP_SCOPE] = 1 if p.active_scope == "per_pair" else 2
         ip[K.IP_POISSON] = 1 if p.renewal == "poisson" else 0
         ip[K.IP_PERIODIC] = 1 if p.boundary == "periodic" else 0
-        ip[K.IP_HERTZ] = 1 if p.contact_law == "hertz" else 0
+        ip[K.IP_CONTACT_LAW] = K.CONTACT_LAWS[p.contact_law]
         ip[K.IP_RING] = RING_CODES[p.ring_point]
+        if p.adhesion >= K.CONTACT_LIMIT:
+            raise UserError(
+                f"model.adhesion: {p.adhesion} is beyond the engine's range of contact forces "
+                f"(Γ < {K.CONTACT_LIMIT:g} K·R)"
+            )
         fp[K.FP_ADHESION] = p.adhesion
         fp[K.FP_AMPLITUDE] = p.active_force * xi_scale(p.xi_normalization)
         fp[K.FP_P_RENEW] = self.dt / p.persistence_time
@@ -277,22 +466,21 @@ class Engine:
             self._status,
             self._wall_fz,
             self._pull,
+            self._keys,
         )
 
     # -- neighbour list ---------------------------------------------------------------
-    def _rebuild(self) -> None:
-        """Re-sort the cells spatially, build the half list, carry the pair state over."""
+    def _rebuild(self, threaded: bool = True) -> None:
+        """Re-sort the cells spatially, build the half list, carry the pair state over.
+
+        ``threaded``: the list scan may run on numba's threads (when there are blocks)."""
         p = self.parameters
         n = self.n_cells
         periodic = p.boundary == "periodic"
         box = float(self._fp[K.FP_BOX])
         cutoff = 2.0 * float(self._rad.max()) + p.skin
         use_bins = check_extent(self._pos, cutoff, periodic, box)
-        threads = numba.get_num_threads()
-        if threads == 1 or n < SERIAL_BELOW:
-            nblocks = 1
-        else:
-            nblocks = min(threads * BLOCKS_PER_THREAD, max(1, n // 16))
+        nblocks = self._block_count()
         longest = int(np.diff(self._offsets).max()) if self._neighbors.size else 24
         old = (self._offsets, self._neighbors, self._pstate, self._pfstate)
         if use_bins and self._reorder:
@@ -317,9 +505,10 @@ class Engine:
                 box,
                 (skeys, dims, start),
                 capacity=longest + 8,
-                nblocks=nblocks,
+                nblocks=nblocks if threaded else 1,
             )
             where = perm
+            self._keys = K.cell_keys(self.seed, self._ids)
         else:
             if use_bins:
                 offsets, neighbors = build_neighbor_list(
@@ -346,6 +535,7 @@ class Engine:
         )
         acc = np.zeros((size, 3), dtype=np.int64)
         bstats = np.zeros((nblocks, 5))
+        self._nblocks = nblocks
         self._offsets, self._neighbors = offsets, neighbors
         self._nlist = (
             offsets,
@@ -390,12 +580,19 @@ class Engine:
         log = np.zeros((max(nsteps, 0), 3)) if self.walls is not None else np.zeros((1, 3))
         done = 0
         self._pull_public()
+        expired = self._list_expired()  # the caller may have moved cells since the last call
         try:
             while done < nsteps:
-                if self._list_expired():
-                    self._rebuild()
+                threaded = self._nblocks > 1 and (not ADAPTIVE_THREADS or self._threads.pick())
+                start = time.perf_counter()
+                if expired:
+                    self._rebuild(threaded)
+                    threaded = threaded and self._nblocks > 1
+                # The steps stop short of nsteps only when the list must be rebuilt.
+                expired = True
                 view = log[done:] if self.walls is not None else log
-                k, code, cell = K.run_steps(
+                run = K.STEPPERS[self._ip[K.IP_SCOPE] == 1, threaded][0]
+                k, code, cell = run(
                     self._cell_order_arrays(),
                     self._nlist,
                     self._renewal_arrays(),
@@ -405,6 +602,10 @@ class Engine:
                     self._fp,
                     view,
                 )
+                if self._nblocks > 1 and ADAPTIVE_THREADS:
+                    self._threads.record(
+                        threaded, time.perf_counter() - start, int(k) * self.n_cells
+                    )
                 self.step += int(k)
                 done += int(k)
                 if code != K.OK:
@@ -433,7 +634,8 @@ class Engine:
         self._pull_public()
         if self._list_expired():  # the last step may have left the list stale
             self._rebuild()
-        K.compute_forces(
+        threaded = self._nblocks > 1 and (not ADAPTIVE_THREADS or self._threads.best)
+        K.STEPPERS[self._ip[K.IP_SCOPE] == 1, threaded][1](
             self._cell_order_arrays(),
             self._nlist,
             self._renewal_arrays(),
@@ -642,6 +844,7 @@ class Engine:
             self._fp[K.FP_WALL_BOTTOM] = float(state["wall_bottom"])
         # Start from the original order, then let the rebuild sort the cells.
         self._ids = np.arange(n, dtype=np.int64)
+        self._keys = K.cell_keys(self.seed, self._ids)
         self._pos = self.positions.copy()
         self._rad = self.radii.copy()
         self._force = np.zeros((n, 3))

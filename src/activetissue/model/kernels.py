@@ -6,14 +6,17 @@ One step of the overdamped equation of motion (explicit Euler, dt in τ)
 
 runs as compiled passes over blocks of cells (contiguous ranges of the engine's
 spatially sorted order, split by their share of the work; one block is one parallel
-task), two thread-pool launches per step (none with one block):
+task), two thread-pool launches per step (none when the blocks run on the calling
+thread):
 
-1. ``force_pass``, per block: first (``per_cell`` scope only) renew each cell's pull and
-   its partner, compute the pull (σξ times the unit vector to the ring point) in fixed
-   point, and add it to the cell and its negative to the partner; then, for every slot
-   (i, j > i) of the block's half rows, the contact force (and, ``per_pair``, the pair's
-   active force and renewal) on i, and its exact negative on j. Each block adds into its
-   own accumulator, which covers the cells its pairs and its cells' partners touch.
+1. ``force_pass``, per block: for every half row (i, j > i) of the block, a branch-free
+   distance test of its slots that keeps the contacts, then the contact force on i of
+   each contact and its exact negative on j (``per_pair``: every slot, with the pair's
+   active force and renewal); under ``per_cell`` a cell due to renew picks its partner
+   and draws in its row, from the contacts just found; then (``per_cell``) each cell's
+   pull (σξ times the unit vector to the ring point) in fixed point, added to the cell
+   and its negative to the partner. Each block adds into its own accumulator, which
+   covers the cells its pairs and its cells' partners touch.
 2. ``gather_pass``: each cell sums its entries of the accumulators (of the blocks whose
    range reaches it), clears them, adds wall forces and moves.
 
@@ -33,7 +36,7 @@ The step's arrays travel as three tuples, built by the engine and unpacked once 
 top of each block (a tuple of arrays costs a numba call nothing over separate arguments):
 
 - ``cells``, per cell in the engine's order: (pos, ref, radii, inv_r, ids, force, disp2,
-  status, wall_fz, pull);
+  status, wall_fz, pull, keys);
 - ``nlist``, the half list and its blocks: (offsets, neighbors, t_offsets, t_sources,
   blocks, acc_base, span, cover, acc, bstats);
 - ``renewal``, the active forces' state: (pstate, pfstate, cstate, cfstate), per pair
@@ -75,10 +78,15 @@ IP_SCOPE = 2  # 0: no active force, 1: per_pair, 2: per_cell
 IP_POISSON = 3
 IP_PERIODIC = 4
 IP_WALLS = 5
-IP_WALL_LAW = 6
-IP_HERTZ = 7  # contact law: 0 harmonic (δ − Γ), 1 Hertz (δ^{3/2} − Γ)
+IP_WALL_LAW = 6  # the cell–wall law: a code of walls.LAW_CODES
+IP_CONTACT_LAW = 7  # the contact law: a code of CONTACT_LAWS
 IP_RING = 8  # ring-point reading: RING_PER_STEP, RING_PERSISTENT or RING_LAB_FRAME
 N_IP = 9
+
+# Contact laws (IP_CONTACT_LAW), by name as ModelParameters.contact_law gives them.
+LAW_HARMONIC = 0
+LAW_HERTZ = 1
+CONTACT_LAWS = {"harmonic": LAW_HARMONIC, "hertz": LAW_HERTZ}
 
 # Ring-point readings (IP_RING)
 RING_PER_STEP = 0  # a new uniform angle at every step
@@ -108,6 +116,9 @@ N_FP = 15
 FIXED_SCALE = float(2**44)
 FIXED_INV = 1.0 / FIXED_SCALE
 FIXED_LIMIT = 1.0e4  # |pair force| beyond this (K·R) is a blow-up, far from int64 overflow
+# A contact's overlap δ (R) and Γ (K·R) below this keep its force, at most Γ + δ^{3/2},
+# below FIXED_LIMIT: the contact rows check these two instead of every force.
+CONTACT_LIMIT = 400.0
 # Fixed point of the wall-force totals (order-independent sums over cells).
 WALL_SCALE = float(2**32)
 WALL_INV = 1.0 / WALL_SCALE
@@ -304,6 +315,20 @@ def _fixed(x):
 
 
 @nb.njit(cache=True, inline="always")
+def contact_force(delta, adhesion, law):
+    """DMT contact force along n on i (K·R): Γ − δ (harmonic) or Γ − δ^{3/2} (Hertz).
+
+    ``delta`` is the overlap (R), ``adhesion`` Γ (K·R), ``law`` a code of
+    :data:`CONTACT_LAWS`. The force on i is this times n_ij: repulsive for δ beyond Γ
+    (Γ^{2/3} under Hertz), attractive below; the one law of every pair kernel.
+    """
+    if law == LAW_HERTZ:
+        dp = max(delta, 0.0)  # d may round to R_i + R_j at the edge of a contact
+        return adhesion - dp * math.sqrt(dp)
+    return adhesion - delta
+
+
+@nb.njit(cache=True, inline="always")
 def _in_contact(pos, radii, i, j, periodic, box):
     dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
     dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
@@ -322,6 +347,24 @@ def cell_key(seed_h, cell, epoch):
     return mix64(h ^ (np.uint64(epoch) + _GOLDEN))
 
 
+@nb.njit(cache=True)
+def cell_keys(seed, ids):
+    """The key words of every cell that do not change during a run (uint64, (N, 2)).
+
+    keys[k] = (mix64(seed_h ^ (id + golden)), the first two words of the ``per_step``
+    key of the cell's pull): :func:`cell_key` and :func:`step_key_of` continue from them,
+    so a renewal saves one mix and a ``per_step`` angle two, with the same keys.
+    """
+    seed_h = mix64(np.uint64(seed) + _GOLDEN)
+    n = ids.shape[0]
+    keys = np.empty((n, 2), dtype=np.uint64)
+    for k in range(n):
+        h = mix64(seed_h ^ (np.uint64(ids[k]) + _GOLDEN))
+        keys[k, 0] = h
+        keys[k, 1] = mix64(h ^ (np.uint64(np.int64(-1)) + _GOLDEN))
+    return keys
+
+
 @nb.njit(cache=True, inline="always")
 def _choice_hash(base, j_id):
     """Hash of a candidate partner under a cell's renewal (min over contacts wins).
@@ -330,59 +373,68 @@ def _choice_hash(base, j_id):
     return mix64(base ^ (np.uint64(j_id) * _GOLDEN)) >> np.uint64(1)
 
 
+@nb.njit(cache=True, inline="always")
+def _renew(i, near, c, cells, nlist, renewal, step, ip, fp):
+    """Renew cell i's pull (``per_cell``): the next epoch's key, window, partner and draw.
+
+    ``near[:c]`` are the contacts of i's own half row, found by the pair pass; the earlier
+    cells of the transposed row are tested here (branch-free: a non-contact gets a hash
+    above every contact's). The partner is the contact j with the smallest hash of
+    (seed, i, epoch, j), original indices, scanned in ascending order of j.
+    """
+    pos, radii, ids, keys = cells[0], cells[2], cells[4], cells[10]
+    t_offsets, t_sources = nlist[2], nlist[3]
+    cstate, cfstate = renewal[2], renewal[3]
+    periodic = ip[IP_PERIODIC] == 1
+    box = fp[FP_BOX]
+    e = cstate[i, 1] + 1
+    key = mix64(keys[i, 0] ^ (np.uint64(e) + _GOLDEN))  # cell_key(seed_h, ids[i], e)
+    cstate[i, 1] = e
+    cstate[i, 2] = step + window_steps(key, step, ip, fp)
+    base = mix64(key ^ _CHOICE)
+    p = np.int64(-1)
+    best_h = _NONE
+    for t in range(t_offsets[i], t_offsets[i + 1]):
+        j = np.int64(t_sources[t])
+        h = _choice_hash(base, ids[j])
+        h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
+        better = h < best_h
+        p = j if better else p
+        best_h = h if better else best_h
+    for m in range(c):
+        j = near[m]
+        h = _choice_hash(base, ids[j])
+        better = h < best_h
+        p = j if better else p
+        best_h = h if better else best_h
+    amp, f1, f2, f3 = _draw(key, fp[FP_AMPLITUDE], False, ip[IP_RING])
+    cfstate[i, 0] = amp
+    cfstate[i, 1] = f1
+    cfstate[i, 2] = f2
+    cfstate[i, 3] = f3
+    cstate[i, 0] = p
+
+
 @nb.njit(cache=True)
 def _cell_block(b, cells, nlist, renewal, step, ip, fp):
     """One block (a contiguous range of cells) of the ``per_cell`` pulls.
 
-    Renews pulls, drops a pull whose contact has broken, computes the pulls and adds each
-    to its cell and its negative to the partner in the block's accumulator.
+    Drops a pull whose contact has broken, computes the pulls and adds each to its cell
+    and its negative to the partner in the block's accumulator; the pair pass, before it,
+    has made this step's renewals (:func:`_renew`).
     cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, ring-point draw ×3);
-    pull[i] = the pull of i on its partner in fixed point (0 without a partner). At a
-    renewal the partner is the current contact j with the smallest hash of (seed, i,
-    epoch, j), original indices: uniform over contacts and independent of the order.
+    pull[i] = the pull of i on its partner in fixed point (0 without a partner).
     """
-    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, pull = cells
-    offsets, neighbors, t_offsets, t_sources, blocks, acc_base, _span, _cover, acc, _bstats = nlist
+    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, pull, keys = cells
+    blocks, acc_base, acc = nlist[4], nlist[5], nlist[8]
     _pstate, _pfstate, cstate, cfstate = renewal
-    seed = ip[IP_SEED]
-    seed_h = mix64(np.uint64(seed) + _GOLDEN)
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
     ring = ip[IP_RING]
     a0 = acc_base[b]
+    step_word = np.uint64(step) + _STEP
     for i in range(blocks[b], blocks[b + 1]):
-        p = cstate[i, 0]
-        if step >= cstate[i, 2]:
-            e = cstate[i, 1] + 1
-            key = cell_key(seed_h, ids[i], e)
-            cstate[i, 1] = e
-            cstate[i, 2] = step + window_steps(key, step, ip, fp)
-            base = mix64(key ^ _CHOICE)
-            p = np.int64(-1)
-            # Branch-free scan: a non-contact gets a hash above every contact's. (Compacting
-            # the contacts first and hashing only those is slower: the second loop's
-            # random trip count and the store-to-load chain cost more than the hashes.)
-            best_h = _NONE
-            for t in range(t_offsets[i], t_offsets[i + 1]):
-                j = np.int64(t_sources[t])
-                h = _choice_hash(base, ids[j])
-                h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
-                better = h < best_h
-                p = j if better else p
-                best_h = h if better else best_h
-            for k in range(offsets[i], offsets[i + 1]):
-                j = np.int64(neighbors[k])
-                h = _choice_hash(base, ids[j])
-                h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
-                better = h < best_h
-                p = j if better else p
-                best_h = h if better else best_h
-            amp, f1, f2, f3 = _draw(key, fp[FP_AMPLITUDE], False, ring)
-            cfstate[i, 0] = amp
-            cfstate[i, 1] = f1
-            cfstate[i, 2] = f2
-            cfstate[i, 3] = f3
-        p = np.int64(p)
+        p = np.int64(cstate[i, 0])
         px = np.int64(0)
         py = np.int64(0)
         pz = np.int64(0)
@@ -405,7 +457,8 @@ def _cell_block(b, cells, nlist, renewal, step, ip, fp):
                 nx = sg * (dx * inv_d)
                 ny = sg * (dy * inv_d)
                 nz = sg * (dz * inv_d)
-                sk = step_key_of(seed_h, ids[i], -1, step) if ring == RING_PER_STEP else _NONE
+                # step_key_of(seed_h, ids[i], -1, step), from the cell's fixed words
+                sk = mix64(keys[i, 1] ^ step_word) if ring == RING_PER_STEP else _NONE
                 ex, ey, ez = ring_unit(
                     nx, ny, nz, ring, cfstate[i, 1], cfstate[i, 2], cfstate[i, 3], sk
                 )
@@ -431,7 +484,7 @@ def _cell_block(b, cells, nlist, renewal, step, ip, fp):
                     px = _fixed(fx)
                     py = _fixed(fy)
                     pz = _fixed(fz)
-                else:
+                elif status[i] == OK:  # an overlap found by the pair pass is named first
                     status[i] = NON_FINITE
         cstate[i, 0] = p
         pull[i, 0] = px
@@ -449,27 +502,25 @@ def _cell_block(b, cells, nlist, renewal, step, ip, fp):
 
 
 @nb.njit(cache=True)
-def _pair_block(b, cells, nlist, renewal, step, ip, fp):
-    """Forces of block b's pair slots (i, j > i), in fixed point, into its accumulator.
+def _pair_rows_per_pair(b, cells, nlist, renewal, step, ip, fp):
+    """:func:`_pair_block` under ``per_pair``: every slot's contact and active force.
 
-    Block b adds the force on cell x into ``acc[acc_base[b] + x]``.
-    ``per_pair``: pstate[k] = (birth step or -1, epoch, next renewal step),
+    pstate[k] = (birth step or -1, epoch, next renewal step),
     pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the higher
     original index pulls.
     """
-    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, _pull = cells
-    offsets, neighbors, _t_off, _t_src, blocks, acc_base, _span, _cover, acc, _bstats = nlist
+    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, _pull, _keys = cells
+    offsets, neighbors, _t_off, _t_src, blocks, acc_base, _span, _cover, acc = nlist[:9]
     pstate, pfstate, _cstate, _cfstate = renewal
     seed = ip[IP_SEED]
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
     ring = ip[IP_RING]
-    scope = ip[IP_SCOPE]
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
     adhesion = fp[FP_ADHESION]
     amplitude = fp[FP_AMPLITUDE]
     max_overlap = fp[FP_MAX_OVERLAP]
-    hertz = ip[IP_HERTZ] == 1
+    law = ip[IP_CONTACT_LAW]
     base = acc_base[b]
     for i in range(blocks[b], blocks[b + 1]):
         xi = pos[i, 0]
@@ -488,17 +539,13 @@ def _pair_block(b, cells, nlist, renewal, step, ip, fp):
             rj = radii[j]
             rs = ri + rj
             touch = d2 < rs * rs
-            if scope == 1 and not touch:
+            if not touch:
                 pstate[k, 0] = -1
                 continue
             if d2 == 0.0:
                 status[i] = OVERLAP
                 d2 = 1e-300
                 dx = 1e-150
-            # Branch-free from here for the passive and per_cell scopes: about half
-            # the slots are not contacts and an unpredictable branch costs more than
-            # the square root and division it would save; non-contacts get weight 0.
-            w = 1.0 if touch else 0.0
             d = math.sqrt(d2)
             inv_d = 1.0 / d
             delta = rs - d
@@ -507,12 +554,7 @@ def _pair_block(b, cells, nlist, renewal, step, ip, fp):
             nx = dx * inv_d
             ny = dy * inv_d
             nz = dz * inv_d
-            # DMT contact: F on i = −(δ − Γ) n (harmonic) or −(δ^{3/2} − Γ) n (Hertz).
-            if hertz:
-                dp = max(delta, 0.0)
-                fc = w * (adhesion - dp * math.sqrt(dp))
-            else:
-                fc = w * (adhesion - delta)
+            fc = contact_force(delta, adhesion, law)
             fx = fc * nx
             fy = fc * ny
             fz = fc * nz
@@ -524,45 +566,44 @@ def _pair_block(b, cells, nlist, renewal, step, ip, fp):
             gx = _fixed(fx)
             gy = _fixed(fy)
             gz = _fixed(fz)
-            if scope == 1:
-                i_lo = ids[i] < ids[j]
-                lo_id = ids[i] if i_lo else ids[j]
-                hi_id = ids[j] if i_lo else ids[i]
-                if pstate[k, 0] < 0:
-                    pstate[k, 0] = step
-                    pstate[k, 1] = 0
-                    renew = True
-                else:
-                    renew = step >= pstate[k, 2]
-                    if renew:
-                        pstate[k, 1] += 1
+            i_lo = ids[i] < ids[j]
+            lo_id = ids[i] if i_lo else ids[j]
+            hi_id = ids[j] if i_lo else ids[i]
+            if pstate[k, 0] < 0:
+                pstate[k, 0] = step
+                pstate[k, 1] = 0
+                renew = True
+            else:
+                renew = step >= pstate[k, 2]
                 if renew:
-                    key = hash_key(seed, lo_id, hi_id, pstate[k, 0], pstate[k, 1])
-                    pstate[k, 2] = step + window_steps(key, step, ip, fp)
-                    amp, f1, f2, f3 = _draw(key, amplitude, True, ring)
-                    pfstate[k, 0] = amp
-                    pfstate[k, 1] = f1
-                    pfstate[k, 2] = f2
-                    pfstate[k, 3] = f3
-                amp = pfstate[k, 0]
-                if amp != 0.0:
-                    qx, qy, qz = pair_pull(
-                        nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], i_lo, lo_id, hi_id,
-                        pfstate[k, 0], pfstate[k, 1], pfstate[k, 2], pfstate[k, 3],
-                        ring, seed_h, step,
-                    )  # fmt: skip
-                    if abs(qx) < FIXED_LIMIT and abs(qy) < FIXED_LIMIT and abs(qz) < FIXED_LIMIT:
-                        # the same integer, negated, whichever cell is lo: int64(−x) = −int64(x)
-                        if i_lo:
-                            gx += _fixed(qx)
-                            gy += _fixed(qy)
-                            gz += _fixed(qz)
-                        else:
-                            gx -= _fixed(qx)
-                            gy -= _fixed(qy)
-                            gz -= _fixed(qz)
+                    pstate[k, 1] += 1
+            if renew:
+                key = hash_key(seed, lo_id, hi_id, pstate[k, 0], pstate[k, 1])
+                pstate[k, 2] = step + window_steps(key, step, ip, fp)
+                amp, f1, f2, f3 = _draw(key, amplitude, True, ring)
+                pfstate[k, 0] = amp
+                pfstate[k, 1] = f1
+                pfstate[k, 2] = f2
+                pfstate[k, 3] = f3
+            amp = pfstate[k, 0]
+            if amp != 0.0:
+                qx, qy, qz = pair_pull(
+                    nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], i_lo, lo_id, hi_id,
+                    pfstate[k, 0], pfstate[k, 1], pfstate[k, 2], pfstate[k, 3],
+                    ring, seed_h, step,
+                )  # fmt: skip
+                if abs(qx) < FIXED_LIMIT and abs(qy) < FIXED_LIMIT and abs(qz) < FIXED_LIMIT:
+                    # the same integer, negated, whichever cell is lo: int64(−x) = −int64(x)
+                    if i_lo:
+                        gx += _fixed(qx)
+                        gy += _fixed(qy)
+                        gz += _fixed(qz)
                     else:
-                        status[i] = NON_FINITE
+                        gx -= _fixed(qx)
+                        gy -= _fixed(qy)
+                        gz -= _fixed(qz)
+                else:
+                    status[i] = NON_FINITE
             si_x += gx
             si_y += gy
             si_z += gz
@@ -575,13 +616,101 @@ def _pair_block(b, cells, nlist, renewal, step, ip, fp):
 
 
 @nb.njit(cache=True)
+def _pair_block(b, cells, nlist, renewal, step, ip, fp):
+    """Forces of block b's pair slots (i, j > i), in fixed point, into its accumulator.
+
+    Block b adds the force on cell x into ``acc[acc_base[b] + x]``. Without per-pair
+    state (passive and ``per_cell``) a row runs in two stages: a branch-free distance
+    test over its slots that keeps the contacts (about half the slots) in a short buffer,
+    then the contact forces of those alone, so that the square root and the division are
+    paid per contact, not per slot (an unpredictable branch per slot costs more than
+    both). The instability checks are folded into the row: the largest overlap and the
+    smallest distance of its contacts. Under ``per_cell`` the row's cell renews here when
+    due (:func:`_renew`), from the contacts just found. ``per_pair``:
+    :func:`_pair_rows_per_pair`.
+    """
+    pos, _ref, radii, _inv_r, _ids, _force, _disp2, status, _wall_fz, _pull, _keys = cells
+    offsets, neighbors, _t_off, _t_src, blocks, acc_base, _span, _cover, acc = nlist[:9]
+    periodic = ip[IP_PERIODIC] == 1
+    box = fp[FP_BOX]
+    adhesion = fp[FP_ADHESION]
+    max_overlap = fp[FP_MAX_OVERLAP]
+    law = ip[IP_CONTACT_LAW]
+    renews = ip[IP_SCOPE] == 2
+    cstate = renewal[2]
+    base = acc_base[b]
+    first = blocks[b]
+    last = blocks[b + 1]
+    longest = 0
+    for i in range(first, last):
+        longest = max(longest, offsets[i + 1] - offsets[i])
+    near = np.empty(longest + 1, dtype=np.int64)
+    for i in range(first, last):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        ri = radii[i]
+        c = 0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = np.int64(neighbors[k])
+            dx = min_image(pos[j, 0] - xi, periodic, box)
+            dy = min_image(pos[j, 1] - yi, periodic, box)
+            dz = min_image(pos[j, 2] - zi, periodic, box)
+            rs = ri + radii[j]
+            near[c] = j
+            c += np.int64(dx * dx + dy * dy + dz * dz < rs * rs)
+        if renews and step >= cstate[i, 2]:
+            _renew(i, near, c, cells, nlist, renewal, step, ip, fp)
+        si_x = np.int64(0)
+        si_y = np.int64(0)
+        si_z = np.int64(0)
+        worst = 0.0  # largest overlap of the row
+        closest = np.inf  # smallest squared distance of the row
+        for m in range(c):
+            j = near[m]
+            dx = min_image(pos[j, 0] - xi, periodic, box)
+            dy = min_image(pos[j, 1] - yi, periodic, box)
+            dz = min_image(pos[j, 2] - zi, periodic, box)
+            d2 = dx * dx + dy * dy + dz * dz
+            closest = min(closest, d2)
+            d2 = max(d2, 1e-300)  # coincident centres: a zero force, flagged below
+            rs = ri + radii[j]
+            d = math.sqrt(d2)
+            inv_d = 1.0 / d
+            delta = rs - d
+            worst = max(worst, delta)
+            nx = dx * inv_d
+            ny = dy * inv_d
+            nz = dz * inv_d
+            fc = contact_force(delta, adhesion, law)
+            gx = _fixed(fc * nx)
+            gy = _fixed(fc * ny)
+            gz = _fixed(fc * nz)
+            si_x += gx
+            si_y += gy
+            si_z += gz
+            acc[base + j, 0] -= gx
+            acc[base + j, 1] -= gy
+            acc[base + j, 2] -= gz
+        acc[base + i, 0] += si_x
+        acc[base + i, 1] += si_y
+        acc[base + i, 2] += si_z
+        if worst > max_overlap or closest == 0.0:
+            status[i] = OVERLAP
+        elif worst >= CONTACT_LIMIT:  # the engine refuses Γ >= CONTACT_LIMIT
+            status[i] = NON_FINITE
+
+
+@nb.njit(cache=True)
 def _block_forces(b, cells, nlist, renewal, step, ip, fp):
-    """All forces of block b into its accumulator: the pulls of its cells (``per_cell``),
-    then its pair slots. A block reads only positions and its own cells' state, and
-    writes only its own accumulator and cells, so blocks need no barrier between the two."""
+    """All forces of block b into its accumulator, passive and ``per_cell`` scopes: its
+    pair slots (and this step's renewals), then the pulls of its cells. A block reads
+    only positions and its own cells' state, and writes only its own accumulator and
+    cells, so blocks need no barrier between the two. ``b`` is an int64 in every caller,
+    so that numba compiles each block kernel once."""
+    _pair_block(b, cells, nlist, renewal, step, ip, fp)
     if ip[IP_SCOPE] == 2:
         _cell_block(b, cells, nlist, renewal, step, ip, fp)
-    _pair_block(b, cells, nlist, renewal, step, ip, fp)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -589,14 +718,22 @@ def force_pass(cells, nlist, renewal, step, ip, fp):
     """:func:`_block_forces` of every block, in parallel (one thread-pool launch)."""
     blocks = nlist[4]
     for b in nb.prange(blocks.shape[0] - 1):
-        _block_forces(b, cells, nlist, renewal, step, ip, fp)
+        _block_forces(np.int64(b), cells, nlist, renewal, step, ip, fp)
+
+
+@nb.njit(cache=True, parallel=True)
+def force_pass_pairs(cells, nlist, renewal, step, ip, fp):
+    """:func:`_pair_rows_per_pair` of every block, in parallel (``per_pair``)."""
+    blocks = nlist[4]
+    for b in nb.prange(blocks.shape[0] - 1):
+        _pair_rows_per_pair(np.int64(b), cells, nlist, renewal, step, ip, fp)
 
 
 @nb.njit(cache=True)
 def _gather_block(b, cells, nlist, ip, fp, dt):
     """One block (a contiguous range of cells) of :func:`gather_pass`."""
-    pos, ref_pos, radii, _inv_r, _ids, force, disp2, status, wall_fz, _pull = cells
-    _offsets, _neighbors, _t_off, _t_src, blocks, acc_base, span, cover, acc, bstats = nlist
+    pos, ref_pos, radii, _inv_r, _ids, force, disp2, status, wall_fz, _pull, _keys = cells
+    _offsets, _neighbors, _t_off, _t_src, blocks, acc_base, span, cover, acc, bstats = nlist[:10]
     walls = ip[IP_WALLS] == 1
     law = ip[IP_WALL_LAW]
     max_disp2 = fp[FP_MAX_DISP] * fp[FP_MAX_DISP]
@@ -662,15 +799,17 @@ def _gather_block(b, cells, nlist, ip, fp, dt):
         my = dt * fy
         mz = dt * fz
         m2 = mx * mx + my * my + mz * mz
-        if not math.isfinite(m2):
+        pos[i, 0] += mx
+        pos[i, 1] += my
+        pos[i, 2] += mz
+        # A non-finite position (set from outside) is in contact with nothing, so no force
+        # shows it: the move does (inf − inf and NaN are not finite).
+        if not math.isfinite(m2 + pos[i, 0] + pos[i, 1] + pos[i, 2]):
             status[i] = NON_FINITE
         elif m2 > max_disp2:
             status[i] = DISPLACEMENT
         if status[i] != OK and bad < 0:
             bad = i
-        pos[i, 0] += mx
-        pos[i, 1] += my
-        pos[i, 2] += mz
         ex = pos[i, 0] - ref_pos[i, 0]
         ey = pos[i, 1] - ref_pos[i, 1]
         ez = pos[i, 2] - ref_pos[i, 2]
@@ -699,67 +838,146 @@ def gather_pass(cells, nlist, ip, fp, dt):
     """
     blocks = nlist[4]
     for b in nb.prange(blocks.shape[0] - 1):
-        _gather_block(b, cells, nlist, ip, fp, dt)
+        _gather_block(np.int64(b), cells, nlist, ip, fp, dt)
+
+
+# The step's entry points, one per (scope family, threads): each compiles only what it
+# runs, so that a run on one block never compiles the parallel passes and a ``per_cell``
+# run never compiles the ``per_pair`` rows (together most of the engine's compile time).
+# ``compute_forces*``: one step's passes, forces into ``force`` and positions advanced by
+# dt·F; ``run_steps*``: up to ``nsteps`` steps (see :func:`run_steps`). The blocks of
+# the one-thread versions run one after the other: the result does not depend on how
+# many there are, nor on the version.
 
 
 @nb.njit(cache=True)
 def compute_forces(cells, nlist, renewal, step, ip, fp, dt):
-    """One step's passes: forces into ``force``; positions advanced by dt·F.
+    """One step on the calling thread, passive and ``per_cell`` scopes."""
+    nblocks = nlist[4].shape[0] - 1
+    for b in range(nblocks):
+        _block_forces(np.int64(b), cells, nlist, renewal, step, ip, fp)
+    for b in range(nblocks):
+        _gather_block(np.int64(b), cells, nlist, ip, fp, dt)
 
-    The arrays travel as three tuples (see the module notes), unpacked once in each block.
-    """
-    if nlist[4].shape[0] == 2:  # one block: no thread-pool launch at all
-        _block_forces(0, cells, nlist, renewal, step, ip, fp)
-        _gather_block(0, cells, nlist, ip, fp, dt)
-    else:
-        force_pass(cells, nlist, renewal, step, ip, fp)
-        gather_pass(cells, nlist, ip, fp, dt)
+
+@nb.njit(cache=True)
+def compute_forces_pairs(cells, nlist, renewal, step, ip, fp, dt):
+    """One step on the calling thread, ``per_pair``."""
+    nblocks = nlist[4].shape[0] - 1
+    for b in range(nblocks):
+        _pair_rows_per_pair(np.int64(b), cells, nlist, renewal, step, ip, fp)
+    for b in range(nblocks):
+        _gather_block(np.int64(b), cells, nlist, ip, fp, dt)
+
+
+@nb.njit(cache=True)
+def compute_forces_threaded(cells, nlist, renewal, step, ip, fp, dt):
+    """One step with the blocks on numba's threads (two launches), passive and ``per_cell``."""
+    force_pass(cells, nlist, renewal, step, ip, fp)
+    gather_pass(cells, nlist, ip, fp, dt)
+
+
+@nb.njit(cache=True)
+def compute_forces_pairs_threaded(cells, nlist, renewal, step, ip, fp, dt):
+    """One step with the blocks on numba's threads (two launches), ``per_pair``."""
+    force_pass_pairs(cells, nlist, renewal, step, ip, fp)
+    gather_pass(cells, nlist, ip, fp, dt)
+
+
+@nb.njit(cache=True, inline="always")
+def _after_step(t, cells, nlist, ip, fp, wall_log):
+    """The checks after step t: (code, cell) of an unstable cell, or (-1, -1) when the
+    step is fine and the list holds, or (OK, -1) when the list must be rebuilt. With walls,
+    logs the step and moves the top wall."""
+    status = cells[7]
+    bstats = nlist[9]
+    first = 0.0
+    second = 0.0
+    f_bottom = 0.0
+    f_top = 0.0
+    for b in range(bstats.shape[0]):
+        if bstats[b, 2] >= 0:
+            i = int(bstats[b, 2])
+            return np.int64(status[i]), np.int64(i)
+        for v in (bstats[b, 0], bstats[b, 1]):
+            if v > second:
+                if v > first:
+                    second = first
+                    first = v
+                else:
+                    second = v
+        f_bottom -= bstats[b, 3]
+        f_top -= bstats[b, 4]
+    if ip[IP_WALLS] == 1:
+        wall_log[t, 0] = fp[FP_WALL_TOP]
+        wall_log[t, 1] = f_top
+        wall_log[t, 2] = f_bottom
+        z_new = fp[FP_WALL_TOP] - fp[FP_WALL_SPEED] * fp[FP_DT]
+        fp[FP_WALL_TOP] = max(z_new, fp[FP_WALL_TARGET])
+    # The list stays valid while no pair can have closed by more than the skin:
+    # |Δr_i − Δr_j| <= (largest + second largest displacement since the build).
+    if math.sqrt(first) + math.sqrt(second) > fp[FP_SKIN]:
+        return np.int64(OK), np.int64(-1)
+    return np.int64(-1), np.int64(-1)
 
 
 @nb.njit(cache=True)
 def run_steps(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
-    """Advance up to ``nsteps`` steps; stop early when the neighbour list must be rebuilt.
+    """Advance up to ``nsteps`` steps on the calling thread (passive and ``per_cell``);
+    stop early when the neighbour list must be rebuilt.
 
     Returns (steps done, status code, index of the offending cell or -1). With walls,
     ``wall_log[t]`` gets (top-wall height, force of the cells on the top wall, on the
     bottom wall), z components, for each step t done (forces at the step's positions).
     """
-    status = cells[7]
-    bstats = nlist[9]
-    dt = fp[FP_DT]
-    skin = fp[FP_SKIN]
-    walls = ip[IP_WALLS] == 1
-    nb_ = bstats.shape[0]
     for t in range(nsteps):
-        compute_forces(cells, nlist, renewal, step0 + t, ip, fp, dt)
-        # The list stays valid while no pair can have closed by more than the skin:
-        # |Δr_i − Δr_j| <= (largest + second largest displacement since the build).
-        first = 0.0
-        second = 0.0
-        f_bottom = 0.0
-        f_top = 0.0
-        for b in range(nb_):
-            if bstats[b, 2] >= 0:
-                i = int(bstats[b, 2])
-                return t, status[i], i
-            for v in (bstats[b, 0], bstats[b, 1]):
-                if v > second:
-                    if v > first:
-                        second = first
-                        first = v
-                    else:
-                        second = v
-            f_bottom -= bstats[b, 3]
-            f_top -= bstats[b, 4]
-        if walls:
-            wall_log[t, 0] = fp[FP_WALL_TOP]
-            wall_log[t, 1] = f_top
-            wall_log[t, 2] = f_bottom
-            z_new = fp[FP_WALL_TOP] - fp[FP_WALL_SPEED] * dt
-            fp[FP_WALL_TOP] = max(z_new, fp[FP_WALL_TARGET])
-        if math.sqrt(first) + math.sqrt(second) > skin:
-            return t + 1, OK, -1
+        compute_forces(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
+        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        if code >= OK:
+            return t + (code == OK), code, cell
     return nsteps, OK, -1
+
+
+@nb.njit(cache=True)
+def run_steps_pairs(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
+    """:func:`run_steps` under ``per_pair``."""
+    for t in range(nsteps):
+        compute_forces_pairs(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
+        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        if code >= OK:
+            return t + (code == OK), code, cell
+    return nsteps, OK, -1
+
+
+@nb.njit(cache=True)
+def run_steps_threaded(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
+    """:func:`run_steps` with each step's blocks on numba's threads."""
+    for t in range(nsteps):
+        compute_forces_threaded(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
+        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        if code >= OK:
+            return t + (code == OK), code, cell
+    return nsteps, OK, -1
+
+
+@nb.njit(cache=True)
+def run_steps_pairs_threaded(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
+    """:func:`run_steps_pairs` with each step's blocks on numba's threads."""
+    for t in range(nsteps):
+        compute_forces_pairs_threaded(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
+        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        if code >= OK:
+            return t + (code == OK), code, cell
+    return nsteps, OK, -1
+
+
+# (run_steps, compute_forces) by (per_pair, threaded).
+STEPPERS = {
+    (False, False): (run_steps, compute_forces),
+    (True, False): (run_steps_pairs, compute_forces_pairs),
+    (False, True): (run_steps_threaded, compute_forces_threaded),
+    (True, True): (run_steps_pairs_threaded, compute_forces_pairs_threaded),
+}
 
 
 @nb.njit(cache=True, inline="always")
@@ -781,7 +999,7 @@ def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
     ``step`` (call after a force evaluation at the current positions, as the step would
     make it); ``per_cell`` pulls are read from ``pull`` as the last evaluation left them.
     """
-    pos, _ref, radii, inv_r, ids, _force, _disp2, _status, _wall_fz, pull = cells
+    pos, _ref, radii, inv_r, ids, _force, _disp2, _status, _wall_fz, pull, _keys = cells
     offsets, neighbors = nlist[0], nlist[1]
     _pstate, pfstate, cstate, _cfstate = renewal
     w = np.zeros((2, nbins, 3, 3))
@@ -791,7 +1009,7 @@ def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
     periodic = ip[IP_PERIODIC] == 1
     box = fp[FP_BOX]
     adhesion = fp[FP_ADHESION]
-    hertz = ip[IP_HERTZ] == 1
+    law = ip[IP_CONTACT_LAW]
     n = pos.shape[0]
     for i in range(n):
         for k in range(offsets[i], offsets[i + 1]):
@@ -809,10 +1027,7 @@ def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
             ny = dy * inv_d
             nz = dz * inv_d
             delta = rs - d
-            if hertz:
-                fc = adhesion - delta * math.sqrt(delta)
-            else:
-                fc = adhesion - delta
+            fc = contact_force(delta, adhesion, law)
             r = (-dx, -dy, -dz)  # r_i − r_j
             _add_virial(w, 0, zbin[i], zbin[j], r, (fc * nx, fc * ny, fc * nz))
             if scope == 1 and pfstate[k, 0] != 0.0:

@@ -26,7 +26,9 @@ import numpy as np
 from activetissue.errors import SimulationUnstable
 
 _MAX_BINS_PER_AXIS = 1 << 20
-BIN_REACH = 2  # bins of width cutoff/2, searched ±2: 42 % fewer candidates than ±1
+# Bins of width cutoff, searched ±1: 1.7× the candidates of ±2 bins of half the width, but
+# in 5 runs per cell instead of 13, which costs less (a rebuild 3.5 → 3.0 ms at 8,000 cells).
+BIN_REACH = 1
 
 
 @nb.njit(cache=True, inline="always")

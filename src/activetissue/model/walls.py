@@ -23,6 +23,10 @@ from scipy.spatial import cKDTree
 from activetissue.errors import UserError
 
 WALL_LAWS = ("inverse_cube", "harmonic")
+LAW_INVERSE_CUBE = 0
+LAW_HARMONIC = 1
+LAW_CODES = {"inverse_cube": LAW_INVERSE_CUBE, "harmonic": LAW_HARMONIC}
+"""The kernels' integer code of each cell–wall law (:attr:`Walls.law_code`)."""
 SQRT3_2 = math.sqrt(3.0) / 2.0
 
 
@@ -77,7 +81,8 @@ class Walls:
 
     @property
     def law_code(self) -> int:
-        return WALL_LAWS.index(self.law)
+        """The law as the kernels take it (:data:`LAW_CODES`)."""
+        return LAW_CODES[self.law]
 
     def sites(self, z: float, extent: float) -> np.ndarray:
         """Wall-particle positions of the plane at height ``z`` within |x|, |y| <= extent."""
@@ -93,7 +98,10 @@ class Walls:
 
 @nb.njit(cache=True, inline="always")
 def wall_force_on_cell(x, y, z, r_cell, z_wall, r_wall, spacing, stiffness, law):
-    """Force (fx, fy, fz) of one lattice wall at height ``z_wall`` on a cell."""
+    """Force (fx, fy, fz) of one lattice wall at height ``z_wall`` on a cell (K·R).
+
+    ``law`` is a code of :data:`LAW_CODES`; lengths in R, ``stiffness`` in K·R.
+    """
     reach = r_cell + r_wall
     h = z - z_wall
     if h >= reach or h <= -reach:
@@ -118,7 +126,7 @@ def wall_force_on_cell(x, y, z, r_cell, z_wall, r_wall, spacing, stiffness, law)
             if d2 >= reach * reach or d2 == 0.0:
                 continue
             d = math.sqrt(d2)
-            if law == 0:
+            if law == LAW_INVERSE_CUBE:
                 s = reach / d
                 mag = stiffness * (s * s * s - 1.0)
             else:
