@@ -164,6 +164,8 @@ extra:
       - activetissue.pipelines.track
       - activetissue.pipelines.tracking_options
       - activetissue.pipelines.render
+      - activetissue.pipelines.predict
+      - activetissue.pipelines.predict_options
     Analysis:
       - activetissue.analysis.glassy
       - activetissue.analysis.msd
@@ -181,6 +183,7 @@ extra:
       - activetissue.sweep.phase
       - activetissue.sweep.observables
       - activetissue.sweep.calibrate
+      - activetissue.sweep.calibration_grid
       - activetissue.sweep.targets
       - activetissue.sweep.refine
       - activetissue.sweep.sensitivity

@@ -80,20 +80,21 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
     nlist = sim._nlist
     renewal = sim._renewal_arrays()
     neighbors = nlist[1]
-    ip, fp = sim._ip, sim._fp
+    prm = sim._prm
+    wall = sim._wall
     step0 = sim.step
     reps = 50
-    scope = ip[K.IP_SCOPE]
+    scope = prm.scope
     next_renewal = sim._cstate[:, 2].copy()
 
     def pairs(renew: bool):
-        rows = K._pair_rows_per_pair if scope == 1 else K._pair_block
+        rows = K._pair_block if scope == K.SCOPE_PER_PAIR else K._rows_block
 
         def run() -> None:
             for k in range(reps):
                 # every cell renews at this call, or none does
                 sim._cstate[:, 2] = 0 if renew else 2**62
-                rows(ZERO, cells, nlist, renewal, step0 + k, ip, fp)
+                rows(ZERO, cells, nlist, renewal, step0 + k, prm)
 
         return run
 
@@ -103,11 +104,15 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
 
     def cell() -> None:
         for k in range(reps):
-            K._cell_block(ZERO, cells, nlist, renewal, step0 + k, ip, fp)
+            K._cell_block(ZERO, cells, nlist, renewal, step0 + k, prm)
+
+    saved = [np.array(a, copy=True) for a in cells]
 
     def gather() -> None:
+        # the move pass (reactions from other blocks, walls, the move); positions are put
+        # back afterwards, so the other timings see the same configuration
         for _ in range(reps):
-            K._gather_block(ZERO, cells, nlist, ip, fp, 0.0)
+            K._move_block(ZERO, cells, nlist, prm, wall, 0.0)
 
     out = {
         "run": t_run / (steps * n) * 1e9,
@@ -116,7 +121,7 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
         "list slots per cell": neighbors.shape[0] / n,
     }
     t_pairs = best(pairs(False)) / (reps * n) * 1e9
-    if scope == 2:
+    if scope == K.SCOPE_PER_CELL:
         t_renew = best(pairs(True)) / (reps * n) * 1e9
         t_reset = best(reset) / (reps * n) * 1e9
         out["cell pass, renewal"] = t_renew - t_pairs
@@ -124,7 +129,9 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
         out["cell pass"] = best(cell) / (reps * n) * 1e9
         t_pairs -= t_reset
     out["pair pass"] = t_pairs
-    out["gather"] = best(gather) / (reps * n) * 1e9
+    out["gather and move"] = best(gather) / (reps * n) * 1e9
+    for a, b in zip(cells, saved, strict=True):
+        a[...] = b
     t_build = best(sim._rebuild) / n * 1e9
     out["rebuild (per rebuild)"] = t_build
     out["rebuild (per step)"] = t_build / per_rebuild
@@ -262,7 +269,7 @@ if threads > 1:
     sim._threads = Alternate()  # both ways of running the blocks, as a threaded run does
 sim.advance(100)
 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-kernels = (K._block_forces, K._pair_rows_per_pair, K._cell_block, K._gather_block)
+kernels = (K._force_block, K._pair_block, K._rows_block, K._cell_block, K._move_block)
 print(wall, cpu, max(len(k.signatures) for k in kernels))
 """
 
@@ -321,7 +328,7 @@ def main() -> None:
         "cell pass",
         "cell pass, renewal",
         "pair pass",
-        "gather",
+        "gather and move",
         "rebuild (per rebuild)",
         "rebuild (per step)",
     ]

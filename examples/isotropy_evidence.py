@@ -37,7 +37,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
-    droplet, _ = prepare_droplet(300, seed=1, min_rounding_time=50.0, max_rounding_time=100.0)
+    droplet, _ = prepare_droplet(
+        300, seed=1, initial_shape="cube", min_rounding_time=50.0, max_rounding_time=100.0
+    )
     rows = []
     for scope in ("per_cell", "per_pair"):
         for ring in ("lab_frame", "persistent", "per_step"):

@@ -171,7 +171,7 @@ def main() -> None:
             active_force=round(args.sigma / 0.88, 3),
             persistence_time=round(args.pt * 0.1 / 0.07, 3),
         )
-    cube, report = prepare_droplet(args.cells, args.seed, rounding=rounding)
+    cube, report = prepare_droplet(args.cells, args.seed, rounding=rounding, initial_shape="cube")
     card["rounding"] = {
         k: getattr(report, k)
         for k in (
@@ -239,7 +239,9 @@ def main() -> None:
 
     if "fusion" not in skip:
         t0 = time.perf_counter()
-        cube_b, _ = prepare_droplet(args.cells, args.seed + 1, rounding=rounding)
+        cube_b, _ = prepare_droplet(
+            args.cells, args.seed + 1, rounding=rounding, initial_shape="cube"
+        )
         drop_b = equilibrate(cube_b, params, args.equilibrate, args.seed + 1)
         card["fusion"] = fusion(drop, drop_b, params, args.fusion_time, args.seed)
         walls["fusion"] = time.perf_counter() - t0

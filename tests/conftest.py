@@ -14,7 +14,7 @@ from activetissue.model.state import Tissue
 def small_droplet() -> Tissue:
     from activetissue.assays.droplet import prepare_droplet
 
-    tissue, _ = prepare_droplet(150, seed=3, max_rounding_time=10.0)
+    tissue, _ = prepare_droplet(150, seed=3, initial_shape="cube", max_rounding_time=10.0)
     return tissue
 
 
@@ -42,7 +42,7 @@ def persistence_time_not_rounded(request):
     whose code the suite runs) meaning it says so with ``@pytest.mark.rounds_persistence``."""
     from activetissue.model import parameters
 
-    getattr(parameters, "_rounded_windows", set()).clear()  # each test hears its own warnings
+    parameters._rounded_windows.clear()  # each test hears its own warnings
     handler = _Collect()
     logger = logging.getLogger(parameters.__name__)
     logger.addHandler(handler)

@@ -149,11 +149,35 @@ def test_stage_sizes_scale_and_check():
     assert math.isclose(rep.snap(0.032), 0.03)
 
 
+FLUID_PRESET = """[fluid]
+description = "the paper's Table 1 with unit-variance ξ: a fluid tissue (t_c ≈ 8 τ)"
+source = "tests"
+[fluid.model]
+xi_normalization = "unit_variance"
+adhesion = 0.04
+active_force = 0.88
+persistence_time = 0.07
+[fluid.units]
+time_unit_s = { value = 4.0 }
+length_unit_um = { value = 8.0 }
+force_unit_dyn = { value = 3e-4 }
+"""
+
+
+def _fluid_preset(folder) -> str:
+    """A preset file of a fluid point (41x the paper's D), so that small droplets relax and
+    fuse within the quick hold and run."""
+    path = folder / "fluid.toml"
+    path.write_text(FLUID_PRESET, encoding="utf-8")
+    return str(path)
+
+
 def test_compression_stage_reaches_a_plateau_and_gives_gamma_with_units(tmp_path):
-    # 150-cell droplets, the quick hold (200 τ), 3 seeds, both plates closing. At the ectoderm
-    # preset the tissue is elastic over hundreds of τ and the force is still falling after
-    # 200 τ (docs/reproduction.md); the paper's Table 1, 13x more mobile, relaxes within it.
-    s = reproduce(tmp_path, stages=["compression"], cells=150, time_scale=1.0, preset="paper")
+    # 150-cell droplets, the quick hold (200 τ), 3 seeds, both plates closing. Near the
+    # jamming line the force is still falling after 200 τ (docs/reproduction.md); a fluid
+    # point relaxes within it.
+    preset = _fluid_preset(tmp_path)
+    s = reproduce(tmp_path / "r", stages=["compression"], cells=150, time_scale=1.0, preset=preset)
     rec = s["stages"]["compression"]
     assert rec["status"] == "ok", rec.get("reason")
     c = rec["result"]["combined"]
@@ -180,9 +204,9 @@ def test_compression_stage_reaches_a_plateau_and_gives_gamma_with_units(tmp_path
 
 
 def test_fusion_stage_reduces_the_aspect_ratio_of_a_fluid_tissue(tmp_path):
-    # Two 50-cell droplets at the paper's Table 1 (13x more mobile than the ectoderm preset,
-    # which sits near the jamming line and fuses slowly) for 600 τ: small droplets fuse fast.
-    s = reproduce(tmp_path, stages=["fusion"], cells=50, time_scale=0.6, preset="paper")
+    # Two 50-cell droplets at a fluid point for 600 τ: small droplets fuse fast.
+    preset = _fluid_preset(tmp_path)
+    s = reproduce(tmp_path / "r", stages=["fusion"], cells=50, time_scale=0.6, preset=preset)
     rec = s["stages"]["fusion"]
     assert rec["status"] == "ok", rec.get("reason")
     r = rec["result"]
@@ -192,7 +216,7 @@ def test_fusion_stage_reduces_the_aspect_ratio_of_a_fluid_tissue(tmp_path):
     g = r["geometry"]
     assert g["centre_distance"][-1] < g["centre_distance"][0]
     assert r["classification"]["verdict"] == "fusion"
-    assert (tmp_path / "figures" / "fig5f_fusion.png").is_file()
+    assert (tmp_path / "r" / "figures" / "fig5f_fusion.png").is_file()
     # no compression stage ran: the rescaling says why instead of inventing γ
     assert r["rescaled_decay_time"]["value"] is None
     assert r["rescaled_decay_time"]["note"]

@@ -3,10 +3,12 @@
 Caged hopping: every cell rattles in a harmonic cage (spread 0.15 R per axis) whose centre
 hops by a fixed length at a fixed rate, so the long-time D is exactly rate·jump²/6 — a
 caged-then-diffusive process with α₂ peaking at the cage escape. It runs in free space
-(centres spread over a ball of radius 200 R, never reached) and in a ball of radius 10 R,
-the size of a 1,000-cell droplet (a hop that would leave it is refused). For each run
-length, a few independent sets of 300 tracks; D by the diffusive window and by the
-paper's 80–90 % window, as a ratio to the free-space D.
+(centres spread over a ball of radius 200 R, never reached), in a ball of radius 10 R, the
+size of a 1,000-cell droplet (a hop that would leave it is refused), and ageing: in free
+space, with a hop rate three times its final one at the start that relaxes over 300 frames,
+as a droplet prepared at a higher activity slows down after it (D_true is the final rate's).
+For each run length, a few independent sets of 300 tracks; D by the diffusive window and by
+the paper's 80–90 % window, as a ratio to D_true.
 
     python tools/estimator_evidence.py --out docs/data/evidence/synthetic.csv
 """
@@ -30,15 +32,21 @@ from activetissue.analysis.msd import mean_squared_displacement
 from activetissue.io.jsonio import atomic_write
 
 CAGE, STIFFNESS = 0.15, 0.5
+AGING_TIME = 300.0
+"""Frames over which the ageing case's extra hop rate relaxes."""
 CASES = {
-    # name: (ball radius in R, hop rate per frame, hop length in R)
-    "free space": (200.0, 1 / 300, 1.0),
-    "ball of 10 R": (10.0, 1 / 25, 0.5),
+    # name: (ball radius in R, final hop rate per frame, hop length in R, initial extra rate)
+    "free space": (200.0, 1 / 300, 1.0, 0.0),
+    "ball of 10 R": (10.0, 1 / 25, 0.5, 0.0),
+    "ageing": (200.0, 1 / 300, 1.0, 2.0),
 }
 
 
-def caged_hopping(n: int, t: int, ball: float, rate: float, jump: float, seed: int) -> np.ndarray:
-    """Positions (n, t, 3) in R of caged hoppers inside a ball (frames of 1 τ)."""
+def caged_hopping(
+    n: int, t: int, ball: float, rate: float, jump: float, seed: int, extra: float = 0.0
+) -> np.ndarray:
+    """Positions (n, t, 3) in R of caged hoppers inside a ball (frames of 1 τ); the hop rate
+    is rate·(1 + extra·exp(−frame/AGING_TIME))."""
     rng = np.random.default_rng(seed)
     u = rng.normal(size=(n, 3))
     centre = ball * u / np.linalg.norm(u, axis=1, keepdims=True) * rng.random((n, 1)) ** (1 / 3)
@@ -46,7 +54,7 @@ def caged_hopping(n: int, t: int, ball: float, rate: float, jump: float, seed: i
     x = centre + rng.normal(0.0, CAGE, (n, 3))
     pos = np.empty((n, t, 3))
     for k in range(t):
-        hop = np.flatnonzero(rng.random(n) < rate)
+        hop = np.flatnonzero(rng.random(n) < rate * (1 + extra * np.exp(-k / AGING_TIME)))
         if len(hop):
             v = rng.normal(size=(len(hop), 3))
             new = centre[hop] + jump * v / np.linalg.norm(v, axis=1, keepdims=True)
@@ -64,11 +72,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lengths", type=int, nargs="+", default=[1500, 4500, 9000])
     args = ap.parse_args(argv)
     rows = []
-    for case, (ball, rate, jump) in CASES.items():
+    for case, (ball, rate, jump, extra) in CASES.items():
         d_free = rate * jump**2 / 6
         for t in args.lengths:
             for k in range(args.sets):
-                pos = caged_hopping(300, t, ball, rate, jump, seed=1000 * k + t)
+                pos = caged_hopping(300, t, ball, rate, jump, seed=1000 * k + t, extra=extra)
                 res = mean_squared_displacement(pos, remove_drift=False)
                 t_c = crossover_time(res.lag, res.alpha2)
                 new = diffusive_estimate(

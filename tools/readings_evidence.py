@@ -8,7 +8,9 @@ writes what the page of evidence (docs/reproduction.md) is generated from:
   cells and length; the diffusive D (R²/τ; empty where not resolved, with the reason and
   the upper bound), its lags and α; t_c (τ), τ* and φ; the paper's 80–90 % window D and α
   on the whole run and on its first 500, 1,500 and 3,000 τ (the run-length dependence of
-  the paper's recipe); the droplet's radius of gyration at the start and end; wall time;
+  the paper's recipe), and the diffusive D on the same lengths; the ratio of the MSD from
+  the second half's time origins to the first's (ageing); the droplet's radius of gyration
+  at the start and end; wall time;
 * ``curves.csv``: the MSD (R²) and α₂ of every run at about 120 log-spaced lags (τ).
 
 Rows of runs already in ``runs.csv`` are kept (``--force`` measures them again), so the
@@ -59,8 +61,11 @@ def _glassy(frames: np.ndarray, times: np.ndarray, **kw: Any) -> GlassyDynamics:
     )
 
 
-def measure_run(path: Path, transient: float) -> tuple[dict[str, Any], pd.DataFrame]:
-    """The evidence row and curves of one run's trajectory."""
+def measure_run(
+    path: Path, transient: float, lengths: tuple[float, ...] = PAPER_LENGTHS
+) -> tuple[dict[str, Any], pd.DataFrame]:
+    """The evidence row and curves of one run's trajectory (the recipes read again on the
+    first ``lengths`` τ)."""
     frames, times = _frames(path, transient)
     gd = _glassy(frames, times)
     s = gd.summary
@@ -78,10 +83,12 @@ def measure_run(path: Path, transient: float) -> tuple[dict[str, Any], pd.DataFr
         "alpha2_max": gd.alpha2_max,
         "D_paper": gd.D_paper,
         "alpha_paper": gd.alpha_paper,
+        "aging_lag": gd.stationarity["lag"],
+        "aging_ratio": gd.stationarity["ratio"],
         "rg_start": math.sqrt(gyration_squared(np.transpose(frames[:50], (1, 0, 2)))),
         "rg_end": math.sqrt(gyration_squared(np.transpose(frames[-50:], (1, 0, 2)))),
     }
-    for length in PAPER_LENGTHS:
+    for length in lengths:
         n = int(np.searchsorted(times, length, side="right"))
         tag = f"{int(length)}"
         if n < len(times):
@@ -107,22 +114,54 @@ def _remeasure(store: Path, out: Path, old: pd.Series, path: Path) -> None:
     target = out / "rows" / f"{old['key']}.parquet"
     if target.is_file():
         return
+    # Today's observables, with the estimator named: a store without one reads as measured
+    # by the paper's window (activetissue.sweep.calibrate.store_observables).
+    record = json.loads((store / "sweep.json").read_text())
+    config = {"estimator": "diffusive", **record["observables"]}
     if not (out / "sweep.json").is_file():
         out.mkdir(parents=True, exist_ok=True)
-        for name in ("sweep.json", "sweep.toml"):
-            if (store / name).is_file():
-                text = (store / name).read_text()
-                atomic_write(out / name, lambda fh, t=text: fh.write(t))
-    config = json.loads((store / "sweep.json").read_text())["observables"]
+        record["observables"] = config
+        text = json.dumps(record, indent=2)
+        atomic_write(out / "sweep.json", lambda fh, t=text: fh.write(t))
+        if (store / "sweep.toml").is_file():
+            text = (store / "sweep.toml").read_text()
+            atomic_write(out / "sweep.toml", lambda fh, t=text: fh.write(t))
     traj = read_trajectory(path)
     times = np.asarray(traj.times, dtype=np.float64)
     obs = measure(np.asarray(traj.positions, np.float64), times - times[0], traj.radii, config)
     row = {k: old[k] for k in ROW_SCHEMA.names if k in old.index and k not in obs}
     row.update(obs)
+    parameters = json.loads(row["parameters"])
+    parameters["observables"] = config
+    row["parameters"] = json.dumps(parameters)
     for k, v in list(row.items()):
         if isinstance(v, np.ndarray):
             row[k] = v.tolist()
     write_row(out / "rows", row)
+
+
+def _write(
+    runs_path: Path,
+    curves_path: Path,
+    old: pd.DataFrame | None,
+    old_curves: pd.DataFrame | None,
+    rows: list[dict[str, Any]],
+    curves: list[pd.DataFrame],
+) -> pd.DataFrame:
+    """Write every row so far (after each run, so that an interrupted pass keeps its work)."""
+    new_runs = pd.DataFrame(rows)
+    all_runs = pd.concat(
+        [x for x in (old, new_runs) if x is not None and len(x)], ignore_index=True
+    )
+    all_curves = pd.concat(
+        [x for x in (old_curves, *curves) if x is not None and len(x)], ignore_index=True
+    )
+    all_runs = all_runs.sort_values(["sweep", "point", "replicate"], kind="stable")
+    runs_text = all_runs.to_csv(index=False, float_format="%.6g")
+    curves_text = all_curves.to_csv(index=False, float_format="%.5g")
+    atomic_write(runs_path, lambda fh: fh.write(runs_text))
+    atomic_write(curves_path, lambda fh: fh.write(curves_text))
+    return all_runs
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -131,6 +170,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True, help="folder of runs.csv, curves.csv")
     ap.add_argument("--force", action="store_true", help="measure runs already measured")
     ap.add_argument("--stores", type=Path, help="write the stores again, measured, here")
+    ap.add_argument(
+        "--lengths",
+        type=float,
+        nargs="*",
+        default=list(PAPER_LENGTHS),
+        help="run lengths (τ) at which the recipes are read again (none: only the whole run)",
+    )
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     runs_path, curves_path = args.out / "runs.csv", args.out / "curves.csv"
@@ -150,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
                 _remeasure(store, args.stores / sweep["name"], r, path)
             if r["key"] in done:
                 continue
-            row, curve = measure_run(path, 0.0)
+            row, curve = measure_run(path, 0.0, tuple(args.lengths))
             row = {
                 "sweep": sweep["name"],
                 "key": r["key"],
@@ -171,24 +217,14 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(row)
             curve.insert(0, "key", r["key"])
             curves.append(curve)
+            _write(runs_path, curves_path, old, old_curves, rows, curves)
             print(
                 f"{sweep['name']} {r['key']}: D {row['D']:.3g} ({row['D_reason'] or 'resolved'}) "
                 f"paper {row['D_paper']:.3g}",
                 file=sys.stderr,
             )
-    new_runs = pd.DataFrame(rows)
-    all_runs = pd.concat(
-        [x for x in (old, new_runs) if x is not None and len(x)], ignore_index=True
-    )
-    all_curves = pd.concat(
-        [x for x in (old_curves, *curves) if x is not None and len(x)], ignore_index=True
-    )
-    all_runs = all_runs.sort_values(["sweep", "point", "replicate"], kind="stable")
-    runs_text = all_runs.to_csv(index=False, float_format="%.6g")
-    curves_text = all_curves.to_csv(index=False, float_format="%.5g")
-    atomic_write(runs_path, lambda fh: fh.write(runs_text))
-    atomic_write(curves_path, lambda fh: fh.write(curves_text))
-    print(f"{len(rows)} runs measured, {len(all_runs)} in {runs_path}", file=sys.stderr)
+    total = len(old) if old is not None else 0
+    print(f"{len(rows)} runs measured, {total + len(rows)} in {runs_path}", file=sys.stderr)
     return 0
 
 

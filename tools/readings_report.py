@@ -48,13 +48,20 @@ POINT = {"active_force": 0.88, "persistence_time": 0.07, "adhesion": 0.04}
 
 # -- numbers as text ----------------------------------------------------------------------
 def fmt(x: float | None, err: float | None = None, digits: int = 2) -> str:
-    """A number (and its error) for a table; "—" when missing."""
+    """A number (and its error, to the error's first significant digits) for a table; "—"
+    when missing. Small and large numbers share one exponent: (4.18 ± 0.03)e-3."""
     if x is None or not np.isfinite(x):
         return "—"
-    s = f"{x:.{digits}g}"
-    if err is not None and np.isfinite(err) and err > 0:
-        s += f" ± {err:.{max(digits - 1, 1)}g}"
-    return s
+    if err is None or not np.isfinite(err) or err <= 0:
+        return f"{x:.{digits}g}"
+    k = math.floor(math.log10(abs(x))) if x != 0 else 0
+    scale = 10.0**k if not 1e-3 <= abs(x) < 1e4 else 1.0
+    m, me = x / scale, err / scale
+    lead = math.floor(math.log10(me))
+    sig = 2 if f"{me:e}"[0] == "1" else 1
+    dec = max(0, min(-lead + sig - 1, 6))
+    text = f"{m:.{dec}f} ± {me:.{dec}f}"
+    return text if scale == 1.0 else f"({text})e{k}"
 
 
 def stats(values: pd.Series) -> tuple[float, float, int]:
@@ -400,12 +407,166 @@ def block_sensitivity() -> str:
     )
 
 
+def block_grid() -> str:
+    """The calibration grid (σ × p_t under `chi`, Γ 0.04): seed statistics per point."""
+    df = runs()
+    grid = df[df["sweep"] == "grid"]
+    rows = []
+    for (sigma, pt), g in grid.groupby(["active_force", "persistence_time"]):
+        p = point_stats(g)
+        t, te, _ = p["t_c"]
+        ts, tse, tn = p["tau_star"]
+        f, fe, _ = p["phi"]
+        a, ae, an = p["alpha"]
+        rows.append(
+            [
+                f"{sigma:g}",
+                f"{pt:g}",
+                d_text(p),
+                fmt(a, ae) if an else "—",
+                f"{t:.0f}" + (f" ± {te:.0f}" if np.isfinite(te) else ""),
+                fmt(ts, tse) if tn else "—",
+                fmt(f, fe, 3),
+                str(p["n"]),
+            ]
+        )
+    header = ["σ", "p_t", "D (R²/τ)", "α", "t_c (τ)", "τ*", "φ", "runs"]
+    return table(header, rows) + (
+        "\n\nMean ± standard error over the runs (1,000 cells, 6,000 τ after a 20 τ "
+        "transient, `chi` ξ, Γ 0.04); one run: no error. Not resolved: the cells do not move "
+        "one radius within a third of the run, and D is below the bound given."
+    )
+
+
+CALIBRATIONS = (
+    ("ectoderm", "ectoderm, τ held at the paper's 4 s (the `ectoderm` preset)"),
+    ("ectoderm-free", "ectoderm, τ fitted from D (τ* and φ alone)"),
+    ("mesendoderm", "mesendoderm, the ectoderm's τ held, as the paper does"),
+)
+"""The calibrations of docs/data/evidence/calibration-<name>.json, in the table's order."""
+
+
+def _q(d: dict[str, Any] | None, digits: int = 2) -> str:
+    if not d or d.get("value") is None:
+        return "—"
+    return fmt(d["value"], d.get("error"), digits)
+
+
+def block_calibration() -> str:
+    """Each calibration's fit, its verification runs and its τ, beside the paper's Table 1."""
+    import json
+
+    rows = []
+    for name, label in CALIBRATIONS:
+        path = EVIDENCE / f"calibration-{name}.json"
+        if not path.is_file():
+            rows.append([label, *["not run"] * 8])
+            continue
+        c = json.loads(path.read_text(encoding="utf-8"))
+        prm, ver, tau = c["parameters"], c["verification"] or {}, c["time_unit_s"]
+        t = c["targets"]
+        rows.append(
+            [
+                label,
+                _q(prm["active_force"]),
+                _q(prm["persistence_time"]),
+                f"{fmt(tau['value'])} held ({fmt(tau['fitted'])} from D)"
+                if tau.get("fitted") is not None
+                else _q(tau),
+                f"{_q(ver.get('D'))} ({fmt(t['D'], t['D_error'])} µm²/min)",
+                f"{_q(ver.get('tau_star'))} ({fmt(t['tau_star'], t['tau_star_error'])})",
+                f"{_q(ver.get('phi'), 3)} ({fmt(t['phi'], t['phi_error'])})",
+                _q(ver.get("alpha")),
+                "all within 2 errors"
+                if not c.get("mismatch")
+                else "missed: " + ", ".join(map(str, c["mismatch"])),
+            ]
+        )
+    header = [
+        "calibration",
+        "σ",
+        "p_t",
+        "τ (s)",
+        "D (R²/τ) at the fit (the tissue's)",
+        "τ* (the tissue's)",
+        "φ (the tissue's)",
+        "α",
+        "targets",
+    ]
+    return table(header, rows) + (
+        "\n\nThe paper's Table 1 (ectoderm): σ 0.88, p_t 0.07, τ 4 s, D 2.1e-4 R²/τ. Fits on "
+        "the grid above; D, τ*, φ and α at the fit are means ± standard errors of 3 "
+        "verification runs there (3 droplets and seeds, the grid's run size)."
+    )
+
+
+PREDICTIONS = (("full", "the paper's sizes (`--full`)"), ("quick", "quick (the default)"))
+"""The predictions of docs/data/evidence/prediction-<size>.json (`activetissue predict`)."""
+
+
+def block_predictions() -> str:
+    """`activetissue predict ectoderm` at each size: every prediction beside the experiment."""
+    import json
+
+    out = []
+    for size, label in PREDICTIONS:
+        path = EVIDENCE / f"prediction-{size}.json"
+        if not path.is_file():
+            out.append(f"**{label}**: not run.")
+            continue
+        pr = json.loads(path.read_text(encoding="utf-8"))
+        rows = []
+        for q in pr["predictions"].values():
+            nat, phys, exp = q.get("natural") or {}, q.get("physical") or {}, q.get("experiment")
+            if nat.get("value") is None:
+                why = nat.get("note") or q.get("verdict") or "not measured"
+                rows.append([q["label"], "—", "—", _exp(exp), why])
+                continue
+            rows.append(
+                [
+                    q["label"],
+                    f"{fmt(nat['value'], nat.get('error'))} {nat.get('unit', '')}"
+                    + (f" ({nat['note']})" if nat.get("note") else ""),
+                    f"{fmt(phys.get('value'), phys.get('error'))} {phys.get('unit', '')}"
+                    if phys.get("value") is not None
+                    else "—",
+                    _exp(exp),
+                    q.get("verdict") or "—",
+                ]
+            )
+        sizes = pr.get("sizes", {})
+        wall = pr.get("wall_time_s", {})
+        total = wall.get("total") if isinstance(wall, dict) else wall
+        out.append(
+            f"**{label}** ({_sizes(sizes)}; {fmt(total)} s of wall time):\n\n"
+            + table(
+                ["prediction", "natural units", "physical units", "experiment", "verdict"], rows
+            )
+        )
+    return "\n\n".join(out)
+
+
+def _exp(exp: dict[str, Any] | None) -> str:
+    if not exp:
+        return "—"
+    return f"{fmt(exp['value'], exp.get('error'))} {exp.get('unit', '')}"
+
+
+def _sizes(sizes: dict[str, Any]) -> str:
+    keys = ("tension_cells", "compression_cells", "seeds", "hold_time", "fusion_cells",
+            "fusion_seeds", "fusion_duration")  # fmt: skip
+    return ", ".join(f"{k} {sizes[k]:g}" for k in keys if isinstance(sizes.get(k), int | float))
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "estimator_synthetic": block_synthetic,
     "run_length": block_run_length,
     "readings_scale": block_scale,
     "paper_point": block_paper_point,
     "readings_sensitivity": block_sensitivity,
+    "grid": block_grid,
+    "calibration": block_calibration,
+    "predictions": block_predictions,
 }
 
 

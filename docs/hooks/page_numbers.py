@@ -363,13 +363,14 @@ def run_demo() -> dict[str, Any]:
     return result
 
 
-FIRST_SIMULATION = {"cells": 500, "duration": 1500.0, "transient": 20.0, "seeds": [1, 2]}
-"""The runs behind the first-simulation tutorial's numbers: its calibration's size."""
+FIRST_SIMULATION = {"cells": 1000, "duration": 3000.0, "transient": 20.0, "seeds": [1, 2, 3]}
+"""The runs behind the first-simulation tutorial's numbers: the calibration's droplets, half
+its length (long enough for the diffusive window at the preset: t_c ≈ 100 τ)."""
 
 
 def run_first_simulation() -> dict[str, Any]:
-    """The ectoderm preset's glassy dynamics at its calibration's size (500-cell droplets,
-    1,500 τ after a 20 τ transient), a droplet and a run per seed."""
+    """The ectoderm preset's glassy dynamics on its calibration's droplets (1,000 cells, 3,000 τ
+    after a 20 τ transient), a droplet and a run per seed."""
     import numba
 
     import activetissue as at
@@ -380,7 +381,7 @@ def run_first_simulation() -> dict[str, Any]:
     start = time.perf_counter()
     numba.set_num_threads(1)  # one core: the numbers do not depend on it, the time would
     for seed in size["seeds"]:
-        tissue, _ = at.prepare_droplet(size["cells"], seed=seed)
+        tissue, _ = at.prepare_droplet(size["cells"], seed=seed, initial_shape="cube")
         sim = at.Simulation(tissue, at.ModelParameters(), dt=0.01, seed=seed)
         steps = round((size["duration"] + size["transient"]) / 0.01)
         traj = sim.run(steps, record_every=100)
@@ -427,18 +428,10 @@ VALIDATION_ANALYSIS = {
     "radius": "8um",
     "skip": 0,
     "n_bootstrap": 0,
+    "estimator": "paper",
 }
-"""How the validation analyses both the tracks and the truth."""
-
-
-def _paper_window() -> dict[str, str]:
-    """The D estimator the tracking test compares (the paper's window) where the analysis
-    offers a choice of estimators; nothing where it has the one."""
-    try:
-        from activetissue.pipelines.analysis_options import AnalysisOptions
-    except ImportError:
-        return {}
-    return {"estimator": "paper"} if "estimator" in AnalysisOptions.field_names() else {}
+"""How the validation analyses both the tracks and the truth (D by the paper's window, as
+the tracking test compares)."""
 
 
 def _validation_truth(frames: int, seed: int) -> Any:
@@ -447,7 +440,7 @@ def _validation_truth(frames: int, seed: int) -> Any:
 
     import activetissue as at
 
-    tissue, _ = at.prepare_droplet(150, seed=3, max_rounding_time=10.0)
+    tissue, _ = at.prepare_droplet(150, seed=3, initial_shape="cube", max_rounding_time=10.0)
     params = at.ModelParameters(adhesion=0.04, active_force=0.70, persistence_time=0.04)
     sim = at.Simulation(tissue, params, dt=0.01, seed=seed)
     sim.run(3000)
@@ -490,7 +483,6 @@ def run_microscopy() -> dict[str, Any]:
     out: dict[str, Any] = {"command": "python docs/hooks/page_numbers.py run microscopy"}
     start = time.perf_counter()
     numba.set_num_threads(1)
-    estimator = _paper_window()
     for name, frames, seed, extra in MICROSCOPY_CASES:
         positions = _validation_truth(frames, seed)
         with tempfile.TemporaryDirectory() as tmp:
@@ -520,7 +512,7 @@ def run_microscopy() -> dict[str, Any]:
             for label, path in (("truth", d / "m.truth.parquet"), ("tracks", d / "tracks")):
                 table = path / "tracks.parquet" if path.is_dir() else path
                 # lags with at least half the movie's time origins, as the test compares
-                settings = {**VALIDATION_ANALYSIS, **estimator, "max_lag": frames // 2}
+                settings = {**VALIDATION_ANALYSIS, "max_lag": frames // 2}
                 s = analyze_path(table, d / f"a-{label}", **settings)
                 t_c = s["t_c"]["value"] if s["t_c"]["resolved"] else s["t_c"]["lower_bound"]
                 dynamics[label] = {"D": s["D"]["value"], "t_c": t_c}
@@ -625,50 +617,200 @@ def _timed(argv: list[str], cwd: Path) -> dict[str, float]:
     return {"wall_s": time.perf_counter() - start, "load": _load()}
 
 
-def run_predictions() -> dict[str, Any]:
-    """The predictions tutorial's command line at the paper's size: a 1,000-cell droplet,
-    compressed and held 500 τ."""
-    out: dict[str, Any] = {"command": "python docs/hooks/page_numbers.py run predictions"}
+CHAIN = {
+    "cells": 300,
+    "seed": 5,
+    "frames": 200,
+    "frame_interval": "2min",
+    "voxel_size": "0.86,0.86,4",
+    "diameter": "8,8,12um",
+    "radius": "8um",
+    "radius_error": 1.0,
+    "min_lag": "4min",
+}
+"""The predictions tutorial's chain: a droplet of a synthetic tissue (:data:`TISSUE`) filmed
+every 2 min, the movie rendered and tracked, calibrated, then predicted at the quick size."""
+
+TISSUE = """# The synthetic tissue the predictions tutorial films: a fluid point of the grid's
+# reading between its nodes (D ~ 1e-3 R^2/tau, t_c ~ 50 tau), with tau = 15 s so that a
+# frame every 2 min (8 tau) resolves its crossover; R 8 um, K R = Y R^2.
+[tissue]
+description = "a synthetic tissue for the predictions tutorial"
+source = "docs/hooks/page_numbers.py"
+[tissue.model]
+adhesion = 0.04
+active_force = 0.97
+persistence_time = 0.07
+xi_normalization = "chi"
+[tissue.units]
+time_unit_s = { value = 15.0 }
+length_unit_um = { value = 8.0 }
+force_unit_dyn = { value = 2.8e-4 }
+"""
+"""The truth of the chain: what calibration should find again."""
+
+
+def run_predictions(grid: str | None = None) -> dict[str, Any]:
+    """The predictions tutorial's chain, each step a command timed as a user runs it: the
+    synthetic movie of :data:`TISSUE` (droplet, run, render, track), ``calibrate`` on the
+    shipped grid (or ``grid``), ``predict`` of the preset it writes at the quick size. Its
+    figures are copied to ``docs/figures/``."""
+    import shutil
+    import tomllib
+
+    c = CHAIN
+    truth = tomllib.loads(TISSUE)["tissue"]
+    tau_s = truth["units"]["time_unit_s"]["value"]
+    frame = round(120.0 / tau_s / 0.01)  # 2 min in steps of 0.01 τ
+    steps = (c["frames"] - 1) * frame
+    out: dict[str, Any] = {
+        "command": "python docs/hooks/page_numbers.py run predictions"
+        + (f" --grid {Path(grid).name}" if grid else ""),
+        **c,
+        "frame_steps": frame,
+        "steps": steps,
+        "duration": steps * 0.01,
+        "truth": {**truth["model"], "time_unit_s": tau_s},
+    }
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
-        out["droplet"] = _timed(["droplet", "--cells", "1000", "--seed", "1", "--out", "prep"], d)
-        compress = ["compress", "--droplet", "prep/droplet.gsd", "--out", "tst"]
-        out["compress"] = _timed([*compress, "--set", "hold_time=500"], d)
-        summary = json.loads((d / "tst" / "summary.json").read_text(encoding="utf-8"))
-    out["cells"] = summary["droplet"]["cells"]
-    out["hold_time"] = summary["options"]["hold_time"]
+        (d / "tissue.toml").write_text(TISSUE, encoding="utf-8")
+        (d / "run.toml").write_text(
+            f'initial = "prep/droplet.gsd"\nsteps = {steps}\ndt = 0.01\n'
+            f"output_every = {frame}\ncheckpoint_every = {steps}\nseed = {c['seed']}\n"
+            '[model]\npreset = "tissue.toml"\n',
+            encoding="utf-8",
+        )
+        cells, seed = str(c["cells"]), str(c["seed"])
+        droplet = ["droplet", "--cells", cells, "--seed", seed, "--preset", "tissue.toml"]
+        out["droplet"] = _timed([*droplet, "--out", "prep", "--quiet"], d)
+        out["run"] = _timed(["run", "run.toml", "--out", "run1", "--quiet"], d)
+        render = ["render", "run1/trajectory.gsd", "--voxel-size", c["voxel_size"],
+                  "--radius-um", "8", "--frame-interval", c["frame_interval"], "--snr", "10",
+                  "--out", "movie.tif", "--quiet"]  # fmt: skip
+        out["render"] = _timed(render, d)
+        track = ["track", "movie.tif", "--diameter", c["diameter"], "--out", "tracks", "--quiet"]
+        out["track"] = _timed(track, d)
+        calibrate = ["calibrate", "--tracks", "tracks/tracks.parquet", "--length-unit", "um",
+                     "--frame-interval", c["frame_interval"], "--radius", c["radius"],
+                     "--set", f"radius_error={c['radius_error']}", "--min-lag", c["min_lag"],
+                     "--out", "calib", "--quiet"]  # fmt: skip
+        if grid:
+            calibrate += ["--grid", str(Path(grid).resolve())]
+        out["calibrate"] = _timed(calibrate, d)
+        out["predict"] = _timed(["predict", "calib/preset.toml", "--out", "pred", "--quiet"], d)
+        calib = json.loads((d / "calib" / "calibration.json").read_text(encoding="utf-8"))
+        pred = json.loads((d / "pred" / "prediction.json").read_text(encoding="utf-8"))
+        figures = ROOT / "docs" / "figures"
+        shutil.copyfile(d / "calib" / "calibration.png", figures / "chain_calibration.png")
+        shutil.copyfile(d / "pred" / "prediction.png", figures / "chain_prediction.png")
+        tracked = json.loads((d / "tracks" / "track.json").read_text(encoding="utf-8"))
+    out["tracks"] = tracked["linking"]["statistics"]["n_tracks"]
+    out["chain_wall_s"] = out["calibrate"]["wall_s"] + out["predict"]["wall_s"]
+    out["chain_wall_min"] = out["chain_wall_s"] / 60.0
+    g = calib["grid_source"]
+    out["grid"] = {**g, "description": _grid_text(g)}
+    keys = ("D", "D_error", "t_c", "t_c_error", "tau_star", "tau_star_error")
+    out["calibration"] = {
+        "targets": {k: calib["targets"][k] for k in keys},
+        "parameters": calib["parameters"],
+        "time_unit_s": calib["time_unit_s"],
+        "force_unit_dyn": calib["force_unit_dyn"],
+        "mismatch": calib["mismatch"],
+        "reading": calib["model_reading"],
+    }
+    xi = calib["model_reading"].get("xi_normalization")
+    out["truth"]["active_force_in_grid_reading"] = _in_reading(truth["model"], xi)
+    fusion = pred["predictions"]["fusion_time"]
+    out["prediction"] = {
+        "sizes": pred["sizes"],
+        "units": pred["units"],
+        "wall_time_s": pred["wall_time_s"],
+        "rows": {k: _prediction_row(r) for k, r in pred["predictions"].items()},
+        "tension": fusion["tension"],
+        "tension_ratio": fusion.get("tension_ratio"),
+    }
+    out["load"] = _load()
     out["machine"] = _machine()
     return out
 
 
+def _prediction_row(r: dict[str, Any]) -> dict[str, Any]:
+    """What the tutorial quotes of one prediction: its values, the experiment's, the verdict."""
+    phys = ("value", "error", "unit", "statistical_error")
+    return {
+        "natural": {x: r["natural"].get(x) for x in ("value", "error", "unit", "note")},
+        "physical": {x: r["physical"].get(x) for x in phys},
+        "experiment": r.get("experiment"),
+        "verdict": r["verdict"],
+    }
+
+
+def _grid_text(g: dict[str, Any]) -> str:
+    """A calibration grid in words, as the tutorial names it."""
+    which = "the shipped grid" if g.get("grid") == "shipped" else f"the grid {g.get('grid')}"
+    return (
+        f"{which} ({g.get('points')} points × {g.get('seeds')} seeds, {g.get('cells')} cells, "
+        f"{g.get('duration'):g} τ, ξ {g['reading']['xi_normalization']})"
+    )
+
+
+def _in_reading(model: dict[str, Any], xi: str | None) -> float:
+    """σ of a preset (its own ξ normalisation) in the grid's: the same forces σ ξ."""
+    from activetissue.model.parameters import ModelParameters, xi_scale
+
+    own = model.get("xi_normalization", ModelParameters().xi_normalization)
+    return float(model["active_force"]) * xi_scale(own) / xi_scale(xi or own)
+
+
+class RunFailed(Exception):
+    """A run whose result file is not written (its message: one line, what failed)."""
+
+
 def run_tests() -> dict[str, Any]:
     """``python -m pytest`` as after an install: no compiled kernels yet (an empty numba
-    cache); its wall time, the load average sampled every 30 s, and its last line."""
+    cache); its wall time, the load average sampled every 30 s, and its last line.
+
+    Raises
+    ------
+    RunFailed
+        A test failed or errored (or pytest did not finish): the README quotes the time of a
+        suite that passes, and a failing run's is not that.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba-cache")}
+        log = Path(tmp) / "pytest.log"  # a file, not a pipe: a long report would fill a pipe
         start = time.perf_counter()
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider"],
-            cwd=ROOT,
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
-        loads = []
-        while proc.poll() is None:
-            loads.append(_load())
-            time.sleep(min(30.0, 1.0 + len(loads)))
+        with open(log, "w", encoding="utf-8") as fh:
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider"],
+                cwd=ROOT,
+                env=env,
+                stdout=fh,
+                stderr=subprocess.STDOUT,
+                text=True,
+            )
+            loads = []
+            while proc.poll() is None:
+                loads.append(_load())
+                time.sleep(min(30.0, 1.0 + len(loads)))
         wall = time.perf_counter() - start
-        lines = [line for line in (proc.stdout.read() if proc.stdout else "").splitlines() if line]
+        lines = [line for line in log.read_text(encoding="utf-8").splitlines() if line]
+    result = lines[-1] if lines else ""
+    not_passed = [line for line in lines if line.startswith(("FAILED", "ERROR"))]
+    if proc.returncode != 0 or not_passed:
+        raise RunFailed(
+            f"tests: not every test passed ({result or f'pytest exit status {proc.returncode}'}"
+            f"; {len(not_passed)} failed or errored): "
+            f"{os.path.relpath(DATA / 'tests.json', ROOT)} is left as it was"
+        )
     return {
         "command": "python -m pytest (an empty numba cache)",
         "wall_s": wall,
         "wall_min": wall / 60.0,
         "load_mean": sum(loads) / len(loads) if loads else _load(),
         "load_max": max(loads, default=_load()),
-        "result": lines[-1] if lines else "",
-        "not_passed": [line for line in lines if line.startswith(("FAILED", "ERROR"))],
+        "result": result,
         "machine": _machine(),
     }
 
@@ -695,6 +837,11 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument(
         "names", nargs="*", metavar="NAME", help=f"of {', '.join(RUNS)} (default: all)"
     )
+    run.add_argument(
+        "--grid",
+        default=None,
+        help="predictions: calibrate on this grid file instead of the shipped grid",
+    )
     sub.add_parser("fill", help="write every marked number from its source")
     sub.add_parser("check", help="list the stale numbers (exit status 1 if any)")
     args = parser.parse_args(argv)
@@ -706,7 +853,13 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"unknown {', '.join(unknown)} (from {', '.join(RUNS)})")
         for name in args.names or [n for n in RUNS if n not in SLOW_RUNS]:
             print(f"{name}: running", file=sys.stderr, flush=True)
-            write_json(DATA / f"{name}.json", RUNS[name]())
+            try:
+                extra = {"grid": args.grid} if name == "predictions" and args.grid else {}
+                made = RUNS[name](**extra)
+            except RunFailed as exc:
+                print(f"page_numbers: error: {exc}", file=sys.stderr)
+                return 2
+            write_json(DATA / f"{name}.json", made)
     if args.action in ("run", "fill"):
         for page in fill():
             print(f"filled {page}", file=sys.stderr)

@@ -62,6 +62,8 @@ _EXPORTS = {
     "FusionOptions": "activetissue.assays.fusion.options",
     "run_tension": "activetissue.assays.tension",
     "TensionOptions": "activetissue.assays.tension_options",
+    "predict": "activetissue.pipelines.predict",
+    "PredictOptions": "activetissue.pipelines.predict_options",
     "track_movie": "activetissue.pipelines.track",
     "TrackingOptions": "activetissue.pipelines.tracking_options",
     # sweeps

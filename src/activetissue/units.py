@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from typing import NamedTuple
 
 from activetissue.errors import UserError
@@ -198,3 +199,106 @@ def quantity_dict(value: float | None, error: float | None, unit: str, **extra: 
     out: dict[str, object] = {"value": clean(value), "error": clean(error), "unit": unit}
     out.update(extra)
     return out
+
+
+# --------------------------------------------------------------------------- unit errors
+
+
+def power_relative_error(exponents: Sequence[float], relative_errors: Sequence[float]) -> float:
+    """Relative error of a product of units raised to powers, Π u_k^(e_k), to first order.
+
+    The units' errors are independent: (δ/Π)² = Σ (e_k δu_k/u_k)². For a diffusion constant
+    in µm²/min (R² / τ) with R ± 12.5 % and τ ± 35 %: √((2 × 0.125)² + 0.35²) = 43 %.
+
+    Parameters
+    ----------
+    exponents : sequence of float
+        The power e_k of each unit.
+    relative_errors : sequence of float
+        The relative standard error δu_k/u_k of each unit (0: exact).
+    """
+    return math.sqrt(
+        sum((float(e) * float(r)) ** 2 for e, r in zip(exponents, relative_errors, strict=True))
+    )
+
+
+def scaled_with_error(
+    value: float | None, error: float | None, factor: float, factor_error: float = 0.0
+) -> tuple[float | None, float | None]:
+    """``value × factor`` and its standard error, the factor's own error included.
+
+    Parameters
+    ----------
+    value : float or None
+        A measured value, in the units the factor converts from (None: not measured).
+    error : float or None
+        Its standard error (None counts as 0).
+    factor : float
+        The conversion factor.
+    factor_error : float
+        The factor's relative standard error (that of the units it is made of:
+        :func:`power_relative_error`).
+
+    Returns
+    -------
+    (float or None, float or None)
+        The converted value and error, with the relative errors of the value and of the
+        factor added in quadrature: (δq/q)² = (δv/v)² + (δf/f)². The error is None only
+        where the value is.
+    """
+    if value is None or not math.isfinite(float(value)):
+        return None, None
+    scaled = float(value) * factor
+    own = abs(float(error) * factor) if error is not None and math.isfinite(error) else 0.0
+    return scaled, math.hypot(own, abs(scaled) * factor_error)
+
+
+def sample_scaled(
+    value: float,
+    error: float,
+    units: Sequence[tuple[float, float, float]],
+    *,
+    samples: int = 100_000,
+    seed: int = 0,
+    positive: bool = True,
+) -> list[float]:
+    """Monte-Carlo draws of ``value × Π u_k^(e_k)`` with the value and the units sampled.
+
+    The value is drawn from a normal distribution; each unit from a log-normal one of the
+    same median and relative spread when ``positive`` (a unit is a positive scale: a
+    normal draw of τ ± 35 % would reach zero and make 1/τ unbounded), else from a normal
+    one. Used to check :func:`scaled_with_error` and to give the spread of a conversion
+    whose units are too uncertain for first order.
+
+    Parameters
+    ----------
+    value : float
+        The measured value.
+    error : float
+        Its standard error.
+    units : sequence of (value, error, exponent)
+        Each unit's value, standard error and power.
+    samples : int
+        Draws.
+    seed : int
+        Seed of the draws.
+    positive : bool
+        Log-normal units (True) or normal ones.
+
+    Returns
+    -------
+    list of float
+        The draws of the converted value.
+    """
+    import numpy as np
+
+    rng = np.random.default_rng([seed, 0x0417])
+    out = rng.normal(float(value), float(error or 0.0), samples)
+    for u, du, exponent in units:
+        rel = float(du or 0.0) / float(u)
+        if positive:
+            draw = float(u) * np.exp(rng.normal(0.0, rel, samples))
+        else:
+            draw = rng.normal(float(u), float(du or 0.0), samples)
+        out = out * draw ** float(exponent)
+    return out.tolist()

@@ -55,3 +55,30 @@ def test_results_need_compute_first():
     assert "not computed" in repr(gd)
     with pytest.raises(RuntimeError, match="compute"):
         _ = gd.summary
+
+
+def test_a_run_whose_dynamics_slows_down_is_flagged():
+    """Brownian cells whose D halves at the run's middle: the second half's time origins give
+    half the MSD, and the summary says so; a steady run is not flagged."""
+    from activetissue.analysis.glassy import format_summary
+
+    rng = np.random.default_rng(5)
+    n, frames = 200, 600
+    d = np.where(np.arange(frames) < frames // 2, 0.02, 0.01)[None, :, None]
+    steps = rng.normal(size=(n, frames, 3)) * np.sqrt(2 * d)
+    start = rng.uniform(-200, 200, size=(n, 1, 3))
+    times = np.arange(frames, dtype=float)
+    ids = np.arange(n)
+    slowing = Tracks(
+        start + np.cumsum(steps, axis=1), times, np.arange(frames), ids, 1.0, "tau", "R"
+    )
+    gd = GlassyDynamics(radius=1.0).compute(slowing)
+    st = gd.summary["stationarity"]
+    assert st["ratio"] == pytest.approx(0.5, abs=0.12) and "ageing" in st["note"]
+    assert "ageing" in format_summary({"input": {}, **gd.summary})
+    steady = start + np.cumsum(rng.normal(size=(n, frames, 3)) * np.sqrt(0.04), axis=1)
+    gd = GlassyDynamics(radius=1.0).compute(
+        Tracks(steady, times, np.arange(frames), ids, 1.0, "tau", "R")
+    )
+    assert gd.summary["stationarity"]["ratio"] == pytest.approx(1.0, abs=0.1)
+    assert gd.summary["stationarity"]["note"] == ""

@@ -9,8 +9,9 @@ from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
 from activetissue.simulation import Simulation
 
-PARAMS = ModelParameters.from_dict({"preset": "paper"})
-"""The paper's Table 1 under the default reading; its units: R 8 µm, τ 4 s, K·R 3e-4 dyn."""
+PARAMS = ModelParameters.from_dict({"preset": "paper", "xi_normalization": "unit_variance"})
+"""The paper's Table 1 with unit-variance ξ (a fluid tissue: the assays' tests were sized on
+it); its units: R 8 µm, τ 4 s, K·R 3e-4 dyn."""
 
 
 @pytest.fixture(autouse=True, scope="module")

@@ -158,7 +158,8 @@ def test_walls_move_the_droplet_by_their_net_force(tmp_path, droplet300, closing
 
 def test_small_compression_relaxes_to_positive_plateau(tmp_path, droplet300):
     s = run_compression(droplet300, tmp_path, parameters=PARAMS, hold_time=30.0, bootstrap=50,
-                        output_every=2.0, seed=2, quiet=True)  # fmt: skip
+                        output_every=2.0, seed=2, quiet=True, time_unit_s=4.0,
+                        length_unit_um=8.0, force_unit_dyn=3e-4)  # fmt: skip
     table = pd.read_csv(tmp_path / "force.csv")
     f, t = table["force_top"].to_numpy(), table["time"].to_numpy()
     assert np.all(f >= 0.0) and np.all(table["force_bottom"] <= 0.0)

@@ -12,7 +12,7 @@ from activetissue.simulation import Simulation
 
 @pytest.fixture(scope="module")
 def default_run():
-    tissue, report = prepare_droplet(250, seed=7)
+    tissue, report = prepare_droplet(250, seed=7, initial_shape="cube")  # it rounds
     sim = Simulation(tissue, ModelParameters(), dt=0.01, seed=7)
     sim.advance(2000)  # 20 τ transient
     frames = [sim.positions]

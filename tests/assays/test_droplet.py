@@ -49,7 +49,7 @@ def test_fire_lowers_energy_and_leaves_small_overlaps():
 
 
 def test_rounding_lowers_asphericity_and_centres_droplet():
-    tissue, report = prepare_droplet(300, seed=4, max_rounding_time=20.0)
+    tissue, report = prepare_droplet(300, seed=4, initial_shape="cube", max_rounding_time=20.0)
     assert report.minimisation["converged"]
     assert report.asphericity_final < report.asphericity_initial
     np.testing.assert_allclose(tissue.positions.mean(axis=0), 0.0, atol=1e-9)
@@ -71,7 +71,9 @@ def test_hull_shape_of_cube_and_sphere():
 def test_a_stuck_cube_is_stationary_but_not_rounded():
     # Without active forces only the adhesion of the surface cells acts: the cube stays a cube.
     frozen = ModelParameters(adhesion=0.04, active_force=0.0, persistence_time=0.1)
-    _, report = prepare_droplet(150, seed=1, rounding=frozen, min_rounding_time=5.0)
+    _, report = prepare_droplet(
+        150, seed=1, initial_shape="cube", rounding=frozen, min_rounding_time=5.0
+    )
     assert report.stationary and not report.rounded
     assert report.asphericity_final > report.asphericity_ball + 0.03
 
@@ -108,3 +110,25 @@ def test_a_carved_ball_is_round_where_a_cube_is_not():
     assert hull_shape(ball.positions)[0] == pytest.approx(hull_shape(cube.positions)[0], rel=0.1)
     with pytest.raises(ValueError, match="initial_shape"):
         prepare_droplet(10, initial_shape="sphere")
+
+
+def test_the_default_droplet_is_a_ball_settled_at_the_preset():
+    # Every assay starts round unless the paper's cube is asked for: a ball carved from a
+    # packing, its surface settled under the default preset (not the cube's rounding σ 1).
+    tissue, report = prepare_droplet(150, seed=2, max_rounding_time=10.0)
+    assert report.initial_shape == "ball"
+    assert roundness(tissue.positions)["round"]
+    assert report.rounding == ModelParameters().to_dict()
+    _, cube = prepare_droplet(150, seed=2, initial_shape="cube", max_rounding_time=10.0)
+    assert cube.initial_shape == "cube" and cube.rounding["active_force"] == 1.0
+
+
+def test_the_droplet_command_makes_a_ball_unless_told(tmp_path):
+    from activetissue.cli import main
+    from activetissue.io.trajectory import read_frame
+
+    argv = ["droplet", "--cells", "80", "--max-rounding-time", "5", "--quiet", "--out"]
+    assert main([*argv, str(tmp_path / "ball")]) == 0
+    assert read_frame(tmp_path / "ball" / "droplet.gsd")[2]["initial_shape"] == "ball"
+    assert main([*argv, str(tmp_path / "cube"), "--shape", "cube"]) == 0
+    assert read_frame(tmp_path / "cube" / "droplet.gsd")[2]["initial_shape"] == "cube"

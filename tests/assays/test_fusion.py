@@ -50,7 +50,9 @@ def test_placement_overlaps_outer_radii(pair150):
 
 def test_short_fusion_aspect_ratio_decreases(tmp_path, pair150):
     # Pushed 2 R into each other, passive adhesive droplets must widen their neck: the
-    # aspect ratio falls from about 2 and the exponential fit converges (τ_f of a few τ).
+    # aspect ratio falls from about 2 within a τ or so. Measured every 0.5 τ that drop is
+    # two samples, not a decay resolved in time: the fit says so instead of giving τ_f
+    # (the fits that do give one are tests/assays/test_fusion_verdicts.py's).
     a, b = pair150
     s = run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=20.0,
                    measure_every=0.5, checkpoint_every=10.0, bootstrap=30, quiet=True,
@@ -60,12 +62,10 @@ def test_short_fusion_aspect_ratio_decreases(tmp_path, pair150):
     assert len(table) == 41 and table["time"].iloc[-1] == pytest.approx(20.0)
     assert ar[0] > 1.9 and ar[-1] < ar[0] - 0.2
     assert table["aspect_ratio_2d"].iloc[-1] < table["aspect_ratio_2d"].iloc[0]
-    assert s["fit"]["converged"], s["fit"]["message"]
+    assert not s["fit"]["converged"] and 0.2 < s["fit"]["tau"] < 3 * 0.5
     tau = s["decay_time"]
-    assert 0.2 < tau["value"] < 10.0 and tau["unit"] == "tau"
-    assert tau["physical"]["value"] == pytest.approx(tau["value"] * 4 / 60)
-    # Young's rescaling: τ_exp = τ_f (R_exp/R_sim)/(γ_exp/γ_sim) in min.
-    assert s["rescaled_decay_time"]["value"] == pytest.approx(tau["value"] * 4 / 60 * 2 / 23)
+    assert tau["value"] is None and "under 3 sampling intervals" in tau["note"]
+    assert s["rescaled_decay_time"]["value"] is None
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["seed"] == 1 and on_disk["parameters"] == PASSIVE.to_dict()
     for name in ("aspect_ratio.png", "start.png", "end.png", "trajectory.gsd", "checkpoint.npz"):
@@ -146,6 +146,7 @@ RECORDED_OPTIONS = {
     "overlap", "duration", "measure_every", "output_every", "checkpoint_every",
     "plateau_stop", "plateau_factor", "resume", "cells", "droplet_seeds", "droplet_shape",
     "view_axis", "bootstrap", "radius_ratio", "tension_ratio", "length_unit_um",
+    "surface_tension", "surface_tension_error",  # added with the model's own γ
     "time_unit_s", "force_unit_dyn", "figures", "quiet",
 }  # fmt: skip
 
@@ -179,7 +180,10 @@ def test_keyword_call_is_the_options_call(tmp_path):
 
 def test_plateau_criterion():
     t = np.arange(0.0, 1000.0, 10.0)
-    rows = [[x, 1.2 + 0.8 * np.exp(-x / 100.0)] + [0.0] * 5 for x in t]
+    noise = np.random.default_rng(0).normal(0.0, 0.005, len(t))
+    rows = [
+        [x, 1.2 + 0.8 * np.exp(-x / 100.0) + e] + [0.0] * 5 for x, e in zip(t, noise, strict=True)
+    ]
     assert plateau_reached(rows, 3.0)  # 1000 τ >= 3 τ_f
     assert not plateau_reached(rows[:25], 3.0)  # 240 τ < 300 τ
     flat = [[x, 2.0 + 1e-3 * np.sin(x)] + [0.0] * 5 for x in t]
@@ -203,16 +207,29 @@ def test_plateau_criterion_takes_correlated_noise_into_account():
         noise[k] = rho * noise[k - 1] + kicks[k]
     y = 1.98 + 0.19 * np.exp(-t / 6094.0) + noise
     rows = [[x, v] + [0.0] * 5 for x, v in zip(t, y, strict=True)]
-    assert plateau_reached(rows, 3.0, bootstrap=0)  # the old criterion stops here
     assert not plateau_reached(rows, 3.0)
+    # Covariance errors (bootstrap=0) once stopped it here; now the plateau check refuses
+    # as well: the AR still drifts over the record's last quarter.
+    assert not plateau_reached(rows, 3.0, bootstrap=0)
 
 
-def test_plateau_stop_ends_the_run(tmp_path, pair150):
+def test_plateau_stop_ends_the_run(tmp_path, pair150, monkeypatch):
+    # The pair's aspect ratio as measured replaced by a clean decay, τ_f = 5 τ: the run
+    # stops at the first checkpoint past 3 τ_f where the fit finds the plateau.
+    import activetissue.assays.fusion.run as fusion_run
+
+    rng = np.random.default_rng(0)
+
+    def measured(positions, time, view_axis=2):
+        ar = 1.3 + 0.7 * np.exp(-time / 5.0) + rng.normal(0.0, 0.003)
+        return [time, ar, 1.0, 1.0, ar, 1.0, 1.0]
+
+    monkeypatch.setattr(fusion_run, "aspect_ratio_row", measured)
     s = run_fusion(*pair150, tmp_path, parameters=PASSIVE, overlap=2.0, duration=200.0,
                    measure_every=0.5, checkpoint_every=5.0, plateau_stop=True, bootstrap=0,
                    quiet=True, figures=False)  # fmt: skip
     assert s["stopped"] == "plateau"
-    assert s["time"] < 50.0
+    assert 15.0 <= s["time"] < 50.0
 
 
 def _movie(path, taus=300.0, n=40, dt_min=2.0):
@@ -230,7 +247,7 @@ def _movie(path, taus=300.0, n=40, dt_min=2.0):
 
 def test_analyze_fusion_movie(tmp_path):
     tif = tmp_path / "fusion.tif"
-    truth = _movie(tif, taus=30.0)
+    truth = _movie(tif, taus=30.0, n=120)  # 240 min: 8 decay times, to the plateau
     s = analyze_fusion_movie(tif, tmp_path / "out", pixel_size="0.5um",
                              frame_interval="2min", bootstrap=50)  # fmt: skip
     table = pd.read_csv(tmp_path / "out" / "aspect_ratio.csv")
@@ -280,8 +297,9 @@ def test_analysis_of_a_run_and_young_rescaling(tmp_path, pair150):
     assert len(g["time"]) == 11 and g["neck_radius"][-1] > g["neck_radius"][0]
     # pushed 2 R into each other, the passive pair widens its neck: the AR falls
     assert r["classification"]["aspect_ratio_change"] < 0
+    # the passive pair's drop is two samples (0.5 τ apart): no τ_f, so no minutes either
     q = r["rescaled_decay_time"]
-    assert q["unit"] == "min" and q["value"] is not None and q["error"] > 0
+    assert q["unit"] == "min" and q["value"] is None and "converged" in q["note"]
     # τ_exp = τ_f τ (R_exp/R_sim) / (γ_exp/γ_sim), γ_exp = 0.8 dyn/cm
     units = SimulationUnits(8.0, 86.0, 2.8e-4)
     y = young_rescaling(100.0, 0.0, units, gamma_sim=0.01, gamma_sim_error=0.0, radius_sim=8.0)

@@ -26,8 +26,10 @@ OLD_DEFAULTS = {
     "droplet_shape": "ball",
     "view_axis": 2,
     "bootstrap": 200,
+    "surface_tension": None,  # new: the model's γ for Young's rescaling (the preset's)
+    "surface_tension_error": None,
+    "tension_ratio": None,  # was 23.0, the paper's ratio: now the model's own γ by default
     "radius_ratio": 2.0,
-    "tension_ratio": 23.0,
     "length_unit_um": None,
     "time_unit_s": None,
     "force_unit_dyn": None,

@@ -204,3 +204,20 @@ def test_a_bad_table_names_the_flag_that_repairs_it(trackpy_csv, tmp_path, capsy
         repair = flag.split()
         out = str(tmp_path / f"b{len(repair)}")
         assert main(["analyze", str(path), "--out", out, *units, *repair]) == 0
+
+
+def test_force_leaves_no_file_of_the_earlier_analysis(tmp_path, trackpy_csv):
+    """What this analysis does not write (events without a radius, a format not asked for)
+    is not left beside what it does, to be read as its own."""
+    out = tmp_path / "an"
+    argv = ["analyze", str(trackpy_csv), "--out", str(out), "--quiet", "--frame-interval",
+            "2min", "--length-unit", "um", "--set", "n_bootstrap=0"]  # fmt: skip
+    assert main([*argv, "--set", "radius=1um", "--set", "formats=png,svg"]) == 0
+    assert {"events.csv", "msd.svg", "alpha2.svg"} <= {p.name for p in out.iterdir()}
+    assert main([*argv, "--force"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    listed = {"summary.json"}
+    for name, entry in summary["outputs"].items():
+        listed.update(entry if isinstance(entry, list) else [name])
+    assert {p.name for p in out.iterdir()} == listed
+    assert "events.csv" not in listed and "msd.png" in listed

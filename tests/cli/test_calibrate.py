@@ -18,7 +18,7 @@ def captured(monkeypatch):
 
     def fake(targets=None, **kwargs):
         calls.append((targets, kwargs))
-        return {}
+        return {"preset": None}
 
     monkeypatch.setattr(calibrate_module, "calibrate", fake)
     monkeypatch.setattr(report_module, "format_calibration", lambda result: "table")
@@ -39,9 +39,20 @@ def test_options_and_set_become_the_targets(tmp_path, captured, capsys):
         alpha_range=(0.8, 1.2), constraints={"D_min": 1e-5},
     )  # fmt: skip
     assert kwargs == {
-        "sweep_dir": "grid", "out_dir": str(tmp_path / "c"), "refine": False, "seeds": 2,
-        "scheduler": None, "workers": None, "progress": False,
+        "sweep_dir": "grid", "grid": None, "out_dir": str(tmp_path / "c"), "refine": False,
+        "seeds": 2, "scheduler": None, "workers": None, "progress": False,
     }  # fmt: skip
+    # Without --sweep the shipped grid (grid=None), refined only when asked.
+    assert main(["calibrate", "--tissue", "ectoderm", "--out", str(tmp_path / "d")]) == 0
+    assert {k: captured[-1][1][k] for k in ("sweep_dir", "grid", "refine")} == {
+        "sweep_dir": None,
+        "grid": None,
+        "refine": None,
+    }
+    argv = ["calibrate", "--tissue", "ectoderm", "--grid", "g.parquet", "--refine", "--out", "e"]
+    assert main(argv) == 0
+    called = captured[-1][1]
+    assert (called["grid"], called["refine"]) == ("g.parquet", True)
     # The tracks' options reach their fields too (--min-lag is t_c_min_lag).
     argv = [
         "calibrate", "--tracks", "t.csv", "--frame-interval", "2min", "--length-unit", "um",

@@ -83,3 +83,44 @@ def test_every_result_file_is_quoted_and_says_how_it_was_made(numbers):
 )
 def test_formats(numbers, value, spec, text):
     assert numbers.format_value(value, spec) == text
+
+
+class _Pytest:
+    """Stands in for the suite's subprocess: prints a report, ends with ``returncode``."""
+
+    def __init__(self, lines, returncode):
+        self.lines, self.returncode = lines, returncode
+
+    def __call__(self, argv, *, stdout, **kwargs):
+        stdout.write("".join(f"{line}\n" for line in self.lines))
+        stdout.flush()
+        return self
+
+    def poll(self):
+        return self.returncode
+
+
+@pytest.mark.parametrize(
+    ("lines", "returncode"),
+    [
+        (["FAILED tests/a.py::test_x - boom", "1 failed, 9 passed in 3.00s"], 1),
+        (["ERROR tests/b.py::test_y", "9 passed, 1 error in 3.00s"], 1),
+        (["interrupted"], 2),
+    ],
+)
+def test_the_tests_file_is_made_only_from_a_suite_that_passes(
+    numbers, tmp_path, monkeypatch, capsys, lines, returncode
+):
+    monkeypatch.setattr(numbers, "DATA", tmp_path)
+    monkeypatch.setattr(numbers, "fill", lambda: [])  # the pages are not this test's
+    monkeypatch.setattr(numbers, "check", lambda: [])
+    monkeypatch.setattr(numbers.subprocess, "Popen", _Pytest(lines, returncode))
+    assert numbers.main(["run", "tests"]) == 2
+    assert not (tmp_path / "tests.json").exists()
+    err = [line for line in capsys.readouterr().err.splitlines() if "running" not in line]
+    assert len(err) == 1 and "not every test passed" in err[0] and "tests.json" in err[0]
+    # A suite that passes is written.
+    monkeypatch.setattr(numbers.subprocess, "Popen", _Pytest(["10 passed in 3.00s"], 0))
+    assert numbers.main(["run", "tests"]) == 0
+    made = json.loads((tmp_path / "tests.json").read_text(encoding="utf-8"))
+    assert made["result"] == "10 passed in 3.00s"

@@ -47,7 +47,7 @@ def test_coincident_centres_are_an_overlap():
 
 
 def test_adhesion_beyond_the_fixed_point_range_refused():
-    params = ModelParameters(adhesion=2.0 * K.CONTACT_LIMIT, persistence_time=0.07)
+    params = ModelParameters(adhesion=2.0 * K.CONTACT_RANGE, persistence_time=0.07)
     with pytest.raises(UserError, match=r"model\.adhesion"):
         Engine(Tissue(np.array([[0.0, 0, 0], [1.5, 0, 0]]), np.ones(2)), params)
 

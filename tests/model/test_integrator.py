@@ -176,7 +176,7 @@ def test_momentum_exact_with_blocks(small_droplet, monkeypatch):
         numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
         sim = run(small_droplet, params, steps=50)
         if numba.get_num_threads() > 1:
-            assert sim._nlist[4].shape[0] - 1 > 1  # several blocks
+            assert sim._nlist[2].shape[0] - 1 > 1  # several blocks
         f = sim.compute_forces()
         fixed = np.round(f * 2.0**44).astype(np.int64)
         assert np.all(fixed.sum(axis=0) == 0)

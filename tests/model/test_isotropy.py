@@ -8,10 +8,17 @@ angle held in a frame built from the lab axes (the engine's behaviour before the
 existed), must fail, which shows that each test can.
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from activetissue.assays.droplet import minimize_fire, prepare_droplet, random_cube
+from activetissue.assays.droplet import (
+    minimize_fire,
+    prepare_droplet,
+    random_cube,
+    rounding_parameters,
+)
 from activetissue.model.integrator import Engine
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
@@ -45,6 +52,8 @@ def marked(cases, slow):
 
 
 def params(scope, ring, law="harmonic", **kw):
+    # FLUID's σ are unit-variance σ (the fluid points were chosen under that normalisation)
+    kw = {"xi_normalization": "unit_variance", **kw}
     return ModelParameters(
         adhesion=0.04, active_scope=scope, ring_point=ring, contact_law=law, **FLUID[scope], **kw
     )
@@ -52,7 +61,15 @@ def params(scope, ring, law="harmonic", **kw):
 
 @pytest.fixture(scope="module")
 def droplet():
-    tissue, _ = prepare_droplet(300, seed=1, min_rounding_time=50.0, max_rounding_time=100.0)
+    rounding = replace(rounding_parameters(), xi_normalization="unit_variance")
+    tissue, _ = prepare_droplet(
+        300,
+        seed=1,
+        initial_shape="cube",
+        rounding=rounding,
+        min_rounding_time=50.0,
+        max_rounding_time=100.0,
+    )
     return tissue
 
 

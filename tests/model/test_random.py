@@ -55,7 +55,11 @@ def _pair_sim(renewal, p_t=0.07, seed=4, n_pairs=400):
     )
     radii = np.ones(2 * n_pairs)
     params = ModelParameters(
-        active_force=0.88, persistence_time=p_t, renewal=renewal, active_scope="per_pair"
+        active_force=0.88,
+        persistence_time=p_t,
+        renewal=renewal,
+        active_scope="per_pair",
+        xi_normalization="unit_variance",
     )
     return Engine(Tissue(pos, radii), params, dt=0.01, seed=seed)
 

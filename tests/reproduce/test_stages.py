@@ -66,3 +66,35 @@ def test_markdown_holds_the_table(summary):
     start = md.index(lines[0])
     assert md[start : start + len(lines)] == lines
     assert "Quick mode: reduced sizes" in "\n".join(md)
+
+
+def test_the_report_and_the_snapshots_are_written_atomically(tmp_path, monkeypatch):
+    import numpy as np
+
+    from activetissue.io.trajectory import TrajectoryWriter, make_frame
+    from activetissue.plots import reproduction
+    from activetissue.reproduce import driver
+    from activetissue.reproduce.stages.fusion import snapshots
+    from tests.io.test_jsonio import record_atomic_writes
+
+    run = tmp_path / "run"
+    run.mkdir()
+    with TrajectoryWriter(run / "trajectory.gsd") as w:
+        for k in range(3):
+            w.append(make_frame(np.full((4, 3), float(k)), np.ones(4), step=k, time=0.1 * k))
+    # The writing, not the rendering: rows, figures and pages stand in.
+    monkeypatch.setattr(driver, "report_rows", lambda summary: [])
+    monkeypatch.setattr(reproduction, "make_figures", lambda summary, out: {})
+    monkeypatch.setattr(driver, "render_markdown", lambda summary: "# report\n")
+    monkeypatch.setattr(driver, "render_html", lambda summary, out: "<p>report</p>\n")
+    written = record_atomic_writes(monkeypatch)
+    report = tmp_path / "report"
+    snapshots(run, report / "fusion" / "snapshots.npz", 2)
+    with np.load(report / "fusion" / "snapshots.npz") as frames:
+        assert list(frames["labels"]) == [0, 0, 1, 1] and float(frames["end_time"]) == 0.2
+    driver.write_report({}, report)
+    assert {"snapshots.npz", "summary.json", "report.md", "report.html"} <= set(written)
+    assert (report / "report.md").read_text() == "# report\n"
+    assert sorted(p.name for p in report.iterdir()) == [
+        "fusion", "report.html", "report.md", "summary.json"
+    ]  # fmt: skip

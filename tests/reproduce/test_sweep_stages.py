@@ -23,7 +23,11 @@ SIZES = stage_sizes("quick", cells=60, time_scale=0.1)  # 60 cells, 6 τ after a
 
 
 def _context(out: Path, **kw) -> Context:
-    params = ModelParameters.from_dict({"preset": "ectoderm"})
+    # A fixed point (the ectoderm preset of an earlier calibration), so that the points the
+    # stages build do not move when the preset is calibrated again.
+    params = ModelParameters.from_dict(
+        {"preset": "ectoderm", "active_force": 0.69, "persistence_time": 0.04}
+    )
     return Context(out, params, "ectoderm", SIZES, Tracker(1.0, None), SEED, **kw)
 
 

@@ -130,3 +130,30 @@ def test_the_engine_is_not_the_run_loop():
         warnings.simplefilter("always")
         old = integrator.Simulation
     assert old is Engine and caught and caught[0].category is DeprecationWarning
+
+
+def test_a_checkpoint_past_the_trajectorys_frames_is_not_resumed(small_droplet, tmp_path):
+    """An earlier run's checkpoint beside a new run's frames: not one run, refused."""
+    params = ModelParameters()
+    meta = {"seed": 5, "steps": 400}
+    first = Simulation(small_droplet, params, seed=5)
+    first.run(200, actions=[Checkpointer(tmp_path / "c.npz", 200, meta)])  # at step 200
+    writer = GSDWriter(tmp_path / "t.gsd", every=50, parameters=meta)
+    again = Simulation(small_droplet, params, seed=5)
+    writer(again)
+    again.run(150, actions=[writer])  # frames 0 to 150
+    writer.close()
+    frames = (tmp_path / "t.gsd").read_bytes()
+    resumed = Simulation(small_droplet, params, seed=5)
+    with pytest.raises(UserError, match="at step 200: they are not one run") as caught:
+        resume_from_checkpoint(resumed, tmp_path / "c.npz", meta, tmp_path / "t.gsd", every=50)
+    assert "resume=False" in str(caught.value) and "--force" in caught.value.cli_message()
+    assert resumed.step == 0 and (tmp_path / "t.gsd").read_bytes() == frames
+    # A checkpoint between two frames is one run's: frames every 30 steps end at 180.
+    other = Simulation(small_droplet, params, seed=5)
+    writer = GSDWriter(tmp_path / "u.gsd", every=30, parameters=meta)
+    writer(other)
+    other.run(200, actions=[writer])
+    writer.close()
+    resume_from_checkpoint(resumed, tmp_path / "c.npz", meta, tmp_path / "u.gsd", every=30)
+    assert resumed.step == 200

@@ -34,14 +34,15 @@ def sweep_text(
     seeds: int = 2,
     duration: float = 3.0,
     extra: str = "",
-    model: str = "persistence_time = 0.1",
+    model: str = 'persistence_time = 0.1\nxi_normalization = "unit_variance"',
     cells: int | None = None,
     estimator: str = "paper",
 ) -> str:
     """A tiny sweep: 48-cell cluster, 1 τ transient, frames every 0.1 τ.
 
     Runs of a few τ have no diffusive window (D "not resolved"), so the plumbing is tested
-    with the paper's window unless ``estimator`` says otherwise.
+    with the paper's window unless ``estimator`` says otherwise; the forces are those of
+    unit-variance ξ, whose σ 0.2–0.4 move a 48-cell cluster within a few τ.
     """
     run_cells = f"cells = {cells}\n" if cells else ""
     drop = f'path = "{droplet}"' if droplet is not None else "seed = 0"

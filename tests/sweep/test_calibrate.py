@@ -199,8 +199,19 @@ def test_end_to_end_on_a_tiny_real_sweep(tiny_store, tmp_path):
     assert res["verification"]["runs"] == 2
     assert (tmp_path / "cal" / "calibration.png").stat().st_size > 10_000
     assert set(res["parameters"]) == {"adhesion", "active_force", "persistence_time"}
-    with pytest.raises(UserError, match="sweep_dir"):
-        calibrate(D=0.2, t_c=20, radius=8, out_dir=tmp_path / "x")
+    # a calibration is a preset file too, at the optimum the verification ran
+    assert res["preset"] == str(tmp_path / "cal" / "preset.toml")
+    from activetissue.presets import load_preset
+
+    preset = load_preset(res["preset"])
+    assert preset.model["active_force"] == res["best"]["active_force"]
+    assert preset.calibration["stage"] == "grid" and preset.calibration["verified"]
+    # without a sweep, the grid shipped with the package (or what to do without one)
+    from activetissue.sweep.calibration_grid import shipped_grid
+
+    if shipped_grid() is None:
+        with pytest.raises(UserError, match="no calibration grid is installed"):
+            calibrate(D=0.2, t_c=20, radius=8, out_dir=tmp_path / "x")
 
 
 def test_constants_match_the_packaged_paper_values():
@@ -287,3 +298,24 @@ def test_design_points_snap_to_the_persistence_the_engine_runs():
         snapped = effective_point({"persistence_time": p_t}, 0.01, None)["persistence_time"]
         steps = ModelParameters(persistence_time=p_t).renewal_steps(0.01)
         assert ModelParameters(persistence_time=snapped).renewal_steps(0.01) == steps
+
+
+def test_a_second_calibration_in_the_folder_reads_only_its_own_runs(tiny_store, tmp_path):
+    # Calibrating again into a folder (--force, another optimum) reuses its run folders:
+    # the verification must read the runs at its own point, not the earlier optimum's too.
+    from activetissue.sweep.calibrate import _make_evaluator, spec_of_store
+
+    spec = spec_of_store(tiny_store)
+    model = {"adhesion": 0.0, "persistence_time": 0.07}
+
+    def verify(sigma: float) -> pd.DataFrame:
+        evaluate = _make_evaluator(
+            spec, model, tiny_store / "droplets", tmp_path, 2, "serial", None, False
+        )
+        return evaluate([{"active_force": sigma}], "verify")
+
+    first = verify(0.4)
+    second = verify(0.5)
+    assert len(first) == len(second) == 2
+    assert set(second["model.active_force"]) == {0.5}
+    assert len(read_store(tmp_path / "01-verify")) == 4  # the earlier runs are kept

@@ -248,3 +248,16 @@ def test_scheduler_errors():
     if importlib.util.find_spec("dask_jobqueue") is None:  # the optional extra is missing
         with pytest.raises(UserError, match="dask-jobqueue"), open_executor("slurm"):
             pass
+
+
+def test_a_folder_with_rows_is_refused_in_python_and_on_the_command_line(tmp_path, droplet_file):
+    """The library says how in Python, the command line in flags: never both at once."""
+    out = tmp_path / "out"
+    (out / "rows").mkdir(parents=True)
+    (out / "rows" / "k.parquet").write_bytes(b"")
+    with pytest.raises(UserError) as caught:
+        run_sweep(write_sweep(tmp_path, droplet_file), out, scheduler="serial", progress=False)
+    python, cli = str(caught.value), caught.value.cli_message()
+    assert "already holds sweep results" in python
+    assert "resume=True" in python and "--resume" not in python and "--out" not in python
+    assert "--resume" in cli and "--out" in cli and "resume=True" not in cli

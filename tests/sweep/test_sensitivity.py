@@ -127,3 +127,11 @@ def test_common_droplet_scatter_cancels_in_paired_differences():
     assert phi["value"] == pytest.approx(0.36, rel=1e-9)
     # Only the centre's scatter remains (δO₀/O₀ ≈ 0.26/√4 / 1), not the ±0.2 droplet shifts.
     assert phi["error"] == pytest.approx(0.36 * res["center"]["phi"]["error"], rel=1e-6)
+
+
+def test_its_files_are_written_atomically(tmp_path, monkeypatch):
+    from tests.io.test_jsonio import record_atomic_writes
+
+    written = record_atomic_writes(monkeypatch)
+    sensitivity(AT, seeds=1, step=0.1, out_dir=tmp_path, evaluate=power_law(), progress=False)
+    assert {"sensitivity.json", "sensitivity.txt"} <= set(written)

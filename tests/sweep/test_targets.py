@@ -109,7 +109,7 @@ def test_an_unknown_keyword_is_a_type_error():
 def _saved(out):
     """``calibration.json`` as written, less the paths of its files (NaN compares equal)."""
     result = json.loads((out / "calibration.json").read_text())
-    return json.dumps({k: v for k, v in result.items() if k not in ("figure", "json")})
+    return json.dumps({k: v for k, v in result.items() if k not in ("figure", "json", "preset")})
 
 
 def test_keyword_call_and_targets_call_give_the_same_calibration(grid_store, tmp_path):  # noqa: F811

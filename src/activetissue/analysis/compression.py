@@ -12,7 +12,8 @@ and on a finished run read back from its files.
 - :func:`combine_seeds`: mean ± standard deviation of each measurement over runs.
 
 Lengths in R, times in τ, forces in K·R, tensions in K; each quantity also carries its
-physical value (:func:`~activetissue.analysis.tensiometry.quantity_with_physical`).
+physical value, the units' errors included
+(:meth:`~activetissue.analysis.tensiometry.SimulationUnits.quantity`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,6 @@ from activetissue.analysis.tensiometry import (
     cap_radius,
     fit_hertz,
     propagate_error,
-    quantity_with_physical,
     surface_tension_contact,
     surface_tension_equatorial,
 )
@@ -86,14 +86,12 @@ def hertz_from_loading(
     z = np.asarray(wall_z, float)
     load = (t <= t_stop) & np.isfinite(f)
     touched = np.nonzero(load & (f > 0))[0]
-    to_pa = units.force_dyn / (units.length_um * 1e-4) ** 2 * 0.1
     convention = "F = (4/3) E/(1 - nu^2) sqrt(R) (d/2)^(3/2), nu = 0.5, d0 fitted"
     if len(touched) < 4:
-        return quantity_with_physical(
+        return units.quantity(
             None,
             None,
             "K/R",
-            to_pa,
             "Pa",
             convention=convention,
             note=f"only {len(touched)} loading samples in contact",
@@ -105,11 +103,10 @@ def hertz_from_loading(
     travel = z[0] - z[idx]
     hz = fit_hertz(travel, f[idx], radius, poisson_ratio=poisson_ratio, geometry="two_plates")
     ok = hz.converged
-    return quantity_with_physical(
+    return units.quantity(
         hz.young_modulus if ok else None,
         hz.young_modulus_error if ok else None,
         "K/R",
-        to_pa,
         "Pa",
         convention=convention,
         points=hz.n_points,
@@ -151,21 +148,19 @@ def compression_measurements(
     res["relaxation"] = ana.to_dict()
     res["preferred_model"] = ana.comparison.preferred
     res["plateau"] = ana.plateau.to_dict()
-    tmin = units.time_s / 60
     for key, tau, err in (
         ("relaxation_time_fast", double.tau_fast, double.errors[2]),
         ("relaxation_time_slow", double.tau_slow, double.errors[4]),
     ):
         ok = double.converged
-        res[key] = quantity_with_physical(
-            tau if ok else None, err if ok else None, "tau", tmin, "min",
+        res[key] = units.quantity(
+            tau if ok else None, err if ok else None, "tau", "min",
             note="" if ok else double.message,
         )  # fmt: skip
-    res["F_eq_single"] = quantity_with_physical(
+    res["F_eq_single"] = units.quantity(
         fit.plateau if fit.converged else None,
         fit.plateau_error if fit.converged else None,
         "K*R",
-        units.force_dyn,
         "dyn",
     )
     radius = (setup or {}).get("initial_z_radius")
@@ -203,9 +198,9 @@ def _cap_form(res: dict[str, Any], depth: float, units: SimulationUnits) -> dict
             law, args, {"F_eq": F["error"], "R1": R1["error"], "R2": R2["error"]}
         )
     return {
-        "R3_cap": quantity_with_physical(r3, None, "R", units.length_um, "um", depth=depth),
-        "surface_tension_cap": quantity_with_physical(
-            gamma, gamma_err, "K", units.tension_dyn_per_cm, "dyn/cm",
+        "R3_cap": units.quantity(r3, None, "R", "um", depth=depth),
+        "surface_tension_cap": units.quantity(
+            gamma, gamma_err, "K", "dyn/cm",
             law="F_eq/(pi R3^2) = (1/R2 + 1/R1) gamma, R3 = sqrt(d (2 R1 - d)), d = half the "
             "compression", note=note,
         ),
@@ -224,21 +219,19 @@ def _measurements(fit, best, geo: dict[str, Any], units: SimulationUnits) -> dic
     F = best.plateau if okb else None
     F_err = best.plateau_error if okb else None
     e = geo["errors"]
-    L = units.length_um
     fitted, why = r1_r2_fitted(geo)
     res: dict[str, Any] = {
         "fit": fit.to_dict(),
-        "relaxation_time": quantity_with_physical(
-            tau, tau_err, "tau", units.time_s / 60, "min", note="" if ok else fit.message
+        "relaxation_time": units.quantity(
+            tau, tau_err, "tau", "min", note="" if ok else fit.message
         ),
-        "F_eq": quantity_with_physical(F, F_err, "K*R", units.force_dyn, "dyn"),
-        "R1": quantity_with_physical(geo["R1"], e["R1"], "R", L, "um", fitted=fitted, note=why),
-        "R2": quantity_with_physical(geo["R2"], e["R2"], "R", L, "um", fitted=fitted, note=why),
-        "R3": quantity_with_physical(
+        "F_eq": units.quantity(F, F_err, "K*R", "dyn"),
+        "R1": units.quantity(geo["R1"], e["R1"], "R", "um", fitted=fitted, note=why),
+        "R2": units.quantity(geo["R2"], e["R2"], "R", "um", fitted=fitted, note=why),
+        "R3": units.quantity(
             geo["R3"],
             e["R3"],
             "R",
-            L,
             "um",
             note=(
                 ""
@@ -247,7 +240,7 @@ def _measurements(fit, best, geo: dict[str, Any], units: SimulationUnits) -> dic
                 "R3 (mean over frames with contacts) is poorly determined"
             ),
         ),
-        "R3_circle": quantity_with_physical(geo.get("R3_circle"), None, "R", L, "um"),
+        "R3_circle": units.quantity(geo.get("R3_circle"), None, "R", "um"),
         "geometry": {k: v for k, v in geo.items() if k != "errors"},
     }
     if ok:
@@ -279,9 +272,7 @@ def _measurements(fit, best, geo: dict[str, Any], units: SimulationUnits) -> dic
                 gamma_err = propagate_error(law, args, errs)
             except UserError as exc:  # the equatorial form needs R2 < R1
                 note = str(exc)
-        res[key] = quantity_with_physical(
-            gamma, gamma_err, "K", units.tension_dyn_per_cm, "dyn/cm", law=text, note=note
-        )
+        res[key] = units.quantity(gamma, gamma_err, "K", "dyn/cm", law=text, note=note)
     return res
 
 

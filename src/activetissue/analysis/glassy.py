@@ -60,6 +60,8 @@ JAMMING_D = float(paper.paper_values()["simulation"]["constraints"]["jamming_D"]
 TRACK_SUFFIXES = (".csv", ".parquet", ".xml")
 G_R_MAX = 4.0
 """Default largest distance of g(r), in cell radii."""
+AGING_TOLERANCE = 0.2
+"""A second-half MSD more than this fraction away from the first half's is flagged as ageing."""
 
 
 def _std(values: np.ndarray) -> float:
@@ -178,6 +180,10 @@ class GlassyDynamics:
         τ* = D t_c / R² (dimensionless; NaN without ``radius``).
     alpha2_max : float
         Maximum of α₂ (dimensionless).
+    stationarity : dict
+        ``lag`` (time unit), ``ratio`` of the MSD at that lag from the second half of the
+        run's time origins to that from the first, and a ``note`` where they differ by
+        more than :data:`AGING_TOLERANCE` (the dynamics changes during the run).
     gyration_radius : float
         The tracked cells' radius of gyration about their centroid, mean over frames
         (length unit): the aggregate's size, for the diffusive window's confinement bound.
@@ -300,7 +306,51 @@ class GlassyDynamics:
             t_c_lower_bound=t_c_check.t_c_lower_bound,
         )
         self.errors = err
+        self.stationarity = self._stationarity(tracks)
         return self
+
+    def _stationarity(self, tracks: Tracks) -> dict[str, Any]:
+        """The MSD at one lag over the first and the second half of the run's time origins.
+
+        The lag is the diffusive window's end (a third of the run when there is no window).
+        A ratio away from 1 says the dynamics changes during the run — a droplet that still
+        ages after its preparation, or a tissue that slows down — and then the MSD at the
+        longest lags, whose time origins all lie at the run's start, grows faster than
+        diffusion: the paper's window reads that.
+        """
+        res = self.msd_result
+        n = tracks.positions.shape[1]
+        half = n // 2
+        lag = self.window.lag_max if np.isfinite(self.window.lag_max) else res.lag[-1] / 3
+        k = int(round(lag / tracks.frame_interval)) if tracks.frame_interval > 0 else 0
+        if half < 3 or not 0 < k < half:
+            return {"lag": None, "ratio": None, "note": "run too short to compare its halves"}
+        parts = []
+        for positions in (tracks.positions[:, : half + k], tracks.positions[:, half:]):
+            part = mean_squared_displacement(
+                positions,
+                tracks.frame_interval,
+                max_lag=k,
+                remove_drift=self.remove_drift,
+                remove_rotation=self.remove_rotation,
+                workers=self.fft_workers,
+            )
+            parts.append(float(part.msd[k]))
+        ratio = parts[1] / parts[0] if parts[0] > 0 else math.nan
+        note = ""
+        if np.isfinite(ratio) and abs(ratio - 1) > AGING_TOLERANCE:
+            note = (
+                f"the MSD at lag {res.lag[k]:.4g} is {ratio:.2f}x as large from the second "
+                "half's time origins as from the first: the dynamics changes during the run "
+                "(ageing); a longer transient would help"
+            )
+        return {
+            "lag": float(res.lag[k]),
+            "ratio": ratio,
+            "first": parts[0],
+            "second": parts[1],
+            "note": note,
+        }
 
     def _need(self) -> Tracks:
         if self._tracks is None:
@@ -347,6 +397,7 @@ class GlassyDynamics:
                 lower_bound=resolved.t_c_lower_bound,
             ),
             "alpha2_max": quantity_dict(self.alpha2_max, None, "1"),
+            "stationarity": {**self.stationarity, "unit": T},
             "tau_star": not_resolved(
                 quantity_dict(
                     self.tau_star,
@@ -635,6 +686,9 @@ def format_summary(summary: dict[str, Any]) -> str:
     if inp.get("units_assumed"):
         assumed = ", ".join(inp["units_assumed"])
         lines.insert(1, f"units assumed (not in the file, none given): {assumed}")
+    note = (summary.get("stationarity") or {}).get("note")
+    if note:
+        lines.append(f"note: {note}")
     if "arrested" in summary:
         verdict = summary["arrested"]
         text = "not decided" if verdict is None else "yes" if verdict else "no"

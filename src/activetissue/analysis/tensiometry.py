@@ -47,7 +47,7 @@ from activetissue.analysis.relaxation import (  # noqa: F401  (re-exported: olde
     integrated_autocorrelation_time,
 )
 from activetissue.errors import UserError
-from activetissue.units import quantity_dict
+from activetissue.units import power_relative_error, quantity_dict, scaled_with_error
 
 # Forces in dyn per unit (1 dyn = 1e-5 N; a balance reading of 1 mg weighs g·1 mg).
 FORCE_UNITS = {"dyn": 1.0, "N": 1e5, "mN": 1e2, "uN": 0.1, "nN": 1e-4, "mg": 0.980665}
@@ -68,11 +68,21 @@ class SimulationUnits:
         The time unit τ in s (paper: 4).
     force_dyn : float
         The force unit K·R in dyn (paper: 3e-4).
+    length_error_um : float
+        The standard error of ``length_um`` (0: exact); :meth:`quantity` adds the units'
+        errors to a converted value's.
+    time_error_s : float
+        The standard error of ``time_s``.
+    force_error_dyn : float
+        The standard error of ``force_dyn``.
     """
 
     length_um: float = 8.0
     time_s: float = 4.0
     force_dyn: float = 3e-4
+    length_error_um: float = 0.0
+    time_error_s: float = 0.0
+    force_error_dyn: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("length_um", "time_s", "force_dyn"):
@@ -83,14 +93,74 @@ class SimulationUnits:
                 or not (math.isfinite(v) and v > 0)
             ):
                 raise UserError(f"units.{name}: expected a finite number > 0, got {v!r}")
+        for name in ("length_error_um", "time_error_s", "force_error_dyn"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v >= 0:
+                raise UserError(f"units.{name}: expected a number >= 0, got {v!r}")
 
     @classmethod
     def from_preset(cls, name: str) -> SimulationUnits:
-        """The physical units of a shipped preset (:mod:`activetissue.presets`)."""
+        """The physical units of a preset, shipped or a file (:mod:`activetissue.presets`),
+        with their errors."""
         from activetissue.presets import load_preset
 
         p = load_preset(name)
-        return cls(p.length_unit_um, p.time_unit_s, p.force_unit_dyn)
+        return cls(
+            p.length_unit_um,
+            p.time_unit_s,
+            p.force_unit_dyn,
+            p.unit_error("length_unit_um"),
+            p.unit_error("time_unit_s"),
+            p.unit_error("force_unit_dyn"),
+        )
+
+    @property
+    def relative_errors(self) -> tuple[float, float, float]:
+        """The relative standard errors of R, τ and K·R."""
+        return (
+            self.length_error_um / self.length_um,
+            self.time_error_s / self.time_s,
+            self.force_error_dyn / self.force_dyn,
+        )
+
+    def conversion(self, unit: str, physical_unit: str) -> tuple[float, float]:
+        """The factor from a simulation unit to a physical one, and its relative error.
+
+        ``unit`` is one of :data:`SIMULATION_DIMENSIONS` (``"tau"``, ``"R"``, ``"K*R"``,
+        ``"K"``, ``"K/R"``, ``"R^2/tau"``); ``physical_unit`` one of the same dimension in
+        :data:`PHYSICAL_UNITS` (``"min"``, ``"um"``, ``"dyn"``, ``"dyn/cm"``, ``"Pa"``,
+        ``"um^2/min"``, ...). The relative error is that of the units' powers
+        (:func:`activetissue.units.power_relative_error`).
+        """
+        if unit not in SIMULATION_DIMENSIONS:
+            raise UserError(f"unit: {unit!r} is not one of {', '.join(SIMULATION_DIMENSIONS)}")
+        dims = SIMULATION_DIMENSIONS[unit]
+        if physical_unit not in PHYSICAL_UNITS or PHYSICAL_UNITS[physical_unit][0] != dims:
+            raise UserError(f"physical_unit: {unit} cannot be expressed in {physical_unit!r}")
+        a, b, c = dims
+        factor = self.length_um**a * self.time_s**b * self.force_dyn**c
+        return factor * PHYSICAL_UNITS[physical_unit][1], power_relative_error(
+            dims, self.relative_errors
+        )
+
+    def quantity(
+        self,
+        value: float | None,
+        error: float | None,
+        unit: str,
+        physical_unit: str,
+        **extra: Any,
+    ) -> dict[str, Any]:
+        """:func:`quantity_with_physical` with this conversion and the units' errors.
+
+        The physical value's ``error`` adds the units' relative error to the value's own
+        (in quadrature); ``statistical_error`` is the value's own error alone, converted,
+        and ``units_relative_error`` the units' part.
+        """
+        factor, rel = self.conversion(unit, physical_unit)
+        return quantity_with_physical(
+            value, error, unit, factor, physical_unit, factor_error=rel, **extra
+        )
 
     @property
     def tension_dyn_per_cm(self) -> float:
@@ -135,7 +205,47 @@ class SimulationUnits:
             "time_s": self.time_s,
             "force_dyn": self.force_dyn,
             "surface_tension_dyn_per_cm": self.tension_dyn_per_cm,
+            "length_error_um": self.length_error_um,
+            "time_error_s": self.time_error_s,
+            "force_error_dyn": self.force_error_dyn,
         }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> SimulationUnits:
+        """Read back :meth:`to_dict` (a record without errors has exact units)."""
+        return cls(
+            d["length_um"],
+            d["time_s"],
+            d["force_dyn"],
+            float(d.get("length_error_um") or 0.0),
+            float(d.get("time_error_s") or 0.0),
+            float(d.get("force_error_dyn") or 0.0),
+        )
+
+
+SIMULATION_DIMENSIONS: dict[str, tuple[int, int, int]] = {
+    "tau": (0, 1, 0),
+    "R": (1, 0, 0),
+    "R^2": (2, 0, 0),
+    "K*R": (0, 0, 1),
+    "K": (-1, 0, 1),
+    "K/R": (-2, 0, 1),
+    "R^2/tau": (2, -1, 0),
+}
+"""Powers of (R, τ, K·R) in each simulation unit."""
+PHYSICAL_UNITS: dict[str, tuple[tuple[int, int, int], float]] = {
+    "s": ((0, 1, 0), 1.0),
+    "min": ((0, 1, 0), 1.0 / 60.0),
+    "h": ((0, 1, 0), 1.0 / 3600.0),
+    "um": ((1, 0, 0), 1.0),
+    "um^2": ((2, 0, 0), 1.0),
+    "dyn": ((0, 0, 1), 1.0),
+    "dyn/cm": ((-1, 0, 1), 1e4),  # dyn/µm → dyn/cm
+    "mN/m": ((-1, 0, 1), 1e4),  # 1 dyn/cm = 1 mN/m
+    "Pa": ((-2, 0, 1), 1e8 * DYN_PER_CM2_TO_PA),  # dyn/µm² → dyn/cm² → Pa
+    "um^2/min": ((2, -1, 0), 60.0),
+}
+"""Each physical unit's powers of (µm, s, dyn) and its factor from them."""
 
 
 def force_to_dyn(value: np.ndarray | float, unit: str) -> np.ndarray | float:
@@ -349,12 +459,28 @@ def quantity_with_physical(
     unit: str,
     factor: float,
     physical_unit: str,
+    *,
+    factor_error: float = 0.0,
     **extra: Any,
 ) -> dict[str, Any]:
-    """``{value, error, unit, physical: {value, error, unit}, **extra}``; physical = factor·sim."""
-    pv = None if value is None else value * factor
-    pe = None if error is None else error * factor
-    return quantity_dict(value, error, unit, physical=quantity_dict(pv, pe, physical_unit), **extra)
+    """``{value, error, unit, physical: {value, error, unit}, **extra}``; physical = factor·sim.
+
+    ``factor_error`` is the factor's relative standard error (the units'): when it is not 0
+    the physical error includes it (:func:`activetissue.units.scaled_with_error`), and the
+    physical entry also gives ``statistical_error`` (the value's own, converted) and
+    ``units_relative_error``.
+    """
+    if factor_error <= 0.0:
+        pv = None if value is None else value * factor
+        pe = None if error is None else error * factor
+        physical = quantity_dict(pv, pe, physical_unit)
+    else:
+        pv, pe = scaled_with_error(value, error, factor, factor_error)
+        own = None if value is None or error is None else abs(error * factor)
+        physical = quantity_dict(
+            pv, pe, physical_unit, statistical_error=own, units_relative_error=factor_error
+        )
+    return quantity_dict(value, error, unit, physical=physical, **extra)
 
 
 def preset_units(
@@ -363,17 +489,22 @@ def preset_units(
     time_s: float | None = None,
     force_dyn: float | None = None,
 ) -> SimulationUnits:
-    """Units for a run: those given, else the parameters' preset's (default preset if custom).
+    """Units for a run: those given, else the parameters' preset's (default preset if custom),
+    with the preset's errors (a unit given here is exact).
 
     ``parameters`` is a :class:`~activetissue.model.parameters.ModelParameters`.
     """
     from activetissue.presets import DEFAULT_PRESET
 
     base = SimulationUnits.from_preset(parameters.preset() or DEFAULT_PRESET)
+    # A unit given explicitly is taken as exact; the preset's keep their errors.
     return SimulationUnits(
         base.length_um if length_um is None else length_um,
         base.time_s if time_s is None else time_s,
         base.force_dyn if force_dyn is None else force_dyn,
+        base.length_error_um if length_um is None else 0.0,
+        base.time_error_s if time_s is None else 0.0,
+        base.force_error_dyn if force_dyn is None else 0.0,
     )
 
 

@@ -10,13 +10,15 @@
    ``rounded`` additionally asks that the asphericity has come at least half way from the
    cube's towards that of a ball of the same number of points (:func:`ball_asphericity`),
    so a cube that is stuck is reported as such.
-``initial_shape="ball"`` replaces steps 1–3's cube by a ball: a periodic packing of
-about 1.25 × 6/π × N cells is made and minimised as in 1–2, and the N cells nearest its
-centre are kept. Such a droplet is round from the start, so the rounding stage only lets
-its surface settle under the given parameters. A cube rounded under the paper's rounding
-parameters keeps a hull asphericity ~1.8× a ball's, set by the surface roughness the
-activity makes (a carved ball run at the same parameters reaches the same), so fusion
-starts from balls by default (docs/reproduction.md).
+``initial_shape="ball"`` (the default) replaces steps 1–3's cube by a ball: a periodic
+packing of about 1.25 × 6/π × N cells is made and minimised as in 1–2, and the N cells
+nearest its centre are kept. Such a droplet is round from the start, so the rounding stage
+only lets its surface settle, under the default preset unless other parameters are given.
+A cube rounded under the paper's rounding parameters keeps a hull asphericity ~1.8× a
+ball's, set by the surface roughness the activity makes (a carved ball run at the same
+parameters reaches the same), and the tensiometer's relaxation depends on how round its
+droplet is, so every assay starts from a ball unless the paper's cube
+(``initial_shape="cube"``) is asked for (docs/reproduction.md).
 4. The droplet is saved (GSD) with its cells sorted spatially, so that neighbours are
    near in memory; later runs start from it.
 """
@@ -234,7 +236,7 @@ def prepare_droplet(
     radius_width: float = 0.1,
     radius_width_reading: str = "full",
     rounding: ModelParameters | None = None,
-    initial_shape: str = "cube",
+    initial_shape: str = "ball",
     dt: float = 0.01,
     min_rounding_time: float = 100.0,
     max_rounding_time: float = 300.0,
@@ -257,12 +259,13 @@ def prepare_droplet(
     radius_width_reading : {"full", "half"}
         Whether ``radius_width`` is the distribution's full width or its half-width.
     rounding : ModelParameters or None
-        Parameters of the rounding stage; default :func:`rounding_parameters` of the
-        default reading.
-    initial_shape : {"cube", "ball"}
-        ``"cube"``: the paper's random cube; ``"ball"``: the N cells nearest the centre of
-        a minimised periodic packing of about :data:`BALL_MARGIN` × 6/π × N cells, round
-        before the rounding stage starts.
+        Parameters of the rounding stage; default: for a ball the default preset (its
+        surface settles at the parameters it will run at), for a cube
+        :func:`rounding_parameters` of the default reading (the paper's σ 1, p_t 0.1).
+    initial_shape : {"ball", "cube"}
+        ``"ball"`` (default): the N cells nearest the centre of a minimised periodic
+        packing of about :data:`BALL_MARGIN` × 6/π × N cells, round before the rounding
+        stage starts; ``"cube"``: the paper's random cube, rounded.
     dt : float
         Time step (τ) of the rounding stage.
     min_rounding_time : float
@@ -312,7 +315,7 @@ def prepare_droplet(
         dist = np.linalg.norm(wrapped - 0.5 * box, axis=1)
         keep = np.sort(np.argsort(dist, kind="stable")[:n_cells])
         wrapped, radii = wrapped[keep], radii[keep]
-    params = rounding or rounding_parameters()
+    params = rounding or (ModelParameters() if ball else rounding_parameters())
     report.rounding = params.to_dict()
     free = Simulation(Tissue(wrapped, radii), params, dt=dt, seed=seed)
     vol0, sph0 = hull_shape(free.positions)

@@ -10,11 +10,14 @@ Outputs in the run's folder:
   and the run's status (``finished``, ``running``, ``unstable`` with step and reason).
 
 ``resume=True`` continues from the checkpoint bit-identically: frames written after the
-checkpoint are dropped and written again.
+checkpoint are dropped and written again; a run already finished is left as it is. A run
+that does not resume first removes an earlier run's checkpoint, which would otherwise be
+resumed with this run's frames.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import time
@@ -28,7 +31,7 @@ from activetissue.errors import SimulationUnstable
 from activetissue.io.checkpoint import save_checkpoint
 from activetissue.io.config import RunConfig
 from activetissue.io.jsonio import write_json
-from activetissue.io.trajectory import read_frame
+from activetissue.io.trajectory import last_frame_step, read_frame
 from activetissue.model.state import Tissue
 from activetissue.simulation import (
     Checkpointer,
@@ -89,7 +92,8 @@ def run_simulation(
     out_dir : path-like
         Output folder (created).
     resume : bool
-        Continue from ``out_dir/checkpoint.npz`` (its parameters must match).
+        Continue from ``out_dir/checkpoint.npz`` (its parameters must match); a run already
+        finished returns its record, writing nothing.
     progress : callable(t, total, status) or None
         Called after every chunk, times in τ (:data:`activetissue.simulation.Progress`).
     tissue : Tissue or None
@@ -100,6 +104,9 @@ def run_simulation(
     SimulationUnstable
         After recording the failure in ``run.json``; the trajectory keeps every frame
         written before it.
+    UserError
+        ``resume`` with no checkpoint, one written with other settings, or one past the
+        trajectory's frames.
     """
     if tissue is None:
         config.validate()
@@ -114,40 +121,69 @@ def run_simulation(
     sim = Simulation(tissue, config.model, dt=config.dt, seed=config.seed)
     traj_path = out / TRAJECTORY
     ckpt_path = out / CHECKPOINT
+    record_path = out / RECORD
     if resume:
-        resume_from_checkpoint(sim, ckpt_path, config.to_dict(), traj_path)
+        resume_from_checkpoint(
+            sim, ckpt_path, config.to_dict(), traj_path, every=config.output_every
+        )
+        earlier = _read_record(record_path)
+        if (
+            sim.step >= config.steps
+            and earlier.get("status") == "finished"
+            and earlier.get("steps_done") == sim.step
+        ):
+            return earlier  # nothing left to run: the finished run stays as it is
+        last_frame = last_frame_step(traj_path)
+    else:
+        # An earlier run's checkpoint would be resumed with this run's frames.
+        ckpt_path.unlink(missing_ok=True)
+        last_frame = None
+    start_step = sim.step
+    t0 = time.perf_counter()
+    # The record says "running" before any frame or checkpoint of this run is written, so an
+    # earlier run's "finished" never stands beside them.
+    write_json(record_path, _record(config, sim, "running", 0.0, 0))
     writer = GSDWriter(traj_path, config.output_every, params_record, mode="a" if resume else "w")
     actions: list[Any] = [writer]
     if config.checkpoint_every:
         checkpointer = Checkpointer(ckpt_path, config.checkpoint_every, config.to_dict())
         actions.append(checkpointer)
-    if not resume:
-        writer(sim)
-        if config.checkpoint_every:
-            checkpointer(sim)  # step 0: an interrupt before the first period can be resumed
-    start_step = sim.step
-    t0 = time.perf_counter()
-    write_json(out / RECORD, _record(config, sim, "running", 0.0, 0))
     try:
         try:
+            if not resume:
+                writer(sim)
+                last_frame = sim.step
+                if config.checkpoint_every:
+                    checkpointer(sim)  # step 0: an interrupt before the first period resumes
             sim.run(max(0, config.steps - sim.step), actions, progress=progress)
         except SimulationUnstable as exc:
             wall = time.perf_counter() - t0
             extra = {"unstable_step": exc.step, "reason": exc.reason}
             rec = _record(config, sim, "unstable", wall, sim.step - start_step, extra)
-            write_json(out / RECORD, rec)
+            write_json(record_path, rec)
             raise
         except KeyboardInterrupt:
             wall = time.perf_counter() - t0
             rec = _record(config, sim, "interrupted", wall, sim.step - start_step)
-            write_json(out / RECORD, rec)
+            write_json(record_path, rec)
             raise
-        if sim.step % config.output_every:
-            writer(sim)  # the last frame, when the run does not end on an output step
+        # The last frame, when the run does not end on an output step and the trajectory
+        # does not hold it yet (a resumed run with no step left may).
+        if sim.step % config.output_every and (sim.step > start_step or last_frame != sim.step):
+            writer(sim)
     finally:
         writer.close()
     save_checkpoint(ckpt_path, sim.get_state(), config.to_dict())
     wall = time.perf_counter() - t0
     rec = _record(config, sim, "finished", wall, sim.step - start_step)
-    write_json(out / RECORD, rec)
+    write_json(record_path, rec)
     return rec
+
+
+def _read_record(path: Path) -> dict[str, Any]:
+    """The run record at ``path``; empty when there is none or it does not read."""
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return record if isinstance(record, dict) else {}

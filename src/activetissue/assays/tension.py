@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from activetissue import _checks
-from activetissue.analysis.tensiometry import preset_units, quantity_with_physical
+from activetissue.analysis.tensiometry import preset_units
 from activetissue.analysis.tension import slab_tension
 from activetissue.assays.droplet import minimize_fire
 from activetissue.assays.tension_options import TensionOptions
@@ -200,11 +200,10 @@ def run_tension(
         "sample_every": every * dt,
         "samples": len(times),
         "dt": dt,
-        "surface_tension": quantity_with_physical(
+        "surface_tension": units.quantity(
             result.value,
             result.error,
             "K",
-            units.tension_dyn_per_cm,
             "dyn/cm",
             contact=result.contact,
             active=result.active,

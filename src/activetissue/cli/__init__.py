@@ -2,13 +2,14 @@
 
 Every command states its units in ``--help``. A user mistake prints one line
 (``activetissue: error: ...``) and exits with status 2; a run that becomes numerically
-unstable exits with status 3 after keeping what it wrote; an interrupt exits with 130.
+unstable exits with status 3 after keeping what it wrote; an interrupt exits with 130
+(Ctrl-C) or 143 (SIGTERM), after recording what it kept.
 
 Each submodule registers its own commands (``add_parsers``) next to their handlers:
 :mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.compression` (compress,
 analyze-compression), :mod:`.fusion` (fuse, analyze-fusion), :mod:`.tension`,
-:mod:`.sweeps` (sweep, phase-diagram, calibrate, sensitivity), :mod:`.imaging` (track,
-render) and :mod:`.reproduce`.
+:mod:`.predict`, :mod:`.sweeps` (sweep, phase-diagram, calibrate, sensitivity),
+:mod:`.imaging` (track, render) and :mod:`.reproduce`.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from activetissue.cli import (
     compression,
     fusion,
     imaging,
+    predict,
     reproduce,
     simulate,
     sweeps,
@@ -38,7 +40,17 @@ EXIT_USER_ERROR = 2
 EXIT_UNSTABLE = 3
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process killed by it
-COMMAND_MODULES = (simulate, analyze, compression, fusion, tension, sweeps, imaging, reproduce)
+COMMAND_MODULES = (
+    simulate,
+    analyze,
+    compression,
+    fusion,
+    tension,
+    predict,
+    sweeps,
+    imaging,
+    reproduce,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -83,6 +95,9 @@ def _log_to_stderr(quiet: bool) -> None:
 
 
 def _terminate(signum: int, _frame: Any) -> None:
+    # The first SIGTERM stops the command; a second (an impatient kill, a supervisor's
+    # repeat) would cut short the record of that stop, so later ones are ignored.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise Terminated(f"signal {signum}")
 
 
@@ -90,7 +105,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status.
 
     SIGTERM is handled as Ctrl-C is (:class:`~activetissue.errors.Terminated`): the run
-    records that it stopped and keeps its last checkpoint; the status is 143.
+    records that it stopped and keeps its last checkpoint; the status is 143. Either
+    signal, arriving during a run, waits for the end of its chunk
+    (``activetissue.simulation.loop.held_signals``); a SIGTERM after the first is ignored
+    while the command records its stop.
     """
     parser = build_parser()
     try:

@@ -385,15 +385,27 @@ def assay_run(
     return options(**fields), parameters, every.dt, every.seed
 
 
+def _value_text(q: dict[str, Any]) -> str:
+    err = q.get("error")
+    err_s = f" ± {err:.2g}" if isinstance(err, int | float) else ""
+    val = q["value"]
+    val_s = f"{val:.4g}" if isinstance(val, int | float) else str(val)
+    return f"{val_s}{err_s} {q.get('unit', '')}".rstrip()
+
+
 def print_summary(summary: dict[str, Any], keys: Sequence[str]) -> None:
+    """One line per quantity: its value, and its physical value where it has one (whose
+    error includes the units')."""
     for key in keys:
         q = summary.get(key)
         if isinstance(q, dict) and "value" in q:
-            err = q.get("error")
-            err_s = f" ± {err:.2g}" if isinstance(err, int | float) else ""
-            val = q["value"]
-            val_s = f"{val:.4g}" if isinstance(val, int | float) else str(val)
-            print(f"  {key}: {val_s}{err_s} {q.get('unit', '')}".rstrip())
+            line = f"  {key}: {_value_text(q)}"
+            phys = q.get("physical")
+            if isinstance(phys, dict) and phys.get("value") is not None:
+                line += f" = {_value_text(phys)}"
+                if phys.get("units_relative_error"):
+                    line += " (the units' errors in)"
+            print(line)
 
 
 def print_run(record: dict[str, Any], out: Path) -> None:
@@ -410,22 +422,41 @@ class Outputs:
     """Where a command writes, and the files there that say an earlier run left results.
 
     ``resume_from`` names the file (or folder) from which ``--resume`` continues, for a
-    command that has that flag; ``kept`` says what an interrupted run keeps for the next
-    (``"finished stages are cached"``), for a command that goes on from it by itself.
+    command that has that flag; ``record`` a JSON file whose ``status`` is ``"finished"``
+    once the run is (a finished run has nothing to continue); ``kept`` says what an
+    interrupted run keeps for the next (``"finished stages are cached"``), for a command
+    that goes on from it by itself. ``holds`` replaces the test of ``names`` by presence:
+    it returns the names of those that hold results.
     """
 
     folder: Path
     names: tuple[str, ...]
     resume_from: str | None = None
     kept: str | None = None
+    record: str | None = None
+    holds: Callable[[Path], list[str]] | None = None
 
     def existing(self) -> list[str]:
-        """The names of ``names`` already in the folder."""
+        """The names of ``names`` already in the folder (that hold results)."""
+        if self.holds is not None:
+            return self.holds(self.folder)
         return [n for n in self.names if (self.folder / n).exists()]
 
     def resumable(self) -> bool:
         """Whether ``--resume`` finds something to continue from."""
         return self.resume_from is not None and (self.folder / self.resume_from).exists()
+
+    def finished(self) -> bool:
+        """Whether the folder's ``record`` says the run finished."""
+        if self.record is None:
+            return False
+        import json
+
+        try:
+            data = json.loads((self.folder / self.record).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return False
+        return isinstance(data, dict) and data.get("status") == "finished"
 
 
 FORCE_HELP = (
@@ -469,15 +500,17 @@ def refuse_overwrite(args: argparse.Namespace) -> None:
     found = where.existing()
     if not found or resume or force:
         return
+    finished = where.finished()
     ways = []
-    if resume is not None:
+    if resume is not None and not finished:
         ways.append("--resume to continue it")
     if force is not None:
         ways.append("--force to write over it")
     given = getattr(args, "out", None)
     label = f"--out {given}" if given else f"{where.folder} (the default --out)"
+    what = "a finished run" if finished else "the results of an earlier run"
     raise UserError(
-        f"{label}: holds the results of an earlier run ({', '.join(found)}); give "
+        f"{label}: holds {what} ({', '.join(found)}); give "
         + " or ".join(ways)
         + ", or choose another folder"
     )

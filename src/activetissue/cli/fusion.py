@@ -52,7 +52,13 @@ def _cmd_fuse(args: argparse.Namespace) -> int:
         )
     if not args.quiet:
         print(f"fusion: wrote {Path(args.out) / 'summary.json'}, aspect_ratio.csv and figures")
-        print_summary(summary, ("decay_time", "aspect_ratio_final", "rescaled_decay_time"))
+        print_summary(summary, ("decay_time", "rescaled_decay_time"))
+        for key in ("decay_time", "rescaled_decay_time"):
+            if summary[key].get("note"):
+                print(f"  {key}: {summary[key]['note']}")
+        source = summary["rescaled_decay_time"].get("tension_source")
+        if source:
+            print(f"  rescaled with the tension of {source}")
     return 0
 
 

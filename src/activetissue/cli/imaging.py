@@ -23,6 +23,7 @@ from activetissue.cli._common import (
     typed_default,
 )
 from activetissue.errors import UserError
+from activetissue.pipelines.render_files import beside_movie
 from activetissue.pipelines.tracking_options import DEFAULT_MEMORY, REFINE_METHODS
 
 if TYPE_CHECKING:
@@ -123,8 +124,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _render_outputs(args: argparse.Namespace) -> Outputs:
     """The movie and the two files written beside it (MOVIE.truth.parquet, .render.json)."""
     movie = Path(args.out)
-    stem = movie.name[: -len(movie.suffix)] if movie.suffix else movie.name
-    return Outputs(movie.parent, (movie.name, f"{stem}.truth.parquet", f"{stem}.render.json"))
+    return Outputs(movie.parent, (movie.name, *(p.name for p in beside_movie(movie))))
 
 
 def _float_or_none(text: str) -> float | None:

@@ -34,10 +34,12 @@ def _cmd_droplet(args: argparse.Namespace) -> int:
         raise UserError(f"--out {out}: {parent} is not writable")
     # The folder is made once the droplet is: a rejected argument leaves nothing behind.
     rounding = None
-    if args.shape == "ball":  # round already: its surface settles under the default preset
+    if args.shape == "ball":  # round already: its surface settles under the preset
         from activetissue.model.parameters import ModelParameters
 
-        rounding = ModelParameters()
+        rounding = ModelParameters.from_dict({"preset": args.preset})
+    elif args.preset is not None:
+        raise UserError("--preset: a cube is rounded under the paper's rounding parameters")
     with ProgressBar("rounding", args.quiet) as progress:
         tissue, report = prepare_droplet(
             args.cells,
@@ -149,17 +151,24 @@ def add_parsers(sub: Any) -> None:
     p = sub.add_parser(
         "droplet",
         help="prepare a rounded droplet (DIR/droplet.gsd)",
-        description="Random cube at packing fraction 1, FIRE minimisation, "
-        "rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary); or, with --shape ball, the "
-        "cells nearest the middle of a minimised packing, settled under the default preset. "
-        + UNITS,
+        description="The cells nearest the middle of a minimised packing at packing fraction "
+        "1 (a ball, round from the start), their surface settled under the preset (the "
+        "default); or, with --shape cube, the paper's random cube at packing fraction 1, "
+        "FIRE minimisation and rounding with σ = 1, p_t = 0.1, Γ = 0.04 (free boundary), "
+        "which leaves it rougher than a ball. " + UNITS,
     )
     p.add_argument(
         "--shape",
-        choices=["cube", "ball"],
-        default="cube",
-        help="start from the paper's cube (default) or from a ball carved from a packing, "
-        "round from the start",
+        choices=["ball", "cube"],
+        default="ball",
+        help="start from a ball carved from a packing, round from the start (default), or "
+        "from the paper's cube",
+    )
+    p.add_argument(
+        "--preset",
+        default=None,
+        help="preset (a name or a preset file) a ball settles under (default: the default "
+        "preset, ectoderm)",
     )
     p.add_argument("--cells", type=int, default=1000, help="number of cells N (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -207,7 +216,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     add_outputs(
         p,
-        lambda a: Outputs(Path(a.out), RUN_FILES, resume_from="checkpoint.npz"),
+        lambda a: Outputs(Path(a.out), RUN_FILES, resume_from="checkpoint.npz", record="run.json"),
         force="start the run again in a folder that holds one (without it, or --resume, such "
         "a folder is refused)",
     )

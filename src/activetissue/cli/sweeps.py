@@ -21,7 +21,7 @@ from activetissue.errors import UserError
 SENSITIVITY_CELLS = 1000
 SENSITIVITY_DURATION = 520.0
 SWEEP_FILES = ("rows",)
-CALIBRATION_FILES = ("calibration.json", "calibration.txt", "calibration.png")
+CALIBRATION_FILES = ("calibration.json", "calibration.txt", "calibration.png", "preset.toml")
 SENSITIVITY_FILES = ("sensitivity.json", "sensitivity.txt")
 REUSED = (
     "; the runs already in the folder are kept and reused, as an interrupted run's are (other "
@@ -44,6 +44,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"sweep: results in {store}")
     return 0
+
+
+def _sweep_rows(folder: Path) -> list[str]:
+    """["rows"] when the folder holds a run's row: the rule the sweep itself refuses by."""
+    from activetissue.sweep.store import row_files
+
+    return ["rows"] if row_files(folder) else []
 
 
 def _cmd_phase_diagram(args: argparse.Namespace) -> int:
@@ -91,8 +98,9 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         result = calibrate(
             targets,
             sweep_dir=args.sweep,
+            grid=args.grid,
             out_dir=args.out,
-            refine=not args.no_refine,
+            refine=args.refine,
             seeds=args.seeds,
             scheduler=args.scheduler,
             workers=args.workers,
@@ -110,7 +118,13 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from activetissue.sweep.report import format_calibration
 
     print(format_calibration(result))  # the table is the result; --quiet silences progress
-    print(f"calibration: wrote {Path(args.out) / 'calibration.json'}, .txt and .png")
+    out = Path(args.out)
+    print(f"calibration: wrote {out / 'calibration.json'}, .txt and .png")
+    if result["preset"] is not None:
+        print(
+            f"preset: wrote {result['preset']}; use it as --set model.preset={result['preset']} "
+            f"or `activetissue predict {result['preset']} --out predictions`"
+        )
     return 0
 
 
@@ -119,6 +133,10 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from activetissue.sweep.sensitivity import sensitivity
 
     at: dict[str, float | str] = {}
+    if args.preset is not None:  # the preset's point and reading; --at overrides them
+        from activetissue.presets import load_preset
+
+        at.update(load_preset(args.preset).model)
     for item in filter(None, (args.at or "").split(",")):
         key, value = parse_override(item)
         key = key.removeprefix("model.")  # the keys are model keys, with or without the prefix
@@ -159,7 +177,11 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--resume", action="store_true", help="skip points already finished")
     p.add_argument("--resolution", default=None, help="'full' applies the file's [full] table")
     # No --force: a sweep store is only ever extended (--resume); a new sweep needs a new folder.
-    add_outputs(p, lambda a: Outputs(Path(a.out), SWEEP_FILES, resume_from="rows"), force=None)
+    add_outputs(
+        p,
+        lambda a: Outputs(Path(a.out), SWEEP_FILES, resume_from="rows", holds=_sweep_rows),
+        force=None,
+    )
     add_cluster_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
@@ -184,9 +206,12 @@ def add_parsers(sub: Any) -> None:
         help="fit (Γ, σ, p_t) and the time unit τ to a tissue's tracks or measured D, t_c, φ",
         description="Measure D (µm²/min), t_c (min) and φ of a tissue from its tracks (or take "
         "them as given, or --tissue ectoderm/mesendoderm for the paper's), match τ* = D t_c/R² "
-        "and φ on a sweep's grid, refine with simulations near the optimum, and report the "
-        "parameters with τ in seconds beside the paper's Table 1. Every target is also a "
-        "--set key (listed below, with its unit).",
+        "and φ on the calibration grid shipped with activetissue (seconds; or on a sweep "
+        "of your own, --sweep), optionally refine with simulations near the optimum "
+        "(--refine), and report the parameters with τ in seconds beside the paper's Table 1. "
+        "Writes calibration.json, .txt, .png and preset.toml, a preset file every command "
+        "takes (--set model.preset=DIR/preset.toml; activetissue predict DIR/preset.toml). "
+        "Every target is also a --set key (listed below, with its unit).",
         epilog_factory=_calibrate_epilog,
     )
     p.add_argument("--tracks", default=None, help="track table (CSV/Parquet/TrackMate)")
@@ -212,9 +237,27 @@ def add_parsers(sub: Any) -> None:
         "third target, as the paper calibrates mesendoderm with the ectoderm's τ (default: "
         "τ is fitted)",
     )
-    p.add_argument("--sweep", required=True, help="finished sweep folder to calibrate on")
+    p.add_argument(
+        "--sweep",
+        default=None,
+        help="finished sweep folder to calibrate on (default: the calibration grid shipped "
+        "with activetissue)",
+    )
+    p.add_argument(
+        "--grid",
+        default=None,
+        help="a calibration grid file (tools/build_calibration_grid.py) in place of the "
+        "shipped one",
+    )
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--no-refine", action="store_true", help="grid stage only")
+    p.add_argument(
+        "--refine",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="refine with simulations near the grid's optimum and verify it at the grid's "
+        "run size (default: with --sweep, yes; on a grid, no: the shipped grid's runs take "
+        "hours)",
+    )
     p.add_argument("--seeds", type=int, default=3, help="seeds per refinement point (default 3)")
     add_outputs(
         p,
@@ -248,6 +291,11 @@ def add_parsers(sub: Any) -> None:
         help="model.adhesion=0.04,model.active_force=0.7,model.persistence_time=0.04"
         "[,model.active_scope=per_pair] (default: Γ, σ and p_t of the ectoderm preset, under "
         "the default reading)",
+    )
+    p.add_argument(
+        "--preset",
+        default=None,
+        help="a preset (a name or a preset file) whose point and reading --at starts from",
     )
     p.add_argument("--seeds", type=int, default=4, help="seeds per point (default 4)")
     p.add_argument(

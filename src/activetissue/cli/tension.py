@@ -47,7 +47,10 @@ def _cmd_tension(args: argparse.Namespace) -> int:
         print(f"tension: wrote {out / 'summary.json'}, profile.csv, tension.csv, tension.png")
         print_summary(summary, ("surface_tension",))
         phys = summary["surface_tension"]["physical"]
-        print(f"  = {phys['value']:.3g} ± {phys['error']:.2g} dyn/cm (the preset's units)")
+        print(
+            f"  = {phys['value']:.3g} ± {phys['error']:.2g} dyn/cm in the preset's units (the "
+            f"error with theirs; ± {phys.get('statistical_error') or 0:.2g} without)"
+        )
     return 0
 
 

@@ -26,6 +26,7 @@ from typing import Any
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters, check_dt
 from activetissue.options import parse_override
+from activetissue.presets import relative_to
 
 
 @dataclass(frozen=True)
@@ -145,7 +146,13 @@ def load_run_config(
     path: str | Path, overrides: list[str] | None = None, seed: int | None = None
 ) -> RunConfig:
     """Read a run configuration, apply ``--set`` overrides and ``--seed``, validate."""
-    data = apply_overrides(read_toml(path), overrides or [])
+    data = read_toml(path)
+    model = data.get("model")
+    if isinstance(model, dict) and "preset" in model:
+        # A preset file named in the configuration is beside it, as `initial` is; one given
+        # with --set model.preset= is taken from the working directory.
+        data["model"] = {**model, "preset": relative_to(model["preset"], Path(path).parent)}
+    data = apply_overrides(data, overrides or [])
     if seed is not None:
         data["seed"] = seed
     config = config_from_dict(data, Path(path).parent)

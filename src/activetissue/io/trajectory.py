@@ -22,7 +22,7 @@ import gsd.hoomd
 import numpy as np
 
 from activetissue.errors import UserError
-from activetissue.io.jsonio import atomic_path, default_file_mode
+from activetissue.io.jsonio import atomic_path, create_file
 from activetissue.io.tracks import Tracks, tracks_from_frames
 
 TIME_KEY = "activetissue/time"
@@ -238,9 +238,12 @@ class TrajectoryWriter:
 
     def __init__(self, path: str | os.PathLike[str], mode: str = "w") -> None:
         self.path = Path(path)
+        if mode == "w":
+            # gsd creates its files 0660 less the umask; made here first, the file gets what
+            # open() gives (the umask, a default ACL), and gsd, truncating it, keeps that,
+            # as it keeps the mode of a file it writes over.
+            create_file(self.path)
         self._file = gsd.hoomd.open(str(self.path), mode=mode)
-        if mode == "w":  # gsd creates its files 0660 less the umask: give the usual mode
-            os.chmod(self.path, default_file_mode())
 
     def append(self, frame: gsd.hoomd.Frame) -> None:
         self._file.append(frame)
@@ -263,11 +266,16 @@ def truncate_after_step(path: str | os.PathLike[str], last_step: int) -> int:
     """Keep only the frames of ``path`` with step <= ``last_step`` (atomic rewrite).
 
     Used when resuming from a checkpoint so frames written after it are not duplicated.
-    Returns the number of frames kept.
+    Returns the number of frames kept. A file with no frame after ``last_step`` (a run's
+    frames come in order of step) is left as it is.
     """
     p = Path(path)
     if not p.exists():
         return 0
+    with gsd.hoomd.open(str(p), mode="r") as src:
+        n = len(src)
+        if n == 0 or int(src[n - 1].configuration.step or 0) <= last_step:
+            return n
     kept = 0
     with atomic_path(p) as tmp:
         with gsd.hoomd.open(str(p), mode="r") as src, gsd.hoomd.open(str(tmp), mode="w") as dst:
@@ -276,3 +284,13 @@ def truncate_after_step(path: str | os.PathLike[str], last_step: int) -> int:
                     dst.append(frame)
                     kept += 1
     return kept
+
+
+def last_frame_step(path: str | os.PathLike[str]) -> int | None:
+    """The step of the last frame of ``path``; None when there is no such file or no frame."""
+    p = Path(path)
+    if not p.is_file():
+        return None
+    with _open_read(p) as traj:
+        n = len(traj)
+        return int(traj[n - 1].configuration.step or 0) if n else None

@@ -45,9 +45,9 @@ import numpy as np
 from activetissue.errors import SimulationUnstable, UserError
 from activetissue.model import kernels as K
 from activetissue.model.neighbors import (
-    build_half_list,
-    build_neighbor_list,
+    build_full_list,
     check_extent,
+    full_list_any_order,
     spatial_order,
 )
 from activetissue.model.parameters import ModelParameters, xi_scale
@@ -60,7 +60,7 @@ RING_CODES = {
     "lab_frame": K.RING_LAB_FRAME,
 }
 
-BLOCKS_PER_THREAD = 4
+BLOCKS_PER_THREAD = 1
 """Parallel tasks per thread in each pass (blocks of cells); results do not depend on it."""
 SERIAL_BELOW = 4096
 """Below this many cells the passes run on the calling thread, whatever numba's thread
@@ -224,7 +224,7 @@ def split_blocks(offsets: np.ndarray, nblocks: int) -> np.ndarray:
     n = offsets.shape[0] - 1
     if nblocks == 1:
         return np.array([0, n], dtype=np.int64)
-    work = offsets + CELL_WEIGHT * np.arange(n + 1)
+    work = offsets.astype(np.int64) + CELL_WEIGHT * np.arange(n + 1)
     targets = work[-1] * np.arange(1, nblocks) / nblocks
     inner = np.searchsorted(work, targets)
     return np.concatenate(([0], inner, [n])).astype(np.int64)
@@ -277,6 +277,10 @@ class Engine:
         Seed of the counter-based random numbers (0 <= seed < 2**63).
     walls : Walls or None
         Optional tensiometer plates.
+    wall_speed : float
+        Speed (R/τ) at which the top wall moves down, until ``wall_target``.
+    wall_target : float or None
+        Height (R) at which the top wall stops; None: where it starts.
     reorder : bool
         Keep the cells in spatial (bin) order in memory, re-sorted at every list rebuild
         (default). The public arrays (``positions``, ``force``, ``radii``, every output)
@@ -322,26 +326,25 @@ class Engine:
             box = float(parameters.box_length)  # type: ignore[arg-type]
             if 2.0 * (2.0 * self.radii.max() + parameters.skin) > box:
                 raise UserError(f"model.box_length: {box} too small for the cells' size")
-        self._ip = np.zeros(K.N_IP, dtype=np.int64)
-        self._fp = np.zeros(K.N_FP, dtype=np.float64)
-        self._set_parameters(parameters)
+        self._check_contact_range(self.radii)
+        self._wall = np.zeros(2)
+        self._wall_motion = (0.0, 0.0)
         if walls is not None:
-            self._ip[K.IP_WALLS] = 1
-            self._ip[K.IP_WALL_LAW] = walls.law_code
-            self._fp[K.FP_WALL_BOTTOM] = walls.z_bottom
-            self._fp[K.FP_WALL_TOP] = walls.z_top
-            self._fp[K.FP_WALL_RADIUS] = walls.radius
-            self._fp[K.FP_WALL_SPACING] = walls.lattice_spacing
-            self._fp[K.FP_WALL_STIFFNESS] = walls.stiffness
-            self._fp[K.FP_WALL_SPEED] = wall_speed
-            self._fp[K.FP_WALL_TARGET] = walls.z_top if wall_target is None else wall_target
+            self._wall[K.WALL_BOTTOM] = walls.z_bottom
+            self._wall[K.WALL_TOP] = walls.z_top
+            self._wall_motion = (
+                float(wall_speed),
+                float(walls.z_top if wall_target is None else wall_target),
+            )
+        self._prm = self._kernel_params()
         self.force = np.zeros((n, 3))
         self._reorder = bool(reorder)
         # Internal state, in the engine's memory order: internal cell k is cell ids[k].
         self._ids = np.arange(n, dtype=np.int64)
-        self._pos = self.positions.copy()
+        self._pos = np.ascontiguousarray(self.positions.T)  # (3, N)
         self._rad = self.radii.copy()
         self._force = np.zeros((n, 3))
+        self._facc = np.zeros((n, 3), dtype=np.int64)
         self._disp2 = np.zeros(n)
         self._status = np.zeros(n, dtype=np.int8)
         self._wall_fz = np.zeros((n, 2))
@@ -351,8 +354,8 @@ class Engine:
         self._cstate[:, 0] = -1
         self._cstate[:, 1] = -1
         self._cfstate = np.zeros((n, K.N_DRAW))
-        self._offsets = np.zeros(n + 1, dtype=np.int64)
-        self._neighbors = np.zeros(0, dtype=np.int32)
+        self._offsets = np.zeros(n + 1, dtype=np.uint64)
+        self._neighbors = np.zeros(0, dtype=np.uint32)
         self._pstate = np.zeros((0, 3), dtype=np.int64)
         self._pfstate = np.zeros((0, K.N_DRAW))
         self._threads = ThreadChoice()
@@ -361,7 +364,7 @@ class Engine:
 
     def _announce_compile(self) -> None:
         """Log, once per process and kind of run, that the kernels are being compiled."""
-        kind = (self._ip[K.IP_SCOPE] == 1, self._block_count() > 1)
+        kind = (self._prm.scope == K.SCOPE_PER_PAIR, self._block_count() > 1)
         if kind in _announced:
             return
         _announced.add(kind)
@@ -370,7 +373,7 @@ class Engine:
             logger.info(message)
 
     def _block_count(self) -> int:
-        """Blocks of the passes: one on the calling thread, several on numba's threads."""
+        """Blocks of the passes: one on the calling thread, one per thread on numba's."""
         n = self.n_cells
         threads = numba.get_num_threads()
         if threads == 1 or n < SERIAL_BELOW:
@@ -378,31 +381,55 @@ class Engine:
         return min(threads * BLOCKS_PER_THREAD, max(1, n // 16))
 
     # -- parameters -------------------------------------------------------------------
-    def _set_parameters(self, p: ModelParameters) -> None:
-        ip, fp = self._ip, self._fp
-        ip[K.IP_SEED] = self.seed
-        ip[K.IP_WINDOW] = p.renewal_steps(self.dt)
+    def _kernel_params(self) -> K.Params:
+        """The kernels' record of the parameters (:class:`activetissue.model.kernels.Params`)."""
+        p = self.parameters
+        walls = self.walls
         if p.active_force == 0.0:
-            ip[K.IP_SCOPE] = 0
+            scope = K.SCOPE_PASSIVE
+        elif p.active_scope == "per_pair":
+            scope = K.SCOPE_PER_PAIR
         else:
-            ip[K.IP_SCOPE] = 1 if p.active_scope == "per_pair" else 2
-        ip[K.IP_POISSON] = 1 if p.renewal == "poisson" else 0
-        ip[K.IP_PERIODIC] = 1 if p.boundary == "periodic" else 0
-        ip[K.IP_CONTACT_LAW] = K.CONTACT_LAWS[p.contact_law]
-        ip[K.IP_RING] = RING_CODES[p.ring_point]
-        if p.adhesion >= K.CONTACT_LIMIT:
+            scope = K.SCOPE_PER_CELL
+        box = float(p.box_length) if p.boundary == "periodic" else 0.0  # type: ignore[arg-type]
+        speed, target = self._wall_motion
+        return K.Params(
+            seed=self.seed,
+            window=int(p.renewal_steps(self.dt)),
+            scope=scope,
+            poisson=int(p.renewal == "poisson"),
+            periodic=int(p.boundary == "periodic"),
+            walls=int(walls is not None),
+            wall_law=walls.law_code if walls is not None else 0,
+            contact_law=K.CONTACT_LAWS[p.contact_law],
+            ring=RING_CODES[p.ring_point],
+            adhesion=float(p.adhesion),
+            amplitude=float(p.active_force * xi_scale(p.xi_normalization)),
+            p_renew=float(self.dt / p.persistence_time),
+            dt=self.dt,
+            box=box,
+            inv_box=1.0 / box if box > 0.0 else 0.0,
+            max_overlap=np.inf if p.max_overlap is None else float(p.max_overlap),
+            max_disp=float(p.max_step_displacement),
+            skin=float(p.skin),
+            wall_radius=float(walls.radius) if walls is not None else 0.0,
+            wall_spacing=float(walls.lattice_spacing) if walls is not None else 0.0,
+            wall_stiffness=float(walls.stiffness) if walls is not None else 0.0,
+            wall_target=target,
+            wall_speed=speed,
+        )
+
+    def _check_contact_range(self, radii: np.ndarray) -> None:
+        """Refuse Γ and radii whose contact forces could exceed the rows' fixed-point range."""
+        p = self.parameters
+        power = K.CONTACT_EXPONENTS[K.CONTACT_LAWS[p.contact_law]]
+        bound = p.adhesion + (2.0 * float(radii.max())) ** power
+        if not bound < K.CONTACT_RANGE:
             raise UserError(
-                f"model.adhesion: {p.adhesion} is beyond the engine's range of contact forces "
-                f"(Γ < {K.CONTACT_LIMIT:g} K·R)"
+                f"model.adhesion: Γ = {p.adhesion:g} with cells of radius up to "
+                f"{float(radii.max()):g} R could give contact forces beyond the engine's "
+                f"range ({K.CONTACT_RANGE:g} K·R)"
             )
-        fp[K.FP_ADHESION] = p.adhesion
-        fp[K.FP_AMPLITUDE] = p.active_force * xi_scale(p.xi_normalization)
-        fp[K.FP_P_RENEW] = self.dt / p.persistence_time
-        fp[K.FP_DT] = self.dt
-        fp[K.FP_BOX] = p.box_length if p.boundary == "periodic" else 0.0
-        fp[K.FP_MAX_OVERLAP] = np.inf if p.max_overlap is None else p.max_overlap
-        fp[K.FP_MAX_DISP] = p.max_step_displacement
-        fp[K.FP_SKIN] = p.skin
 
     @property
     def time(self) -> float:
@@ -419,34 +446,34 @@ class Engine:
     @property
     def top_wall(self) -> float:
         """Current height of the top wall (R)."""
-        return float(self._fp[K.FP_WALL_TOP])
+        return float(self._wall[K.WALL_TOP])
 
     @property
     def bottom_wall(self) -> float:
         """Current height of the bottom wall (R)."""
-        return float(self._fp[K.FP_WALL_BOTTOM])
+        return float(self._wall[K.WALL_BOTTOM])
 
     def set_bottom_wall(self, z: float) -> None:
         """Put the bottom wall at height ``z`` (R); the engine itself never moves it."""
         if self.walls is None:
             raise ValueError("set_bottom_wall: this simulation has no walls")
-        self._fp[K.FP_WALL_BOTTOM] = z
+        self._wall[K.WALL_BOTTOM] = z
 
     def set_wall_motion(self, speed: float, target: float) -> None:
         """Move the top wall down at ``speed`` (R/τ) until it reaches ``target``."""
-        self._fp[K.FP_WALL_SPEED] = speed
-        self._fp[K.FP_WALL_TARGET] = target
+        self._wall_motion = (float(speed), float(target))
+        self._prm = self._kernel_params()
 
     # -- memory order -----------------------------------------------------------------
     def _pull_public(self) -> None:
         """Read the public positions into the engine's order; refresh the displacements."""
-        np.take(self.positions, self._ids, axis=0, out=self._pos)
+        self._pos[...] = self.positions[self._ids].T
         e = self._pos - self._ref
-        self._disp2 = np.einsum("ij,ij->i", e, e)
+        self._disp2 = np.einsum("ij,ij->j", e, e)
 
     def _push_public(self) -> None:
         """Write the engine's positions and forces back in the original order."""
-        self.positions[self._ids] = self._pos
+        self.positions[self._ids] = self._pos.T
         self.force[self._ids] = self._force
 
     def _renewal_arrays(self) -> tuple:
@@ -467,24 +494,25 @@ class Engine:
             self._wall_fz,
             self._pull,
             self._keys,
+            self._facc,
         )
 
     # -- neighbour list ---------------------------------------------------------------
     def _rebuild(self, threaded: bool = True) -> None:
-        """Re-sort the cells spatially, build the half list, carry the pair state over.
+        """Re-sort the cells spatially, build the full list, carry the pair state over.
 
         ``threaded``: the list scan may run on numba's threads (when there are blocks)."""
         p = self.parameters
         n = self.n_cells
         periodic = p.boundary == "periodic"
-        box = float(self._fp[K.FP_BOX])
+        box = self._prm.box
         cutoff = 2.0 * float(self._rad.max()) + p.skin
         use_bins = check_extent(self._pos, cutoff, periodic, box)
         nblocks = self._block_count()
-        longest = int(np.diff(self._offsets).max()) if self._neighbors.size else 24
+        longest = int(np.diff(self._offsets.astype(np.int64)).max()) if self._neighbors.size else 40
         old = (self._offsets, self._neighbors, self._pstate, self._pfstate)
         if use_bins and self._reorder:
-            perm, skeys, dims, start = spatial_order(self._pos, cutoff, periodic, box)
+            perm, grid = spatial_order(self._pos, cutoff, periodic, box)
             inv = np.empty(n, dtype=np.int64)
             inv[perm] = np.arange(n)
             (
@@ -497,13 +525,13 @@ class Engine:
             ) = K.permute_cells(
                 perm, inv, self._pos, self._rad, self._ids, self._cstate, self._cfstate, self._force
             )
-            offsets, neighbors = build_half_list(
+            offsets, neighbors = build_full_list(
                 self._pos,
                 self._rad,
                 p.skin,
                 periodic,
                 box,
-                (skeys, dims, start),
+                grid,
                 capacity=longest + 8,
                 nblocks=nblocks if threaded else 1,
             )
@@ -511,48 +539,32 @@ class Engine:
             self._keys = K.cell_keys(self.seed, self._ids)
         else:
             if use_bins:
-                offsets, neighbors = build_neighbor_list(
-                    self._pos, self._rad, p.skin, periodic, box, capacity=longest + 8
+                offsets, neighbors = full_list_any_order(
+                    self._pos, self._rad, p.skin, periodic, box
                 )
-                neighbors = neighbors.astype(np.int32)
             else:
-                offsets, neighbors = build_half_list(
+                offsets, neighbors = build_full_list(
                     self._pos, self._rad, p.skin, periodic, box, None, capacity=longest + 8
                 )
             where = np.arange(n, dtype=np.int64)
-        if self._ip[K.IP_SCOPE] == 1:
+        if self._prm.scope == K.SCOPE_PER_PAIR:
             self._pstate, self._pfstate = K.carry_pair_state(*old, where, offsets, neighbors)
         else:
             self._pstate = np.zeros((0, 3), dtype=np.int64)
             self._pfstate = np.zeros((0, K.N_DRAW))
-        if self._ip[K.IP_SCOPE] == 2:
-            t_offsets, t_sources = K.transpose(offsets, neighbors, n)
-        else:
-            t_offsets, t_sources = np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int32)
         blocks = split_blocks(offsets, nblocks)
-        acc_base, span, cover, size = K.block_layout(
-            offsets, neighbors, t_offsets, t_sources, blocks
-        )
-        acc = np.zeros((size, 3), dtype=np.int64)
-        bstats = np.zeros((nblocks, 5))
+        widest = int(np.diff(blocks).max()) if nblocks > 1 else 0
+        outbox = np.zeros((nblocks, widest, 4), dtype=np.int64)
+        outcount = np.zeros(nblocks, dtype=np.int64)
+        bstats = np.zeros((nblocks, K.N_BSTATS))
         self._nblocks = nblocks
         self._offsets, self._neighbors = offsets, neighbors
-        self._nlist = (
-            offsets,
-            neighbors,
-            t_offsets,
-            t_sources,
-            blocks,
-            acc_base,
-            span,
-            cover,
-            acc,
-            bstats,
-        )
+        self._nlist = (offsets, neighbors, blocks, outbox, outcount, bstats)
         self._inv_r = 1.0 / self._rad
         self._ref = self._pos.copy()
         self._disp2 = np.zeros(n)
         self._status = np.zeros(n, dtype=np.int8)
+        self._facc = np.zeros((n, 3), dtype=np.int64)
 
     def _list_expired(self) -> bool:
         """True once two cells may have closed in by more than the skin since the build."""
@@ -581,6 +593,7 @@ class Engine:
         done = 0
         self._pull_public()
         expired = self._list_expired()  # the caller may have moved cells since the last call
+        per_pair = self._prm.scope == K.SCOPE_PER_PAIR
         try:
             while done < nsteps:
                 threaded = self._nblocks > 1 and (not ADAPTIVE_THREADS or self._threads.pick())
@@ -591,15 +604,15 @@ class Engine:
                 # The steps stop short of nsteps only when the list must be rebuilt.
                 expired = True
                 view = log[done:] if self.walls is not None else log
-                run = K.STEPPERS[self._ip[K.IP_SCOPE] == 1, threaded][0]
+                run = K.STEPPERS[per_pair, threaded][0]
                 k, code, cell = run(
                     self._cell_order_arrays(),
                     self._nlist,
                     self._renewal_arrays(),
                     self.step,
                     nsteps - done,
-                    self._ip,
-                    self._fp,
+                    self._prm,
+                    self._wall,
                     view,
                 )
                 if self._nblocks > 1 and ADAPTIVE_THREADS:
@@ -635,13 +648,13 @@ class Engine:
         if self._list_expired():  # the last step may have left the list stale
             self._rebuild()
         threaded = self._nblocks > 1 and (not ADAPTIVE_THREADS or self._threads.best)
-        K.STEPPERS[self._ip[K.IP_SCOPE] == 1, threaded][1](
+        K.STEPPERS[self._prm.scope == K.SCOPE_PER_PAIR, threaded][1](
             self._cell_order_arrays(),
             self._nlist,
             self._renewal_arrays(),
             self.step,
-            self._ip,
-            self._fp,
+            self._prm,
+            self._wall,
             0.0,
         )
         self._status[:] = 0
@@ -687,8 +700,7 @@ class Engine:
             zbin,
             n_bins,
             self.step,
-            self._ip,
-            self._fp,
+            self._prm,
         )
         out = {"contact": w[0].sum(axis=0), "active": w[1].sum(axis=0)}
         if cell_bins is not None:
@@ -698,38 +710,29 @@ class Engine:
 
     def contact_energy(self) -> float:
         """Σ over contacts of ½δ² − Γδ (Hertz: ⅖δ^{5/2} − Γδ), energy K·R²."""
-        p = self.parameters
         self._pull_public()
         return float(
-            K.contact_energy(
-                self._pos,
-                self._rad,
-                self._offsets,
-                self._neighbors,
-                p.adhesion,
-                p.boundary == "periodic",
-                self._fp[K.FP_BOX],
-                p.contact_law == "hertz",
-            )
+            K.contact_energy(self._pos, self._rad, self._offsets, self._neighbors, self._prm)
         )
 
-    def _slots(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Every slot of the half list as (lower, higher original index), and the order
-        that sorts the slots by (lower, higher)."""
-        i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets))
+    def _slots(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The slots of the full list that hold each pair once (the lower original index's
+        row), as (slot, lower, higher original index), and the order that sorts them by
+        (lower, higher)."""
+        i = np.repeat(np.arange(self.n_cells), np.diff(self._offsets.astype(np.int64)))
         a = self._ids[i]
         b = self._ids[self._neighbors.astype(np.int64)]
-        lo = np.minimum(a, b)
-        hi = np.maximum(a, b)
-        return lo, hi, np.lexsort((hi, lo))
+        slot = np.nonzero(a < b)[0]
+        lo, hi = a[slot], b[slot]
+        return slot, lo, hi, np.lexsort((hi, lo))
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """Index pairs (i < j) of overlapping cells at the current positions, sorted."""
-        lo, hi, order = self._slots()
+        _slot, lo, hi, order = self._slots()
         lo, hi = lo[order], hi[order]
         d = self.positions[hi] - self.positions[lo]
         if self.parameters.boundary == "periodic":
-            box = self._fp[K.FP_BOX]
+            box = self._prm.box
             d -= box * np.rint(d / box)
         inside = np.einsum("ij,ij->i", d, d) < (self.radii[lo] + self.radii[hi]) ** 2
         return lo[inside], hi[inside]
@@ -746,8 +749,8 @@ class Engine:
         return cstate, cfstate
 
     def _live_pairs(self) -> dict[str, np.ndarray]:
-        lo, hi, order = self._slots()
-        if self._pstate.shape[0] != lo.shape[0]:  # no pair state outside per_pair
+        slot, lo, hi, order = self._slots()
+        if self._pstate.shape[0] != self._neighbors.shape[0]:  # no pair state outside per_pair
             empty = np.zeros(0, dtype=np.int64)
             return {
                 "i": empty,
@@ -755,12 +758,12 @@ class Engine:
                 "state": np.zeros((0, 3), dtype=np.int64),
                 "draw": np.zeros((0, K.N_DRAW)),
             }
-        order = order[self._pstate[order, 0] >= 0]
+        order = order[self._pstate[slot[order], 0] >= 0]
         return {
             "i": lo[order],
             "j": hi[order],
-            "state": self._pstate[order].copy(),
-            "draw": self._pfstate[order].copy(),
+            "state": self._pstate[slot[order]].copy(),
+            "draw": self._pfstate[slot[order]].copy(),
         }
 
     def active_draws(self) -> dict[str, np.ndarray]:
@@ -826,8 +829,8 @@ class Engine:
             "pair_draw": live["draw"],
             "cell_state": cstate,
             "cell_draw": cfstate,
-            "wall_top": np.float64(self._fp[K.FP_WALL_TOP]),
-            "wall_bottom": np.float64(self._fp[K.FP_WALL_BOTTOM]),
+            "wall_top": np.float64(self._wall[K.WALL_TOP]),
+            "wall_bottom": np.float64(self._wall[K.WALL_BOTTOM]),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -836,33 +839,35 @@ class Engine:
         if positions.shape != self.positions.shape:
             raise UserError(f"checkpoint: {positions.shape[0]} cells, simulation {self.n_cells}")
         n = self.n_cells
+        radii = np.asarray(state["radii"], dtype=np.float64).copy()
+        self._check_contact_range(radii)
         self.positions = positions.copy()
-        self.radii = np.asarray(state["radii"], dtype=np.float64).copy()
+        self.radii = radii
         self.step = int(state["step"])
-        self._fp[K.FP_WALL_TOP] = float(state["wall_top"])
+        self._wall[K.WALL_TOP] = float(state["wall_top"])
         if "wall_bottom" in state:  # older checkpoints: the bottom wall never moved
-            self._fp[K.FP_WALL_BOTTOM] = float(state["wall_bottom"])
+            self._wall[K.WALL_BOTTOM] = float(state["wall_bottom"])
         # Start from the original order, then let the rebuild sort the cells.
         self._ids = np.arange(n, dtype=np.int64)
         self._keys = K.cell_keys(self.seed, self._ids)
-        self._pos = self.positions.copy()
+        self._pos = np.ascontiguousarray(self.positions.T)
         self._rad = self.radii.copy()
         self._force = np.zeros((n, 3))
         self._cstate = np.asarray(state["cell_state"], dtype=np.int64).copy()
         self._cfstate = _draws(state["cell_draw"], "cell_draw")
-        self._offsets = np.zeros(n + 1, dtype=np.int64)
-        self._neighbors = np.zeros(0, dtype=np.int32)
+        self._offsets = np.zeros(n + 1, dtype=np.uint64)
+        self._neighbors = np.zeros(0, dtype=np.uint32)
         self._pstate = np.zeros((0, 3), dtype=np.int64)
         self._pfstate = np.zeros((0, K.N_DRAW))
         self._rebuild()
-        if self._ip[K.IP_SCOPE] == 1:
+        if self._prm.scope == K.SCOPE_PER_PAIR:
             pi = np.asarray(state["pair_i"], dtype=np.int64)
             pj = np.asarray(state["pair_j"], dtype=np.int64)
             order = np.lexsort((pj, pi))
-            saved_offsets = np.searchsorted(pi[order], np.arange(n + 1))
+            saved_offsets = np.searchsorted(pi[order], np.arange(n + 1)).astype(np.uint64)
             self._pstate, self._pfstate = K.carry_pair_state(
                 saved_offsets,
-                pj[order],
+                pj[order].astype(np.uint32),
                 np.asarray(state["pair_state"], dtype=np.int64)[order],
                 _draws(state["pair_draw"], "pair_draw")[order],
                 self._ids,

@@ -4,58 +4,70 @@ One step of the overdamped equation of motion (explicit Euler, dt in τ)
 
     dr_i/dt = Σ_j F^int_ij + Σ_j F^act_ij,
 
-runs as compiled passes over blocks of cells (contiguous ranges of the engine's
+runs as two compiled passes over blocks of cells (contiguous ranges of the engine's
 spatially sorted order, split by their share of the work; one block is one parallel
-task), two thread-pool launches per step (none when the blocks run on the calling
+task), so two thread-pool launches per step (none when the blocks run on the calling
 thread):
 
-1. ``force_pass``, per block: for every half row (i, j > i) of the block, a branch-free
-   distance test of its slots that keeps the contacts, then the contact force on i of
-   each contact and its exact negative on j (``per_pair``: every slot, with the pair's
-   active force and renewal); under ``per_cell`` a cell due to renew picks its partner
-   and draws in its row, from the contacts just found; then (``per_cell``) each cell's
-   pull (σξ times the unit vector to the ring point) in fixed point, added to the cell
-   and its negative to the partner. Each block adds into its own accumulator, which
-   covers the cells its pairs and its cells' partners touch.
-2. ``gather_pass``: each cell sums its entries of the accumulators (of the blocks whose
-   range reaches it), clears them, adds wall forces and moves.
+1. ``force pass``, per block: every cell's row of the **full** neighbour list (every j
+   within the list's reach, j > i and j < i alike) summed by the cell itself: the contact
+   forces of the row in one branch-free loop that the compiler vectorises (the contact
+   test is a 0/1 factor, not a branch), and under ``per_pair`` each contact's active
+   force; under ``per_cell`` a cell due to renew picks its partner and draws in its own
+   row (:func:`_renew`); then each cell's pull (:func:`cell_pull`), added to the cell and,
+   negated, to its partner (a partner in another block receives it through the block's
+   outbox).
+2. ``move pass``: each cell adds the reactions sent to it by other blocks, the walls'
+   forces, and moves; the largest displacement since the list was built is kept per
+   block.
 
-Forces are summed in 64-bit fixed point (resolution 2⁻⁴⁴ ≈ 5.7e-14 K·R): every pair
-force is rounded once to an integer, the same integer with opposite signs on its two
-cells, and integer sums are exact, so a cell's total force does not depend on the order
-of its pairs or on which block summed them. A run is bit-identical whatever the number of
-threads or blocks, the cells' order in memory, the neighbour-list layout or when the list
-is rebuilt, and the total force on the tissue is exactly zero.
+Forces are summed in 64-bit fixed point (resolution 2⁻⁴⁴ ≈ 5.7e-14 K·R). A contact force
+is rounded to the nearest integer by the row of each of its two cells: the two rows
+compute the same force with opposite signs exactly (d_ji = −d_ij in floating point), and
+rounding to nearest is odd, so the integers are exact negatives; a pull is rounded once
+and added with both signs. Integer sums are exact in any order, so a cell's total force
+does not depend on the order of its row, on the list's layout or skin, on the blocks or
+threads, or on the cells' order in memory, and the total force on the tissue is exactly
+zero. A row is summed by one thread, so no accumulator is shared.
 
 No kernel uses fast-math flags: with floating-point contraction allowed, LLVM decides per
-compiled context whether a·b + c becomes one fused multiply-add, and the one-block path
-(called directly) and the many-block path (inside the parallel loop) would then round
-differently. Without them every pair force is the same IEEE result on every path.
+compiled context whether a·b + c becomes one fused multiply-add, and the vectorised and
+the scalar parts of a loop would then round differently. Without them every pair force is
+the same IEEE result in every lane and on every path. Integer reductions are vectorised
+without such flags, which is why the contact sums are integers.
 
 The step's arrays travel as three tuples, built by the engine and unpacked once at the
 top of each block (a tuple of arrays costs a numba call nothing over separate arguments):
 
-- ``cells``, per cell in the engine's order: (pos, ref, radii, inv_r, ids, force, disp2,
-  status, wall_fz, pull, keys);
-- ``nlist``, the half list and its blocks: (offsets, neighbors, t_offsets, t_sources,
-  blocks, acc_base, span, cover, acc, bstats);
-- ``renewal``, the active forces' state: (pstate, pfstate, cstate, cfstate), per pair
+- ``cells``, per cell in the engine's order: (pos (3, N), ref (3, N), radii, inv_r, ids,
+  force (N, 3), disp2, status, wall_fz, pull, keys, facc);
+- ``nlist``, the full list and its blocks: (offsets, neighbors, blocks, outbox, outcount,
+  bstats);
+- ``renewal``, the active forces' state: (pstate, pfstate, cstate, cfstate), per list
   slot and per cell.
 
-Every pair force is computed in an orientation that depends only on the cells' original
-indices (the contact force is exactly antisymmetric in floating point; the ``per_pair``
-ring pull is computed from the lower original index), and every random number is keyed on
-original indices, so reordering cells in memory changes no bit of the result.
+The model's parameters travel as one :class:`Params` named tuple (σ is
+``params.amplitude``: σ times the ξ normalisation), the walls' heights in a small array
+the step updates. Every pair force is computed in an orientation that depends only on the
+cells' original indices, and every random number is keyed on original indices, so
+reordering cells in memory changes no bit of the result.
+
+Indices read from the list are unsigned (``uint32`` neighbours, ``uint64`` offsets): numba
+adds a test for negative indices to every signed array index, which in a row loop costs
+more than the arithmetic and keeps the loop from being vectorised.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
 
-from activetissue.model.neighbors import min_image
 from activetissue.model.random import (
     STREAM_ANGLE,
     STREAM_AZIMUTH,
@@ -71,54 +83,71 @@ from activetissue.model.random import (
 )
 from activetissue.model.walls import wall_force_on_cell
 
-# Integer parameters (ip)
-IP_SEED = 0
-IP_WINDOW = 1  # steps per persistence window (deterministic rule)
-IP_SCOPE = 2  # 0: no active force, 1: per_pair, 2: per_cell
-IP_POISSON = 3
-IP_PERIODIC = 4
-IP_WALLS = 5
-IP_WALL_LAW = 6  # the cell–wall law: a code of walls.LAW_CODES
-IP_CONTACT_LAW = 7  # the contact law: a code of CONTACT_LAWS
-IP_RING = 8  # ring-point reading: RING_PER_STEP, RING_PERSISTENT or RING_LAB_FRAME
-N_IP = 9
+# Active scopes (Params.scope)
+SCOPE_PASSIVE = 0  # σ = 0: no active force, no renewal state
+SCOPE_PER_PAIR = 1
+SCOPE_PER_CELL = 2
 
-# Contact laws (IP_CONTACT_LAW), by name as ModelParameters.contact_law gives them.
+# Contact laws (Params.contact_law), by name as ModelParameters.contact_law gives them.
 LAW_HARMONIC = 0
 LAW_HERTZ = 1
 CONTACT_LAWS = {"harmonic": LAW_HARMONIC, "hertz": LAW_HERTZ}
+CONTACT_EXPONENTS = {LAW_HARMONIC: 1.0, LAW_HERTZ: 1.5}
+"""The power of the overlap in each law's repulsion (for the engine's range check)."""
 
-# Ring-point readings (IP_RING)
+# Ring-point readings (Params.ring)
 RING_PER_STEP = 0  # a new uniform angle at every step
 RING_PERSISTENT = 1  # an isotropic unit vector held for the window, projected each step
 RING_LAB_FRAME = 2  # an angle held in a lab-axes frame: biased, kept as a diagnostic
 N_DRAW = 4  # floats of a draw: σξ and the ring point's three numbers
 
-# Float parameters (fp); the top wall's height is updated in place.
-FP_ADHESION = 0
-FP_AMPLITUDE = 1  # σ times the ξ normalisation factor
-FP_P_RENEW = 2  # dt / p_t
-FP_DT = 3
-FP_BOX = 4
-FP_MAX_OVERLAP = 5
-FP_MAX_DISP = 6
-FP_SKIN = 7
-FP_WALL_BOTTOM = 8
-FP_WALL_TOP = 9
-FP_WALL_RADIUS = 10
-FP_WALL_SPACING = 11
-FP_WALL_STIFFNESS = 12
-FP_WALL_TARGET = 13  # the top wall stops here
-FP_WALL_SPEED = 14  # R/τ, downwards
-N_FP = 15
 
-# Fixed point of the pair-force sums.
+class Params(NamedTuple):
+    """The model's parameters as the kernels read them (one immutable record per call).
+
+    Built by the engine from :class:`~activetissue.model.parameters.ModelParameters`
+    (``Engine._kernel_params``); units: lengths R, forces K·R, times τ.
+    """
+
+    seed: int
+    window: int  # steps per persistence window (deterministic rule), round(p_t/dt)
+    scope: int  # SCOPE_PASSIVE, SCOPE_PER_PAIR or SCOPE_PER_CELL
+    poisson: int  # 1: renewal with probability dt/p_t per step
+    periodic: int  # 1: periodic cube of side box
+    walls: int  # 1: tensiometer plates
+    wall_law: int  # a code of walls.LAW_CODES
+    contact_law: int  # a code of CONTACT_LAWS
+    ring: int  # RING_PER_STEP, RING_PERSISTENT or RING_LAB_FRAME
+    adhesion: float  # Γ
+    amplitude: float  # σ times the ξ normalisation factor: a pull is amplitude·χ₃
+    p_renew: float  # dt / p_t
+    dt: float
+    box: float  # periodic box side (0 when free)
+    inv_box: float
+    max_overlap: float  # inf when unbounded
+    max_disp: float  # largest displacement of a step
+    skin: float
+    wall_radius: float
+    wall_spacing: float
+    wall_stiffness: float
+    wall_target: float  # the top wall stops here
+    wall_speed: float  # R/τ, downwards
+
+
+# The walls' heights, updated by the step: wall[WALL_BOTTOM], wall[WALL_TOP].
+WALL_BOTTOM = 0
+WALL_TOP = 1
+
+# Fixed point of the force sums.
 FIXED_SCALE = float(2**44)
 FIXED_INV = 1.0 / FIXED_SCALE
-FIXED_LIMIT = 1.0e4  # |pair force| beyond this (K·R) is a blow-up, far from int64 overflow
-# A contact's overlap δ (R) and Γ (K·R) below this keep its force, at most Γ + δ^{3/2},
-# below FIXED_LIMIT: the contact rows check these two instead of every force.
-CONTACT_LIMIT = 400.0
+FIXED_LIMIT = 1.0e4  # |pull| beyond this (K·R) is a blow-up, far from int64 overflow
+CONTACT_RANGE = 2.0**51 * FIXED_INV
+"""The largest contact force (K·R) the rows round exactly (2⁵¹ units): the engine refuses
+parameters and radii that could exceed it (|Γ − δ^p| <= Γ + (R_i + R_j)^p)."""
+# Rounding to nearest by adding 1.5·2⁵²: the sum's low bits are the integer (for |x| < 2⁵¹).
+_MAGIC = 1.5 * 2.0**52
+_MAGIC_BITS = np.int64(0x4338000000000000)
 # Fixed point of the wall-force totals (order-independent sums over cells).
 WALL_SCALE = float(2**32)
 WALL_INV = 1.0 / WALL_SCALE
@@ -135,29 +164,180 @@ STATUS_TEXT = {
     OVERLAP: "an overlap exceeded max_overlap (centres nearly coincide)",
 }
 
+# Per-block figures of a move pass (bstats columns)
+B_MAX_DISP2 = 0  # largest squared displacement since the list was built
+B_BAD = 1  # first cell with a bad status, or -1
+B_WALL_BOTTOM = 2  # Σ z force of the cells on the bottom wall
+B_WALL_TOP = 3
+N_BSTATS = 4
+
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _NONE = np.uint64(0xFFFFFFFFFFFFFFFF)
 _CHOICE = np.uint64((STREAM_CHOICE * 0x9E3779B97F4A7C15) % 2**64)
 _STEP = np.uint64(0xD1B54A32D192ED03)  # keeps per-step keys apart from epoch keys
+_TINY = 1e-300  # the squared distance of coincident centres, so that 1/d stays finite
 
 
-@nb.njit(cache=True, inline="always")
-def window_steps(key, step, ip, fp):
+@intrinsic
+def _float_bits(typingctx, x):
+    """The bits of a float64 as an int64 (a bitcast, vectorised with the loop around it)."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    """a·b + c rounded once (IEEE fused multiply-add; one instruction where the CPU has it).
+
+    An explicit operation, the same result on every path, unlike a contraction the
+    compiler may or may not make."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+# -- the contact law -------------------------------------------------------------------
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def contact_force(delta, adhesion, law):
+    """DMT contact force along n on i (K·R): Γ − δ (harmonic) or Γ − δ^{3/2} (Hertz).
+
+    ``delta`` is the overlap (R), ``adhesion`` Γ (K·R), ``law`` a code of
+    :data:`CONTACT_LAWS`. The force on i is this times n_ij: repulsive for δ beyond Γ
+    (Γ^{2/3} under Hertz), attractive below. The one law of every kernel that evaluates a
+    contact; a new law is a new code here and in :func:`contact_energy_term`.
+    """
+    if law == LAW_HERTZ:
+        dp = max(delta, 0.0)  # d may round to R_i + R_j at the edge of a contact
+        return adhesion - dp * math.sqrt(dp)
+    return adhesion - delta
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def contact_energy_term(delta, adhesion, law):
+    """Energy of one contact (K·R²), whose derivative in δ is minus :func:`contact_force`:
+    ½δ² − Γδ (harmonic) or ⅖δ^{5/2} − Γδ (Hertz)."""
+    if law == LAW_HERTZ:
+        return 0.4 * delta * delta * math.sqrt(delta) - adhesion * delta
+    return 0.5 * delta * delta - adhesion * delta
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def min_image(d, periodic, box, inv_box):
+    """The nearest periodic image of a difference of coordinates (odd in d, exactly)."""
+    if periodic:
+        return fma(-box, np.rint(d * inv_box), d)
+    return d
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, adhesion, max_overlap, law,
+                 periodic, box, inv_box):  # fmt: skip
+    """The contact forces on cell i of list slots k0 .. k1, summed in fixed point.
+
+    Branch-free, so that it vectorises: a slot out of contact is masked out of the integer
+    sums, and the loop pays the square root and the division of every slot, which costs
+    less than branching on half of them. ``law`` and ``periodic`` are constants in
+    each caller's copy (:func:`_contact_sums`), so each copy is one straight loop. Returns
+    the three sums and the number of slots whose overlap exceeds ``max_overlap`` or whose
+    centres coincide.
+    """
+    sx = np.int64(0)
+    sy = np.int64(0)
+    sz = np.int64(0)
+    bad = np.int64(0)
+    touching = np.int64(0)
+    for k in range(k0, k1):
+        j = neighbors[k]
+        dx = min_image(pos[0, j] - xi, periodic, box, inv_box)
+        dy = min_image(pos[1, j] - yi, periodic, box, inv_box)
+        dz = min_image(pos[2, j] - zi, periodic, box, inv_box)
+        rs = ri + radii[j]
+        d2 = fma(dz, dz, fma(dy, dy, dx * dx))
+        touch = np.int64(d2 < rs * rs)  # 0 or 1 (0 for a NaN position too)
+        mask = -touch  # all ones or none
+        d = math.sqrt(max(_TINY, d2))  # coincident centres: a zero force, counted as bad
+        delta = rs - d
+        # |F|/d in fixed point: the force along d = (r_j − r_i) is fcs·d (exactly odd in d)
+        fcs = contact_force(delta, adhesion, law) * (FIXED_SCALE / d)
+        # rounded to nearest: the low bits of fcs·d + 1.5·2⁵², whose constant part is taken
+        # off once per row; the mask keeps a slot out of contact out of the sum
+        sx += _float_bits(fma(dx, fcs, _MAGIC)) & mask
+        sy += _float_bits(fma(dy, fcs, _MAGIC)) & mask
+        sz += _float_bits(fma(dz, fcs, _MAGIC)) & mask
+        touching += touch
+        bad += (touch & np.int64(delta > max_overlap)) | np.int64(d2 == 0.0)
+    m = touching * _MAGIC_BITS
+    return sx - m, sy - m, sz - m, bad
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _contact_sums(i, pos, radii, offsets, neighbors, prm):
+    """:func:`_contact_row` of cell i's whole row, in the copy for the run's law and box."""
+    xi = pos[0, i]
+    yi = pos[1, i]
+    zi = pos[2, i]
+    ri = radii[i]
+    k0 = offsets[i]
+    k1 = offsets[i + 1]
+    g = prm.adhesion
+    mo = prm.max_overlap
+    box = prm.box
+    ib = prm.inv_box
+    if prm.periodic == 1:
+        if prm.contact_law == LAW_HERTZ:
+            return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
+                                LAW_HERTZ, True, box, ib)  # fmt: skip
+        return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
+                            LAW_HARMONIC, True, box, ib)  # fmt: skip
+    if prm.contact_law == LAW_HERTZ:
+        return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
+                            LAW_HERTZ, False, box, ib)  # fmt: skip
+    return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
+                        LAW_HARMONIC, False, box, ib)  # fmt: skip
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _difference(pos, i, j, prm):
+    """r_j − r_i (nearest image) and its squared length, as the rows compute them: every
+    kernel that asks whether two cells touch must get the rows' answer."""
+    periodic = prm.periodic == 1
+    dx = min_image(pos[0, j] - pos[0, i], periodic, prm.box, prm.inv_box)
+    dy = min_image(pos[1, j] - pos[1, i], periodic, prm.box, prm.inv_box)
+    dz = min_image(pos[2, j] - pos[2, i], periodic, prm.box, prm.inv_box)
+    return dx, dy, dz, fma(dz, dz, fma(dy, dy, dx * dx))
+
+
+# -- the active forces' geometry ---------------------------------------------------------
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def window_steps(key, step, prm):
     """Length in steps of the persistence window that starts at ``step``.
 
     Deterministic rule: ``window`` steps, except for draws made at step 0 whose first
     window is shortened by a random phase so contacts present at the start do not all
     renew together. Poisson rule: geometric with success probability dt/p_t.
     """
-    if ip[IP_POISSON] == 1:
-        return geometric_steps(key, fp[FP_P_RENEW])
-    w = ip[IP_WINDOW]
+    if prm.poisson == 1:
+        return geometric_steps(key, prm.p_renew)
+    w = prm.window
     if step == 0:
         return w - int(uniform(key, STREAM_PHASE) * w)
     return w
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def lab_frame(nx, ny, nz):
     """Orthonormal (e1, e2) perpendicular to n built from the lab axes (Duff et al. 2017).
 
@@ -178,12 +358,12 @@ def lab_frame(nx, ny, nz):
     )
 
 
-@nb.njit(cache=True, inline="always")
-def ring_unit(nx, ny, nz, mode, f1, f2, f3, step_key):
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def ring_unit(nx, ny, nz, mode, f1, f2, f3, u):
     """Unit vector e perpendicular to n that points from the ring's centre to the ring point.
 
-    ``mode`` is the ring-point reading: ``RING_PER_STEP`` draws a uniform angle from
-    ``step_key`` (a new key every step); ``RING_PERSISTENT`` projects the stored isotropic
+    ``mode`` is the ring-point reading: ``RING_PER_STEP`` takes the angle 2πu, u the
+    step's uniform draw (:func:`step_key_of`); ``RING_PERSISTENT`` projects the stored isotropic
     unit vector (f1, f2, f3) onto the ring's plane (no lab axes enter); ``RING_LAB_FRAME``
     holds the stored angle (cos, sin) = (f1, f2) in :func:`lab_frame`.
     """
@@ -200,7 +380,7 @@ def ring_unit(nx, ny, nz, mode, f1, f2, f3, step_key):
         c = 1.0
         s = 0.0
     elif mode == RING_PER_STEP:
-        c, s = sincos_turn(uniform(step_key, STREAM_ANGLE))
+        c, s = sincos_turn(u)
     else:
         c = f1
         s = f2
@@ -208,7 +388,7 @@ def ring_unit(nx, ny, nz, mode, f1, f2, f3, step_key):
     return c * e1x + s * e2x, c * e1y + s * e2y, c * e1z + s * e2z
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, ex, ey, ez, from_lo):
     """Unit vector from a centre to a point of the pair's contact ring.
 
@@ -219,7 +399,7 @@ def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, ex, ey,
     """
     a = (d * d + r_lo * r_lo - r_hi * r_hi) * (0.5 * inv_d)
     rho2 = r_lo * r_lo - a * a
-    rho = math.sqrt(rho2) if rho2 > 0.0 else 0.0
+    rho = math.sqrt(max(rho2, 0.0))
     qx = rho * ex
     qy = rho * ey
     qz = rho * ez
@@ -232,7 +412,7 @@ def ring_direction(nx, ny, nz, d, inv_d, r_lo, r_hi, inv_r_lo, inv_r_hi, ex, ey,
     return (along * nx + qx) * inv_norm, (along * ny + qy) * inv_norm, (along * nz + qz) * inv_norm
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def step_key_of(seed_h, lo_id, hi_id, step):
     """Key of the ``per_step`` ring angle of a pull at one step: a hash of (seed, puller's
     contact, step). ``lo_id``/``hi_id`` are original indices (a cell and -1 under
@@ -242,7 +422,7 @@ def step_key_of(seed_h, lo_id, hi_id, step):
     return mix64(h ^ (np.uint64(step) + _STEP))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def per_step_angles(seed, lo_ids, hi_ids, step):
     """(cos, sin) of the ``per_step`` ring angles at ``step`` of the pulls keyed on
     (lo_ids[k], hi_ids[k]) (for inspection and tests; the kernels draw them inline)."""
@@ -256,7 +436,7 @@ def per_step_angles(seed, lo_ids, hi_ids, step):
     return c, s
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _draw(key, amplitude, signed, mode):
     """Amplitude σξ (signed: its sign says which cell of the pair pulls) and the ring
     point's draw: an isotropic unit vector (``persistent``), an angle's (cos, sin, 0)
@@ -276,21 +456,25 @@ def _draw(key, amplitude, signed, mode):
     return amp, 0.0, 0.0, 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def pair_pull(nx, ny, nz, d, inv_d, ri, rj, inv_ri, inv_rj, i_lo, lo_id, hi_id, amp, f1, f2, f3,
               ring, seed_h, step):  # fmt: skip
     """``per_pair`` active force on the lower original index of a pair, n from i to j.
 
     amp > 0: lo pulls, +σξ â_lo on lo; amp < 0: hi pulls, −σξ â_hi on hi, so amp·â_hi on
-    lo. The ring's frame follows n from lo to hi whichever of i, j is lo. Used by the step
-    and by :func:`pair_virial`.
+    lo. The ring's frame follows n from lo to hi whichever of i, j is lo, so both cells'
+    rows compute the same force. Used by the step and by :func:`pair_virial`.
     """
     sg = 1.0 if i_lo else -1.0
     mx = sg * nx
     my = sg * ny
     mz = sg * nz
-    sk = step_key_of(seed_h, lo_id, hi_id, step) if ring == RING_PER_STEP else _NONE
-    ex, ey, ez = ring_unit(mx, my, mz, ring, f1, f2, f3, sk)
+    u = (
+        uniform(step_key_of(seed_h, lo_id, hi_id, step), STREAM_ANGLE)
+        if ring == RING_PER_STEP
+        else 0.0
+    )
+    ex, ey, ez = ring_unit(mx, my, mz, ring, f1, f2, f3, u)
     ax, ay, az = ring_direction(
         mx,
         my,
@@ -309,35 +493,49 @@ def pair_pull(nx, ny, nz, d, inv_d, ri, rj, inv_ri, inv_rj, i_lo, lo_id, hi_id, 
     return amp * ax, amp * ay, amp * az
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def cell_pull(dx, dy, dz, d2, r_i, r_p, inv_r_i, inv_r_p, i_lo, amp, f1, f2, f3, u, ring):
+    """The pull of a cell i on its partner p (``per_cell``), force on i (K·R).
+
+    i pulls itself towards a point of the pair's contact ring with the force σξ â_i (â_i
+    the unit vector from i's centre to the ring point), and p feels the reaction.
+    (dx, dy, dz) = r_p − r_i (nearest image), d2 its squared length (> 0); ``amp`` = σξ and
+    (f1, f2, f3) the ring point's draw held since i's renewal, ``u`` the step's uniform
+    (``per_step``); ``i_lo``: i has the lower original index. The ring's frame follows n
+    from the lower to the higher original index, whichever cell pulls. Branch-free.
+    """
+    d = math.sqrt(max(d2, _TINY))
+    inv_d = 1.0 / d
+    sg = 1.0 if i_lo else -1.0
+    nx = sg * (dx * inv_d)
+    ny = sg * (dy * inv_d)
+    nz = sg * (dz * inv_d)
+    ex, ey, ez = ring_unit(nx, ny, nz, ring, f1, f2, f3, u)
+    ax, ay, az = ring_direction(
+        nx,
+        ny,
+        nz,
+        d,
+        inv_d,
+        r_i if i_lo else r_p,
+        r_p if i_lo else r_i,
+        inv_r_i if i_lo else inv_r_p,
+        inv_r_p if i_lo else inv_r_i,
+        ex,
+        ey,
+        ez,
+        i_lo,
+    )
+    return amp * ax, amp * ay, amp * az
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _fixed(x):
+    """A pull in fixed point (truncated; a pull is rounded once, so either rounding is odd)."""
     return np.int64(x * FIXED_SCALE)
 
 
-@nb.njit(cache=True, inline="always")
-def contact_force(delta, adhesion, law):
-    """DMT contact force along n on i (K·R): Γ − δ (harmonic) or Γ − δ^{3/2} (Hertz).
-
-    ``delta`` is the overlap (R), ``adhesion`` Γ (K·R), ``law`` a code of
-    :data:`CONTACT_LAWS`. The force on i is this times n_ij: repulsive for δ beyond Γ
-    (Γ^{2/3} under Hertz), attractive below; the one law of every pair kernel.
-    """
-    if law == LAW_HERTZ:
-        dp = max(delta, 0.0)  # d may round to R_i + R_j at the edge of a contact
-        return adhesion - dp * math.sqrt(dp)
-    return adhesion - delta
-
-
-@nb.njit(cache=True, inline="always")
-def _in_contact(pos, radii, i, j, periodic, box):
-    dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
-    dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
-    dz = min_image(pos[j, 2] - pos[i, 2], periodic, box)
-    rs = radii[i] + radii[j]
-    return dx * dx + dy * dy + dz * dz < rs * rs
-
-
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def cell_key(seed_h, cell, epoch):
     """Key of a cell's draws in one renewal epoch: a hash of (seed, cell, epoch).
 
@@ -347,7 +545,7 @@ def cell_key(seed_h, cell, epoch):
     return mix64(h ^ (np.uint64(epoch) + _GOLDEN))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def cell_keys(seed, ids):
     """The key words of every cell that do not change during a run (uint64, (N, 2)).
 
@@ -365,7 +563,7 @@ def cell_keys(seed, ids):
     return keys
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _choice_hash(base, j_id):
     """Hash of a candidate partner under a cell's renewal (min over contacts wins).
 
@@ -373,41 +571,42 @@ def _choice_hash(base, j_id):
     return mix64(base ^ (np.uint64(j_id) * _GOLDEN)) >> np.uint64(1)
 
 
-@nb.njit(cache=True, inline="always")
-def _renew(i, near, c, cells, nlist, renewal, step, ip, fp):
+# -- the force pass ------------------------------------------------------------------------
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _renew(i, cells, nlist, renewal, near, step, prm):
     """Renew cell i's pull (``per_cell``): the next epoch's key, window, partner and draw.
 
-    ``near[:c]`` are the contacts of i's own half row, found by the pair pass; the earlier
-    cells of the transposed row are tested here (branch-free: a non-contact gets a hash
-    above every contact's). The partner is the contact j with the smallest hash of
-    (seed, i, epoch, j), original indices, scanned in ascending order of j.
+    The partner is the contact j of i's row with the smallest hash of (seed, i, epoch, j),
+    original indices: the choice depends on the set of contacts, not on the row's order.
+    The row's contacts are first collected into ``near`` (branch-free), so that only they
+    are hashed.
     """
     pos, radii, ids, keys = cells[0], cells[2], cells[4], cells[10]
-    t_offsets, t_sources = nlist[2], nlist[3]
+    offsets, neighbors = nlist[0], nlist[1]
     cstate, cfstate = renewal[2], renewal[3]
-    periodic = ip[IP_PERIODIC] == 1
-    box = fp[FP_BOX]
     e = cstate[i, 1] + 1
     key = mix64(keys[i, 0] ^ (np.uint64(e) + _GOLDEN))  # cell_key(seed_h, ids[i], e)
     cstate[i, 1] = e
-    cstate[i, 2] = step + window_steps(key, step, ip, fp)
+    cstate[i, 2] = step + window_steps(key, step, prm)
+    c = 0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = np.int64(neighbors[k])
+        _dx, _dy, _dz, d2 = _difference(pos, i, j, prm)
+        rs = radii[i] + radii[j]
+        near[c] = j
+        c += np.int64(d2 < rs * rs)
     base = mix64(key ^ _CHOICE)
     p = np.int64(-1)
     best_h = _NONE
-    for t in range(t_offsets[i], t_offsets[i + 1]):
-        j = np.int64(t_sources[t])
-        h = _choice_hash(base, ids[j])
-        h = h if _in_contact(pos, radii, i, j, periodic, box) else _NONE
-        better = h < best_h
-        p = j if better else p
-        best_h = h if better else best_h
     for m in range(c):
         j = near[m]
         h = _choice_hash(base, ids[j])
         better = h < best_h
         p = j if better else p
         best_h = h if better else best_h
-    amp, f1, f2, f3 = _draw(key, fp[FP_AMPLITUDE], False, ip[IP_RING])
+    amp, f1, f2, f3 = _draw(key, prm.amplitude, False, prm.ring)
     cfstate[i, 0] = amp
     cfstate[i, 1] = f1
     cfstate[i, 2] = f2
@@ -415,157 +614,199 @@ def _renew(i, near, c, cells, nlist, renewal, step, ip, fp):
     cstate[i, 0] = p
 
 
-@nb.njit(cache=True)
-def _cell_block(b, cells, nlist, renewal, step, ip, fp):
-    """One block (a contiguous range of cells) of the ``per_cell`` pulls.
+@nb.njit(cache=True, error_model="numpy")
+def _rows_block(b, cells, nlist, renewal, step, prm):
+    """The rows of block b (passive and ``per_cell``): each cell's contact forces into
+    ``facc[i]`` (fixed point), its instability flag, and its renewal when due."""
+    pos, radii, status, facc = cells[0], cells[2], cells[7], cells[11]
+    offsets, neighbors, blocks = nlist[0], nlist[1], nlist[2]
+    cstate = renewal[2]
+    renews = prm.scope == SCOPE_PER_CELL
+    first = blocks[b]
+    last = blocks[b + 1]
+    longest = 0
+    for i in range(first, last):
+        longest = max(longest, np.int64(offsets[i + 1] - offsets[i]))
+    near = np.empty(longest + 1, dtype=np.int64)
+    for i in range(first, last):
+        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm)
+        facc[i, 0] = sx
+        facc[i, 1] = sy
+        facc[i, 2] = sz
+        if bad > 0:
+            status[i] = OVERLAP
+        if renews and step >= cstate[i, 2]:
+            _renew(i, cells, nlist, renewal, near, step, prm)
 
-    Drops a pull whose contact has broken, computes the pulls and adds each to its cell
-    and its negative to the partner in the block's accumulator; the pair pass, before it,
-    has made this step's renewals (:func:`_renew`).
-    cstate[i] = (partner or -1, epoch, next renewal step); cfstate[i] = (σξ, ring-point draw ×3);
-    pull[i] = the pull of i on its partner in fixed point (0 without a partner).
+
+PULL_CHUNK = 256  # cells whose pulls are computed together (their buffers stay in L1)
+# The pull pass's buffers (rows of a (N_GATHER, PULL_CHUNK) array)
+_G_DX, _G_DY, _G_DZ, _G_D2, _G_RI, _G_RP, _G_IRI, _G_IRP = 0, 1, 2, 3, 4, 5, 6, 7
+_G_LO, _G_AMP, _G_F1, _G_F2, _G_F3, _G_U, _G_FX, _G_FY, _G_FZ = 8, 9, 10, 11, 12, 13, 14, 15, 16
+N_GATHER = 17
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _cell_block(b, cells, nlist, renewal, step, prm):
+    """The ``per_cell`` pulls of block b's cells: who pulls on whom.
+
+    Every cell i with a partner p pulls itself towards their contact ring
+    (:func:`cell_pull`); the pull is added to i and its negative to p, so the pair's
+    total is zero. A broken contact ends the pull until i's next renewal. A partner in
+    another block gets the reaction through this block's outbox, which its own block
+    reads in the move pass. cstate[i] = (partner or -1, epoch, next renewal step);
+    pull[i] = the pull of i in fixed point (0 without a partner).
+
+    The cells go in chunks, each in three loops, so that the pull's arithmetic runs as
+    one branch-free loop over contiguous buffers (which the compiler vectorises): the
+    partners' data are gathered, the pulls computed, and the pulls and reactions added.
     """
-    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, pull, keys = cells
-    blocks, acc_base, acc = nlist[4], nlist[5], nlist[8]
-    _pstate, _pfstate, cstate, cfstate = renewal
-    periodic = ip[IP_PERIODIC] == 1
-    box = fp[FP_BOX]
-    ring = ip[IP_RING]
-    a0 = acc_base[b]
+    pos, radii, inv_r, ids, status, pull, keys, facc = (
+        cells[0],
+        cells[2],
+        cells[3],
+        cells[4],
+        cells[7],
+        cells[9],
+        cells[10],
+        cells[11],
+    )
+    blocks, outbox, outcount = nlist[2], nlist[3], nlist[4]
+    cstate, cfstate = renewal[2], renewal[3]
+    ring = prm.ring
     step_word = np.uint64(step) + _STEP
-    for i in range(blocks[b], blocks[b + 1]):
-        p = np.int64(cstate[i, 0])
-        px = np.int64(0)
-        py = np.int64(0)
-        pz = np.int64(0)
-        if p >= 0:
-            dx = min_image(pos[p, 0] - pos[i, 0], periodic, box)
-            dy = min_image(pos[p, 1] - pos[i, 1], periodic, box)
-            dz = min_image(pos[p, 2] - pos[i, 2], periodic, box)
-            d2 = dx * dx + dy * dy + dz * dz
-            rs = radii[i] + radii[p]
-            if d2 >= rs * rs:
-                p = -1
-            elif d2 > 0.0:  # coincident centres are flagged by the pair pass
-                # The ring's frame follows n from the lower to the higher original
-                # index, whichever cell pulls.
-                d = math.sqrt(d2)
-                inv_d = 1.0 / d
-                amp = cfstate[i, 0]
-                i_lo = ids[i] < ids[p]
-                sg = 1.0 if i_lo else -1.0
-                nx = sg * (dx * inv_d)
-                ny = sg * (dy * inv_d)
-                nz = sg * (dz * inv_d)
-                # step_key_of(seed_h, ids[i], -1, step), from the cell's fixed words
-                sk = mix64(keys[i, 1] ^ step_word) if ring == RING_PER_STEP else _NONE
-                ex, ey, ez = ring_unit(
-                    nx, ny, nz, ring, cfstate[i, 1], cfstate[i, 2], cfstate[i, 3], sk
-                )
-                ax, ay, az = ring_direction(
-                    nx,
-                    ny,
-                    nz,
-                    d,
-                    inv_d,
-                    radii[i] if i_lo else radii[p],
-                    radii[p] if i_lo else radii[i],
-                    inv_r[i] if i_lo else inv_r[p],
-                    inv_r[p] if i_lo else inv_r[i],
-                    ex,
-                    ey,
-                    ez,
-                    i_lo,
-                )
-                fx = amp * ax
-                fy = amp * ay
-                fz = amp * az
-                if abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT:
-                    px = _fixed(fx)
-                    py = _fixed(fy)
-                    pz = _fixed(fz)
-                elif status[i] == OK:  # an overlap found by the pair pass is named first
+    first = blocks[b]
+    last = blocks[b + 1]
+    g = np.empty((N_GATHER, PULL_CHUNK))
+    sent = 0
+    for c0 in range(first, last, PULL_CHUNK):
+        m = min(PULL_CHUNK, last - c0)
+        # who pulls on whom: i on its partner p (a cell without one on itself, for nothing)
+        for q in range(m):
+            i = c0 + q
+            p = cstate[i, 0]
+            p = p if p >= 0 else i
+            dx, dy, dz, d2 = _difference(pos, i, p, prm)
+            g[_G_DX, q] = dx
+            g[_G_DY, q] = dy
+            g[_G_DZ, q] = dz
+            g[_G_D2, q] = d2
+            g[_G_RI, q] = radii[i]
+            g[_G_RP, q] = radii[p]
+            g[_G_IRI, q] = inv_r[i]
+            g[_G_IRP, q] = inv_r[p]
+            g[_G_LO, q] = 1.0 if ids[i] < ids[p] else 0.0
+            g[_G_AMP, q] = cfstate[i, 0]
+            g[_G_F1, q] = cfstate[i, 1]
+            g[_G_F2, q] = cfstate[i, 2]
+            g[_G_F3, q] = cfstate[i, 3]
+            if ring == RING_PER_STEP:
+                # uniform(step_key_of(seed_h, ids[i], -1, step)), from the cell's fixed words
+                g[_G_U, q] = uniform(mix64(keys[i, 1] ^ step_word), STREAM_ANGLE)
+        # the pulls
+        if ring == RING_PER_STEP:
+            _pulls(g, m, RING_PER_STEP)
+        elif ring == RING_PERSISTENT:
+            _pulls(g, m, RING_PERSISTENT)
+        else:
+            _pulls(g, m, RING_LAB_FRAME)
+        # the pull on i and its reaction on p; a contact that has broken ends the pull
+        for q in range(m):
+            i = c0 + q
+            p = np.int64(cstate[i, 0])
+            qx = np.int64(0)
+            qy = np.int64(0)
+            qz = np.int64(0)
+            if p >= 0:
+                fx = g[_G_FX, q]
+                fy = g[_G_FY, q]
+                fz = g[_G_FZ, q]
+                rs = g[_G_RI, q] + g[_G_RP, q]
+                if not g[_G_D2, q] < rs * rs:
+                    p = -1
+                    cstate[i, 0] = -1
+                elif abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT:
+                    qx = _fixed(fx)
+                    qy = _fixed(fy)
+                    qz = _fixed(fz)
+                elif status[i] == OK:  # an overlap found by the rows is named first
                     status[i] = NON_FINITE
-        cstate[i, 0] = p
-        pull[i, 0] = px
-        pull[i, 1] = py
-        pull[i, 2] = pz
-        # The pull and its reaction go straight into the block's accumulator, which
-        # reaches every contact of its cells (a zero pull without a partner).
-        q = p if p >= 0 else i
-        acc[a0 + i, 0] += px
-        acc[a0 + i, 1] += py
-        acc[a0 + i, 2] += pz
-        acc[a0 + q, 0] -= px
-        acc[a0 + q, 1] -= py
-        acc[a0 + q, 2] -= pz
+            pull[i, 0] = qx
+            pull[i, 1] = qy
+            pull[i, 2] = qz
+            if p < 0:
+                continue
+            facc[i, 0] += qx
+            facc[i, 1] += qy
+            facc[i, 2] += qz
+            if first <= p < last:
+                facc[p, 0] -= qx
+                facc[p, 1] -= qy
+                facc[p, 2] -= qz
+            else:
+                outbox[b, sent, 0] = p
+                outbox[b, sent, 1] = qx
+                outbox[b, sent, 2] = qy
+                outbox[b, sent, 3] = qz
+                sent += 1
+    outcount[b] = sent
 
 
-@nb.njit(cache=True)
-def _pair_rows_per_pair(b, cells, nlist, renewal, step, ip, fp):
-    """:func:`_pair_block` under ``per_pair``: every slot's contact and active force.
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _pulls(g, m, ring):
+    """:func:`cell_pull` of the m gathered cells of ``g`` into its force rows; ``ring`` is a
+    constant in each copy. Coincident centres pull with zero force (the rows flag them)."""
+    for q in range(m):
+        fx, fy, fz = cell_pull(
+            g[_G_DX, q], g[_G_DY, q], g[_G_DZ, q], g[_G_D2, q], g[_G_RI, q], g[_G_RP, q],
+            g[_G_IRI, q], g[_G_IRP, q], g[_G_LO, q] > 0.0, g[_G_AMP, q], g[_G_F1, q],
+            g[_G_F2, q], g[_G_F3, q], g[_G_U, q], ring,
+        )  # fmt: skip
+        live = g[_G_D2, q] > 0.0
+        g[_G_FX, q] = fx if live else 0.0
+        g[_G_FY, q] = fy if live else 0.0
+        g[_G_FZ, q] = fz if live else 0.0
 
-    pstate[k] = (birth step or -1, epoch, next renewal step),
-    pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the higher
-    original index pulls.
+
+@nb.njit(cache=True, error_model="numpy")
+def _pair_block(b, cells, nlist, renewal, step, prm):
+    """The rows of block b under ``per_pair``: contact forces and every contact's pull.
+
+    Each pair's state is kept in both its cells' rows, and both rows renew it the same
+    way at the same step (its draws are keyed on the pair's original indices, birth and
+    epoch), so each row computes the pair's pull by itself: the two rows add it with
+    opposite signs. pstate[k] = (birth step or -1, epoch, next renewal step),
+    pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the
+    higher original index pulls.
     """
-    pos, _ref, radii, inv_r, ids, _force, _disp2, status, _wall_fz, _pull, _keys = cells
-    offsets, neighbors, _t_off, _t_src, blocks, acc_base, _span, _cover, acc = nlist[:9]
-    pstate, pfstate, _cstate, _cfstate = renewal
-    seed = ip[IP_SEED]
+    pos, radii, inv_r, ids, status, facc = (
+        cells[0],
+        cells[2],
+        cells[3],
+        cells[4],
+        cells[7],
+        cells[11],
+    )
+    offsets, neighbors, blocks = nlist[0], nlist[1], nlist[2]
+    pstate, pfstate = renewal[0], renewal[1]
+    seed = prm.seed
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
-    ring = ip[IP_RING]
-    periodic = ip[IP_PERIODIC] == 1
-    box = fp[FP_BOX]
-    adhesion = fp[FP_ADHESION]
-    amplitude = fp[FP_AMPLITUDE]
-    max_overlap = fp[FP_MAX_OVERLAP]
-    law = ip[IP_CONTACT_LAW]
-    base = acc_base[b]
+    ring = prm.ring
     for i in range(blocks[b], blocks[b + 1]):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
+        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm)
+        if bad > 0:
+            status[i] = OVERLAP
         ri = radii[i]
-        si_x = np.int64(0)
-        si_y = np.int64(0)
-        si_z = np.int64(0)
         for k in range(offsets[i], offsets[i + 1]):
             j = np.int64(neighbors[k])
-            dx = min_image(pos[j, 0] - xi, periodic, box)
-            dy = min_image(pos[j, 1] - yi, periodic, box)
-            dz = min_image(pos[j, 2] - zi, periodic, box)
-            d2 = dx * dx + dy * dy + dz * dz
+            dx, dy, dz, d2 = _difference(pos, i, j, prm)
             rj = radii[j]
             rs = ri + rj
-            touch = d2 < rs * rs
-            if not touch:
+            if d2 >= rs * rs:
                 pstate[k, 0] = -1
                 continue
-            if d2 == 0.0:
-                status[i] = OVERLAP
-                d2 = 1e-300
-                dx = 1e-150
-            d = math.sqrt(d2)
+            d = math.sqrt(max(d2, _TINY))
             inv_d = 1.0 / d
-            delta = rs - d
-            if delta > max_overlap:
-                status[i] = OVERLAP
-            nx = dx * inv_d
-            ny = dy * inv_d
-            nz = dz * inv_d
-            fc = contact_force(delta, adhesion, law)
-            fx = fc * nx
-            fy = fc * ny
-            fz = fc * nz
-            if not (abs(fx) < FIXED_LIMIT and abs(fy) < FIXED_LIMIT and abs(fz) < FIXED_LIMIT):
-                status[i] = NON_FINITE
-                fx = 0.0
-                fy = 0.0
-                fz = 0.0
-            gx = _fixed(fx)
-            gy = _fixed(fy)
-            gz = _fixed(fz)
             i_lo = ids[i] < ids[j]
             lo_id = ids[i] if i_lo else ids[j]
             hi_id = ids[j] if i_lo else ids[i]
@@ -579,198 +820,110 @@ def _pair_rows_per_pair(b, cells, nlist, renewal, step, ip, fp):
                     pstate[k, 1] += 1
             if renew:
                 key = hash_key(seed, lo_id, hi_id, pstate[k, 0], pstate[k, 1])
-                pstate[k, 2] = step + window_steps(key, step, ip, fp)
-                amp, f1, f2, f3 = _draw(key, amplitude, True, ring)
+                pstate[k, 2] = step + window_steps(key, step, prm)
+                amp, f1, f2, f3 = _draw(key, prm.amplitude, True, ring)
                 pfstate[k, 0] = amp
                 pfstate[k, 1] = f1
                 pfstate[k, 2] = f2
                 pfstate[k, 3] = f3
             amp = pfstate[k, 0]
-            if amp != 0.0:
-                qx, qy, qz = pair_pull(
-                    nx, ny, nz, d, inv_d, ri, rj, inv_r[i], inv_r[j], i_lo, lo_id, hi_id,
-                    pfstate[k, 0], pfstate[k, 1], pfstate[k, 2], pfstate[k, 3],
-                    ring, seed_h, step,
-                )  # fmt: skip
-                if abs(qx) < FIXED_LIMIT and abs(qy) < FIXED_LIMIT and abs(qz) < FIXED_LIMIT:
-                    # the same integer, negated, whichever cell is lo: int64(−x) = −int64(x)
-                    if i_lo:
-                        gx += _fixed(qx)
-                        gy += _fixed(qy)
-                        gz += _fixed(qz)
-                    else:
-                        gx -= _fixed(qx)
-                        gy -= _fixed(qy)
-                        gz -= _fixed(qz)
+            if amp == 0.0 or d2 == 0.0:
+                continue
+            qx, qy, qz = pair_pull(
+                dx * inv_d, dy * inv_d, dz * inv_d, d, inv_d, ri, rj, inv_r[i], inv_r[j],
+                i_lo, lo_id, hi_id, amp, pfstate[k, 1], pfstate[k, 2], pfstate[k, 3],
+                ring, seed_h, step,
+            )  # fmt: skip
+            if abs(qx) < FIXED_LIMIT and abs(qy) < FIXED_LIMIT and abs(qz) < FIXED_LIMIT:
+                # the pull on lo; the same integer, negated, in the other cell's row
+                if i_lo:
+                    sx += _fixed(qx)
+                    sy += _fixed(qy)
+                    sz += _fixed(qz)
                 else:
-                    status[i] = NON_FINITE
-            si_x += gx
-            si_y += gy
-            si_z += gz
-            acc[base + j, 0] -= gx
-            acc[base + j, 1] -= gy
-            acc[base + j, 2] -= gz
-        acc[base + i, 0] += si_x
-        acc[base + i, 1] += si_y
-        acc[base + i, 2] += si_z
+                    sx -= _fixed(qx)
+                    sy -= _fixed(qy)
+                    sz -= _fixed(qz)
+            elif status[i] == OK:
+                status[i] = NON_FINITE
+        facc[i, 0] = sx
+        facc[i, 1] = sy
+        facc[i, 2] = sz
 
 
-@nb.njit(cache=True)
-def _pair_block(b, cells, nlist, renewal, step, ip, fp):
-    """Forces of block b's pair slots (i, j > i), in fixed point, into its accumulator.
+@nb.njit(cache=True, error_model="numpy")
+def _force_block(b, cells, nlist, renewal, step, prm):
+    """All forces on block b's cells but the reactions other blocks send: the rows, and
+    (``per_cell``) the pulls. A block reads positions and its own cells' state, and
+    writes only its own cells and its outbox. ``b`` is an int64 in every caller, so that
+    numba compiles each block kernel once."""
+    if prm.scope == SCOPE_PER_PAIR:
+        _pair_block(b, cells, nlist, renewal, step, prm)
+        return
+    _rows_block(b, cells, nlist, renewal, step, prm)
+    if prm.scope == SCOPE_PER_CELL:
+        _cell_block(b, cells, nlist, renewal, step, prm)
+    else:
+        nlist[4][b] = 0
 
-    Block b adds the force on cell x into ``acc[acc_base[b] + x]``. Without per-pair
-    state (passive and ``per_cell``) a row runs in two stages: a branch-free distance
-    test over its slots that keeps the contacts (about half the slots) in a short buffer,
-    then the contact forces of those alone, so that the square root and the division are
-    paid per contact, not per slot (an unpredictable branch per slot costs more than
-    both). The instability checks are folded into the row: the largest overlap and the
-    smallest distance of its contacts. Under ``per_cell`` the row's cell renews here when
-    due (:func:`_renew`), from the contacts just found. ``per_pair``:
-    :func:`_pair_rows_per_pair`.
+
+# -- the move pass ---------------------------------------------------------------------------
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _move_block(b, cells, nlist, prm, wall, dt):
+    """Block b's cells: the reactions other blocks sent them, walls, and the Euler move.
+
+    bstats[b] = (largest squared displacement since the build, first cell with a bad
+    status or -1, Σ bottom-wall z force, Σ top-wall z force), the wall sums in fixed
+    point (order-independent).
     """
-    pos, _ref, radii, _inv_r, _ids, _force, _disp2, status, _wall_fz, _pull, _keys = cells
-    offsets, neighbors, _t_off, _t_src, blocks, acc_base, _span, _cover, acc = nlist[:9]
-    periodic = ip[IP_PERIODIC] == 1
-    box = fp[FP_BOX]
-    adhesion = fp[FP_ADHESION]
-    max_overlap = fp[FP_MAX_OVERLAP]
-    law = ip[IP_CONTACT_LAW]
-    renews = ip[IP_SCOPE] == 2
-    cstate = renewal[2]
-    base = acc_base[b]
+    pos, ref_pos, radii, force, disp2, status, wall_fz, facc = (
+        cells[0],
+        cells[1],
+        cells[2],
+        cells[5],
+        cells[6],
+        cells[7],
+        cells[8],
+        cells[11],
+    )
+    blocks, outbox, outcount, bstats = nlist[2], nlist[3], nlist[4], nlist[5]
     first = blocks[b]
     last = blocks[b + 1]
-    longest = 0
-    for i in range(first, last):
-        longest = max(longest, offsets[i + 1] - offsets[i])
-    near = np.empty(longest + 1, dtype=np.int64)
-    for i in range(first, last):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
-        ri = radii[i]
-        c = 0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = np.int64(neighbors[k])
-            dx = min_image(pos[j, 0] - xi, periodic, box)
-            dy = min_image(pos[j, 1] - yi, periodic, box)
-            dz = min_image(pos[j, 2] - zi, periodic, box)
-            rs = ri + radii[j]
-            near[c] = j
-            c += np.int64(dx * dx + dy * dy + dz * dz < rs * rs)
-        if renews and step >= cstate[i, 2]:
-            _renew(i, near, c, cells, nlist, renewal, step, ip, fp)
-        si_x = np.int64(0)
-        si_y = np.int64(0)
-        si_z = np.int64(0)
-        worst = 0.0  # largest overlap of the row
-        closest = np.inf  # smallest squared distance of the row
-        for m in range(c):
-            j = near[m]
-            dx = min_image(pos[j, 0] - xi, periodic, box)
-            dy = min_image(pos[j, 1] - yi, periodic, box)
-            dz = min_image(pos[j, 2] - zi, periodic, box)
-            d2 = dx * dx + dy * dy + dz * dz
-            closest = min(closest, d2)
-            d2 = max(d2, 1e-300)  # coincident centres: a zero force, flagged below
-            rs = ri + radii[j]
-            d = math.sqrt(d2)
-            inv_d = 1.0 / d
-            delta = rs - d
-            worst = max(worst, delta)
-            nx = dx * inv_d
-            ny = dy * inv_d
-            nz = dz * inv_d
-            fc = contact_force(delta, adhesion, law)
-            gx = _fixed(fc * nx)
-            gy = _fixed(fc * ny)
-            gz = _fixed(fc * nz)
-            si_x += gx
-            si_y += gy
-            si_z += gz
-            acc[base + j, 0] -= gx
-            acc[base + j, 1] -= gy
-            acc[base + j, 2] -= gz
-        acc[base + i, 0] += si_x
-        acc[base + i, 1] += si_y
-        acc[base + i, 2] += si_z
-        if worst > max_overlap or closest == 0.0:
-            status[i] = OVERLAP
-        elif worst >= CONTACT_LIMIT:  # the engine refuses Γ >= CONTACT_LIMIT
-            status[i] = NON_FINITE
-
-
-@nb.njit(cache=True)
-def _block_forces(b, cells, nlist, renewal, step, ip, fp):
-    """All forces of block b into its accumulator, passive and ``per_cell`` scopes: its
-    pair slots (and this step's renewals), then the pulls of its cells. A block reads
-    only positions and its own cells' state, and writes only its own accumulator and
-    cells, so blocks need no barrier between the two. ``b`` is an int64 in every caller,
-    so that numba compiles each block kernel once."""
-    _pair_block(b, cells, nlist, renewal, step, ip, fp)
-    if ip[IP_SCOPE] == 2:
-        _cell_block(b, cells, nlist, renewal, step, ip, fp)
-
-
-@nb.njit(cache=True, parallel=True)
-def force_pass(cells, nlist, renewal, step, ip, fp):
-    """:func:`_block_forces` of every block, in parallel (one thread-pool launch)."""
-    blocks = nlist[4]
-    for b in nb.prange(blocks.shape[0] - 1):
-        _block_forces(np.int64(b), cells, nlist, renewal, step, ip, fp)
-
-
-@nb.njit(cache=True, parallel=True)
-def force_pass_pairs(cells, nlist, renewal, step, ip, fp):
-    """:func:`_pair_rows_per_pair` of every block, in parallel (``per_pair``)."""
-    blocks = nlist[4]
-    for b in nb.prange(blocks.shape[0] - 1):
-        _pair_rows_per_pair(np.int64(b), cells, nlist, renewal, step, ip, fp)
-
-
-@nb.njit(cache=True)
-def _gather_block(b, cells, nlist, ip, fp, dt):
-    """One block (a contiguous range of cells) of :func:`gather_pass`."""
-    pos, ref_pos, radii, _inv_r, _ids, force, disp2, status, wall_fz, _pull, _keys = cells
-    _offsets, _neighbors, _t_off, _t_src, blocks, acc_base, span, cover, acc, bstats = nlist[:10]
-    walls = ip[IP_WALLS] == 1
-    law = ip[IP_WALL_LAW]
-    max_disp2 = fp[FP_MAX_DISP] * fp[FP_MAX_DISP]
-    first = 0.0
-    second = 0.0
+    for a in range(blocks.shape[0] - 1):
+        if a == b:
+            continue
+        for e in range(outcount[a]):
+            t = outbox[a, e, 0]
+            if first <= t < last:
+                facc[t, 0] -= outbox[a, e, 1]
+                facc[t, 1] -= outbox[a, e, 2]
+                facc[t, 2] -= outbox[a, e, 3]
+    walls = prm.walls == 1
+    law = prm.wall_law
+    max_disp2 = prm.max_disp * prm.max_disp
+    largest = 0.0
     bad = -1
     w_bot = np.int64(0)
     w_top = np.int64(0)
-    for i in range(blocks[b], blocks[b + 1]):
-        sx = np.int64(0)
-        sy = np.int64(0)
-        sz = np.int64(0)
-        for c in range(cover[b, 0], cover[b, 1] + 1):
-            if span[c, 0] <= i < span[c, 1]:
-                m = acc_base[c] + i
-                sx += acc[m, 0]
-                sy += acc[m, 1]
-                sz += acc[m, 2]
-                acc[m, 0] = 0
-                acc[m, 1] = 0
-                acc[m, 2] = 0
-        fx = sx * FIXED_INV
-        fy = sy * FIXED_INV
-        fz = sz * FIXED_INV
+    for i in range(first, last):
+        fx = facc[i, 0] * FIXED_INV
+        fy = facc[i, 1] * FIXED_INV
+        fz = facc[i, 2] * FIXED_INV
+        x = pos[0, i]
+        y = pos[1, i]
+        z = pos[2, i]
         if walls:
-            x = pos[i, 0]
-            y = pos[i, 1]
-            z = pos[i, 2]
             bx, by, bz = wall_force_on_cell(
                 x,
                 y,
                 z,
                 radii[i],
-                fp[FP_WALL_BOTTOM],
-                fp[FP_WALL_RADIUS],
-                fp[FP_WALL_SPACING],
-                fp[FP_WALL_STIFFNESS],
+                wall[WALL_BOTTOM],
+                prm.wall_radius,
+                prm.wall_spacing,
+                prm.wall_stiffness,
                 law,
             )
             tx, ty, tz = wall_force_on_cell(
@@ -778,10 +931,10 @@ def _gather_block(b, cells, nlist, ip, fp, dt):
                 y,
                 z,
                 radii[i],
-                fp[FP_WALL_TOP],
-                fp[FP_WALL_RADIUS],
-                fp[FP_WALL_SPACING],
-                fp[FP_WALL_STIFFNESS],
+                wall[WALL_TOP],
+                prm.wall_radius,
+                prm.wall_spacing,
+                prm.wall_stiffness,
                 law,
             )
             fx += bx + tx
@@ -799,173 +952,182 @@ def _gather_block(b, cells, nlist, ip, fp, dt):
         my = dt * fy
         mz = dt * fz
         m2 = mx * mx + my * my + mz * mz
-        pos[i, 0] += mx
-        pos[i, 1] += my
-        pos[i, 2] += mz
+        x += mx
+        y += my
+        z += mz
+        pos[0, i] = x
+        pos[1, i] = y
+        pos[2, i] = z
         # A non-finite position (set from outside) is in contact with nothing, so no force
         # shows it: the move does (inf − inf and NaN are not finite).
-        if not math.isfinite(m2 + pos[i, 0] + pos[i, 1] + pos[i, 2]):
+        if not math.isfinite(m2 + x + y + z):
             status[i] = NON_FINITE
         elif m2 > max_disp2:
             status[i] = DISPLACEMENT
         if status[i] != OK and bad < 0:
             bad = i
-        ex = pos[i, 0] - ref_pos[i, 0]
-        ey = pos[i, 1] - ref_pos[i, 1]
-        ez = pos[i, 2] - ref_pos[i, 2]
+        ex = x - ref_pos[0, i]
+        ey = y - ref_pos[1, i]
+        ez = z - ref_pos[2, i]
         e2 = ex * ex + ey * ey + ez * ez
         disp2[i] = e2
-        if e2 > second:
-            if e2 > first:
+        largest = max(largest, e2)
+    bstats[b, B_MAX_DISP2] = largest
+    bstats[b, B_BAD] = bad
+    bstats[b, B_WALL_BOTTOM] = w_bot * WALL_INV
+    bstats[b, B_WALL_TOP] = w_top * WALL_INV
+
+
+# -- steps -----------------------------------------------------------------------------------
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _two_largest(disp2):
+    """The largest and second largest of ``disp2``."""
+    first = 0.0
+    second = 0.0
+    for i in range(disp2.shape[0]):
+        v = disp2[i]
+        if v > second:
+            if v > first:
                 second = first
-                first = e2
+                first = v
             else:
-                second = e2
-    bstats[b, 0] = first
-    bstats[b, 1] = second
-    bstats[b, 2] = bad
-    bstats[b, 3] = w_bot * WALL_INV
-    bstats[b, 4] = w_top * WALL_INV
+                second = v
+    return first, second
 
 
-@nb.njit(cache=True, parallel=True)
-def gather_pass(cells, nlist, ip, fp, dt):
-    """Sum each cell's accumulator entries (and clear them), add walls, move by dt·F.
-
-    Per block b: bstats[b] = (largest, second largest squared displacement since the
-    build, first cell with a bad status or -1, Σ bottom-wall z force, Σ top-wall z force),
-    the wall sums in fixed point (order-independent).
-    """
-    blocks = nlist[4]
-    for b in nb.prange(blocks.shape[0] - 1):
-        _gather_block(np.int64(b), cells, nlist, ip, fp, dt)
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _after_step(t, cells, nlist, prm, wall, wall_log):
+    """The checks after step t: (code, cell) of an unstable cell, or (-1, -1) when the
+    step is fine and the list holds, or (OK, -1) when the list must be rebuilt. With walls,
+    logs the step and moves the top wall."""
+    status, disp2 = cells[7], cells[6]
+    bstats = nlist[5]
+    largest = 0.0
+    f_bottom = 0.0
+    f_top = 0.0
+    for b in range(bstats.shape[0]):
+        if bstats[b, B_BAD] >= 0:
+            i = int(bstats[b, B_BAD])
+            return np.int64(status[i]), np.int64(i)
+        largest = max(largest, bstats[b, B_MAX_DISP2])
+        f_bottom -= bstats[b, B_WALL_BOTTOM]
+        f_top -= bstats[b, B_WALL_TOP]
+    if prm.walls == 1:
+        wall_log[t, 0] = wall[WALL_TOP]
+        wall_log[t, 1] = f_top
+        wall_log[t, 2] = f_bottom
+        z_new = wall[WALL_TOP] - prm.wall_speed * prm.dt
+        wall[WALL_TOP] = max(z_new, prm.wall_target)
+    # The list stays valid while no pair can have closed by more than the skin:
+    # |Δr_i − Δr_j| <= (largest + second largest displacement since the build). The
+    # second largest is looked for only when twice the largest exceeds the skin.
+    if 2.0 * math.sqrt(largest) > prm.skin:
+        first, second = _two_largest(disp2)
+        if math.sqrt(first) + math.sqrt(second) > prm.skin:
+            return np.int64(OK), np.int64(-1)
+    return np.int64(-1), np.int64(-1)
 
 
 # The step's entry points, one per (scope family, threads): each compiles only what it
 # runs, so that a run on one block never compiles the parallel passes and a ``per_cell``
-# run never compiles the ``per_pair`` rows (together most of the engine's compile time).
-# ``compute_forces*``: one step's passes, forces into ``force`` and positions advanced by
-# dt·F; ``run_steps*``: up to ``nsteps`` steps (see :func:`run_steps`). The blocks of
-# the one-thread versions run one after the other: the result does not depend on how
-# many there are, nor on the version.
+# run never compiles the ``per_pair`` rows. ``compute_forces*``: one step's passes, forces
+# into ``force`` and positions advanced by dt·F; ``run_steps*``: up to ``nsteps`` steps,
+# stopping early when the list must be rebuilt (returns (steps done, status code, index of
+# the offending cell or -1); with walls, ``wall_log[t]`` gets (top-wall height, force of
+# the cells on the top wall, on the bottom wall), z components, for each step t done). The
+# blocks of the one-thread versions run one after the other: the result does not depend on
+# how many there are, nor on the version.
 
 
-@nb.njit(cache=True)
-def compute_forces(cells, nlist, renewal, step, ip, fp, dt):
+@nb.njit(cache=True, error_model="numpy")
+def compute_forces(cells, nlist, renewal, step, prm, wall, dt):
     """One step on the calling thread, passive and ``per_cell`` scopes."""
-    nblocks = nlist[4].shape[0] - 1
+    nblocks = nlist[2].shape[0] - 1
     for b in range(nblocks):
-        _block_forces(np.int64(b), cells, nlist, renewal, step, ip, fp)
+        _force_block(np.int64(b), cells, nlist, renewal, step, prm)
     for b in range(nblocks):
-        _gather_block(np.int64(b), cells, nlist, ip, fp, dt)
+        _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
-@nb.njit(cache=True)
-def compute_forces_pairs(cells, nlist, renewal, step, ip, fp, dt):
+@nb.njit(cache=True, error_model="numpy")
+def compute_forces_pairs(cells, nlist, renewal, step, prm, wall, dt):
     """One step on the calling thread, ``per_pair``."""
-    nblocks = nlist[4].shape[0] - 1
+    nblocks = nlist[2].shape[0] - 1
     for b in range(nblocks):
-        _pair_rows_per_pair(np.int64(b), cells, nlist, renewal, step, ip, fp)
+        _pair_block(np.int64(b), cells, nlist, renewal, step, prm)
     for b in range(nblocks):
-        _gather_block(np.int64(b), cells, nlist, ip, fp, dt)
+        _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
-@nb.njit(cache=True)
-def compute_forces_threaded(cells, nlist, renewal, step, ip, fp, dt):
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def compute_forces_threaded(cells, nlist, renewal, step, prm, wall, dt):
     """One step with the blocks on numba's threads (two launches), passive and ``per_cell``."""
-    force_pass(cells, nlist, renewal, step, ip, fp)
-    gather_pass(cells, nlist, ip, fp, dt)
+    nblocks = nlist[2].shape[0] - 1
+    for b in nb.prange(nblocks):
+        _force_block(np.int64(b), cells, nlist, renewal, step, prm)
+    for b in nb.prange(nblocks):
+        _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
-@nb.njit(cache=True)
-def compute_forces_pairs_threaded(cells, nlist, renewal, step, ip, fp, dt):
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def compute_forces_pairs_threaded(cells, nlist, renewal, step, prm, wall, dt):
     """One step with the blocks on numba's threads (two launches), ``per_pair``."""
-    force_pass_pairs(cells, nlist, renewal, step, ip, fp)
-    gather_pass(cells, nlist, ip, fp, dt)
+    nblocks = nlist[2].shape[0] - 1
+    for b in nb.prange(nblocks):
+        _pair_block(np.int64(b), cells, nlist, renewal, step, prm)
+    for b in nb.prange(nblocks):
+        _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
-@nb.njit(cache=True, inline="always")
-def _after_step(t, cells, nlist, ip, fp, wall_log):
-    """The checks after step t: (code, cell) of an unstable cell, or (-1, -1) when the
-    step is fine and the list holds, or (OK, -1) when the list must be rebuilt. With walls,
-    logs the step and moves the top wall."""
-    status = cells[7]
-    bstats = nlist[9]
-    first = 0.0
-    second = 0.0
-    f_bottom = 0.0
-    f_top = 0.0
-    for b in range(bstats.shape[0]):
-        if bstats[b, 2] >= 0:
-            i = int(bstats[b, 2])
-            return np.int64(status[i]), np.int64(i)
-        for v in (bstats[b, 0], bstats[b, 1]):
-            if v > second:
-                if v > first:
-                    second = first
-                    first = v
-                else:
-                    second = v
-        f_bottom -= bstats[b, 3]
-        f_top -= bstats[b, 4]
-    if ip[IP_WALLS] == 1:
-        wall_log[t, 0] = fp[FP_WALL_TOP]
-        wall_log[t, 1] = f_top
-        wall_log[t, 2] = f_bottom
-        z_new = fp[FP_WALL_TOP] - fp[FP_WALL_SPEED] * fp[FP_DT]
-        fp[FP_WALL_TOP] = max(z_new, fp[FP_WALL_TARGET])
-    # The list stays valid while no pair can have closed by more than the skin:
-    # |Δr_i − Δr_j| <= (largest + second largest displacement since the build).
-    if math.sqrt(first) + math.sqrt(second) > fp[FP_SKIN]:
-        return np.int64(OK), np.int64(-1)
-    return np.int64(-1), np.int64(-1)
-
-
-@nb.njit(cache=True)
-def run_steps(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
-    """Advance up to ``nsteps`` steps on the calling thread (passive and ``per_cell``);
-    stop early when the neighbour list must be rebuilt.
-
-    Returns (steps done, status code, index of the offending cell or -1). With walls,
-    ``wall_log[t]`` gets (top-wall height, force of the cells on the top wall, on the
-    bottom wall), z components, for each step t done (forces at the step's positions).
-    """
+@nb.njit(cache=True, error_model="numpy")
+def run_steps(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
+    """Advance up to ``nsteps`` steps on the calling thread (passive and ``per_cell``)."""
     for t in range(nsteps):
-        compute_forces(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
-        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        compute_forces(cells, nlist, renewal, step0 + t, prm, wall, prm.dt)
+        code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)
         if code >= OK:
             return t + (code == OK), code, cell
     return nsteps, OK, -1
 
 
-@nb.njit(cache=True)
-def run_steps_pairs(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
+@nb.njit(cache=True, error_model="numpy")
+def run_steps_pairs(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
     """:func:`run_steps` under ``per_pair``."""
     for t in range(nsteps):
-        compute_forces_pairs(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
-        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        compute_forces_pairs(cells, nlist, renewal, step0 + t, prm, wall, prm.dt)
+        code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)
         if code >= OK:
             return t + (code == OK), code, cell
     return nsteps, OK, -1
 
 
-@nb.njit(cache=True)
-def run_steps_threaded(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
-    """:func:`run_steps` with each step's blocks on numba's threads."""
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def run_steps_threaded(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
+    """:func:`run_steps` with each step's blocks on numba's threads (two launches a step)."""
+    nblocks = nlist[2].shape[0] - 1
     for t in range(nsteps):
-        compute_forces_threaded(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
-        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        for b in nb.prange(nblocks):
+            _force_block(np.int64(b), cells, nlist, renewal, step0 + t, prm)
+        for b in nb.prange(nblocks):
+            _move_block(np.int64(b), cells, nlist, prm, wall, prm.dt)
+        code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)
         if code >= OK:
             return t + (code == OK), code, cell
     return nsteps, OK, -1
 
 
-@nb.njit(cache=True)
-def run_steps_pairs_threaded(cells, nlist, renewal, step0, nsteps, ip, fp, wall_log):
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def run_steps_pairs_threaded(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
     """:func:`run_steps_pairs` with each step's blocks on numba's threads."""
+    nblocks = nlist[2].shape[0] - 1
     for t in range(nsteps):
-        compute_forces_pairs_threaded(cells, nlist, renewal, step0 + t, ip, fp, fp[FP_DT])
-        code, cell = _after_step(t, cells, nlist, ip, fp, wall_log)
+        for b in nb.prange(nblocks):
+            _pair_block(np.int64(b), cells, nlist, renewal, step0 + t, prm)
+        for b in nb.prange(nblocks):
+            _move_block(np.int64(b), cells, nlist, prm, wall, prm.dt)
+        code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)
         if code >= OK:
             return t + (code == OK), code, cell
     return nsteps, OK, -1
@@ -980,7 +1142,10 @@ STEPPERS = {
 }
 
 
-@nb.njit(cache=True, inline="always")
+# -- outside the step -------------------------------------------------------------------------
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _add_virial(w, kind, bin_i, bin_j, r, f):
     """Add r ⊗ f, half to each cell's bin."""
     for a in range(3):
@@ -990,8 +1155,8 @@ def _add_virial(w, kind, bin_i, bin_j, r, f):
             w[kind, bin_j, a, b] += h
 
 
-@nb.njit(cache=True)
-def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
+@nb.njit(cache=True, error_model="numpy")
+def pair_virial(cells, nlist, renewal, zbin, nbins, step, prm):
     """Σ over pair forces of (r_i − r_j) ⊗ f_i (f_i the force on i; K·R²), by z bin.
 
     Returns W (2, nbins, 3, 3): [0] contact forces, [1] active pulls. Each pair's term is
@@ -999,25 +1164,19 @@ def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
     ``step`` (call after a force evaluation at the current positions, as the step would
     make it); ``per_cell`` pulls are read from ``pull`` as the last evaluation left them.
     """
-    pos, _ref, radii, inv_r, ids, _force, _disp2, _status, _wall_fz, pull, _keys = cells
+    pos, radii, inv_r, ids, pull = cells[0], cells[2], cells[3], cells[4], cells[9]
     offsets, neighbors = nlist[0], nlist[1]
-    _pstate, pfstate, cstate, _cfstate = renewal
+    pfstate, cstate = renewal[1], renewal[2]
     w = np.zeros((2, nbins, 3, 3))
-    seed_h = mix64(np.uint64(ip[IP_SEED]) + _GOLDEN)
-    ring = ip[IP_RING]
-    scope = ip[IP_SCOPE]
-    periodic = ip[IP_PERIODIC] == 1
-    box = fp[FP_BOX]
-    adhesion = fp[FP_ADHESION]
-    law = ip[IP_CONTACT_LAW]
-    n = pos.shape[0]
+    seed_h = mix64(np.uint64(prm.seed) + _GOLDEN)
+    ring = prm.ring
+    n = radii.shape[0]
     for i in range(n):
         for k in range(offsets[i], offsets[i + 1]):
             j = np.int64(neighbors[k])
-            dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
-            dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
-            dz = min_image(pos[j, 2] - pos[i, 2], periodic, box)
-            d2 = dx * dx + dy * dy + dz * dz
+            if j < i:  # each pair once
+                continue
+            dx, dy, dz, d2 = _difference(pos, i, j, prm)
             rs = radii[i] + radii[j]
             if d2 >= rs * rs or d2 == 0.0:
                 continue
@@ -1026,11 +1185,10 @@ def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
             nx = dx * inv_d
             ny = dy * inv_d
             nz = dz * inv_d
-            delta = rs - d
-            fc = contact_force(delta, adhesion, law)
+            fc = contact_force(rs - d, prm.adhesion, prm.contact_law)
             r = (-dx, -dy, -dz)  # r_i − r_j
             _add_virial(w, 0, zbin[i], zbin[j], r, (fc * nx, fc * ny, fc * nz))
-            if scope == 1 and pfstate[k, 0] != 0.0:
+            if prm.scope == SCOPE_PER_PAIR and pfstate[k, 0] != 0.0:
                 i_lo = ids[i] < ids[j]
                 qx, qy, qz = pair_pull(
                     nx, ny, nz, d, inv_d, radii[i], radii[j], inv_r[i], inv_r[j], i_lo,
@@ -1040,107 +1198,40 @@ def pair_virial(cells, nlist, renewal, zbin, nbins, step, ip, fp):
                 )  # fmt: skip
                 sg = 1.0 if i_lo else -1.0
                 _add_virial(w, 1, zbin[i], zbin[j], r, (sg * qx, sg * qy, sg * qz))
-    if scope == 2:
+    if prm.scope == SCOPE_PER_CELL:
         for i in range(n):
             p = cstate[i, 0]
             if p < 0:
                 continue
-            r = (
-                -min_image(pos[p, 0] - pos[i, 0], periodic, box),
-                -min_image(pos[p, 1] - pos[i, 1], periodic, box),
-                -min_image(pos[p, 2] - pos[i, 2], periodic, box),
-            )
+            dx, dy, dz, _d2 = _difference(pos, i, p, prm)
             q = (pull[i, 0] * FIXED_INV, pull[i, 1] * FIXED_INV, pull[i, 2] * FIXED_INV)
-            _add_virial(w, 1, zbin[i], zbin[p], r, q)
+            _add_virial(w, 1, zbin[i], zbin[p], (-dx, -dy, -dz), q)
     return w
 
 
-@nb.njit(cache=True)
-def contact_energy(pos, radii, offsets, neighbors, adhesion, periodic, box, hertz=False):
-    """Σ over contacts of ½δ² − Γδ (Hertz: ⅖δ^{5/2} − Γδ), whose gradient is the contact force."""
+@nb.njit(cache=True, error_model="numpy")
+def contact_energy(pos, radii, offsets, neighbors, prm):
+    """Σ over contacts of :func:`contact_energy_term` (K·R²), each pair once."""
     e = 0.0
-    n = pos.shape[0]
+    n = radii.shape[0]
     for i in range(n):
         for k in range(offsets[i], offsets[i + 1]):
-            j = neighbors[k]
-            dx = min_image(pos[j, 0] - pos[i, 0], periodic, box)
-            dy = min_image(pos[j, 1] - pos[i, 1], periodic, box)
-            dz = min_image(pos[j, 2] - pos[i, 2], periodic, box)
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            delta = radii[i] + radii[j] - d
+            j = np.int64(neighbors[k])
+            if j < i:
+                continue
+            _dx, _dy, _dz, d2 = _difference(pos, i, j, prm)
+            delta = radii[i] + radii[j] - math.sqrt(d2)
             if delta > 0.0:
-                if hertz:
-                    e += 0.4 * delta * delta * math.sqrt(delta) - adhesion * delta
-                else:
-                    e += 0.5 * delta * delta - adhesion * delta
+                e += contact_energy_term(delta, prm.adhesion, prm.contact_law)
     return e
 
 
-@nb.njit(cache=True)
-def transpose(offsets, neighbors, n):
-    """For every cell j, the cells i < j whose half row holds j, ascending (counting sort)."""
-    t_offsets = np.zeros(n + 1, dtype=np.int64)
-    for k in range(neighbors.shape[0]):
-        t_offsets[neighbors[k] + 1] += 1
-    for j in range(n):
-        t_offsets[j + 1] += t_offsets[j]
-    fill = t_offsets[:-1].copy()
-    sources = np.empty(neighbors.shape[0], dtype=np.int32)
-    for i in range(n):
-        for k in range(offsets[i], offsets[i + 1]):
-            j = neighbors[k]
-            sources[fill[j]] = i
-            fill[j] += 1
-    return t_offsets, sources
-
-
-@nb.njit(cache=True)
-def block_layout(offsets, neighbors, t_offsets, t_sources, blocks):
-    """Accumulator layout of the blocks: block b covers cells [span[b, 0], span[b, 1]).
-
-    A block's range reaches every cell its pairs touch: the later cells of its half rows
-    and, through the transposed list (``per_cell``: a cell's pull acts on any contact),
-    the earlier ones. Returns (acc_base, span, cover, size): block b's entry of cell x is
-    ``acc_base[b] + x``; the blocks whose range reaches a cell of block b are
-    cover[b, 0] .. cover[b, 1].
-    """
-    nb_ = blocks.shape[0] - 1
-    span = np.empty((nb_, 2), dtype=np.int64)
-    acc_base = np.empty(nb_, dtype=np.int64)
-    cover = np.empty((nb_, 2), dtype=np.int64)
-    size = 0
-    transposed = t_sources.shape[0] > 0
-    for b in range(nb_):
-        lo = blocks[b]
-        top = blocks[b + 1]
-        for k in range(offsets[blocks[b]], offsets[blocks[b + 1]]):
-            top = max(top, np.int64(neighbors[k]) + 1)
-        if transposed:
-            for i in range(blocks[b], blocks[b + 1]):
-                if t_offsets[i + 1] > t_offsets[i]:  # sources ascending: the first is least
-                    lo = min(lo, np.int64(t_sources[t_offsets[i]]))
-        span[b, 0] = lo
-        span[b, 1] = top
-        acc_base[b] = size - lo
-        size += top - lo
-    for b in range(nb_):
-        first = b
-        last = b
-        for a in range(nb_):
-            if span[a, 0] < blocks[b + 1] and span[a, 1] > blocks[b]:
-                first = min(first, a)
-                last = max(last, a)
-        cover[b, 0] = first
-        cover[b, 1] = last
-    return acc_base, span, cover, size
-
-
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def permute_cells(perm, inv, pos, radii, ids, cstate, cfstate, force):
     """Put the per-cell arrays in the new order ``perm`` (new k holds old perm[k]).
 
-    Serial: a copy of ~10 ns per cell, less than one thread-pool launch (~50 µs) below
-    several thousand cells."""
+    ``pos`` is (3, N); the partner in ``cstate[:, 0]`` is renumbered. Serial: a copy of
+    ~10 ns per cell, shorter than waking the other threads below several thousand cells."""
     n = perm.shape[0]
     pos2 = np.empty_like(pos)
     radii2 = np.empty_like(radii)
@@ -1151,7 +1242,7 @@ def permute_cells(perm, inv, pos, radii, ids, cstate, cfstate, force):
     for k in range(n):
         o = perm[k]
         for c in range(3):
-            pos2[k, c] = pos[o, c]
+            pos2[c, k] = pos[c, o]
             cstate2[k, c] = cstate[o, c]
             force2[k, c] = force[o, c]
         for c in range(cfstate.shape[1]):
@@ -1163,14 +1254,15 @@ def permute_cells(perm, inv, pos, radii, ids, cstate, cfstate, force):
     return pos2, radii2, ids2, cstate2, cfstate2, force2
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, error_model="numpy", parallel=True)
 def carry_pair_state(old_offsets, old_neighbors, old_state, old_fstate, where, offsets, neighbors):
-    """Copy the state of pair slots from an old half list into a new one.
+    """Copy the state of pair slots from an old list into a new one.
 
     ``where[x]`` is the index in the old list's numbering of the new list's cell x (or -1
-    when it had none). Old rows must be sorted. ``old_state`` (P_old, 3) int64 holds
-    (birth step, epoch, next renewal step) and ``old_fstate`` (P_old, 3) float64 the
-    cached draw (amplitude, cos, sin). Slots new to the list start with birth -1.
+    when it had none). The old list may be full or half (lower index first); its rows
+    must be sorted. ``old_state`` (P_old, 3) int64 holds (birth step, epoch, next renewal
+    step) and ``old_fstate`` (P_old, N_DRAW) the cached draw. Slots new to the list start
+    with birth -1.
     """
     n = offsets.shape[0] - 1
     state = np.empty((neighbors.shape[0], 3), dtype=np.int64)
@@ -1186,15 +1278,15 @@ def carry_pair_state(old_offsets, old_neighbors, old_state, old_fstate, where, o
                 continue
             lo = min(a, b)
             hi = max(a, b)
-            s = lo_ = old_offsets[lo]
-            e = old_offsets[lo + 1]
+            s = np.int64(old_offsets[lo])
+            e = np.int64(old_offsets[lo + 1])
             while s < e:  # binary search of hi in the sorted old row lo
                 m = (s + e) // 2
                 if old_neighbors[m] < hi:
                     s = m + 1
                 else:
                     e = m
-            if s < old_offsets[lo + 1] and old_neighbors[s] == hi and s >= lo_:
+            if s < np.int64(old_offsets[lo + 1]) and old_neighbors[s] == hi:
                 for c in range(3):
                     state[k, c] = old_state[s, c]
                 for c in range(old_fstate.shape[1]):

@@ -17,10 +17,10 @@ import numpy as np
 
 from activetissue import _checks
 from activetissue.errors import UserError
-from activetissue.presets import DEFAULT_PRESET, load_preset, preset_names
+from activetissue.presets import DEFAULT_PRESET, known_presets, load_preset, preset_model
 
 ACTIVE_SCOPES = ("per_pair", "per_cell")
-XI_NORMALIZATIONS = ("unit_variance", "chi", "unit_mean")
+XI_NORMALIZATIONS = ("chi", "unit_variance", "unit_mean")
 RENEWAL_RULES = ("deterministic", "poisson")
 BOUNDARIES = ("free", "periodic")
 WIDTH_READINGS = ("full", "half")
@@ -50,8 +50,9 @@ CHI3_SD = math.sqrt(3.0 - CHI3_MEAN**2)  # ≈ 0.6734
 def xi_scale(normalization: str) -> float:
     """Factor that turns a χ₃ draw into ξ for the given normalisation.
 
-    ``unit_variance`` (default, the paper's "unit variance"): ξ = χ₃/sd(χ₃), mean ≈ 2.370;
-    ``chi``: ξ = χ₃, mean ≈ 1.596; ``unit_mean``: ξ = χ₃/mean(χ₃).
+    ``chi`` (default, the textbook chi distribution with k = 3): ξ = χ₃, mean ≈ 1.596;
+    ``unit_variance`` (the paper's words "unit variance"): ξ = χ₃/sd(χ₃), mean ≈ 2.370;
+    ``unit_mean``: ξ = χ₃/mean(χ₃). The three are the same model with σ rescaled.
     """
     if normalization == "unit_variance":
         return 1.0 / CHI3_SD
@@ -101,8 +102,11 @@ class ModelParameters:
     contact_law : {"harmonic", "hertz"}
         Repulsion of the DMT contact force: ``harmonic`` (default, the paper's), magnitude
         δ − Γ; ``hertz``, δ^{3/2} − Γ (the same constant DMT adhesion Γ, the same units).
-    xi_normalization : {"unit_variance", "chi", "unit_mean"}
-        Normalisation of the chi-distributed (k = 3) magnitude ξ.
+    xi_normalization : {"chi", "unit_variance", "unit_mean"}
+        Normalisation of the chi-distributed (k = 3) magnitude ξ: ``chi`` (default), ξ = χ₃,
+        the reading under which the paper's Table 1 comes closest to its reported dynamics
+        (docs/reproduction.md); ``unit_variance``, χ₃/sd(χ₃) (σ × 1.485);
+        ``unit_mean``, χ₃/mean(χ₃) (σ × 0.627).
     renewal : {"deterministic", "poisson"}
         ``deterministic`` (default): renewal every round(p_t/dt) steps, with a random
         phase for contacts present at step 0. ``poisson``: renewal with probability
@@ -131,7 +135,7 @@ class ModelParameters:
     active_scope: str = DEFAULT_SCOPE
     ring_point: str = DEFAULT_RING_POINT
     contact_law: str = "harmonic"
-    xi_normalization: str = "unit_variance"
+    xi_normalization: str = "chi"
     renewal: str = "deterministic"
     boundary: str = "free"
     box_length: float | None = None
@@ -201,12 +205,15 @@ class ModelParameters:
         )
 
     def preset(self) -> str | None:
-        """Name of the shipped preset these parameters are (every preset value equal, every
-        other key at its default), or None for a custom set."""
+        """Name of the preset these parameters are (every preset value equal, every other key
+        at its default): the one :meth:`from_dict` was given, while they are still its, else
+        the first of :func:`~activetissue.presets.known_presets` (the shipped presets, then
+        the preset files read in this process by their paths); None for a custom set."""
         base = {f.name: getattr(type(self)(), f.name) for f in fields(self)}
         mine = self.to_dict()
-        for name in preset_names():
-            values = {**base, **load_preset(name).model}
+        named = self.__dict__.get("_preset")
+        for name in (named, *known_presets()) if named is not None else known_presets():
+            values = {**base, **preset_model(name)}
             if all(mine[k] == values[k] for k in mine):
                 return name
         return None
@@ -225,10 +232,15 @@ class ModelParameters:
         known = {f.name: f for f in fields(cls)}
         data = dict(data)
         kwargs: dict[str, Any] = {}
+        name = None
         if "preset" in data:
             name = data.pop("preset")
             if name is not None:
-                kwargs.update(load_preset(name).model)
+                preset = load_preset(name).model
+                for key in preset:
+                    if key not in known:
+                        raise UserError(f"model.preset: {name}: unknown model key {key!r}")
+                kwargs.update(preset)
         for key, value in data.items():
             if key not in known:
                 raise UserError(
@@ -236,7 +248,12 @@ class ModelParameters:
                 )
             default = getattr(cls(), key)
             kwargs[key] = _coerce(f"model.{key}", value, default, key)
-        return cls(**kwargs)
+        params = cls(**kwargs)
+        if kwargs and name is not None:
+            # Which preset was named (two presets may hold the same values: a file written
+            # from a shipped one); not a field, so records, equality and hashes ignore it.
+            object.__setattr__(params, "_preset", name)
+        return params
 
 
 def _coerce(name: str, value: Any, default: Any, key: str) -> Any:

@@ -53,7 +53,7 @@ _C6 = -1.13596475577881948265e-11
 _TWO_PI = 2.0 * math.pi
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def mix64(z: np.uint64) -> np.uint64:
     """SplitMix64 finaliser: a bijective avalanche mix of a 64-bit word."""
     z = (z ^ (z >> _S30)) * _M1
@@ -61,7 +61,7 @@ def mix64(z: np.uint64) -> np.uint64:
     return z ^ (z >> _S31)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def hash_key(seed: int, a: int, b: int, c: int, d: int) -> np.uint64:
     """Hash of a key of four signed 64-bit words under a seed."""
     h = mix64(np.uint64(seed) + _GOLDEN)
@@ -72,14 +72,14 @@ def hash_key(seed: int, a: int, b: int, c: int, d: int) -> np.uint64:
     return h
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def uniform(key: np.uint64, stream: int) -> float:
     """A uniform draw in the open interval (0, 1) from stream ``stream`` of ``key``."""
     z = mix64(key ^ (np.uint64(stream) * _GOLDEN))
     return (float(z >> _S11) + 0.5) * _INV53
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def sincos_turn(u: float) -> tuple[float, float]:
     """(cos 2πu, sin 2πu) for u in [0, 1], within two ulps of the libm values.
 
@@ -88,7 +88,7 @@ def sincos_turn(u: float) -> tuple[float, float]:
     and two short polynomials side by side, about half the cost of ``math.cos`` plus
     ``math.sin``. Branch-free, and the same IEEE result in every compiled context.
     """
-    q = math.floor(4.0 * u + 0.5)
+    q = np.floor(4.0 * u + 0.5)  # a float: no conversion to an integer and back
     x = (u - 0.25 * q) * _TWO_PI
     z = x * x
     r = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))
@@ -98,13 +98,13 @@ def sincos_turn(u: float) -> tuple[float, float]:
     c = w + (
         ((1.0 - w) - hz) + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
     )
-    k = int(q) & 3
-    cos_t = c if k == 0 else (-s if k == 1 else (-c if k == 2 else s))
-    sin_t = s if k == 0 else (c if k == 1 else (-s if k == 2 else -c))
+    k = q - 4.0 * np.floor(0.25 * q)  # the quarter turn, 0 to 3, as a float
+    cos_t = c if k == 0.0 else (-s if k == 1.0 else (-c if k == 2.0 else s))
+    sin_t = s if k == 0.0 else (c if k == 1.0 else (-s if k == 2.0 else -c))
     return cos_t, sin_t
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def chi3(key: np.uint64) -> float:
     """A χ₃ draw (norm of three unit normals) from four uniforms, one log and one cosine.
 
@@ -121,7 +121,7 @@ def chi3(key: np.uint64) -> float:
     return math.sqrt(-2.0 * math.log(u1 * u2) * beta)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def geometric_steps(key: np.uint64, p: float) -> int:
     """Window length in steps for renewal with probability ``p`` per step (>= 1)."""
     if p >= 1.0:
@@ -131,7 +131,7 @@ def geometric_steps(key: np.uint64, p: float) -> int:
     return max(1, int(k))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def draw_uniforms(seed: int, a: np.ndarray, b: np.ndarray, c: int, d: int, stream: int):
     """Vectorised uniforms for keys (seed, a[k], b[k], c, d); used by tests."""
     out = np.empty(a.shape[0])
@@ -140,7 +140,7 @@ def draw_uniforms(seed: int, a: np.ndarray, b: np.ndarray, c: int, d: int, strea
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def draw_chi3(seed: int, a: np.ndarray, c: int, d: int):
     """Vectorised χ₃ draws for keys (seed, a[k], 0, c, d); used by tests."""
     out = np.empty(a.shape[0])

@@ -96,7 +96,7 @@ class Walls:
         return np.column_stack([x[keep], y[keep], np.full(keep.sum(), z)])
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def wall_force_on_cell(x, y, z, r_cell, z_wall, r_wall, spacing, stiffness, law):
     """Force (fx, fy, fz) of one lattice wall at height ``z_wall`` on a cell (K·R).
 

@@ -2,7 +2,8 @@
 
 The computing is :mod:`activetissue.analysis.glassy`; this module reads the input, makes the
 figures (:mod:`activetissue.plots.dynamics`) and writes ``summary.json``, ``msd.csv``,
-``events.csv``, ``gofr.csv`` and the figures, each atomically. The settings are an
+``events.csv``, ``gofr.csv`` and the figures, each atomically (and removes those of an
+earlier analysis in the folder that this one does not write). The settings are an
 :class:`~activetissue.pipelines.analysis_options.AnalysisOptions`, recorded in the summary.
 """
 
@@ -33,6 +34,7 @@ from activetissue.io.jsonio import atomic_write, json_clean
 from activetissue.io.tracks import Tracks, read_tracks
 from activetissue.pipelines.analysis_options import AnalysisOptions
 from activetissue.plots.dynamics import (
+    FORMATS,
     plot_alpha2,
     plot_msd,
     plot_pair_correlation,
@@ -43,6 +45,17 @@ from activetissue.units import normalize_unit, parse_quantity, quantity_dict, to
 
 if TYPE_CHECKING:
     from activetissue.io.trajectory import Trajectory
+
+
+FIGURES = ("msd", "alpha2", "gofr")
+"""The stems of an analysis's figures (``msd.png``, …)."""
+OPTIONAL_OUTPUTS = (
+    "events.csv",
+    "gofr.csv",
+    *(f"{stem}.{fmt}" for stem in FIGURES for fmt in FORMATS),
+)
+"""What an analysis may write besides summary.json and msd.csv: what it did not write this
+time is removed from its folder."""
 
 
 def dynamics_figures(result: AnalysisResult, tracks_time_unit: str, length_unit: str) -> dict:
@@ -358,9 +371,16 @@ def _write_outputs(
     if result.gofr is not None:
         atomic_write(out / "gofr.csv", lambda fh: result.gofr.to_csv(fh, index=False))
         outputs["gofr.csv"] = {"r": "R", "g": "1", "counts": "1"}
+    written = {"msd.csv", *outputs}
     for stem, fig in figures.items():
         outputs[stem] = [path.name for path in save_figure(fig, out, stem, formats)]
+        written.update(outputs[stem])
     summary["outputs"] = outputs
     summary = json_clean(summary)
     atomic_write(out / "summary.json", lambda fh: json.dump(summary, fh, indent=2))
+    # An earlier analysis's tables and figures that this one did not write (no events, a
+    # figure in another format) would read as this one's.
+    for name in OPTIONAL_OUTPUTS:
+        if name not in written:
+            (out / name).unlink(missing_ok=True)
     return summary

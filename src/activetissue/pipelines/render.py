@@ -20,6 +20,7 @@ import pandas as pd
 from activetissue.errors import UserError
 from activetissue.io.jsonio import atomic_path, json_clean
 from activetissue.io.movie import parse_interval, parse_lengths
+from activetissue.pipelines.render_files import beside_movie
 from activetissue.pipelines.track import progress_bar, version_string
 
 if TYPE_CHECKING:
@@ -137,7 +138,7 @@ def render_trajectory(
     n_vox = int(np.prod(stack_shape)) * len(src_frames)
     if n_vox > 2**34:
         raise UserError(f"the movie would hold {n_vox:.3g} voxels; choose a smaller shape")
-    truth_path = _beside(out)[0]
+    truth_path = beside_movie(out)[0]
     record = {
         "trajectory": str(trajectory),
         "movie": out.name,
@@ -225,12 +226,6 @@ def _movie_frames(
     return [base[k] for k in picked], movie_dt, tau_s
 
 
-def _beside(out: Path) -> tuple[Path, Path]:
-    """The truth table and the record written beside the movie ``out``."""
-    stem = out.name[: -len(out.suffix)]
-    return out.with_name(stem + ".truth.parquet"), out.with_name(stem + ".render.json")
-
-
 def _write_rendered(
     out: Path,
     shifted: np.ndarray,
@@ -256,7 +251,7 @@ def _write_rendered(
             "z": shifted[:, :, 2].ravel(),
         }
     )
-    truth_path, json_path = _beside(out)
+    truth_path, json_path = beside_movie(out)
     bar = progress_bar(n_frames, quiet, "rendering", "frame")
 
     def frames_iter() -> Iterable[np.ndarray]:

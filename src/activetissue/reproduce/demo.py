@@ -7,6 +7,7 @@ t_c, τ* and φ in natural and physical units beside the tissue's measured value
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -14,6 +15,7 @@ from typing import Any
 
 from activetissue import _checks
 from activetissue.analysis.contacts import contact_network
+from activetissue.analysis.glassy import SIMULATION_TRANSIENT
 from activetissue.assays.droplet import prepare_droplet, save_droplet
 from activetissue.assays.run import run_simulation
 from activetissue.io.config import RunConfig
@@ -24,8 +26,6 @@ from activetissue.pipelines.analyze import analyze_path
 from activetissue.presets import load_preset
 
 DEMO_DT = 0.01
-DEMO_TRANSIENT = 20.0
-"""τ discarded at the start of the demo's run before it is analysed (the paper's)."""
 
 
 def run_demo(
@@ -63,7 +63,7 @@ def run_demo(
     """
     # Every argument is checked before the droplet is made: a refused one leaves nothing.
     _checks.integer("cells", cells, minimum=2)
-    _checks.number("time", time, minimum=DEMO_TRANSIENT, strict=True)
+    _checks.number("time", time, minimum=SIMULATION_TRANSIENT, strict=True)
     _checks.integer("seed", seed, minimum=0)
     out = Path(out_dir)
     p = load_preset(preset)
@@ -84,7 +84,8 @@ def run_demo(
         if progress is not None:
             progress("rounding", int(t), int(t_max))
 
-    tissue, report = prepare_droplet(cells, seed, progress=rounding)
+    # The demo's droplet is the paper's rounded cube (its record and the README's numbers).
+    tissue, report = prepare_droplet(cells, seed, initial_shape="cube", progress=rounding)
     out.mkdir(parents=True, exist_ok=True)
     save_droplet(out / "droplet.gsd", tissue, report)
 
@@ -115,37 +116,50 @@ def run_demo(
 def comparison(summary: dict[str, Any], preset: str = "ectoderm") -> list[dict[str, Any]]:
     """Rows (quantity, natural, physical, experiment) of an analysed run at a preset.
 
-    Physical units use the preset's R (µm) and τ (s); the experiment is the tissue the
-    preset was calibrated to (``ectoderm`` for presets without a tissue of their own).
+    Physical units use the preset's R (µm) and τ (s); the physical error adds their errors
+    to the measurement's, with their powers (D ∝ R²/τ, t_c ∝ τ), and ``statistical_error``
+    is the measurement's alone. The experiment is the tissue the preset was calibrated to
+    (``ectoderm`` for presets without a tissue of their own).
     """
+    from activetissue.units import power_relative_error
+
     p = load_preset(preset)
-    tissue = preset if preset in ("ectoderm", "mesendoderm") else "ectoderm"
+    tissue = p.calibration.get("tissue") or preset
+    tissue = tissue if tissue in ("ectoderm", "mesendoderm") else "ectoderm"
     exp = experiment(tissue)
     r_um, tau_min = p.length_unit_um, p.time_unit_s / 60.0
+    rel_r = p.unit_error("length_unit_um") / p.length_unit_um
+    rel_t = p.unit_error("time_unit_s") / p.time_unit_s
 
     def q(key: str) -> dict[str, Any]:
         return summary.get(key) or {}
 
-    def scaled(field: dict[str, Any], factor: float, unit: str) -> dict[str, Any]:
+    def scaled(field: dict[str, Any], factor: float, unit: str, rel: float) -> dict[str, Any]:
         out = {k: v for k, v in field.items() if k in ("resolved", "reason")}
         for k in ("value", "error", "upper_bound", "lower_bound"):
             if field.get(k) is not None:
                 out[k] = field[k] * factor
+        if out.get("value") is not None:
+            own = out.get("error") or 0.0
+            out["statistical_error"] = out.get("error")
+            out["error"] = math.hypot(own, abs(out["value"]) * rel)
+            out["units_relative_error"] = rel
         return {**out, "unit": unit}
 
     d_factor = r_um**2 / tau_min
+    d_rel = power_relative_error((2, -1), (rel_r, rel_t))
     return [
         {
             "quantity": "D",
             "natural": q("D"),
-            "physical": scaled(q("D"), d_factor, "um^2/min"),
+            "physical": scaled(q("D"), d_factor, "um^2/min", d_rel),
             "experiment": {**_entry(exp["D_um2_per_min"]), "unit": "um^2/min"},
         },
         {"quantity": "alpha", "natural": q("alpha"), "physical": None, "experiment": None},
         {
             "quantity": "t_c",
             "natural": q("t_c"),
-            "physical": scaled(q("t_c"), tau_min, "min"),
+            "physical": scaled(q("t_c"), tau_min, "min", rel_t),
             "experiment": {"value": value(exp["crossover_time_min"]), "unit": "min"},
         },
         {
@@ -170,7 +184,8 @@ def _entry(entry: Any) -> dict[str, Any]:
 
 
 def format_demo(result: dict[str, Any]) -> str:
-    """The demo's table as text: natural units, physical units, experiment."""
+    """The demo's table as text: natural units, physical units (their errors include the
+    preset's unit errors), experiment."""
     from activetissue.analysis.glassy import format_quantity
 
     p = result["preset"]
@@ -187,6 +202,11 @@ def format_demo(result: dict[str, Any]) -> str:
         phys = format_quantity(row["physical"]) if row["physical"] else ""
         exp = format_quantity(row["experiment"]) if row["experiment"] else ""
         lines.append(f"{row['quantity']:<10}{nat:>44}  {phys:>40}  {exp:>16}")
+    u = p["units"]
+    lines.append(
+        f"physical errors include the units' (τ ± {u['time_unit_s'].get('error', 0):g} s, "
+        f"R ± {u['length_unit_um'].get('error', 0):g} µm) beside the run's own"
+    )
     s = result["structure"]
     lines.append(
         f"structure: {s['clusters']} cluster(s), {s['isolated']} isolated cells, "

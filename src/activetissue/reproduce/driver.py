@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from activetissue.errors import UserError
-from activetissue.io.jsonio import write_json
+from activetissue.io.jsonio import atomic_write, write_json
 from activetissue.model.parameters import ModelParameters
 from activetissue.paper import paper_values, value
 from activetissue.reproduce import cache
@@ -164,8 +164,9 @@ def write_report(summary: dict[str, Any], out: Path) -> None:
     figures = make_figures(summary, out)
     summary["figures"] = {k: str(Path(v).relative_to(out)) for k, v in figures.items()}
     write_json(out / "summary.json", summary)
-    (out / "report.md").write_text(render_markdown(summary), encoding="utf-8")
-    (out / "report.html").write_text(render_html(summary, out), encoding="utf-8")
+    markdown, html = render_markdown(summary), render_html(summary, out)
+    atomic_write(out / "report.md", lambda fh: fh.write(markdown))
+    atomic_write(out / "report.html", lambda fh: fh.write(html))
 
 
 def _refuse_other_settings(out: Path, chosen: list[str], opts: dict[str, Any]) -> None:

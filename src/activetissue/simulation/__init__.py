@@ -11,6 +11,7 @@ from activetissue.simulation.actions import Action, Checkpointer, Every, GSDWrit
 from activetissue.simulation.loop import (
     Progress,
     Simulation,
+    check_frames_reach,
     load_resumable,
     resume_from_checkpoint,
     run_loop,
@@ -24,6 +25,7 @@ __all__ = [
     "Progress",
     "Recorder",
     "Simulation",
+    "check_frames_reach",
     "load_resumable",
     "resume_from_checkpoint",
     "run_loop",

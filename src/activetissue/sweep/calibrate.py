@@ -94,12 +94,17 @@ def store_observables(df: Any) -> dict[str, Any]:
 
 def spec_of_store(sweep_dir: Path) -> Any:
     """The sweep spec recorded in a finished sweep folder (``sweep.json``)."""
-    from activetissue.sweep.spec import spec_from_dict
-
     record = sweep_dir / "sweep.json"
     if not record.is_file():
         raise UserError(f"{sweep_dir}: no sweep.json (not a sweep out dir)")
-    d = json.loads(record.read_text())
+    return spec_of_record(json.loads(record.read_text()))
+
+
+def spec_of_record(d: dict[str, Any]) -> Any:
+    """The sweep spec of a resolved sweep's record (``sweep.json``, or the one a calibration
+    grid keeps): its run configuration, model, observables and droplets, with one point."""
+    from activetissue.sweep.spec import spec_from_dict
+
     data = {
         "name": d["name"],
         "seed": d["seed"],
@@ -155,6 +160,7 @@ class _Problem:
     constraints: dict[str, Any]  # DEFAULT_CONSTRAINTS with the targets' overrides
     rows: pd.DataFrame  # the sweep's store
     grid: Grid  # its seed means over the fitted axes
+    source: dict[str, Any]  # which grid (a sweep folder, the shipped grid, a grid file)
 
     @property
     def reading(self) -> dict[str, Any]:
@@ -167,19 +173,21 @@ def calibrate(
     *,
     out_dir: str | Path,
     sweep_dir: str | Path | None = None,
+    grid: str | Path | None = None,
     fit: list[str] | None = None,
     fixed: dict[str, Any] | None = None,
-    refine: bool = True,
+    refine: bool | None = None,
     seeds: int = 3,
     max_rounds: int = 2,
-    verify: bool = True,
+    verify: bool | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
     progress: bool = True,
     evaluate: Callable[[list[dict[str, Any]], str], pd.DataFrame] | None = None,
     **keywords: Any,
 ) -> dict[str, Any]:
-    """Find the model parameters that match a tissue (see the module notes).
+    """Find the model parameters that match a tissue (see the module notes); write them as
+    a preset file.
 
     Parameters
     ----------
@@ -188,25 +196,31 @@ def calibrate(
         tissue's, with the radius, a known time unit, an α range and constraint overrides.
         None: the defaults, with ``keywords`` giving the targets.
     out_dir : path-like
-        Where ``calibration.json``, ``calibration.txt``, ``calibration.png`` and the
-        refinement runs are written.
-    sweep_dir : path-like
+        Where ``calibration.json``, ``calibration.txt``, ``calibration.png``,
+        ``preset.toml`` and the refinement runs are written.
+    sweep_dir : path-like, optional
         Out dir of a sweep over the fitted parameters (its rows, configuration, droplets).
-        Required (None raises).
+        None: the calibration grid shipped with activetissue, or ``grid``.
+    grid : path-like, optional
+        A calibration grid file (:func:`activetissue.sweep.calibration_grid.
+        build_calibration_grid`) in place of the shipped one; not with ``sweep_dir``.
     fit : list of str, optional
         Parameters to fit (model keys); None fits the sweep's varying parameters not in
         ``fixed``. The others stay at ``fixed`` or the sweep's values.
     fixed : dict, optional
         Values of other varying parameters of the sweep to hold (model keys), selecting
         the sweep's rows at those values.
-    refine : bool
-        Run the response-surface refinement near the grid optimum.
+    refine : bool, optional
+        Run the response-surface refinement near the grid optimum (simulations at the
+        grid's run size). None: with a sweep, yes; with a grid, no (the grid stage takes
+        seconds; a refinement of the shipped grid hours).
     seeds : int
         Seeds per refinement design point and for the verification.
     max_rounds : int
         Refinement rounds at most (a round whose optimum is on the box edge re-centres).
-    verify : bool
-        Run ``seeds`` simulations at the optimum and report their observables.
+    verify : bool, optional
+        Run ``seeds`` simulations at the optimum and report their observables. None: with
+        a sweep, yes; with a grid, when refining.
     scheduler : str, optional
         Scheduler of the refinement and verification runs (as in
         :func:`activetissue.sweep.execute.run_sweep`).
@@ -222,40 +236,43 @@ def calibrate(
         of ``targets``: ``tracks``, ``frame_interval``, ``length_unit``, ``skip``,
         ``t_c_min_lag``, ``radius`` (µm), ``radius_error``, ``D`` (µm²/min), ``D_error``,
         ``t_c`` (min), ``t_c_error``, ``phi``, ``phi_error``, ``tissue``, ``time_unit``
-        (s), ``alpha_range``, ``constraints``; e.g. ``calibrate(D=0.22, t_c="20min",
-        radius="8um", sweep_dir=..., out_dir=...)``.
+        (s), ``time_unit_error``, ``young_modulus`` (Pa), ``young_modulus_error``,
+        ``alpha_range``, ``constraints``; e.g. ``calibrate(D=0.22, t_c="20min",
+        radius="8um", out_dir=...)``.
 
     Returns
     -------
     dict
         The calibration (also written as ``out_dir/calibration.json``): the targets as
-        given (``calibration_targets``) and in µm and min (``targets``), grid and refined
-        optimum, parameters with errors, τ (s) and R (µm), the paper's Table 1, the model
-        reading, the verification and any mismatch.
+        given (``calibration_targets``) and in µm and min (``targets``), the grid it was
+        matched on, grid and refined optimum, parameters with errors, τ (s), R (µm) and the
+        force unit (dyn), the paper's Table 1, the model reading, the verification, any
+        mismatch, and ``preset`` (the path of ``preset.toml``, or None with the reason
+        under ``notes``).
 
     Raises
     ------
     UserError
-        A target out of range or missing (naming the field), no sweep, or a sweep that
+        A target out of range or missing (naming the field), no grid, or a grid that
         cannot fit them.
     TypeError
         A keyword that is neither a parameter nor a field of the targets.
     """
     t = CalibrationTargets.from_keywords(keywords, targets, caller="calibrate")
-    if sweep_dir is None:
-        raise UserError("sweep_dir: calibration needs a sweep's out dir (run a sweep first)")
-    sweep, out = Path(sweep_dir), Path(out_dir)
-    problem = _problem(t, sweep, fit, fixed)
+    source = _source(sweep_dir, grid)
+    refine = source.sweep is not None if refine is None else refine
+    verify = (source.sweep is not None or refine) if verify is None else verify
+    out = Path(out_dir)
+    problem = _problem(t, source, fit, fixed)
     g = rs.grid_optimum(problem.grid, problem.simulated, problem.constraints, t.alpha_range)
     if not g["best"]:
-        raise UserError(f"{sweep}: no point of the sweep has finite tau* and phi to fit")
+        raise UserError(f"{source.name}: no point of the grid has finite tau* and phi to fit")
     out.mkdir(parents=True, exist_ok=True)
     result = _record(problem, g)
-    spec = None
     if (refine or verify) and evaluate is None:
-        spec = spec_of_store(sweep)
+        spec = source.spec()
         evaluate = _make_evaluator(
-            spec, problem.grid.fixed, sweep, out, seeds, scheduler, workers, progress
+            spec, problem.grid.fixed, source.droplets, out, seeds, scheduler, workers, progress
         )
     best, errors, predicted = dict(g["best"]), g["errors"], g["observables"]
     if refine:
@@ -266,8 +283,9 @@ def calibrate(
         )  # fmt: skip
         result["refine"] = ref
         best, errors, predicted = dict(ref["best"]), ref["errors"]["combined"], ref["observables"]
-    if spec is not None:
-        best = _snapped(best, spec.run.dt, problem.grid.fixed.get("renewal"), result["notes"])
+    dt = float(problem.rows["dt"].iloc[0]) if "dt" in problem.rows else math.nan
+    if math.isfinite(dt) and dt > 0:
+        best = _snapped(best, dt, problem.grid.fixed.get("renewal"), result["notes"])
     if verify:
         assert evaluate is not None
         sim_rows = evaluate([best], "verify")
@@ -275,12 +293,57 @@ def calibrate(
     else:
         sim_rows, verification = rs.nearest_rows(problem.rows, problem.grid, best), None
     _conclude(problem, result, best, errors, predicted, verification)
+    result["stage"] = "refined" if refine else "grid"
+    result["verified"] = verification is not None
     return _write(out, result, sim_rows, problem.measured)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Source:
+    """Where a calibration's grid comes from: a sweep folder, or a grid file."""
+
+    name: str
+    rows: pd.DataFrame
+    record: dict[str, Any]  # what calibration.json and the preset record of it
+    sweep: Path | None = None
+    grid_record: dict[str, Any] | None = None
+
+    def spec(self) -> Any:
+        """The sweep's spec: refinement and verification runs are made with it."""
+        if self.sweep is not None:
+            return spec_of_store(self.sweep)
+        assert self.grid_record is not None
+        return spec_of_record(self.grid_record["sweep"])
+
+    @property
+    def droplets(self) -> Path | None:
+        """The sweep's prepared droplets (a grid's are prepared again from their seeds)."""
+        return None if self.sweep is None else self.sweep / "droplets"
+
+
+def _source(sweep_dir: str | Path | None, grid: str | Path | None) -> _Source:
+    if sweep_dir is not None and grid is not None:
+        raise UserError("--grid: give either a sweep (--sweep) or a grid file, not both")
+    if sweep_dir is not None:
+        sweep = Path(sweep_dir)
+        rows = read_store(sweep)
+        record: dict[str, Any] = {"grid": f"sweep {sweep.name}", "rows": len(rows)}
+        if len(rows):
+            # The run facts a calibration grid's record has, so that a preset says them.
+            record["cells"] = int(rows["cells"].iloc[0])
+            record["duration"] = float(rows["duration"].iloc[0])
+            record["seeds"] = int(rows.groupby("point").size().min())
+            record["estimator"] = store_observables(rows)["estimator"]
+        return _Source(str(sweep), rows, record, sweep=sweep)
+    from activetissue.sweep.calibration_grid import load_calibration_grid
+
+    g = load_calibration_grid(grid)
+    return _Source(g.path, g.rows, g.describe(), grid_record=g.record)
 
 
 def _problem(
     targets: CalibrationTargets,
-    sweep: Path,
+    source: _Source,
     fit: list[str] | None,
     fixed: dict[str, Any] | None,
 ) -> _Problem:
@@ -289,7 +352,7 @@ def _problem(
     Tracks are read with the estimator of D (and window) that the sweep's runs were read
     with, so that simulation and experiment are compared alike.
     """
-    df = read_store(sweep)
+    df, sweep = source.rows, source.name
     measured = experimental_targets(targets, observables=store_observables(df))
     simulated = _simulated_targets(measured, targets.time_unit)
     constraints = {**DEFAULT_CONSTRAINTS, **(targets.constraints or {})}
@@ -306,7 +369,7 @@ def _problem(
     for a, v in zip(grid.axes, grid.values, strict=True):
         if len(v) < 2:
             raise UserError(f"fit {a!r}: the sweep has a single value; fix it instead")
-    return _Problem(targets, measured, simulated, constraints, df, grid)
+    return _Problem(targets, measured, simulated, constraints, df, grid, source.record)
 
 
 def _record(problem: _Problem, g: dict[str, Any]) -> dict[str, Any]:
@@ -315,7 +378,9 @@ def _record(problem: _Problem, g: dict[str, Any]) -> dict[str, Any]:
     return {
         "tissue": t.tissue or measured["source"],
         "calibration_targets": t.to_dict(),
+        "grid_source": problem.source,
         "model_reading": problem.reading,
+        "observables": store_observables(problem.rows),
         "targets": {k: v for k, v in measured.items() if k != "curves"},
         "simulated_targets": [s.to_dict() for s in problem.simulated],
         "fit_axes": problem.grid.axes,
@@ -365,6 +430,18 @@ def _conclude(
     d_sim = (obs.get("D") or {}).get("value") if isinstance(obs.get("D"), dict) else obs.get("D")
     result["time_unit_s"] = rs.time_unit(d_sim, obs, measured)
     result["length_unit_um"] = {"value": measured["radius"], "error": measured["radius_error"]}
+    result["force_unit_dyn"] = force_unit(
+        measured["radius"], measured["radius_error"], problem.targets
+    )
+    known = problem.targets.time_unit
+    if known is not None:  # τ was given, not fitted: the preset carries it as given
+        result["time_unit_s"] = {
+            **result["time_unit_s"],
+            "value": known,
+            "error": problem.targets.time_unit_error or 0.0,
+            "fitted": result["time_unit_s"].get("value"),
+            "note": "given (time_unit); 'fitted' is D_sim R^2 / D at the optimum",
+        }
     tissue = problem.targets.tissue
     paper_key = tissue if tissue in PAPER_TABLE1 else "ectoderm"
     result["paper"] = {"tissue": paper_key, **PAPER_TABLE1[paper_key]}
@@ -373,40 +450,181 @@ def _conclude(
     )
 
 
+def force_unit(radius_um: float, radius_error_um: float, targets: CalibrationTargets) -> dict:
+    """The force unit K·R = Y R² in dyn, Y the tissue's Young's modulus (the paper's ectoderm
+    44 ± 11 Pa unless the targets give one), R the cell radius; errors in quadrature."""
+    y, y_err, source = targets.young_modulus, targets.young_modulus_error, "given"
+    if y is None:
+        e = paper.experiment("ectoderm")["young_modulus_Pa"]
+        y, y_err, source = paper.value(e), float(e["error"]), "the paper's ectoderm"
+    y_err = y_err or 0.0
+    value = 10.0 * y * (radius_um * 1e-4) ** 2  # 1 Pa = 10 dyn/cm²; R in cm
+    rel = math.hypot(y_err / y, 2.0 * radius_error_um / radius_um)
+    return {
+        "value": value,
+        "error": value * rel,
+        "young_modulus_Pa": {"value": y, "error": y_err, "source": source},
+        "formula": "Y R^2",
+    }
+
+
 def _write(
     out: Path, result: dict[str, Any], sim_rows: pd.DataFrame | None, measured: dict[str, Any]
 ) -> dict[str, Any]:
-    """Write the figure, ``calibration.json`` and ``calibration.txt``; the result."""
+    """Write the figure, ``preset.toml``, ``calibration.json`` and ``calibration.txt``; the
+    result."""
+    from activetissue.io.jsonio import atomic_write
     from activetissue.plots.dynamics import save_figure
     from activetissue.sweep.report import calibration_figure, format_calibration
 
     fig = calibration_figure(sim_rows, measured, result)
     result["figure"] = str(save_figure(fig, out, "calibration", ["png"])[0])
     result["json"] = str(out / "calibration.json")
+    result["preset"] = None
+    preset = calibration_preset(result, measured)
+    if preset is None:
+        result["notes"].append(
+            "no preset.toml: the optimum has no positive D, so the time unit is unknown"
+        )
+    else:
+        from activetissue.presets import preset_text
+
+        text = preset_text(preset, table=_table_name(result), comment=PRESET_COMMENT)
+        atomic_write(out / "preset.toml", lambda fh: fh.write(text))
+        result["preset"] = str(out / "preset.toml")
     write_json(out / "calibration.json", result)
-    (out / "calibration.txt").write_text(format_calibration(result) + "\n")
+    text = format_calibration(result) + "\n"
+    atomic_write(out / "calibration.txt", lambda fh: fh.write(text))
     return result
+
+
+PRESET_COMMENT = """A preset written by activetissue calibrate: the fitted parameters, the model
+reading and the units with their errors (one standard error each). Give it wherever a
+preset's name is taken: --set model.preset=PATH, [model] preset = "PATH",
+activetissue predict PATH."""
+
+PRESET_MODEL_KEYS = (*PARAMETERS, *MODEL_READING_KEYS, "contact_law")
+"""The model keys a calibrated preset records: the parameters and the reading."""
+
+
+def _table_name(result: dict[str, Any]) -> str:
+    tissue = result.get("calibration_targets", {}).get("tissue")
+    return f"{tissue}_calibrated" if tissue else "calibrated"
+
+
+def _plain(value: Any) -> Any:
+    """A value as TOML writes it (numpy scalars as Python's)."""
+    return value.item() if hasattr(value, "item") else value
+
+
+def calibration_preset(result: dict[str, Any], measured: dict[str, Any]) -> Any:
+    """The preset a calibration result stands for (None without a time unit).
+
+    The model keys are the optimum's parameters and the grid's reading
+    (:data:`PRESET_MODEL_KEYS`); the errors those of the fit; the units τ (fitted, or as
+    given), R (the radius) and K·R (:func:`force_unit`), each with its error; the
+    ``calibration`` table records the tracks (with their digest), the targets, the grid
+    and how D was read, the stage, χ² and the mismatches.
+    """
+    from activetissue import __version__
+    from activetissue.presets import Preset
+
+    tau = result["time_unit_s"]
+    if tau.get("value") is None or not tau["value"] > 0:
+        return None
+    fixed = result["fixed"]
+    model = {}
+    for key in PRESET_MODEL_KEYS:
+        value = result["parameters"][key]["value"] if key in PARAMETERS else fixed.get(key)
+        if value is not None:
+            model[key] = _plain(value)
+    errors = {
+        k: float(v["error"]) if v["error"] is not None else 0.0
+        for k, v in result["parameters"].items()
+        if v["error"] is not None or not v["fitted"]
+    }
+    tracks = result["calibration_targets"].get("tracks")
+    targets = {k: v for k, v in result["targets"].items() if k not in ("window",)}
+    reading = ", ".join(f"{k} {model[k]}" for k in MODEL_READING_KEYS if k in model)
+    obs = result.get("observables", {})
+    g = result.get("grid_source", {})
+    tau_star, phi = result["targets"]["tau_star"], result["targets"]["phi"]
+    matched = f"τ* = {tau_star:.3g}, φ = {phi:.3g}"
+    what = result["tissue"] if tracks is None else f"the tracks {Path(tracks).name}"
+    calibration = {
+        "tissue": result.get("calibration_targets", {}).get("tissue"),
+        "tracks": tracks,
+        "tracks_sha256": _digest(tracks),
+        "targets": result["calibration_targets"],
+        "measured": targets,
+        "estimator": obs.get("estimator"),
+        "diffusive_window": obs.get("diffusive_window"),
+        "grid": g,
+        "stage": result.get("stage"),
+        "verified": result.get("verified"),
+        "chi2": (result.get("refine") or result["grid"]).get("chi2"),
+        "mismatch": list(result.get("mismatch") or []),
+        "force_unit": result["force_unit_dyn"],
+        "time_unit": {k: v for k, v in tau.items() if k not in ("value", "error")},
+        "activetissue": __version__,
+    }
+    return Preset(
+        name="calibrated",
+        description=f"calibrated to {what} ({matched}) under {reading}",
+        source=(
+            f"activetissue {__version__} calibrate, {result.get('stage')} stage on "
+            f"{g.get('grid', 'a sweep')} ({g.get('cells', '?')} cells, "
+            f"{g.get('duration', '?')} τ, {g.get('seeds', '?')} seeds per point), "
+            f"D read by the {obs.get('estimator')} estimator"
+        ),
+        model=model,
+        error=errors,
+        units={
+            "time_unit_s": {"value": float(tau["value"]), "error": float(tau.get("error") or 0)},
+            "length_unit_um": {
+                "value": float(result["length_unit_um"]["value"]),
+                "error": float(result["length_unit_um"]["error"] or 0.0),
+            },
+            "force_unit_dyn": {
+                "value": float(result["force_unit_dyn"]["value"]),
+                "error": float(result["force_unit_dyn"]["error"]),
+            },
+        },
+        calibration={k: v for k, v in calibration.items() if v is not None},
+    )
+
+
+def _digest(path: str | None) -> str | None:
+    if path is None or not Path(path).is_file():
+        return None
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _make_evaluator(
     spec: Any,
     base_model: dict[str, Any],
-    sweep: Path,
+    droplets: Path | None,
     out: Path,
     seeds: int,
     scheduler: str | None,
     workers: int | None,
     progress: bool,
 ) -> Callable[[list[dict[str, Any]], str], pd.DataFrame]:
-    """Run points with the sweep's run configuration and droplets; return their rows."""
+    """Run points with the sweep's run configuration and droplets; return their rows.
+
+    A sweep's prepared droplets are copied; those of a grid (prepared from seeds) are
+    prepared again, in ``out/droplets``.
+    """
     import shutil
     from dataclasses import replace
 
     from activetissue.sweep.execute import execute_spec
 
     cache = out / "droplets"
-    if (sweep / "droplets").is_dir() and not cache.exists():
-        shutil.copytree(sweep / "droplets", cache)
+    if droplets is not None and droplets.is_dir() and not cache.exists():
+        shutil.copytree(droplets, cache)
     counter = {"n": 0}
 
     def evaluate(points: list[dict[str, Any]], name: str) -> pd.DataFrame:
@@ -430,7 +648,11 @@ def _make_evaluator(
             progress=progress,
             droplet_cache=cache,
         )
-        return read_store(target)
+        # Only this call's runs: the folder also keeps those of an earlier calibration
+        # (another optimum, before --force), which must not enter this one's statistics.
+        rows = read_store(target)
+        keys = {task.key for task in sub.tasks()}
+        return rows[rows["key"].isin(keys)].reset_index(drop=True)
 
     return evaluate
 

@@ -305,8 +305,9 @@ def _check_out_dir(spec: SweepSpec, out: Path, resume: bool) -> None:
     has_rows = bool(row_files(out))
     if has_rows and not resume:
         raise UserError(
-            f"{out}: already holds sweep results; resume it (resume=True, --resume) or choose "
-            "another out dir"
+            f"{out}: already holds sweep results",
+            hint="pass resume=True to go on with them, or choose another out_dir",
+            cli_hint="give --resume to go on with them, or choose another --out",
         )
     if record.is_file() and resume:
         try:
@@ -318,7 +319,9 @@ def _check_out_dir(spec: SweepSpec, out: Path, resume: bool) -> None:
             if key in old and old[key] != _roundtrip(new[key]):
                 raise UserError(
                     f"{record}: the stored sweep has a different {key} configuration; resume "
-                    "needs the same run, model base, droplets and observables (use a new out dir)"
+                    "needs the same run, model base, droplets and observables",
+                    hint="choose another out_dir",
+                    cli_hint="choose another --out",
                 )
 
 
@@ -555,6 +558,6 @@ def run_sweep(
     spec = load_spec(sweep_toml, resolution=resolution)
     out = Path(out_dir)
     execute_spec(spec, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
-    with contextlib.suppress(OSError, shutil.SameFileError), atomic_path(out / "sweep.toml") as tmp:
+    with contextlib.suppress(OSError), atomic_path(out / "sweep.toml") as tmp:
         shutil.copyfile(sweep_toml, tmp)
     return out

@@ -88,9 +88,12 @@ def prepare_droplet_arrays(
         seed = int(src.seed or 0) + 1_000_003 * attempt  # deterministic retries
         try:
             with limit_threads(threads):
+                # The paper's rounded cube: a store's droplets are identified without their
+                # shape (DropletSource.identity), so it stays the one every store was run on.
                 tissue, report = prepare_droplet(
                     int(src.cells or 0),
                     seed,
+                    initial_shape="cube",
                     rounding=ModelParameters.from_dict(src.rounding) if src.rounding else None,
                     max_rounding_time=src.max_rounding_time,
                 )

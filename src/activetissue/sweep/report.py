@@ -46,6 +46,19 @@ def format_calibration(result: dict[str, Any]) -> str:
     lines.append(
         f"{'R (um)':<22}{_pm(result['length_unit_um']):>24}{_num(paper['length_unit_um']):>24}"
     )
+    if result.get("force_unit_dyn"):
+        force = _pm(result["force_unit_dyn"])
+        lines.append(f"{'K*R (dyn) = Y R^2':<22}{force:>24}{_num(paper['force_unit_dyn']):>24}")
+    g = result.get("grid_source") or {}
+    if g.get("grid"):
+        size = (
+            f" ({g['cells']} cells, {_num(g['duration'])} tau, {g['seeds']} seeds per point, D by "
+            f"{g['estimator']})"
+            if g.get("cells")
+            else ""
+        )
+        stage = result.get("stage", "grid")
+        lines += ["", f"{stage} stage on {g['grid']}{size}"]
     t = result["targets"]
     lines += [
         "",

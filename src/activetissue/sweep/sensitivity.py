@@ -29,6 +29,7 @@ import pandas as pd
 
 from activetissue import paper
 from activetissue.errors import UserError
+from activetissue.io.jsonio import atomic_write
 from activetissue.sweep.report import PAPER_SENSITIVITY, format_sensitivity
 from activetissue.sweep.store import write_json
 
@@ -352,5 +353,5 @@ def sensitivity(
     text = format_sensitivity(result)
     if out_dir is not None:
         write_json(Path(out_dir) / "sensitivity.json", result)
-        (Path(out_dir) / "sensitivity.txt").write_text(text + "\n")
+        atomic_write(Path(out_dir) / "sensitivity.txt", lambda fh: fh.write(text + "\n"))
     return result

@@ -572,6 +572,10 @@ def spec_from_dict(
             raise UserError(f"{where}: [{table}] must be a table")
     run = _run_config(data.get("run", {}))
     model = dict(data.get("model", {}))
+    if "preset" in model:  # a preset file beside the sweep file, as its droplets are
+        from activetissue.presets import relative_to
+
+        model["preset"] = relative_to(model["preset"], base_dir)
     ModelParameters.from_dict(model).validate(run.dt)  # base values: one-line UserError
     seeds = int(_number(data.get("seeds", 1), "seeds", positive=True, integer=True))
     seed = int(_number(data.get("seed", 0), "seed", integer=True))

@@ -175,6 +175,25 @@ class CalibrationTargets(Options):
         "target.",
         check=_checks.optional(quantity("s")),
     )
+    time_unit_error: float | None = option(
+        None,
+        unit="s",
+        help="Error of a given time_unit, s (e.g. 1.3s); unset: 0. The preset written carries it.",
+        check=_checks.optional(quantity("s", allow_zero=True)),
+    )
+    young_modulus: float | None = option(
+        None,
+        unit="Pa",
+        help="The tissue's Young's modulus Y, Pa, for the force unit K·R = Y R² of the preset "
+        "written; unset: the paper's ectoderm, 44 ± 11 Pa.",
+        check=_checks.optional(_checks.positive),
+    )
+    young_modulus_error: float | None = option(
+        None,
+        unit="Pa",
+        help="Error of a given young_modulus, Pa; unset: 0.",
+        check=_checks.optional(_checks.non_negative),
+    )
     alpha_range: tuple[float, float] | None = option(
         None,
         help="Also require the MSD exponent α within [low, high], e.g. [0.8, 1.2]; "
@@ -197,6 +216,10 @@ class CalibrationTargets(Options):
         UserError
             Naming the field missing or contradicted.
         """
+        if self.time_unit_error is not None and self.time_unit is None:
+            raise UserError("time_unit_error: the error of a given time_unit; give time_unit")
+        if self.young_modulus_error is not None and self.young_modulus is None:
+            raise UserError("young_modulus_error: the error of a given young_modulus")
         if self.radius is None and self.tissue is None:
             raise UserError("radius: the cell radius is required (e.g. radius='8um')")
         if self.tracks is None:

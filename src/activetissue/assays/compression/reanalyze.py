@@ -115,7 +115,7 @@ def analyze_compression_run(
     table = pd.read_csv(d / "force.csv")
     if units is None:
         u = summary.get("units", {})
-        units = SimulationUnits(u["length_um"], u["time_s"], u["force_dyn"])
+        units = SimulationUnits.from_dict(u)
     t_stop = summary["setup"].get("stop_time")
     if t_stop is None:
         raise UserError(f"{d}: the plate never reached its target (status {summary['status']})")

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis.fusion import decay_only, decay_summary, young_rescaling
+from activetissue.analysis.fusion import decay_summary, fusion_verdict, young_rescaling
 from activetissue.analysis.relaxation import plateau_check
 from activetissue.analysis.shape import classify_fusion, fit_aspect_ratio, fusion_geometry
 from activetissue.analysis.tensiometry import RelaxationFit, SimulationUnits, preset_units
@@ -121,8 +121,8 @@ def measure_fusion(record: FusionRecord, options: FusionOptions) -> FusionMeasur
     data = record.data
     t = data[:, 0]
     kw = {"t0": 0.0, "bootstrap": options.bootstrap, "seed": record.seed}
-    hull = fit_aspect_ratio(t, data[:, 1], **kw)
-    projected = fit_aspect_ratio(t, data[:, 4], **kw)
+    hull = fusion_verdict(fit_aspect_ratio(t, data[:, 1], **kw), t, data[:, 1])
+    projected = fusion_verdict(fit_aspect_ratio(t, data[:, 4], **kw), t, data[:, 4])
     geometry = fusion_geometry_series(record.trajectory, record.setup["cells_a"])
     return FusionMeasurement(hull, projected, geometry, classification(data[:, 1], geometry))
 
@@ -142,7 +142,7 @@ def recorded_units(summary: dict[str, Any] | None, run: dict[str, Any]) -> Simul
     """The units a run recorded, else those of its parameters' preset."""
     u = (summary or {}).get("units")
     if u:
-        return SimulationUnits(u["length_um"], u["time_s"], u["force_dyn"])
+        return SimulationUnits.from_dict(u)
     params = run.get("parameters") or {}
     return preset_units(ModelParameters.from_dict(params) if params else ModelParameters())
 
@@ -207,7 +207,7 @@ def analyze_fusion_run(
     for key, name, y in (("3d", "hull", ar3), ("2d", "projected", ar2)):
         f = fit_aspect_ratio(t, y, t0=0.0, bootstrap=bootstrap, seed=seed)
         plateau = plateau_check(t, y, f)
-        fits[key] = f = decay_only(f)
+        fits[key] = f = fusion_verdict(f, t, y)
         res[name] = {**decay_summary(f, units), "plateau": plateau.to_dict()}
     res["decay_time"] = res["hull"]["decay_time"]
     f3 = fits["3d"]

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from activetissue.analysis.fusion import fusion_verdict
 from activetissue.analysis.shape import fit_aspect_ratio, mask_aspect_ratio, segment_aggregate
 from activetissue.assays.common import write_csv_atomic
 from activetissue.errors import UserError
@@ -109,13 +110,8 @@ def analyze_fusion_movie(
         rows.append([k, (k - first_frame) * dt_min, h.aspect_ratio, h.major, h.minor, area])
     table = pd.DataFrame(rows, columns=MOVIE_COLUMNS)
     write_csv_atomic(out / "aspect_ratio.csv", table)
-    fit = fit_aspect_ratio(
-        table["time_min"].to_numpy(),
-        table["aspect_ratio"].to_numpy(),
-        t0=0.0,
-        bootstrap=bootstrap,
-        seed=seed,
-    )
+    t, ar = table["time_min"].to_numpy(), table["aspect_ratio"].to_numpy()
+    fit = fusion_verdict(fit_aspect_ratio(t, ar, t0=0.0, bootstrap=bootstrap, seed=seed), t, ar)
     from activetissue.plots.assays import plot_aspect_ratio, plot_image_overlay
 
     plot_aspect_ratio(

@@ -126,14 +126,31 @@ class FusionOptions(Options):
     bootstrap: int = option(
         200, help="Block-bootstrap refits for the fit errors.", check=_checks.whole(0)
     )
+    surface_tension: float | None = option(
+        None,
+        unit="K",
+        help="The model's surface tension γ_sim at these parameters (K), for the rescaled "
+        "time, e.g. from `activetissue tension`; unset: the one the preset records (its "
+        "surface_tension table), else no rescaled time.",
+        check=_checks.optional(_checks.positive),
+    )
+    surface_tension_error: float | None = option(
+        None,
+        unit="K",
+        help="Standard error of ``surface_tension`` (K); unset: 0, or the preset's.",
+        check=_checks.optional(_checks.non_negative),
+    )
+    tension_ratio: float | None = option(
+        None,
+        help="A fixed γ_exp/γ_sim for the rescaled time, in place of the model's own γ "
+        "(23: the paper's, with its own model's tension); unset: γ_exp over the model's "
+        "γ_sim (``surface_tension``).",
+        check=_checks.optional(_checks.positive),
+    )
     radius_ratio: float = option(
         2.0,
-        help="R_exp/R_sim of the aggregates, for the rescaled time (paper: 2).",
-        check=_checks.positive,
-    )
-    tension_ratio: float = option(
-        23.0,
-        help="γ_exp/γ_sim, for the rescaled time (paper: 23).",
+        help="R_exp/R_sim of the aggregates, used with ``tension_ratio`` (paper: 2); with "
+        "the model's γ the ratio is the paper's 160 µm over the droplets' own radius.",
         check=_checks.positive,
     )
     length_unit_um: float | None = model_unit("µm")

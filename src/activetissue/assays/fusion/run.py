@@ -307,6 +307,8 @@ def run_fusion(
     if resume:
         pair = _resume(out, identity, params, dt, seed)
     else:
+        # A fresh start: a checkpoint of an earlier run in this folder must not be resumed later.
+        (out / FILES["checkpoint"]).unlink(missing_ok=True)
         pair = _start(droplet_a, droplet_b, options, params, dt, seed, quiet)
         if options.figures:
             draw_snapshot(out / FILES["start"], pair.sim.positions, pair.labels, pair.sim.time)

@@ -8,7 +8,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis.fusion import COLUMNS, decay_summary, rescaled_decay_time
+from activetissue.analysis.fusion import (
+    COLUMNS,
+    decay_summary,
+    rescaled_decay_time,
+    young_rescaling,
+)
 from activetissue.analysis.shape import hull_aspect_ratio
 from activetissue.assays.common import write_csv_atomic
 from activetissue.assays.fusion.options import FusionOptions
@@ -80,7 +85,6 @@ def fusion_summary(
 ) -> dict[str, Any]:
     """What ``summary.json`` holds: the run, its options and setup, the fits, the geometry."""
     data = record.data
-    ratios = (options.radius_ratio, options.tension_ratio)
     summary: dict[str, Any] = {
         "protocol": "fusion",
         "status": "complete",
@@ -102,10 +106,12 @@ def fusion_summary(
             "measurements": len(data),
         },
         **decay_summary(measurement.hull, units),
-        "rescaled_decay_time": rescaled_decay_time(measurement.hull, units, *ratios),
+        "rescaled_decay_time": rescaled(measurement.hull, record, options, parameters, units),
         "projected": {
             **decay_summary(measurement.projected, units),
-            "rescaled_decay_time": rescaled_decay_time(measurement.projected, units, *ratios),
+            "rescaled_decay_time": rescaled(
+                measurement.projected, record, options, parameters, units
+            ),
         },
         "paper": PAPER_FUSION,
         "geometry": measurement.geometry,
@@ -114,6 +120,57 @@ def fusion_summary(
     if measurement.classification is not None:
         summary["classification"] = measurement.classification
     return summary
+
+
+def model_tension(
+    options: FusionOptions, parameters: ModelParameters
+) -> tuple[float | None, float | None, str]:
+    """The model's surface tension γ_sim (K), its error and where it comes from: the
+    ``surface_tension`` option, else the one the parameters' preset records, else none."""
+    if options.surface_tension is not None:
+        return options.surface_tension, options.surface_tension_error, "the surface_tension option"
+    name = parameters.preset()
+    if name is not None:
+        from activetissue.presets import load_preset
+
+        gamma = load_preset(name).surface_tension
+        if gamma is not None:
+            source = gamma.get("source") or "recorded"
+            return gamma["value"], gamma.get("error"), f"preset {name}: {source}"
+    return None, None, ""
+
+
+def rescaled(
+    fit: RelaxationFit,
+    record: FusionRecord,
+    options: FusionOptions,
+    parameters: ModelParameters,
+    units: SimulationUnits,
+) -> dict[str, Any]:
+    """τ_f in the experiment's minutes: by Young's relation with the model's own γ
+    (:func:`model_tension`), or with the fixed ratios when ``tension_ratio`` is set."""
+    if options.tension_ratio is not None:
+        return rescaled_decay_time(fit, units, options.radius_ratio, options.tension_ratio)
+    gamma, gamma_err, source = model_tension(options, parameters)
+    setup = record.setup
+    radius = 0.5 * (float(setup["outer_radius_a"]) + float(setup["outer_radius_b"]))
+    out = young_rescaling(
+        fit.tau if fit.converged else None,
+        fit.tau_error if fit.converged else None,
+        units,
+        gamma_sim=gamma,
+        gamma_sim_error=gamma_err,
+        radius_sim=radius,
+        tension_source=source or None,
+    )
+    if gamma is None:
+        out["note"] = (
+            "no surface tension of the model: give surface_tension (K, from `activetissue "
+            "tension`), use a preset that records one, or tension_ratio=23 (the paper's)"
+        )
+    elif not fit.converged:
+        out["note"] = f"no converged fit of the aspect ratio: {fit.message}"
+    return out
 
 
 def write_fusion(

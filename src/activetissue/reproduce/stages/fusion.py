@@ -132,6 +132,7 @@ def snapshots(run: Path, dest: Path, cells_a: int | None) -> None:
 
     import gsd.hoomd
 
+    from activetissue.io.jsonio import atomic_path
     from activetissue.io.trajectory import read_trajectory
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -145,8 +146,10 @@ def snapshots(run: Path, dest: Path, cells_a: int | None) -> None:
             frames[f"{name}_positions"] = traj.positions[0]
             frames[f"{name}_time"] = np.array(float(traj.times[0]))
     n_a = cells_a or len(frames["start_positions"]) // 2
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(dest, labels=(np.arange(len(frames["start_positions"])) >= n_a).astype(int), **frames)
+    labels = (np.arange(len(frames["start_positions"])) >= n_a).astype(int)
+    # An open file: given a name, np.savez would add ".npz" to the temporary one.
+    with atomic_path(dest) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, labels=labels, **frames)
 
 
 def claims() -> list[Claim]:
