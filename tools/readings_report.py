@@ -560,37 +560,46 @@ def _sizes(sizes: dict[str, Any]) -> str:
 
 def block_fusion_full() -> str:
     """The paper-size fusion's aspect ratio (``fusion-full-<seed>.csv``, every 100 τ): marks,
-    and the times at which the excess AR − 1 (smoothed over 1,000 τ) falls to 1/2 and 1/e of
-    its start."""
+    and the times at which the excess AR − 1 falls to 1/2 and 1/e of its start
+    (:func:`activetissue.analysis.fusion.excess_fall_times`)."""
+    from activetissue.analysis.fusion import excess_fall_times
+
     rows = []
     for path in sorted(EVIDENCE.glob("fusion-full-*.csv")):
         d = pd.read_csv(path)
         t = d["time"].to_numpy()
         ar = d["aspect_ratio"].rolling(10, center=True, min_periods=1).mean().to_numpy()
-        excess0 = float(ar[:5].mean()) - 1.0
         marks = ", ".join(
             f"{int(m / 1000)}k: {ar[min(np.searchsorted(t, m), len(t) - 1)]:.2f}"
             for m in (0, 10000, 20000, 30000, 40000, t[-1])
         )
+        falls = excess_fall_times(t, d["aspect_ratio"].to_numpy())
 
-        def when(fraction: float, t=t, ar=ar, excess0=excess0) -> str:
-            below = np.flatnonzero(ar - 1.0 < fraction * excess0)
-            return f"{t[below[0]]:,.0f} τ" if len(below) else "not reached"
+        def when(key: str, falls=falls) -> str:
+            return f"{falls[key]:,.0f} τ" if falls[key] is not None else "not reached"
 
         rows.append(
             [
                 path.stem.removeprefix("fusion-full-"),
                 f"{t[-1]:,.0f} τ",
                 marks,
-                when(0.5),
-                when(1 / math.e),
+                when("onset"),
+                when("half"),
+                when("one_over_e"),
             ]
         )
-    header = ["pair", "run", "hull aspect ratio (smoothed over 1,000 τ)", "excess at 1/2",
-              "excess at 1/e"]  # fmt: skip
+    header = [
+        "pair",
+        "run",
+        "hull aspect ratio (smoothed over 1,000 τ)",
+        "excess at 90 %",
+        "at 1/2",
+        "at 1/e",
+    ]
     return table(header, rows) + (
         "\n\nThe paper's τ_f: 33,500 τ. 2 × 1,000-cell balls at the `ectoderm` preset "
-        "(`activetissue predict ectoderm --full`), measured every 10 τ."
+        "(`activetissue predict ectoderm --full`), measured every 10 τ; the times are read "
+        "from the record smoothed over 1,000 τ, not fitted."
     )
 
 

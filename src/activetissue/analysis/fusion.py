@@ -180,6 +180,55 @@ def fusion_verdict(fit: RelaxationFit, time: np.ndarray, aspect_ratio: np.ndarra
     return replace(fit, converged=False, message=reason)
 
 
+EXCESS_FRACTIONS = {"onset": 0.9, "half": 0.5, "one_over_e": 1.0 / math.e}
+"""Fractions of the starting excess AR − 1 whose crossing times :func:`excess_fall_times`
+reads: the decay's onset (10 % gone), its half and its 1/e."""
+
+
+def excess_fall_times(
+    time: np.ndarray, aspect_ratio: np.ndarray, smooth: float = 1000.0
+) -> dict[str, float | None]:
+    """When the aspect ratio's excess over 1 first falls to fractions of its start (no fit).
+
+    A fusing pair's AR can hold for a long time while the neck forms and only then decay,
+    which one exponential from the start does not describe (:func:`fusion_verdict` then
+    gives no τ_f); these times are read from the record itself. The AR is a running mean
+    over ``smooth`` (in the units of ``time``), and the starting excess the mean of its
+    first ``smooth``. Each entry of :data:`EXCESS_FRACTIONS` maps to the first time the
+    smoothed excess is below that fraction of the start, or None if it never is (or the
+    AR does not start above 1).
+
+    Parameters
+    ----------
+    time : ndarray
+        Measurement times, increasing (τ).
+    aspect_ratio : ndarray
+        The aspect ratio at those times.
+    smooth : float
+        Width of the running mean (τ).
+    """
+    t = np.asarray(time, dtype=float)
+    ar = np.asarray(aspect_ratio, dtype=float)
+    out: dict[str, float | None] = dict.fromkeys(EXCESS_FRACTIONS)
+    if len(t) < 2:
+        return out
+    step = float(np.median(np.diff(t)))
+    half = int(round(0.5 * smooth / step)) if step > 0 else 0
+    # a centred running mean, shortened at the ends
+    n = len(ar)
+    sums = np.concatenate(([0.0], np.cumsum(ar)))
+    idx = np.arange(n)
+    lo, hi = np.clip(idx - half, 0, n), np.clip(idx + half + 1, 0, n)
+    mean = (sums[hi] - sums[lo]) / (hi - lo)
+    start = float(ar[t <= t[0] + smooth].mean()) - 1.0
+    if not start > 0:
+        return out
+    for name, fraction in EXCESS_FRACTIONS.items():
+        below = np.flatnonzero(mean - 1.0 < fraction * start)
+        out[name] = float(t[below[0]]) if len(below) else None
+    return out
+
+
 def decay_summary(fit: RelaxationFit, units: SimulationUnits) -> dict[str, Any]:
     """The fit, τ_f (τ, and min through ``units``, their errors included) and AR_∞, or why
     they are missing."""

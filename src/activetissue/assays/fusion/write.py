@@ -11,6 +11,7 @@ import pandas as pd
 from activetissue.analysis.fusion import (
     COLUMNS,
     decay_summary,
+    excess_fall_times,
     rescaled_decay_time,
     young_rescaling,
 )
@@ -104,6 +105,9 @@ def fusion_summary(
             "initial_2d": data[0, 4],
             "final_2d": data[-1, 4],
             "measurements": len(data),
+            # when the excess AR − 1 falls to 90 %, 1/2 and 1/e of its start (τ; read from
+            # the record smoothed over 1,000 τ, not fitted)
+            "excess_fall_times": excess_fall_times(data[:, 0], data[:, 1]),
         },
         **decay_summary(measurement.hull, units),
         "rescaled_decay_time": rescaled(measurement.hull, record, options, parameters, units),
