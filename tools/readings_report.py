@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from activetissue.model.parameters import CHI3_MEAN, xi_scale
+
 ROOT = Path(__file__).resolve().parent.parent
 EVIDENCE = ROOT / "docs" / "data" / "evidence"
 PAPER = {
@@ -36,9 +38,7 @@ PAPER = {
     },
 }
 """The paper's numbers the tables compare with (as in paper-values.toml)."""
-CHI3_MEAN = 2.0 * math.sqrt(2.0 / math.pi)
-CHI3_SD = math.sqrt(3.0 - CHI3_MEAN**2)
-SCALE = {"unit_variance": 1.0 / CHI3_SD, "chi": 1.0, "unit_mean": 1.0 / CHI3_MEAN}
+SCALE = {r: xi_scale(r) for r in ("unit_variance", "chi", "unit_mean")}
 """ξ = scale · χ₃ under each normalisation."""
 READINGS = ("unit_variance", "chi", "unit_mean")
 SYMBOL = {"active_force": "σ", "persistence_time": "p_t", "adhesion": "Γ"}
