@@ -139,24 +139,34 @@ extra:
       - activetissue.simulation
       - activetissue.simulation.actions
       - activetissue.assays.run
+      - activetissue.assays.registry
       - activetissue.assays.droplet
+      - activetissue.assays.droplet_options
       - activetissue.assays.compression
       - activetissue.assays.compression.options
       - activetissue.assays.compression.setup
+      - activetissue.assays.compression.record
       - activetissue.assays.compression.run
       - activetissue.assays.compression.measure
       - activetissue.assays.compression.write
       - activetissue.assays.compression.reanalyze
       - activetissue.assays.compression.curve
+      - activetissue.assays.compression.curve_options
       - activetissue.assays.fusion
       - activetissue.assays.fusion.options
       - activetissue.assays.fusion.setup
+      - activetissue.assays.fusion.record
       - activetissue.assays.fusion.run
-      - activetissue.assays.fusion.measurement
+      - activetissue.assays.fusion.measure
       - activetissue.assays.fusion.write
       - activetissue.assays.fusion.movie
       - activetissue.assays.tension
-      - activetissue.assays.tension_options
+      - activetissue.assays.tension.options
+      - activetissue.assays.tension.setup
+      - activetissue.assays.tension.record
+      - activetissue.assays.tension.run
+      - activetissue.assays.tension.measure
+      - activetissue.assays.tension.write
       - activetissue.assays.common
     File pipelines:
       - activetissue.pipelines.analyze
@@ -164,15 +174,27 @@ extra:
       - activetissue.pipelines.track
       - activetissue.pipelines.tracking_options
       - activetissue.pipelines.render
+      - activetissue.pipelines.render_options
       - activetissue.pipelines.predict
       - activetissue.pipelines.predict_options
     Analysis:
       - activetissue.analysis.glassy
+      - activetissue.analysis.glassy_options
       - activetissue.analysis.msd
       - activetissue.analysis.dynamics
       - activetissue.analysis.structure
       - activetissue.analysis.compression
       - activetissue.analysis.fusion
+    Figures:
+      - activetissue.plots.figures
+      - activetissue.plots.dynamics
+      - activetissue.plots.assays
+      - activetissue.plots.tension
+      - activetissue.plots.predictions
+      - activetissue.plots.tracking
+    Images:
+      - activetissue.imaging.render
+      - activetissue.imaging.nuclei
     Input and output:
       - activetissue.io.tracks
       - activetissue.io.trajectory
@@ -183,8 +205,12 @@ extra:
       - activetissue.sweep.phase
       - activetissue.sweep.observables
       - activetissue.sweep.calibrate
+      - activetissue.sweep.calibration_options
       - activetissue.sweep.calibration_grid
       - activetissue.sweep.targets
       - activetissue.sweep.refine
       - activetissue.sweep.sensitivity
+      - activetissue.sweep.sensitivity_options
       - activetissue.sweep.report
+    Reproduction:
+      - activetissue.reproduce.options

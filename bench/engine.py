@@ -5,13 +5,14 @@ preset under the default reading, ``per_cell``), on 1 and 2 threads, beside the 
 numpy + cKDTree baseline of the same model (``bench/numpy_baseline.py``) on the same
 droplet, and the passive part alone on a FIRE-minimised packing.
 
-    python bench/engine.py [--sizes 1000 8000 64000] [--steps 500] [--no-passive]
-    python bench/engine.py --scaling [--sizes 1000 8000 64000 216000 1000000]
-    python bench/engine.py --memory 1000000      # peak memory of a run, per cell
+    python -m bench.engine [--sizes 1000 8000 64000] [--steps 500] [--no-passive]
+    python -m bench.engine --scaling [--sizes 1000 8000 64000 216000 1000000]
+    python -m bench.engine --memory 1000000      # peak memory of a run, per cell
 
-``--layer omp|workqueue`` picks numba's threading layer; the default is ``omp`` with
-``OMP_WAIT_POLICY=passive`` (idle workers sleep, and a launch costs a fifth of
-``workqueue``'s), as :func:`activetissue.model.integrator.quiet_threads` sets it.
+(from the repository's root). ``--layer omp|workqueue`` picks numba's threading layer;
+the default is ``omp`` with ``OMP_WAIT_POLICY=passive`` (idle workers sleep, and a launch
+costs a fifth of ``workqueue``'s), as :func:`activetissue.model.integrator.quiet_threads`
+sets it.
 Droplets are cached in ``bench/.cache`` (prepared once; large ones take minutes). Above
 8,000 cells a droplet is k³ touching copies of the 8,000-cell one.
 """
@@ -24,61 +25,16 @@ import platform
 import resource
 import sys
 import time
-from pathlib import Path
 
 import numba
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-from activetissue.assays.droplet import (
-    minimize_fire,
-    prepare_droplet,
-    random_cube,
-    save_droplet,
-)
-from activetissue.io.trajectory import read_frame
-from activetissue.model import integrator
+from activetissue.assays.droplet import minimize_fire, random_cube
 from activetissue.model.integrator import Engine, quiet_threads
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
-from numpy_baseline import step as numpy_step
-
-CACHE = Path(__file__).parent / ".cache"
-BEST_FIT = ModelParameters()  # the default preset (ectoderm, per_cell)
-
-
-TILE = 8000
-
-
-def droplet(n: int) -> Tissue:
-    """A prepared droplet of ``n`` cells; above 8,000 cells, touching copies of the 8,000 one.
-
-    Preparing a 64,000-cell droplet (FIRE and rounding) takes far longer than timing it;
-    k³ copies of the 8,000-cell droplet, placed so neighbouring copies touch, are the same
-    workload per cell (contacts per cell, neighbour-list rebuilds) with a little more surface.
-    """
-    CACHE.mkdir(exist_ok=True)
-    copies = round((n / TILE) ** (1 / 3))
-    if n > TILE and copies**3 * TILE == n:
-        base = droplet(TILE)
-        span = np.ptp(base.positions, axis=0).max() + 1.0
-        shifts = [
-            np.array([a, b, c]) * span
-            for a in range(copies)
-            for b in range(copies)
-            for c in range(copies)
-        ]
-        pos = np.concatenate([base.positions + s for s in shifts])
-        return Tissue(pos, np.tile(base.radii, copies**3))
-    path = CACHE / f"droplet_{n}.gsd"
-    if not path.exists():
-        t0 = time.perf_counter()
-        tissue, report = prepare_droplet(n, seed=1, max_rounding_time=10.0)
-        save_droplet(path, tissue, report)
-        print(f"  prepared droplet of {n} cells in {time.perf_counter() - t0:.0f} s")
-    pos, radii, _ = read_frame(path)
-    return Tissue(pos, radii)
+from bench._common import BEST_FIT, CACHE, droplet, engine_rate
+from bench.numpy_baseline import step as numpy_step
 
 
 def passive_packing(n: int) -> tuple[Tissue, float]:
@@ -104,63 +60,6 @@ def passive_packing(n: int) -> tuple[Tissue, float]:
         np.savez(path, positions=sim.positions, radii=sim.radii, box=box)
     data = np.load(path)
     return Tissue(data["positions"], data["radii"]), float(data["box"])
-
-
-def count_rebuilds(sim: Engine) -> list[int]:
-    """Wrap ``sim``'s list rebuild so each call is counted in the returned one-item list."""
-    rebuilds = [0]
-    build = sim._rebuild
-
-    def counted(*args: bool) -> None:
-        rebuilds[0] += 1
-        build(*args)
-
-    sim._rebuild = counted  # type: ignore[method-assign]
-    return rebuilds
-
-
-def engine_rate(
-    tissue: Tissue,
-    steps: int,
-    threads: int,
-    params=BEST_FIT,
-    repeats: int = 3,
-    adaptive: bool = True,
-) -> tuple[float, dict]:
-    """Best of ``repeats`` timed stretches of ``steps`` steps (and the spread).
-
-    ``adaptive=False`` keeps several blocks on numba's threads throughout (the engine
-    otherwise runs them on the calling thread when that has been faster). ``info["cpu"]``
-    is the best rate by the process's CPU time (all threads), which the other jobs of a
-    loaded machine disturb much less than the wall-clock rate.
-    """
-    numba.set_num_threads(threads)
-    before = integrator.ADAPTIVE_THREADS
-    integrator.ADAPTIVE_THREADS = adaptive
-    try:
-        sim = Engine(tissue, params, seed=2)
-        sim.advance(20)  # compile, settle the list capacity
-        if sim._nblocks > 1 and adaptive:
-            sim.advance(40 * 20)  # time both ways of running the blocks, and choose
-        rebuilds = count_rebuilds(sim)
-        rates, cpu = [], []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            c0 = time.process_time()
-            sim.advance(steps)
-            rates.append(steps * sim.n_cells / (time.perf_counter() - t0))
-            cpu.append(steps * sim.n_cells / (time.process_time() - c0))
-    finally:
-        integrator.ADAPTIVE_THREADS = before
-    i, _ = sim.contacts()
-    info = {
-        "contacts_per_cell": 2 * len(i) / sim.n_cells,
-        "steps_per_rebuild": repeats * steps / max(1, rebuilds[0]),
-        "worst": min(rates),
-        "cpu": max(cpu),
-        "threaded": bool(sim._nblocks > 1 and (not adaptive or sim._threads.best)),
-    }
-    return max(rates), info
 
 
 def numpy_rate(tissue: Tissue, steps: int, repeats: int = 2) -> float:

@@ -1,6 +1,6 @@
 """The simplest numba kernel doing the engine's default workload: a peer to measure against.
 
-    python bench/peer_numba.py [--cells 8000] [--steps 1000]
+    python -m bench.peer_numba [--cells 8000] [--steps 1000]    # from the repository's root
 
 Same model as ``ModelParameters()`` (``per_cell``, ``per_step`` ring point, harmonic DMT
 contacts, unit-variance ξ, deterministic renewal every round(p_t/dt) steps), the same
@@ -10,7 +10,7 @@ sums in list order), threads, spatial re-sorting of the cells, counter-keyed dra
 SplitMix64 stream per cell instead), per-cell renewal phases and instability checks. The
 whole time loop is one njit function; the list is a cell-list-built half Verlet list.
 
-    python bench/peer_numba.py --cells 1000 8000 --threads 1 2 --profile
+    python -m bench.peer_numba --cells 1000 8000 --threads 1 2 --profile
 
 Prints one table: the peer's particle-steps per second (one thread: it has none) beside
 the engine's on each ``--threads`` count, steps per rebuild and contacts per cell, with
@@ -28,31 +28,15 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 import time
-from pathlib import Path
 
 import numba as nb
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-
 from activetissue.model.integrator import quiet_threads
 from activetissue.model.parameters import ModelParameters, xi_scale
-from engine import droplet, engine_rate
-
-
-def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]:
-    """The phase profile of ``bench/profile.py`` (loaded by path: ``profile`` is also a
-    standard-library module)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "bench_profile", Path(__file__).parent / "profile.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.profile(params, cells, steps)
+from bench._common import droplet, engine_rate
+from bench.profile import profile
 
 
 @nb.njit(cache=True, inline="always")
@@ -329,8 +313,8 @@ def main() -> None:
     print("(on-CPU: particle-steps per second of the process's CPU time, which the other jobs")
     print(" of a loaded machine disturb much less than the wall-clock rate)")
     if phases:
-        keys = ["run", "run, on-CPU", "cell pass", "renewal (per step)", "pair pass", "gather",
-                "rebuild (per step)"]  # fmt: skip
+        keys = ["run", "run, on-CPU", "cell pass", "renewal (per step)", "pair pass",
+                "gather and move", "rebuild (per step)"]  # fmt: skip
         print("\nengine, 1 thread, ns per particle-step (renewal: per renewing cell / window;")
         print("the passes timed by the thread's CPU time)")
         print("| cells | load average | " + " | ".join(keys) + " | sum of phases |")

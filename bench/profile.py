@@ -1,9 +1,11 @@
 """Where a step's time goes: the engine's passes timed one by one, per reading.
 
-    python bench/profile.py [--cells 8000] [--steps 400] [--threads 1]
-    python bench/profile.py --skin 0.3 0.5 0.8 1.2     # cost per step against the skin
-    python bench/profile.py --parts                    # a rebuild and a renewal in pieces
-    python bench/profile.py --cold                     # compile time from an empty cache
+    python -m bench.profile [--cells 8000] [--steps 400] [--threads 1]
+    python -m bench.profile --skin 0.3 0.5 0.8 1.2     # cost per step against the skin
+    python -m bench.profile --parts                    # a rebuild and a renewal in pieces
+    python -m bench.profile --cold                     # compile time from an empty cache
+
+(from the repository's root).
 
 On a prepared droplet at the default preset (and at each ring-point reading), after a
 warm-up run: the engine's real rate over ``--steps`` steps (rebuilds included) and the
@@ -35,19 +37,16 @@ import sys
 import tempfile
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numba
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).parent))
 
 from activetissue.model import kernels as K
 from activetissue.model import neighbors as N
 from activetissue.model.integrator import Engine, quiet_threads
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.random import chi3
-from engine import count_rebuilds, droplet
+from bench._common import droplet
 
 ZERO = np.int64(0)  # the block index as the engine passes it (one compiled version)
 
@@ -67,13 +66,11 @@ def best(fn, repeats: int = 3, clock=time.thread_time) -> float:
 def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]:
     sim = Engine(droplet(cells), params, seed=2)
     sim.advance(200)  # compile and settle the list capacity
-    build = sim._rebuild
-    rebuilds = count_rebuilds(sim)
+    rebuilds = sim.rebuilds
     n = sim.n_cells
     t_run = best(lambda: sim.advance(steps), clock=time.perf_counter)
     t_cpu = best(lambda: sim.advance(steps))
-    per_rebuild = 6 * steps / max(1, rebuilds[0])  # two timings of 3 stretches each
-    sim._rebuild = build  # type: ignore[method-assign]
+    per_rebuild = 6 * steps / max(1, sim.rebuilds - rebuilds)  # two timings of 3 stretches each
     sim._pull_public()
     sim._rebuild()
     cells = sim._cell_order_arrays()

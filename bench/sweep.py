@@ -25,12 +25,22 @@ from pathlib import Path
 
 import numpy as np
 
-from activetissue.sweep.execute import _save_droplet, run_sweep
+from activetissue.io.trajectory import TrajectoryWriter, make_frame
+from activetissue.sweep.execute import run_sweep
 from activetissue.sweep.observables import prepare_droplet_arrays
 from activetissue.sweep.spec import load_spec
 from activetissue.sweep.store import read_store
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "sweeps"
+
+
+def save_droplet_arrays(path: Path, droplet: dict) -> None:
+    """Write a prepared droplet (positions, radii, info) as the one-frame GSD file a sweep reads."""
+    with TrajectoryWriter(path) as writer:
+        info = droplet["info"]
+        writer.append(
+            make_frame(droplet["positions"], droplet["radii"], step=0, time=0.0, parameters=info)
+        )
 
 
 def reduced_toml(source: Path, points: int, duration: float, droplet: Path, out: Path) -> Path:
@@ -75,7 +85,7 @@ def main() -> None:
         drop = prepare_droplet_arrays(coarse.droplets[0].to_dict(), threads=1)
         prep = time.perf_counter() - t0
         droplet = tmp / "droplet.gsd"
-        _save_droplet(droplet, drop)
+        save_droplet_arrays(droplet, drop)
         toml = reduced_toml(source, args.points, args.duration, droplet, tmp)
         spec = load_spec(toml)
         cells = len(drop["radii"])

@@ -1,6 +1,6 @@
 """One thread against two under each threading layer, on the machine as it is (loaded or not).
 
-Runs ``bench/engine.py`` in a fresh process per layer, since numba fixes its layer at the
+Runs ``bench.engine`` in a fresh process per layer, since numba fixes its layer at the
 first parallel call (the engine's choice between its threads and the calling thread is on,
 as in a run; ``bench/peer_numba.py`` times the threads alone too):
 
@@ -9,8 +9,10 @@ as in a run; ``bench/peer_numba.py`` times the threads alone too):
 - ``omp``, ``OMP_WAIT_POLICY=passive`` (idle workers sleep: what ``quiet_threads()`` sets);
 - ``workqueue`` (numba's own pool; idle workers wait on a condition variable).
 
-    python bench/threads.py [--sizes 1000 8000] [--steps 300]
-    python bench/threads.py --launch     # the cost of one parallel launch, per layer
+    python -m bench.threads [--sizes 1000 8000] [--steps 300]
+    python -m bench.threads --launch     # the cost of one parallel launch, per layer
+
+(from the repository's root).
 
 A step launches two parallel regions when its blocks run on the threads, so a launch's
 cost (waking the workers and waiting for them) is a fixed cost per step.
@@ -24,7 +26,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-ENGINE = Path(__file__).parent / "engine.py"
+ROOT = Path(__file__).resolve().parents[1]  # where ``python -m bench.engine`` runs
 CASES = [
     ("omp, OMP_WAIT_POLICY=active", "omp", {"OMP_WAIT_POLICY": "active"}),
     ("omp, OMP_WAIT_POLICY=passive", "omp", {"OMP_WAIT_POLICY": "passive"}),
@@ -93,9 +95,9 @@ def main() -> None:
     print(f"load average at the start: {os.getloadavg()[0]:.1f}")
     for name, layer, env in CASES:
         print(f"== {name}", flush=True)
-        cmd = [sys.executable, "-u", str(ENGINE), "--no-passive", "--no-numpy", "--layer", layer]
-        cmd += ["--steps", str(args.steps), "--sizes", *map(str, args.sizes)]
-        subprocess.run(cmd, env={**os.environ, **env}, check=True)
+        cmd = [sys.executable, "-u", "-m", "bench.engine", "--no-passive", "--no-numpy"]
+        cmd += ["--layer", layer, "--steps", str(args.steps), "--sizes", *map(str, args.sizes)]
+        subprocess.run(cmd, env={**os.environ, **env}, cwd=ROOT, check=True)
 
 
 if __name__ == "__main__":

@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis import nuclei as nu
-from activetissue.analysis.render import RenderSettings, fit_volume, render_stack
+from activetissue.imaging import nuclei as nu
+from activetissue.imaging.render import RenderSettings, fit_volume, render_stack
 from activetissue.io.movie import write_movie
 from activetissue.pipelines.track import track_movie
 
@@ -74,7 +74,7 @@ def speed(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory(dir=args.tmp) as tmp:
         movie = Path(tmp) / "bench.tif"
         t0 = time.perf_counter()
-        from activetissue.analysis.render import iter_render
+        from activetissue.imaging.render import iter_render
 
         write_movie(
             movie,

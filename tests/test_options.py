@@ -87,16 +87,35 @@ def test_help_rows_carry_default_unit_and_text() -> None:
 
 
 def test_the_cli_lists_every_field_and_routes_model_keys() -> None:
-    from activetissue.cli._common import assay_options, options_help
+    from activetissue.cli._common import options_help, read_settings
 
     text = options_help(HoldOptions)
     for line in ("hold_time=500 τ", "strain=0.1", "closing=both", "window=[0,1]"):
         assert line in text
     assert "model.KEY=VALUE" in text
-    opts, model = assay_options(HoldOptions, ["hold_time=10", "model.adhesion=0.1"])
-    assert opts.hold_time == 10.0 and model.adhesion == 0.1
-    with pytest.raises(UserError, match=r"--set nope: unknown key \(model\.\* or one of closing"):
-        assay_options(HoldOptions, ["nope=1"])
+    opts, model = read_settings(HoldOptions, ["hold_time=10", "model.adhesion=0.1"], model=True)
+    assert opts.hold_time == 10.0 and model == {"adhesion": 0.1}
+    with pytest.raises(
+        UserError, match=r"--set nope: unknown key \(model\.KEY or one of hold_time"
+    ):
+        read_settings(HoldOptions, ["nope=1"], model=True)
+
+
+def test_a_key_given_twice_is_refused_whichever_way() -> None:
+    # one rule for every command: by its flag and by --set, or twice by --set
+    from activetissue.cli._common import read_settings
+
+    with pytest.raises(UserError, match="--set hold_time: also given as --hold; give it once"):
+        read_settings(HoldOptions, ["hold_time=10"], {"hold_time": 20.0}, {"hold_time": "--hold"})
+    with pytest.raises(UserError, match="--set strain: given twice; give it once"):
+        read_settings(HoldOptions, ["strain=0.1", "strain=0.2"])
+    with pytest.raises(UserError, match=r"--set model\.adhesion: given twice"):
+        read_settings(HoldOptions, ["model.adhesion=0.1", "model.adhesion=0.2"], model=True)
+    # a flag not given (None) leaves --set free; without model=True a model key is unknown
+    opts, _ = read_settings(HoldOptions, ["hold_time=10"], {"hold_time": None})
+    assert opts.hold_time == 10.0
+    with pytest.raises(UserError, match=r"--set model\.adhesion: unknown key"):
+        read_settings(HoldOptions, ["model.adhesion=0.1"])
 
 
 def test_the_model_block_is_left_out_where_no_model_runs() -> None:
@@ -170,3 +189,25 @@ def test_a_record_that_todays_checks_refuse_still_reads(caplog) -> None:
     # the refused value takes its default; the others are kept, not judged together
     assert (o.hold_time, o.closing, o.sectors, o.window) == (30.0, "both", 4, (2, 1))
     assert "closing = 'sideways' is read as the default 'both'" in caplog.text
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        "activetissue.analysis.glassy_options",
+        "activetissue.pipelines.analysis_options",
+        "activetissue.assays.registry",
+        "activetissue.assays.tension.options",
+    ],
+)
+def test_a_light_module_imports_no_numerical_library(module: str) -> None:
+    # what --help reads: the options, their defaults and the assays' descriptions
+    import subprocess
+    import sys
+
+    code = (
+        f"import sys, importlib; importlib.import_module({module!r}); "
+        "print(sorted(m for m in ('numpy', 'pandas', 'scipy', 'numba') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

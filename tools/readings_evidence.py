@@ -115,7 +115,7 @@ def _remeasure(store: Path, out: Path, old: pd.Series, path: Path) -> None:
     if target.is_file():
         return
     # Today's observables, with the estimator named: a store without one reads as measured
-    # by the paper's window (activetissue.sweep.calibrate.store_observables).
+    # by the paper's window (activetissue.sweep.store.store_observables).
     record = json.loads((store / "sweep.json").read_text())
     config = {"estimator": "diffusive", **record["observables"]}
     if not (out / "sweep.json").is_file():

@@ -562,7 +562,7 @@ def block_fusion_full() -> str:
     """The paper-size fusion's aspect ratio (``fusion-full-<seed>.csv``, every 100 τ): marks,
     and the times at which the excess AR − 1 falls to 1/2 and 1/e of its start
     (:func:`activetissue.analysis.fusion.excess_fall_times`)."""
-    from activetissue.analysis.fusion import excess_fall_times
+    from activetissue.analysis.fusion import excess_fall_times, fit_fusion_decay
 
     rows = []
     for path in sorted(EVIDENCE.glob("fusion-full-*.csv")):
@@ -578,6 +578,7 @@ def block_fusion_full() -> str:
         def when(key: str, falls=falls) -> str:
             return f"{falls[key]:,.0f} τ" if falls[key] is not None else "not reached"
 
+        fit = fit_fusion_decay(t, d["aspect_ratio"].to_numpy(), decay_start="onset", bootstrap=50)
         rows.append(
             [
                 path.stem.removeprefix("fusion-full-"),
@@ -586,6 +587,8 @@ def block_fusion_full() -> str:
                 when("onset"),
                 when("half"),
                 when("one_over_e"),
+                f"{fmt(fit.tau, fit.tau_error)} τ (AR_∞ {fit.plateau:.2f}): "
+                + ("τ_f" if fit.converged else f"no τ_f, {_fusion_reason(fit.message)}"),
             ]
         )
     header = [
@@ -595,12 +598,26 @@ def block_fusion_full() -> str:
         "excess at 90 %",
         "at 1/2",
         "at 1/e",
+        "exponential fitted from the onset",
     ]
     return table(header, rows) + (
         "\n\nThe paper's τ_f: 33,500 τ. 2 × 1,000-cell balls at the `ectoderm` preset "
         "(`activetissue predict ectoderm --full`), measured every 10 τ; the times are read "
-        "from the record smoothed over 1,000 τ, not fitted."
+        "from the record smoothed over 1,000 τ, not fitted. The last column fits "
+        'AR_∞ + A exp(−(t − t₀)/τ_f) from the onset t₀ (`decay_start="onset"`, 50 '
+        "bootstrap refits) and gives its verdict."
     )
+
+
+def _fusion_reason(message: str) -> str:
+    """A fusion verdict's reason, in a few words."""
+    if "shorter than" in message:
+        return "the record is shorter than 3 τ_f"
+    if "below 1" in message:
+        return "its plateau is below 1"
+    if "not reached" in message:
+        return "the plateau is not reached"
+    return message.split(";")[0]
 
 
 BLOCKS: dict[str, Callable[[], str]] = {

@@ -474,7 +474,7 @@ def run_microscopy() -> dict[str, Any]:
     import numpy as np
     import pandas as pd
 
-    from activetissue.analysis import nuclei
+    from activetissue.imaging import nuclei
     from activetissue.io.trajectory import TrajectoryWriter, make_frame
     from activetissue.pipelines.analyze import analyze_path
     from activetissue.pipelines.render import render_trajectory
@@ -557,7 +557,7 @@ def run_detection() -> dict[str, Any]:
     import numpy as np
     import pandas as pd
 
-    from activetissue.analysis import nuclei
+    from activetissue.imaging import nuclei
     from activetissue.io.trajectory import TrajectoryWriter, make_frame
     from activetissue.pipelines.render import render_trajectory
     from activetissue.pipelines.track import track_movie

@@ -61,7 +61,7 @@ _EXPORTS = {
     "run_fusion": "activetissue.assays.fusion.run",
     "FusionOptions": "activetissue.assays.fusion.options",
     "run_tension": "activetissue.assays.tension",
-    "TensionOptions": "activetissue.assays.tension_options",
+    "TensionOptions": "activetissue.assays.tension.options",
     "predict": "activetissue.pipelines.predict",
     "PredictOptions": "activetissue.pipelines.predict_options",
     "track_movie": "activetissue.pipelines.track",

@@ -1,4 +1,4 @@
-"""One set of validators for parameters, configs, sweep specs and protocol options.
+"""One set of validators for parameters, configs, sweep specs and assay options.
 
 Each raises :class:`~activetissue.errors.UserError` with a one-line message that names the
 field (``model.active_force``, ``strain``, ``sweep.seeds``...), so the command line can show

@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import tomllib
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, Self
 
 from activetissue import _checks
@@ -73,6 +73,27 @@ def parse_override(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         value = raw
     return key, value
+
+
+def check_keys(
+    keys: Iterable[str], names: Sequence[str], *, given_as: str | None = None, others: str = ""
+) -> None:
+    """Refuse a key that is not one of ``names``: the one check of unknown keys.
+
+    The message is ``--set KEY: unknown key (one of ...)`` with ``given_as="--set"``, else
+    ``KEY: unknown option (one of ...)``; ``others`` names what else is accepted
+    (``"model.KEY"``).
+
+    Raises
+    ------
+    UserError
+        The first key that is not one of ``names``.
+    """
+    for key in keys:
+        if key not in names:
+            what = f"{given_as} {key}: unknown key" if given_as else f"{key}: unknown option"
+            also = f"{others} or " if others else ""
+            raise UserError(f"{what} ({also}one of {', '.join(names)})")
 
 
 def model_unit(unit: str) -> Any:
@@ -130,6 +151,9 @@ class Options:
                     changes[f.name] = value
         out = dataclasses.replace(self, **changes) if changes else self
         out.check_together()
+        # Checked once: a call handed these options (from_keywords with no keyword) takes
+        # them as they are. Not a field, so equality and the record ignore it.
+        object.__setattr__(out, "_checked", True)
         return out
 
     def check_together(self) -> None:
@@ -195,6 +219,23 @@ class Options:
         return cls(**values)  # as it ran: the fields' rules together are not asked again
 
     @classmethod
+    def check_keys(
+        cls, keys: Iterable[str], *, given_as: str | None = None, others: str = ""
+    ) -> None:
+        """Refuse a key that is no field: the one check of unknown keys.
+
+        The message is ``--set KEY: unknown key (one of ...)`` with ``given_as="--set"``,
+        else ``KEY: unknown option (one of ...)``; ``others`` names what else is accepted
+        (``"model.KEY"``).
+
+        Raises
+        ------
+        UserError
+            The first key that is no field.
+        """
+        check_keys(keys, cls.field_names(), given_as=given_as, others=others)
+
+    @classmethod
     def from_overrides(
         cls, overrides: Mapping[str, Any] | Iterable[str], base: Self | None = None
     ) -> Self:
@@ -209,15 +250,10 @@ class Options:
             An unknown key (``--set KEY: unknown key (one of ...)`` for a text,
             ``KEY: unknown option (one of ...)`` for a mapping) or a value out of range.
         """
-        names = cls.field_names()
         texts = not isinstance(overrides, Mapping)
         items = [parse_override(text) for text in overrides] if texts else list(overrides.items())
-        changes = {}
-        for key, value in items:
-            if key not in names:
-                what = f"--set {key}: unknown key" if texts else f"{key}: unknown option"
-                raise UserError(f"{what} (one of {', '.join(names)})")
-            changes[key] = _frozen(value)
+        cls.check_keys([key for key, _ in items], given_as="--set" if texts else None)
+        changes = {key: _frozen(value) for key, value in items}
         start = base if base is not None else cls()
         return dataclasses.replace(start, **changes).validate()
 
@@ -247,6 +283,8 @@ class Options:
         for key in keywords:
             if key not in names:
                 raise TypeError(f"{caller}() got an unexpected keyword argument {key!r}")
+        if not keywords and base is not None and getattr(base, "_checked", False):
+            return base
         return cls.from_overrides(keywords, base=base)
 
     @classmethod

@@ -98,13 +98,13 @@ def test_bootstrap_error_matches_scatter_between_samples():
         res = mean_squared_displacement(np.cumsum(steps, axis=1), per_track=True)
         pt = res.per_track
         reps = bootstrap_over_cells(
-            res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1, estimator="paper"
+            res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_bootstrap=100, seed=1, estimator="paper"
         )
         estimates.append(window_estimates(res.lag, res.msd, 3).D)
         errors.append(np.std(reps["D"], ddof=1))
         np.testing.assert_array_equal(reps["D"], reps["D_paper"])
         again = bootstrap_over_cells(
-            res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_boot=100, seed=1, estimator="paper"
+            res.lag, pt.n_pairs, pt.sum2, pt.sum4, 3, n_bootstrap=100, seed=1, estimator="paper"
         )
         np.testing.assert_array_equal(again["D"], reps["D"])  # seeded: reproducible
     scatter = np.std(estimates, ddof=1)

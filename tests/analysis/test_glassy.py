@@ -43,7 +43,7 @@ def test_brownian_D_alpha_and_alpha2_match_the_analytic_values():
 def test_analyze_tracks_reports_what_glassy_dynamics_computes():
     tracks = brownian_tracks(n=100, frames=200, seed=2)
     result = analyze_tracks(tracks, radius=8.0, n_bootstrap=0)
-    gd = GlassyDynamics(radius=8.0).compute(tracks)
+    gd = GlassyDynamics(radius=8.0, n_bootstrap=0).compute(tracks)
     assert result.summary["D"] == gd.summary["D"]
     assert result.summary["t_c"] == gd.summary["t_c"]
     pd.testing.assert_frame_equal(result.msd, gd.to_frame())
@@ -82,3 +82,20 @@ def test_a_run_whose_dynamics_slows_down_is_flagged():
     )
     assert gd.summary["stationarity"]["ratio"] == pytest.approx(1.0, abs=0.1)
     assert gd.summary["stationarity"]["note"] == ""
+
+
+def test_the_function_and_the_compute_object_share_one_default_for_each_option():
+    # each option has one default (GlassyOptions): called plainly, both bootstrap alike
+    from activetissue.analysis.glassy_options import GlassyOptions
+    from activetissue.pipelines.analysis_options import AnalysisOptions
+
+    tracks = brownian_tracks(n=60, frames=120, seed=3)
+    plain = GlassyDynamics(radius=8.0).compute(tracks)
+    assert plain.n_bootstrap == GlassyOptions().n_bootstrap > 0
+    assert analyze_tracks(tracks, radius=8.0).summary["D"] == plain.summary["D"]
+    shared = set(GlassyOptions.field_names()) & set(AnalysisOptions.field_names())
+    assert shared >= {"n_bootstrap", "seed", "estimator", "remove_rotation", "max_lag"}
+    for name in shared - {"radius", "min_lag"}:  # the command line's take units
+        assert getattr(AnalysisOptions(), name) == getattr(GlassyOptions(), name), name
+    with pytest.raises(TypeError, match="n_boot"):
+        GlassyDynamics(n_boot=3)

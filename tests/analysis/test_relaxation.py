@@ -24,9 +24,13 @@ def ar1(n: int, phi: float, sigma: float, seed: int) -> np.ndarray:
     return out
 
 
-def test_old_imports_still_work():
-    assert tensiometry.fit_relaxation is fit_relaxation
-    assert tensiometry.RelaxationFit.__module__ == "activetissue.analysis.relaxation"
+def test_old_imports_still_work_and_warn():
+    with pytest.warns(DeprecationWarning, match="activetissue.analysis.relaxation.fit_relaxation"):
+        assert tensiometry.fit_relaxation is fit_relaxation
+    with pytest.warns(DeprecationWarning):
+        assert tensiometry.RelaxationFit.__module__ == "activetissue.analysis.relaxation"
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        tensiometry.nothing  # noqa: B018
 
 
 def test_two_exponentials_recovered_and_preferred():

@@ -7,15 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from activetissue.analysis.tensiometry import (
+from activetissue.analysis.relaxation import (
     FitFailed,
+    fit_relaxation,
+    integrated_autocorrelation_time,
+)
+from activetissue.analysis.tensiometry import (
     SimulationUnits,
     cap_radius,
     fit_hertz,
-    fit_relaxation,
     force_to_dyn,
     hertz_force,
-    integrated_autocorrelation_time,
     propagate_error,
     surface_tension_contact,
     surface_tension_equatorial,

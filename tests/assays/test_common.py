@@ -32,10 +32,14 @@ def test_load_droplet_copies_a_tissue_and_refuses_other_things():
 
 
 def test_old_names_still_import():
-    assert compression.positive_number is _checks.positive
-    assert compression.load_droplet is common.load_droplet
-    assert compression.write_csv_atomic is common.write_csv_atomic
-    assert compression.Progress is fusion.Progress
+    with pytest.warns(DeprecationWarning, match="activetissue._checks.positive"):
+        assert compression.positive_number is _checks.positive
+    with pytest.warns(DeprecationWarning, match="activetissue.assays.common.load_droplet"):
+        assert compression.load_droplet is common.load_droplet
+    with pytest.warns(DeprecationWarning):
+        assert compression.write_csv_atomic is common.write_csv_atomic
+    with pytest.warns(DeprecationWarning):
+        assert compression.Progress is fusion.Progress
 
 
 def test_paper_constants_come_from_the_values_file():

@@ -337,7 +337,8 @@ def test_paper_size_compression(tmp_path):
 
 
 def test_reanalysis_of_a_run_matches_and_adds_the_new_measurements(tmp_path, droplet300):
-    from activetissue.assays.compression import analyze_compression_run, combine_seeds
+    from activetissue.analysis.compression import combine_seeds
+    from activetissue.assays.compression import analyze_compression_run
 
     s = run_compression(droplet300, tmp_path, parameters=PARAMS, hold_time=30.0, bootstrap=0,
                         output_every=2.0, seed=2, quiet=True)  # fmt: skip
@@ -348,7 +349,7 @@ def test_reanalysis_of_a_run_matches_and_adds_the_new_measurements(tmp_path, dro
     assert "criterion" in s["plateau"] and isinstance(s["plateau"]["reached"], bool)
     assert s["young_modulus"]["unit"] == "K/R" and s["young_modulus"]["physical"]["unit"] == "Pa"
     r = analyze_compression_run(tmp_path, bootstrap=0)
-    r.pop("_fit")
+    assert not any(key.startswith("_") for key in r)  # no private keys
     # the geometry rebuilt from the trajectory is the one sampled during the run
     for key in ("R1", "R2", "R3"):
         assert r[key]["value"] == pytest.approx(s[key]["value"], rel=1e-6, nan_ok=True)
@@ -373,7 +374,7 @@ def test_reanalysis_of_a_run_matches_and_adds_the_new_measurements(tmp_path, dro
 
 
 def test_r1_r2_fitted_says_why_not():
-    from activetissue.assays.compression import r1_r2_fitted
+    from activetissue.analysis.compression import r1_r2_fitted
 
     ok, why = r1_r2_fitted({"R1": 9.0, "R2": 8.0, "circle_points": 12, "errors": {"R2": 0.5}})
     assert ok and why == ""

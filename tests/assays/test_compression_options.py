@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import subprocess
 import sys
+import warnings
 
 import pytest
 
@@ -31,8 +32,15 @@ def test_every_old_name_is_still_importable():
     import importlib
 
     package = importlib.import_module("activetissue.assays.compression")
-    missing = [name for name in OLD_NAMES if not hasattr(package, name)]
+    # its own names import quietly; those defined elsewhere still import, each with a
+    # DeprecationWarning that names its home
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        missing = [name for name in OLD_NAMES if not hasattr(package, name)]
     assert missing == []
+    warned = {str(w.message).split(" is ")[0].rsplit(".", 1)[1] for w in caught}
+    assert all(w.category is DeprecationWarning for w in caught)
+    assert warned == set(OLD_NAMES) - set(package.__all__)
     assert set(package.__all__) <= set(dir(package))
     for name in package.__all__:
         exec(f"from activetissue.assays.compression import {name}", {})

@@ -132,3 +132,49 @@ def test_the_droplet_command_makes_a_ball_unless_told(tmp_path):
     assert read_frame(tmp_path / "ball" / "droplet.gsd")[2]["initial_shape"] == "ball"
     assert main([*argv, str(tmp_path / "cube"), "--shape", "cube"]) == 0
     assert read_frame(tmp_path / "cube" / "droplet.gsd")[2]["initial_shape"] == "cube"
+
+
+def test_the_options_object_and_the_keywords_are_the_same_preparation():
+    from activetissue.assays.droplet_options import DropletOptions
+
+    given = {"initial_shape": "cube", "min_rounding_time": 1.0, "max_rounding_time": 2}
+    by_name, report = prepare_droplet(80, 5, **given)
+    by_object, again = prepare_droplet(80, 5, DropletOptions(**given))
+    np.testing.assert_array_equal(by_name.positions, by_object.positions)
+    assert report.to_dict() == again.to_dict() and report.initial_shape == "cube"
+    # keywords replace the fields of the object they come with
+    on_top, _ = prepare_droplet(80, 5, DropletOptions(initial_shape="ball"), **given)
+    np.testing.assert_array_equal(on_top.positions, by_name.positions)
+    with pytest.raises(TypeError, match="prepare_droplet\\(\\) got an unexpected keyword"):
+        prepare_droplet(40, 5, max_round_time=2.0)
+    with pytest.raises(TypeError, match="options must be DropletOptions"):
+        prepare_droplet(40, 5, {"initial_shape": "cube"})
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("dt", 0, "dt: 0 must be > 0"),
+        ("max_rounding_time", -1, "max_rounding_time: -1 must be >= 0"),
+        ("window", 0, "window: 0 must be > 0"),
+        ("radius_width", 1.0, "radius_width: 1.0 out of range"),
+        ("radius_width_reading", "quarter", "radius_width_reading: 'quarter' is not one of"),
+    ],
+)
+def test_a_bad_preparation_setting_names_its_field(key, value, message):
+    from activetissue.errors import UserError
+
+    with pytest.raises(UserError, match=message):
+        prepare_droplet(40, 5, **{key: value})
+
+
+def test_the_droplet_options_import_no_numerics():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, activetissue.assays.droplet_options as o; o.DropletOptions(); "
+        "print(sorted(m for m in ('numpy', 'pandas', 'scipy', 'numba') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -148,6 +148,7 @@ RECORDED_OPTIONS = {
     "view_axis", "bootstrap", "radius_ratio", "tension_ratio", "length_unit_um",
     "surface_tension", "surface_tension_error",  # added with the model's own γ
     "time_unit_s", "force_unit_dyn", "figures", "quiet",
+    "decay_start",  # added with the fit from the decay's onset
 }  # fmt: skip
 
 
@@ -283,8 +284,9 @@ def test_long_fusion_under_the_model(tmp_path):
 
 
 def test_analysis_of_a_run_and_young_rescaling(tmp_path, pair150):
+    from activetissue.analysis.fusion import young_rescaling
     from activetissue.analysis.tensiometry import SimulationUnits
-    from activetissue.assays.fusion import analyze_fusion_run, young_rescaling
+    from activetissue.assays.fusion import analyze_fusion_run
 
     a, b = pair150
     run_fusion(a, b, tmp_path, parameters=PASSIVE, overlap=2.0, duration=20.0,

@@ -6,6 +6,7 @@ import inspect
 import json
 import subprocess
 import sys
+import warnings
 
 import pytest
 
@@ -25,6 +26,7 @@ OLD_DEFAULTS = {
     "droplet_seeds": (1, 2),
     "droplet_shape": "ball",
     "view_axis": 2,
+    "decay_start": "contact",
     "bootstrap": 200,
     "surface_tension": None,  # new: the model's γ for Young's rescaling (the preset's)
     "surface_tension_error": None,
@@ -44,7 +46,7 @@ OLD_NAMES = [
     "Tissue", "UserError", "analyze_fusion_movie", "analyze_fusion_run", "classify_fusion",
     "fit_aspect_ratio", "fusion_geometry", "fusion_geometry_series", "fusion_values",
     "hull_aspect_ratio", "load_checkpoint", "load_droplet", "load_resumable", "logger",
-    "mask_aspect_ratio", "measure", "place_droplets", "plateau_check", "preset_units",
+    "mask_aspect_ratio", "place_droplets", "plateau_check", "preset_units",
     "projected_aspect_ratio", "quantity_dict", "quantity_with_physical", "run_fusion",
     "save_checkpoint", "segment_aggregate", "to_unit", "truncate_after_step",
     "write_csv_atomic", "write_json", "young_rescaling",
@@ -144,24 +146,36 @@ def test_importing_the_options_loads_no_numpy():
 def test_every_old_name_is_still_importable():
     import activetissue.assays.fusion as fusion
 
-    missing = [name for name in OLD_NAMES if not hasattr(fusion, name)]
+    # the package's own names import quietly; those defined elsewhere still import, each
+    # with a DeprecationWarning that names its home
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        missing = [name for name in OLD_NAMES if not hasattr(fusion, name)]
     assert missing == []
+    warned = {str(w.message).split(" is ")[0].rsplit(".", 1)[1] for w in caught}
+    assert all(w.category is DeprecationWarning for w in caught)
+    assert warned == set(OLD_NAMES) - set(fusion.__all__)
+    # ``measure`` is the package's module of the measurement now, no longer the old name
+    # of aspect_ratio_row
+    import activetissue.assays.fusion.measure as measure_module
     from activetissue.analysis.fusion import aspect_ratio_row
     from activetissue.simulation import Simulation
 
-    assert fusion.measure is aspect_ratio_row and fusion.Simulation is Simulation
-    assert set(OLD_NAMES) <= set(dir(fusion))
+    assert fusion.measure is measure_module and aspect_ratio_row is not measure_module
+    with pytest.warns(DeprecationWarning, match="activetissue.simulation.Simulation"):
+        assert fusion.Simulation is Simulation
+    assert set(dir(fusion)) >= set(fusion.__all__) and "Simulation" not in dir(fusion)
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         fusion.nothing  # noqa: B018
 
 
 def test_the_command_line_keys_are_run_fusion_s():
     from activetissue.assays.fusion import run_fusion
-    from activetissue.cli.fusion import FuseKeys, RunKeys
+    from activetissue.cli._common import RunKeys
 
     signature = inspect.signature(run_fusion).parameters
     assert {n: signature[n].default for n in RunKeys.field_names()} == RunKeys().to_dict()
-    assert FuseKeys.field_names() == ("dt", "seed", *FusionOptions.field_names())
+    assert not set(RunKeys.field_names()) & set(FusionOptions.field_names())
 
 
 def test_set_keys_travel_to_run_fusion(tmp_path, monkeypatch, capsys):
@@ -181,8 +195,11 @@ def test_set_keys_travel_to_run_fusion(tmp_path, monkeypatch, capsys):
     assert (a, b, folder) == (None, None, out)
     assert options == FusionOptions(duration=20.0, droplet_seeds=(7, 8))
     assert (kwargs["dt"], kwargs["seed"], kwargs["parameters"].adhesion) == (0.005, 3, 0.05)
-    assert main([*argv, "--set", "seed=9"]) == 0
-    assert calls[-1][1]["seed"] == 9  # --set seed wins over --seed
+    # a key given twice, by its flag and by --set, is refused (one rule for every command)
+    assert main([*argv, "--set", "seed=9"]) == 2
+    assert "--set seed: also given as --seed; give it once" in capsys.readouterr().err
+    assert main([*argv[:4], *argv[6:], "--set", "seed=9"]) == 0  # without --seed 3
+    assert calls[-1][1]["seed"] == 9
     assert main(["fuse", "--out", out, "--set", "durtion=5"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--set durtion: unknown key" in err[0] and "dt" in err[0]

@@ -7,7 +7,7 @@ import pytest
 
 from activetissue.assays.run import run_simulation
 from activetissue.errors import SimulationUnstable, UserError
-from activetissue.io.config import RunConfig
+from activetissue.io.config import RunOptions
 from activetissue.io.trajectory import read_trajectory
 from activetissue.model.parameters import ModelParameters
 
@@ -22,7 +22,7 @@ def config(path, **kw):
         "model": ModelParameters(),
     }
     base.update(kw)
-    return RunConfig(**base)
+    return RunOptions(**base)
 
 
 def test_run_writes_trajectory_record_and_checkpoint(tmp_path, small_droplet_file):

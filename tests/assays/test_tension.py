@@ -57,7 +57,7 @@ def test_run_tension_writes_summary_with_units_seed_and_parameters(tmp_path):
     for name in ("profile.csv", "tension.csv", "tension.png"):
         assert (tmp_path / "t" / name).is_file()
     # the options object is recorded and reads back as the one a call with it would pass
-    from activetissue.assays.tension_options import TensionOptions
+    from activetissue.assays.tension.options import TensionOptions
 
     opts = TensionOptions.from_dict(on_disk["options"])
     assert (opts.cells, opts.duration, opts.equilibrate) == (200, 40.0, 5.0)

@@ -69,7 +69,7 @@ def test_fuse_command(tmp_path, small_droplet_file, capsys):
     assert main(argv) == 0
     assert (out / "aspect_ratio.csv").exists() and (out / "summary.json").exists()
     assert main(["fuse", "--droplets", drops[0], "--out", str(out), "--force"]) == 2
-    assert "two GSD files" in capsys.readouterr().err
+    assert "--droplets: give 2 GSD files or none, got 1" in capsys.readouterr().err
 
 
 def test_sweep_phase_diagram_and_calibrate_commands(tmp_path, droplet_file):  # noqa: F811
@@ -147,3 +147,43 @@ def test_sensitivity_at_takes_model_prefixed_keys_and_a_reading(tmp_path, capsys
     assert len(err) == 1 and "active_force" in err[0] and "numeric" in err[0]
     assert main([*argv, "model.nonsense=1"]) == 2
     assert "nonsense" in capsys.readouterr().err
+
+
+def test_analyze_compression_takes_every_option_as_a_set_key(tmp_path, capsys):
+    from tests.assays.test_compression import _synthetic_curve
+
+    csv = tmp_path / "curve.csv"
+    _synthetic_curve(csv)
+    out = tmp_path / "a"
+    argv = ["analyze-compression", str(csv), "--out", str(out), "--force-unit", "uN"]
+    sets = ["--set", "bootstrap=0", "--set", "fit_delay=2", "--set", "plate_speed=2"]
+    assert main([*argv, *sets, "--R1", "150um"]) == 0
+    options = json.loads((out / "summary.json").read_text())["options"]
+    assert (options["bootstrap"], options["fit_delay"], options["plate_speed"]) == (0, 2.0, 2.0)
+    assert (options["force_unit"], options["R1"], options["poisson_ratio"]) == ("uN", "150um", 0.5)
+    capsys.readouterr()
+    assert main([*argv, "--set", "force_unit=N", "--out", str(tmp_path / "b")]) == 2
+    assert "--set force_unit: also given as --force-unit" in capsys.readouterr().err
+    assert main([*argv, "--set", "bootstrapp=0", "--out", str(tmp_path / "c")]) == 2
+    assert "--set bootstrapp: unknown key" in capsys.readouterr().err
+
+
+def test_sensitivity_takes_its_design_from_flags_and_set(tmp_path, monkeypatch, capsys):
+    import activetissue.sweep.report as report_module
+    import activetissue.sweep.sensitivity as sensitivity_module
+
+    calls = []
+
+    def fake(at=None, options=None, **kwargs):
+        calls.append((options, kwargs))
+        return {}
+
+    monkeypatch.setattr(sensitivity_module, "sensitivity", fake)
+    monkeypatch.setattr(report_module, "format_sensitivity", lambda result: "table")
+    argv = ["sensitivity", "--seeds", "2", "--set", 'parameters=["active_force"]', "--quiet"]
+    assert main(argv) == 0
+    options, kwargs = calls[-1]
+    assert (options.seeds, options.step, options.parameters) == (2, 0.1, ("active_force",))
+    assert kwargs["run"] is None and kwargs["progress"] is False
+    assert main(["sensitivity", "--step", "0.2", "--set", "step=0.3"]) == 2
+    assert "--set step: also given as --step" in capsys.readouterr().err

@@ -3,6 +3,7 @@
 import pytest
 
 from activetissue.cli import main
+from activetissue.sweep.calibration_options import CalibrationOptions
 from activetissue.sweep.targets import CalibrationTargets
 
 from .test_analyze import check_set_keys_help, one_line
@@ -16,8 +17,8 @@ def captured(monkeypatch):
 
     calls = []
 
-    def fake(targets=None, **kwargs):
-        calls.append((targets, kwargs))
+    def fake(targets=None, options=None, **kwargs):
+        calls.append((targets, {**(options or CalibrationOptions()).to_dict(), **kwargs}))
         return {"preset": None}
 
     monkeypatch.setattr(calibrate_module, "calibrate", fake)
@@ -39,9 +40,15 @@ def test_options_and_set_become_the_targets(tmp_path, captured, capsys):
         alpha_range=(0.8, 1.2), constraints={"D_min": 1e-5},
     )  # fmt: skip
     assert kwargs == {
-        "sweep_dir": "grid", "grid": None, "out_dir": str(tmp_path / "c"), "refine": False,
-        "seeds": 2, "scheduler": None, "workers": None, "progress": False,
+        "sweep_dir": "grid", "grid": None, "fit": None, "fixed": None, "refine": False,
+        "seeds": 2, "max_rounds": 2, "verify": None, "out_dir": str(tmp_path / "c"),
+        "scheduler": None, "workers": None, "progress": False,
     }  # fmt: skip
+    # How the targets are matched is a --set key too.
+    argv = ["calibrate", "--tissue", "ectoderm", "--set", 'fit=["active_force"]',
+            "--set", "max_rounds=3", "--sweep", "g", "--out", str(tmp_path / "f")]  # fmt: skip
+    assert main(argv) == 0
+    assert (captured[-1][1]["fit"], captured[-1][1]["max_rounds"]) == (["active_force"], 3)
     # Without --sweep the shipped grid (grid=None), refined only when asked.
     assert main(["calibrate", "--tissue", "ectoderm", "--out", str(tmp_path / "d")]) == 0
     assert {k: captured[-1][1][k] for k in ("sweep_dir", "grid", "refine")} == {
@@ -84,7 +91,16 @@ def test_a_bad_target_is_one_line_and_writes_nothing(tmp_path, capsys, extra, me
 
 
 def test_help_lists_every_target_with_its_default_and_unit(capsys):
-    text = check_set_keys_help(capsys, "calibrate", CalibrationTargets)
+    class Keys:  # the targets first, then how they are matched
+        @staticmethod
+        def field_names():
+            return (*CalibrationTargets.field_names(), *CalibrationOptions.field_names())
+
+        @staticmethod
+        def help_rows():
+            return [*CalibrationTargets.help_rows(), *CalibrationOptions.help_rows()]
+
+    text = check_set_keys_help(capsys, "calibrate", Keys)
     flat = " ".join(text.split("--set keys", 1)[1].split())
     for unit in ("µm", "µm²/min", "min", "s"):
         assert f", {unit}" in flat, unit  # each unset quantity states its unit

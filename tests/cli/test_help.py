@@ -18,18 +18,13 @@ def test_command_list_starts_with_demo(capsys):
     assert commands[1] == "demo" and commands[2] == "start"  # first, and "start here"
 
 
-@pytest.mark.parametrize(
-    ("command", "module", "keys_class"),
-    [
-        ("compress", "activetissue.cli.compression", "CompressKeys"),
-        ("fuse", "activetissue.cli.fusion", "FuseKeys"),
-        ("tension", "activetissue.cli.tension", "TensionKeys"),
-    ],
-)
-def test_every_set_key_is_listed_with_its_default(capsys, command, module, keys_class):
-    import importlib
+@pytest.mark.parametrize("command", ["compress", "fuse", "tension"])
+def test_every_set_key_is_listed_with_its_default(capsys, command):
+    from activetissue.assays.registry import assays
+    from activetissue.cli._common import RunKeys
 
-    cls = getattr(importlib.import_module(module), keys_class)
+    (assay,) = [a for a in assays() if a.command == command]
+    classes = (RunKeys, assay.options_class())
     text = help_text(capsys, [command])
     assert "…" not in text and "..." not in text.split("--set keys")[1]
     listed = {}
@@ -40,17 +35,18 @@ def test_every_set_key_is_listed_with_its_default(capsys, command, module, keys_
         if "=" in word:
             key, value = word.split("=", 1)
             listed[key] = value
-    keys = {name: default for name, default, _, _ in cls.help_rows()}
+    keys = {name: default for c in classes for name, default, _, _ in c.help_rows()}
     assert set(listed) == set(keys)
     for key, default in keys.items():
         assert listed[key] == typed_default(default), key
     # each default as the help writes it, typed back after --set, is that default
-    from activetissue.cli._common import assay_options
+    from activetissue.cli._common import read_settings
 
     for key, shown in listed.items():
         if shown != "(unset)":
-            opts, _ = assay_options(cls, [f"{key}={shown}"])
-            assert getattr(opts, key) == getattr(cls().validate(), key), key
+            built, _ = read_settings(classes, [f"{key}={shown}"], model=True)
+            (obj,) = [b for b in built if key in b.field_names()]
+            assert getattr(obj, key) == getattr(type(obj)().validate(), key), key
     assert "dt=0.01 τ" in text and "seed=1" in text  # the run's keys, before the options
     assert "hold_time=500 τ" in text or command != "compress"
     assert "duration=1000 τ" in text or command != "fuse"
@@ -128,16 +124,14 @@ def test_measured_curves_state_their_units_and_defaults(capsys):
 
 
 def test_run_lists_the_configuration_keys(capsys):
-    import dataclasses
-
-    from activetissue.io.config import RunConfig
+    from activetissue.io.config import RunOptions
 
     text = help_text(capsys, ["run"])
     keys = text.split("Keys of the configuration", 1)[1]
-    for field in dataclasses.fields(RunConfig):
-        if field.name != "model":
-            shown = "(required)" if field.default == "" else typed_default(field.default)
-            assert f"{field.name}={shown}" in keys, field.name
+    for name, default, _unit, _text in RunOptions.help_rows():
+        if name != "model":
+            shown = "(required)" if default == "" else typed_default(default)
+            assert f"{name}={shown}" in keys, name
     assert "model.KEY=VALUE" in keys
 
 
@@ -155,3 +149,30 @@ def test_reproduce_states_the_fusion_it_runs(capsys):
     full = stage_sizes("full")["fusion"]
     text = " ".join(help_text(capsys, ["reproduce"]).split())
     assert f"2 × {full['cells']:,} cells over {full['duration']:,.0f} τ" in text
+
+
+@pytest.mark.parametrize(
+    ("command", "options"),
+    [
+        ("analyze-compression", "assays.compression.curve_options.CompressionCurveOptions"),
+        ("render", "pipelines.render_options.RenderOptions"),
+        ("sensitivity", "sweep.sensitivity_options.SensitivityOptions"),
+    ],
+)
+def test_the_help_lists_every_option_from_its_field(capsys, command, options):
+    import importlib
+
+    from .test_analyze import check_set_keys_help
+
+    module, name = f"activetissue.{options}".rsplit(".", 1)
+    check_set_keys_help(capsys, command, getattr(importlib.import_module(module), name))
+
+
+def test_a_flag_states_the_default_of_its_field(capsys):
+    from activetissue.pipelines.render_options import RenderOptions
+    from activetissue.sweep.calibration_options import CalibrationOptions
+
+    render = " ".join(help_text(capsys, ["render"]).split("--set keys")[0].split())
+    assert f"(default {RenderOptions().snr:g})" in render and "(default 0.86,0.86,4)" in render
+    calibrate = " ".join(help_text(capsys, ["calibrate"]).split())
+    assert f"verification (default {CalibrationOptions().seeds})" in calibrate

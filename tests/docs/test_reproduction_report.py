@@ -1,4 +1,4 @@
-"""The generator of docs/reproduction.md's tables (examples/ring_point_report.py) writes
+"""The generator of docs/reproduction.md's tables (tools/ring_point_report.py) writes
 whole Markdown tables: a sweep's table keeps its header and separator rows."""
 
 import importlib.util
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+TOOLS = Path(__file__).resolve().parents[2] / "tools"
 TABLE = (
     "| active_force | D | seeds |\n|---|---|---|\n| 0.6 | 0.00015 | 1 |\n\n"
     "1 runs, 2 CPU-minutes in all."
@@ -16,9 +16,9 @@ TABLE = (
 
 @pytest.fixture
 def report(monkeypatch):
-    monkeypatch.syspath_prepend(str(EXAMPLES))  # the script imports evidence_tables
+    monkeypatch.syspath_prepend(str(TOOLS))  # the script imports evidence_tables
     spec = importlib.util.spec_from_file_location(
-        "ring_point_report", EXAMPLES / "ring_point_report.py"
+        "ring_point_report", TOOLS / "ring_point_report.py"
     )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -8,7 +8,6 @@ from activetissue.errors import UserError
 from activetissue.io.tracks import (
     DEFAULT_MIN_TRACK_LENGTH,
     read_tracks,
-    tracks_from_trajectory,
 )
 from activetissue.io.trajectory import Trajectory
 
@@ -116,7 +115,7 @@ def test_skip_and_drop_short():
         steps=np.arange(30) * 50,
         radii=np.ones(5),
     )
-    tr = tracks_from_trajectory(traj, source="x.gsd")
+    tr = traj.to_tracks(source="x.gsd")
     assert (tr.time_unit, tr.length_unit, tr.frame_interval) == ("tau", "R", 0.5)
     np.testing.assert_array_equal(tr.positions[:, 3], traj.positions[3])
     cut = tr.skip(5.0)
@@ -136,7 +135,7 @@ def test_uneven_simulation_frames_are_an_error():
     times = np.array([0.0, 1.0, 2.0, 3.5])
     traj = Trajectory(np.zeros((4, 2, 3)), times, np.arange(4), np.ones(2))
     with pytest.raises(UserError) as exc:
-        tracks_from_trajectory(traj, source="run.gsd")
+        traj.to_tracks(source="run.gsd")
     assert "evenly spaced" in one_line_error(exc)
 
 
@@ -377,3 +376,12 @@ def test_bad_files(tmp_path):
     df, _ = make_table()
     with pytest.raises(UserError, match="unknown unit"):
         read_tracks(write(tmp_path, df), frame_interval="2 fortnights")
+
+
+def test_the_old_name_of_to_tracks_warns_and_gives_the_same_tracks():
+    import activetissue.io.tracks as tracks_module
+
+    traj = Trajectory(np.zeros((3, 2, 3)), np.arange(3.0), np.arange(3), np.ones(2))
+    with pytest.warns(DeprecationWarning, match="to_tracks"):
+        old = tracks_module.tracks_from_trajectory
+    np.testing.assert_array_equal(old(traj, "a").positions, traj.to_tracks("a").positions)

@@ -226,11 +226,11 @@ def test_the_default_track_length_is_the_readers():
 
 
 def test_the_estimator_defaults_are_the_analysis():
-    from activetissue.analysis.dynamics import ESTIMATORS, DiffusiveWindow
+    from activetissue.analysis.dynamics import DiffusiveWindow
+    from activetissue.analysis.glassy_options import DIFFUSIVE_WINDOW
     from activetissue.pipelines import analysis_options as ao
 
-    assert ao.ESTIMATORS == ESTIMATORS
-    assert ao.DIFFUSIVE_WINDOW == DiffusiveWindow().to_dict()
+    assert DIFFUSIVE_WINDOW == DiffusiveWindow().to_dict()
     assert ao.AnalysisOptions().diffusive_window() == DiffusiveWindow()
 
 

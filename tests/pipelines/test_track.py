@@ -16,8 +16,8 @@ import pandas as pd
 import pytest
 import tifffile
 
-from activetissue.analysis import nuclei as nu
 from activetissue.errors import UserError
+from activetissue.imaging import nuclei as nu
 from activetissue.io.trajectory import TrajectoryWriter, make_frame
 from activetissue.pipelines.analyze import analyze_path
 from activetissue.pipelines.render import render_trajectory
@@ -280,7 +280,7 @@ def test_render_with_tau_shape_and_errors(run_60, tmp_path):
     assert rec["shape_tzyx"][1:] == [20, 50, 60]
     with pytest.raises(UserError, match="frame_interval"):
         render_trajectory(run_60, tmp_path / "b.tif", tau="60s", frame_interval="2min")
-    with pytest.raises(UserError, match="unknown render setting"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'brightness'"):
         render_trajectory(run_60, tmp_path / "b.tif", brightness=3)
     with pytest.raises(UserError, match=r"\.tif"):
         render_trajectory(run_60, tmp_path / "b.png")

@@ -1,15 +1,12 @@
-"""Figures: labelled axes with units, window and t_c marked, files written atomically."""
+"""Figures: labelled axes with units, window and t_c marked."""
 
 import numpy as np
-import pytest
 
-from activetissue.errors import UserError
 from activetissue.plots.dynamics import (
     plot_alpha2,
     plot_msd,
     plot_pair_correlation,
     pretty_unit,
-    save_figure,
 )
 
 LAG = np.arange(200.0) * 2.0
@@ -42,19 +39,6 @@ def test_pair_correlation_figure():
     fig = plot_pair_correlation(r, 1 + np.sin(3 * r) / r, length_unit="R")
     assert fig.axes[0].get_xlabel() == "r (R)"
     assert pretty_unit("um") == "µm" and pretty_unit("s") == "s"
-
-
-def test_save_figure_formats(tmp_path):
-    fig = plot_msd(LAG, MSD, time_unit="s", length_unit="px")
-    paths = save_figure(fig, tmp_path, "msd", ["png", "svg", ".PDF"])
-    assert [p.name for p in paths] == ["msd.png", "msd.svg", "msd.pdf"]
-    assert paths[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert b"<svg" in paths[1].read_bytes()[:2000]
-    assert paths[2].read_bytes()[:5] == b"%PDF-"
-    assert all(p.stat().st_size > 3000 for p in paths)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["msd.pdf", "msd.png", "msd.svg"]
-    with pytest.raises(UserError, match="format"):
-        save_figure(fig, tmp_path, "msd", ["bmp"])
 
 
 def test_msd_window_mask_shades_each_run():

@@ -1,6 +1,7 @@
 """The readings comparison runs end to end on a tiny droplet and tabulates each reading."""
 
-from activetissue.reproduce.readings import format_table, paper_values, run_readings
+from activetissue.paper import paper_values
+from activetissue.reproduce.readings import format_table, run_readings
 
 
 def test_paper_values_are_shipped():

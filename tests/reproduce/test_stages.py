@@ -1,15 +1,17 @@
-"""Each stage owns its claims and rows; the table is the stages' rows in order."""
+"""Each stage owns its claims (by id) and answers; the table is one row per claim, in order."""
 
 from __future__ import annotations
 
-import copy
 import json
 from pathlib import Path
 
 import pytest
 
 from activetissue.reproduce import MODULES, STAGES, report_rows
+from activetissue.reproduce.claims import Answer, Claim
+from activetissue.reproduce.claims import stage_rows as claim_rows
 from activetissue.reproduce.render import render_markdown, table_lines
+from activetissue.reproduce.stages import rows as stage_rows
 
 SUMMARY = Path(__file__).parent / "data" / "summary-quick.json"
 
@@ -25,38 +27,61 @@ def test_every_stage_has_the_interface():
                       "readings")  # fmt: skip
     for name, module in MODULES.items():
         assert module.NAME == name
-        for fn in ("work", "run", "rows"):
+        for fn in ("work", "run", "claims", "answers"):
             assert callable(getattr(module, fn)), (name, fn)
+
+
+def test_every_claim_has_a_stable_id_of_its_stage():
+    ids = []
+    for name, module in MODULES.items():
+        for claim in module.claims():
+            assert isinstance(claim, Claim)
+            assert claim.id.startswith(f"{name}.") and claim.id.isascii(), claim.id
+            ids.append(claim.id)
+    assert len(ids) == len(set(ids)) == 35  # the recorded run's rows
+    assert "compression.tau_r" in ids and "fusion.tau_f_rescaled" in ids
 
 
 def test_rows_are_those_of_the_recorded_run(summary):
     expected = summary.pop("rows")
     assert report_rows(summary) == expected
     assert [r["section"] for r in expected] == [
-        m.NAME for m in MODULES.values() for _ in m.rows(summary)
+        m.NAME for m in MODULES.values() for _ in m.claims()
     ]
 
 
-def test_stage_rows_say_not_run_for_each_claim(summary):
+@pytest.mark.parametrize("name", STAGES)
+def test_a_stage_not_run_yields_the_rows_of_all_its_claims(summary, name):
+    ran = [r for r in summary.pop("rows") if r["section"] == name]
+    summary["stages"][name] = {"status": "failed", "reason": "RuntimeError: no engine today"}
+    rows = [r for r in report_rows(summary) if r["section"] == name]
+    # The very rows of the run that succeeded, each "not run" with the reason.
+    assert [(r["claim"], r["paper"], r["experiment"]) for r in rows] == [
+        (r["claim"], r["paper"], r["experiment"]) for r in ran
+    ]
+    claims = MODULES[name].claims()
+    assert [r["claim"] for r in rows] == [claim.text for claim in claims]
+    assert all(r["activetissue"] == "not run: RuntimeError: no engine today" for r in rows)
+    assert all(r["status"] == "failed" and r["agrees"] == "—" for r in rows)
+    summary["stages"][name] = {"status": "not run", "reason": "not selected (--stages)"}
+    rows = stage_rows(name, summary)
+    assert len(rows) == len(claims) and all(r["status"] == "not run" for r in rows)
+
+
+def test_a_stage_answers_each_of_its_claims_by_id(summary):
     summary.pop("rows")
     for name, module in MODULES.items():
-        if name == "readings":
-            assert module.rows(summary) == []
+        result = summary["stages"][name].get("result")
+        if result is None:  # readings: not run, and no claims
+            assert module.claims() == [] and module.answers({}, summary) == {}
             continue
-        s = copy.deepcopy(summary)
-        s["stages"][name] = {"status": "failed", "reason": "RuntimeError: no engine today"}
-        rows = module.rows(s)
-        assert [(r["claim"], r["paper"], r["experiment"]) for r in rows] == module.claims()
-        assert all(r["activetissue"] == "not run: RuntimeError: no engine today" for r in rows)
-        assert all(r["status"] == "failed" and r["agrees"] == "—" for r in rows)
-
-
-def test_stage_rows_answer_the_stage_claims(summary):
-    summary.pop("rows")
-    for name in ("tracks", "phase", "tension", "fusion"):
-        module = MODULES[name]
-        got = [(r["claim"], r["paper"], r["experiment"]) for r in module.rows(summary)]
-        assert got == module.claims(), name
+        answers = module.answers(result, summary)
+        assert set(answers) == {claim.id for claim in module.claims()}, name
+        assert all(isinstance(a, Answer) for a in answers.values())
+    # An answer missing, or one to no claim, is the stage's mistake, named.
+    tension = MODULES["tension"]
+    with pytest.raises(KeyError, match=r"tension\.gamma_slab"):
+        claim_rows(summary, "tension", tension.claims(), lambda result, summary: {})
 
 
 def test_markdown_holds_the_table(summary):

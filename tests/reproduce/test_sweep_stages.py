@@ -100,8 +100,10 @@ def test_sensitivity_keeps_its_seeds_and_design_points(serial):
 
 
 @pytest.fixture(scope="module")
-def in_process_cluster():
-    """Two dask workers in this process (one, if numba's threading layer is not thread safe)."""
+def in_process_cluster(tmp_path_factory):
+    """Two dask workers in this process (one, if numba's threading layer is not thread safe),
+    their scratch space in the test's temporary folder."""
+    import dask
     import numba
     from distributed import Client, LocalCluster
 
@@ -109,7 +111,9 @@ def in_process_cluster():
         layer = numba.threading_layer()
     except ValueError:  # no parallel kernel ran yet: assume the unsafe one
         layer = "workqueue"
+    scratch = {"temporary-directory": str(tmp_path_factory.mktemp("dask"))}
     with (
+        dask.config.set(scratch),  # the scheduler's and the workers' scratch space
         LocalCluster(
             n_workers=2 if layer in ("omp", "tbb") else 1,
             threads_per_worker=1,

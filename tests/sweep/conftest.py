@@ -125,7 +125,8 @@ def synthetic_rows(points, observe, seeds: int = 2, base=None) -> list[dict]:
 
 
 def write_synthetic_store(out: Path, rows) -> Path:
-    from activetissue.sweep.store import rows_dir, write_json, write_row
+    from activetissue.io.jsonio import write_json
+    from activetissue.sweep.store import rows_dir, write_row
 
     for r in rows:
         write_row(rows_dir(out), r)

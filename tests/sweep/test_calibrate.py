@@ -11,9 +11,10 @@ import pandas as pd
 import pytest
 
 from activetissue.errors import UserError
-from activetissue.sweep.calibrate import calibrate, experimental_targets
+from activetissue.sweep.calibrate import calibrate
 from activetissue.sweep.refine import fit_quadratic, quadratic_gradient, quadratic_terms, time_unit
 from activetissue.sweep.store import read_store, row_table
+from activetissue.sweep.targets import experimental_targets
 
 from .conftest import synthetic_rows, write_synthetic_store
 
@@ -133,6 +134,25 @@ def test_grid_stage_recovers_known_parameters(grid_store, tmp_path):
     assert any("model reading used" in m for m in res2["mismatch"])
 
 
+def test_a_held_time_unit_carries_an_error_into_the_preset(grid_store, tmp_path):
+    # τ held without an error is still known only as well as D and R fix D_sim R²/D: the
+    # preset's units, and every minute predicted from it, carry that relative error; an
+    # error given with it is kept as given.
+    from activetissue.presets import load_preset
+
+    kw = dict(**_targets_for(TRUE), D_error=0.01, radius_error=0.2, sweep_dir=grid_store,
+              refine=False, verify=False, progress=False)  # fmt: skip
+    held = calibrate(**{**kw, "time_unit": 4.0}, out_dir=tmp_path / "held")
+    tau = held["time_unit_s"]
+    assert tau["value"] == 4.0 and tau["fitted_error"] > 0
+    assert tau["error"] == pytest.approx(4.0 * tau["fitted_error"] / tau["fitted"])
+    preset = load_preset(tmp_path / "held" / "preset.toml")
+    assert preset.time_unit_s == 4.0
+    assert preset.unit_error("time_unit_s") == pytest.approx(tau["error"])
+    given = calibrate(**{**kw, "time_unit": 4.0, "time_unit_error": 0.5}, out_dir=tmp_path / "g")
+    assert given["time_unit_s"]["error"] == 0.5
+
+
 def test_quadratic_response_surface():
     u = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=2)))
     coef = np.array([1.0, 0.5, -0.2, 0.3, 0.1, -0.4])
@@ -219,9 +239,10 @@ def test_constants_match_the_packaged_paper_values():
     import tomllib
     from importlib import resources
 
-    from activetissue.sweep.calibrate import PAPER_EXPERIMENT, PAPER_TABLE1
+    from activetissue.sweep.calibrate import PAPER_TABLE1
     from activetissue.sweep.phase import DEFAULT_CONSTRAINTS, PAPER_BEST_FIT
     from activetissue.sweep.report import PAPER_SENSITIVITY
+    from activetissue.sweep.targets import PAPER_EXPERIMENT
 
     pv = tomllib.loads(
         resources.files("activetissue").joinpath("data/paper-values.toml").read_text()
@@ -319,3 +340,47 @@ def test_a_second_calibration_in_the_folder_reads_only_its_own_runs(tiny_store, 
     assert len(first) == len(second) == 2
     assert set(second["model.active_force"]) == {0.5}
     assert len(read_store(tmp_path / "01-verify")) == 4  # the earlier runs are kept
+
+
+def test_the_options_object_and_the_keywords_are_the_same_calibration(grid_store, tmp_path):
+    from activetissue.sweep.calibration_options import CalibrationOptions
+    from activetissue.sweep.targets import CalibrationTargets
+
+    # the two sets of keywords calibrate takes do not share a name
+    assert not set(CalibrationOptions.field_names()) & set(CalibrationTargets.field_names())
+    how = {"sweep_dir": grid_store, "refine": False, "verify": False, "fit": ["active_force"]}
+    held = {"fixed": {"persistence_time": 0.08}}
+    by_name = calibrate(**_targets_for(TRUE), **how, **held, out_dir=tmp_path / "a", progress=False)
+    by_object = calibrate(
+        CalibrationTargets(**_targets_for(TRUE)),
+        CalibrationOptions(**how, **held),
+        out_dir=tmp_path / "b",
+        progress=False,
+    )
+    assert by_object["fit_axes"] == by_name["fit_axes"] == ["active_force"]
+    assert by_object["fixed"]["persistence_time"] == 0.08
+    a, b = (json.loads((tmp_path / d / "calibration.json").read_text()) for d in "ab")
+    paths = ("figure", "json", "preset")
+    assert {k: v for k, v in a.items() if k not in paths} == {
+        k: v for k, v in b.items() if k not in paths
+    }
+    with pytest.raises(
+        TypeError, match="calibrate\\(\\) got an unexpected keyword argument 'fits'"
+    ):
+        calibrate(**_targets_for(TRUE), fits=["x"], out_dir=tmp_path / "c")
+    with pytest.raises(TypeError, match="options must be CalibrationOptions"):
+        calibrate(CalibrationTargets(tissue="ectoderm"), {"refine": False}, out_dir=tmp_path)
+    with pytest.raises(UserError, match="max_rounds: 0 out of range"):
+        CalibrationOptions.from_overrides({"max_rounds": 0})
+
+
+def test_the_calibration_options_import_no_numerics():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, activetissue.sweep.calibration_options as o; o.CalibrationOptions(); "
+        "print(sorted(m for m in ('numpy', 'pandas', 'scipy', 'numba') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -135,3 +135,39 @@ def test_its_files_are_written_atomically(tmp_path, monkeypatch):
     written = record_atomic_writes(monkeypatch)
     sensitivity(AT, seeds=1, step=0.1, out_dir=tmp_path, evaluate=power_law(), progress=False)
     assert {"sensitivity.json", "sensitivity.txt"} <= set(written)
+
+
+def test_the_options_object_and_the_keywords_are_the_same_design(tmp_path):
+    from activetissue.sweep.sensitivity_options import SensitivityOptions
+
+    given = {"seeds": 3, "step": 0.2, "parameters": ["active_force"], "droplets": 2}
+    by_name = sensitivity(AT, out_dir=tmp_path / "a", evaluate=power_law(), progress=False, **given)
+    options = SensitivityOptions(**given)
+    by_object = sensitivity(
+        AT, options, out_dir=tmp_path / "b", evaluate=power_law(), progress=False
+    )
+    assert by_name == by_object
+    a, b = ((tmp_path / d / "sensitivity.json").read_text() for d in "ab")
+    assert a == b
+    # the record keeps its keys: the design as lists and numbers
+    saved = json.loads(a)
+    assert (saved["parameters"], saved["observables"]) == (["active_force"], ["D", "phi"])
+    assert (saved["step"], saved["seeds"]) == (0.2, 3)
+    with pytest.raises(TypeError, match="sensitivity\\(\\) got an unexpected keyword"):
+        sensitivity(AT, sedes=2, evaluate=power_law(), progress=False)
+    with pytest.raises(UserError, match=r"step: 1.5 out of range \(a relative step in \(0, 1\)\)"):
+        sensitivity(AT, step=1.5, evaluate=power_law(), progress=False)
+    with pytest.raises(UserError, match="seeds: 0 out of range"):
+        SensitivityOptions.from_overrides(["seeds=0"])
+
+
+def test_the_sensitivity_options_import_no_numerics():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, activetissue.sweep.sensitivity_options as o; o.SensitivityOptions(); "
+        "print(sorted(m for m in ('numpy', 'pandas', 'scipy', 'numba') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

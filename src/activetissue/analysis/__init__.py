@@ -9,79 +9,53 @@
 * :mod:`.glassy` — :class:`GlassyDynamics`, the compute object behind every D, α, t_c and τ*,
   and :func:`analyze_tracks`.
 
-Reading files, drawing and writing live above, in :mod:`activetissue.pipelines.analyze`.
+The names below load on first use, so that importing the light modules of this package
+(``glassy_options``) costs nothing. Reading files, drawing and writing live above, in
+:mod:`activetissue.pipelines.analyze`.
 """
 
-from activetissue.analysis.caging import cage_breaking_events
-from activetissue.analysis.dynamics import (
-    ESTIMATORS,
-    FIT_WINDOW,
-    PAPER_WINDOW,
-    DiffusionEstimate,
-    DiffusiveWindow,
-    WindowEstimate,
-    bootstrap_over_cells,
-    crossover_time,
-    diffusive_estimate,
-    estimate_diffusion,
-    fit_diffusion,
-    local_slope,
-    non_gaussian_parameter,
-    tau_star,
-    window_estimates,
-)
-from activetissue.analysis.glassy import AnalysisResult, GlassyDynamics, analyze_tracks
-from activetissue.analysis.msd import (
-    MSDResult,
-    PerTrackSums,
-    mean_squared_displacement,
-    subtract_drift,
-    subtract_rotation,
-)
-from activetissue.analysis.structure import (
-    Gyration,
-    PackingFraction,
-    PairCorrelation,
-    asphericity,
-    hull_depth,
-    outer_radius,
-    packing_fraction,
-    pair_correlation,
-    voronoi_volumes,
-)
+from __future__ import annotations
 
-__all__ = [
-    "ESTIMATORS",
-    "FIT_WINDOW",
-    "PAPER_WINDOW",
-    "AnalysisResult",
-    "DiffusionEstimate",
-    "DiffusiveWindow",
-    "GlassyDynamics",
-    "Gyration",
-    "MSDResult",
-    "PackingFraction",
-    "PairCorrelation",
-    "PerTrackSums",
-    "WindowEstimate",
-    "analyze_tracks",
-    "asphericity",
-    "bootstrap_over_cells",
-    "cage_breaking_events",
-    "crossover_time",
-    "diffusive_estimate",
-    "estimate_diffusion",
-    "fit_diffusion",
-    "hull_depth",
-    "local_slope",
-    "mean_squared_displacement",
-    "non_gaussian_parameter",
-    "outer_radius",
-    "packing_fraction",
-    "pair_correlation",
-    "subtract_drift",
-    "subtract_rotation",
-    "tau_star",
-    "voronoi_volumes",
-    "window_estimates",
-]
+from activetissue._lazy import lazy_exports
+
+# name -> module that defines it
+_EXPORTS = {
+    "AnalysisResult": "activetissue.analysis.glassy",
+    "analyze_tracks": "activetissue.analysis.glassy",
+    "asphericity": "activetissue.analysis.structure",
+    "bootstrap_over_cells": "activetissue.analysis.dynamics",
+    "cage_breaking_events": "activetissue.analysis.caging",
+    "crossover_time": "activetissue.analysis.dynamics",
+    "DiffusionEstimate": "activetissue.analysis.dynamics",
+    "diffusive_estimate": "activetissue.analysis.dynamics",
+    "DiffusiveWindow": "activetissue.analysis.dynamics",
+    "estimate_diffusion": "activetissue.analysis.dynamics",
+    "ESTIMATORS": "activetissue.analysis.glassy_options",
+    "fit_diffusion": "activetissue.analysis.dynamics",
+    "FIT_WINDOW": "activetissue.analysis.dynamics",
+    "GlassyDynamics": "activetissue.analysis.glassy",
+    "GlassyOptions": "activetissue.analysis.glassy_options",
+    "Gyration": "activetissue.analysis.structure",
+    "hull_depth": "activetissue.analysis.structure",
+    "local_slope": "activetissue.analysis.dynamics",
+    "mean_squared_displacement": "activetissue.analysis.msd",
+    "MSDResult": "activetissue.analysis.msd",
+    "non_gaussian_parameter": "activetissue.analysis.dynamics",
+    "outer_radius": "activetissue.analysis.structure",
+    "packing_fraction": "activetissue.analysis.structure",
+    "PackingFraction": "activetissue.analysis.structure",
+    "pair_correlation": "activetissue.analysis.structure",
+    "PairCorrelation": "activetissue.analysis.structure",
+    "PAPER_WINDOW": "activetissue.analysis.glassy_options",
+    "PerTrackSums": "activetissue.analysis.msd",
+    "subtract_drift": "activetissue.analysis.msd",
+    "subtract_rotation": "activetissue.analysis.msd",
+    "tau_star": "activetissue.analysis.dynamics",
+    "voronoi_volumes": "activetissue.analysis.structure",
+    "window_estimates": "activetissue.analysis.dynamics",
+    "WindowEstimate": "activetissue.analysis.dynamics",
+}
+
+__all__ = sorted(_EXPORTS)
+
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

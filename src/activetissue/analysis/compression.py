@@ -19,11 +19,12 @@ physical value, the units' errors included
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from activetissue.analysis.relaxation import analyze_relaxation
+from activetissue.analysis.relaxation import RelaxationFit, analyze_relaxation
 from activetissue.analysis.tensiometry import (
     SimulationUnits,
     cap_radius,
@@ -115,6 +116,28 @@ def hertz_from_loading(
     )
 
 
+@dataclass(frozen=True)
+class CompressionMeasurement:
+    """Every measurement of one compression (:func:`compression_measurements`).
+
+    Attributes
+    ----------
+    fields : dict
+        The summary's fields: τ_r, F_eq, R1–R3, γ by both Laplace forms, the relaxation
+        fits and their comparison, the plateau check, the Hertz modulus (each with its
+        units and errors).
+    fit : RelaxationFit
+        The single exponential + constant fit of the relaxation (the paper's).
+    """
+
+    fields: dict[str, Any]
+    fit: RelaxationFit
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary's fields (JSON-able)."""
+        return dict(self.fields)
+
+
 def compression_measurements(
     time: np.ndarray,
     force: np.ndarray,
@@ -128,14 +151,19 @@ def compression_measurements(
     bootstrap: int = 200,
     seed: int = 0,
     aic_threshold: float = 10.0,
-) -> dict[str, Any]:
+) -> CompressionMeasurement:
     """Every measurement of one compression from its force curve and plateau geometry.
 
     τ_r of the single exponential + constant (the paper's); the two-exponential fit and
     the AIC comparison (:mod:`activetissue.analysis.relaxation`); F_eq of the preferred
     model; the plateau check; R1, R2, R3 and γ by both Laplace forms (and, when R1, R2 are
     not fitted, the contact form with R1 = R2 = the largest radius of the profile); the
-    Hertz modulus of the loading. Returns summary fields (the single fit under ``_fit``).
+    Hertz modulus of the loading.
+
+    Returns
+    -------
+    CompressionMeasurement
+        The summary's fields and the single fit.
     """
     t = np.asarray(time, float)
     f = np.asarray(force, float)
@@ -144,7 +172,6 @@ def compression_measurements(
     fit, double = ana.single, ana.double
     best = ana.preferred
     res = _measurements(fit, best, geo, units)
-    res["_fit"] = fit
     res["relaxation"] = ana.to_dict()
     res["preferred_model"] = ana.comparison.preferred
     res["plateau"] = ana.plateau.to_dict()
@@ -168,7 +195,7 @@ def compression_measurements(
         res["young_modulus"] = hertz_from_loading(t, f, wall_z, t_stop, radius, units)
     if (setup or {}).get("compression"):
         res.update(_cap_form(res, 0.5 * float(setup["compression"]), units))
-    return res
+    return CompressionMeasurement(res, fit)
 
 
 def _cap_form(res: dict[str, Any], depth: float, units: SimulationUnits) -> dict[str, Any]:

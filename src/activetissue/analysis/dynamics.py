@@ -49,20 +49,23 @@ uncertainties of all of these from resampling cells with replacement
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from activetissue.analysis.glassy_options import (
+    DIFFUSIVE_WINDOW,
+    ESTIMATORS,
+    PAPER_WINDOW,
+    GlassyOptions,
+)
 from activetissue.errors import UserError
 
-PAPER_WINDOW = (0.8, 0.9)
-"""Rank fractions of the MSD values that make the paper's window for α and D."""
 FIT_WINDOW = (0.5, 0.9)
 """Default rank fractions of :func:`fit_diffusion` when no lag range is given."""
-ESTIMATORS = ("diffusive", "paper")
 NO_CAGE_ALPHA2 = 0.05
 """Where α₂ stays below this up to the diffusive window's end the displacements are Gaussian
 (no caging): the window then does not wait for a crossover time."""
-"""Estimators of D and α: the diffusive window (default) and the paper's rank window."""
 
 
 @dataclass(frozen=True)
@@ -92,12 +95,12 @@ class DiffusiveWindow:
         mobility), and D is not resolved.
     """
 
-    min_lag_tc: float = 3.0
-    min_msd: float = 1.0
-    max_lag_fraction: float = 1.0 / 3.0
-    max_lag_tc: float | None = None
-    max_msd_rg: float | None = 0.1
-    min_span: float = 1.5
+    min_lag_tc: float = DIFFUSIVE_WINDOW["min_lag_tc"]  # type: ignore[assignment]
+    min_msd: float = DIFFUSIVE_WINDOW["min_msd"]  # type: ignore[assignment]
+    max_lag_fraction: float = DIFFUSIVE_WINDOW["max_lag_fraction"]  # type: ignore[assignment]
+    max_lag_tc: float | None = DIFFUSIVE_WINDOW["max_lag_tc"]
+    max_msd_rg: float | None = DIFFUSIVE_WINDOW["max_msd_rg"]
+    min_span: float = DIFFUSIVE_WINDOW["min_span"]  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.min_lag_tc) and self.min_lag_tc >= 0):
@@ -560,15 +563,11 @@ def bootstrap_over_cells(
     sum2: np.ndarray,
     sum4: np.ndarray,
     dim: int = 3,
+    options: GlassyOptions | None = None,
     *,
-    n_boot: int = 200,
-    seed: int = 0,
-    estimator: str = "diffusive",
     window: DiffusiveWindow | None = None,
-    ranks: tuple[float, float] = PAPER_WINDOW,
-    min_lag: float = 0.0,
-    radius: float = 1.0,
     gyration2: float | None = None,
+    **fields: Any,
 ) -> dict[str, np.ndarray]:
     """Bootstrap replicates of α, D, t_c and τ* (and the paper's α and D) from resampling cells.
 
@@ -588,20 +587,13 @@ def bootstrap_over_cells(
         Per-track sums of |Δr|⁴, in L⁴.
     dim : int
         Spatial dimension.
-    n_boot : int
-        Replicates.
-    seed : int
-        Seed of the resampling.
-    estimator : str
-        Estimator of D and α (:data:`ESTIMATORS`).
+    options : GlassyOptions, optional
+        ``n_bootstrap`` (replicates), ``seed`` (of the resampling), ``estimator`` of D and
+        α, ``window_ranks`` (the paper's estimator's), ``min_lag`` (T, where t_c may lie)
+        and ``radius`` (L, for τ* and the diffusive window's MSD bound; unset: 1)
+        (:class:`~activetissue.analysis.glassy_options.GlassyOptions`).
     window : DiffusiveWindow, optional
         The diffusive estimator's window rule.
-    ranks : (float, float)
-        Rank window of the paper's estimator of α and D.
-    min_lag : float
-        Smallest lag (T) at which t_c may lie.
-    radius : float
-        Cell radius R (L), for τ* and the diffusive window's MSD bound.
     gyration2 : float, optional
         The aggregate's squared radius of gyration (L²), for the window's confinement bound.
 
@@ -611,8 +603,11 @@ def bootstrap_over_cells(
         Keys ``alpha``, ``D``, ``t_c``, ``tau_star``, ``alpha_paper``, ``D_paper``; the
         standard deviation of each (over the finite replicates) is its bootstrap error.
     """
+    opts = GlassyOptions.from_keywords(fields, options, caller="bootstrap_over_cells")
+    n_boot, estimator, ranks = opts.n_bootstrap, opts.estimator, opts.window_ranks
+    min_lag, radius = opts.min_lag, (opts.radius or 1.0)
     n_tracks = n_pairs.shape[0]
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(opts.seed)
     weights = rng.multinomial(n_tracks, np.full(n_tracks, 1.0 / n_tracks), size=n_boot)
     weights = weights.astype(np.float64)
     count = weights @ n_pairs.astype(np.float64)

@@ -12,15 +12,13 @@ from typing import Any
 
 import numpy as np
 
+from activetissue.analysis.relaxation import RelaxationFit
 from activetissue.analysis.shape import (
     fit_aspect_ratio,
     hull_aspect_ratio,
     projected_aspect_ratio,
 )
-from activetissue.analysis.tensiometry import (
-    RelaxationFit,
-    SimulationUnits,
-)
+from activetissue.analysis.tensiometry import SimulationUnits
 from activetissue.units import power_relative_error, quantity_dict, scaled_with_error
 
 COLUMNS = ["time", "aspect_ratio", "major", "minor", "aspect_ratio_2d", "major_2d", "minor_2d"]
@@ -58,8 +56,10 @@ def plateau_reached(
     factor: float,
     bootstrap: int = PLATEAU_BOOTSTRAP,
     seed: int = 0,
+    decay_start: str = "contact",
 ) -> bool:
-    """The AR has decayed (amplitude > 0) for ``factor`` fitted decay times.
+    """The AR has decayed (amplitude > 0) for ``factor`` fitted decay times since the
+    decay's start (:func:`decay_start_time`).
 
     A converged fit of a *rising* aspect ratio (a dumbbell filling into a cylinder, or
     inter-diffusion) is no plateau of fusion, however long ago its time constant. The fit's
@@ -78,14 +78,17 @@ def plateau_reached(
         Block-bootstrap refits of the fit.
     seed : int
         Seed of the bootstrap.
+    decay_start : {"contact", "onset"}
+        Where the fitted exponential starts (:func:`decay_start_time`).
     """
     data = np.asarray(rows, dtype=float)
     if len(data) < 10:
         return False
-    fit = fit_aspect_ratio(data[:, 0], data[:, 1], t0=0.0, bootstrap=bootstrap, seed=seed)
-    # The final fit's verdict, so that a run never stops where its summary finds no τ_f.
-    fit = fusion_verdict(fit, data[:, 0], data[:, 1])
-    if not (fit.converged and data[-1, 0] >= factor * fit.tau):
+    # The final fit and its verdict, so that a run never stops where its summary finds no τ_f.
+    fit = fit_fusion_decay(
+        data[:, 0], data[:, 1], decay_start=decay_start, bootstrap=bootstrap, seed=seed
+    )
+    if not (fit.converged and data[-1, 0] - fit.t0 >= factor * fit.tau):
         return False
     return bool(
         fit.tau >= PLATEAU_PRECISION * fit.tau_error
@@ -173,7 +176,14 @@ def fusion_verdict(fit: RelaxationFit, time: np.ndarray, aspect_ratio: np.ndarra
         # long, quiet record (a movie's AR quantised by its pixels), not a decay still on.
         small = abs(plateau.drift) <= PLATEAU_DRIFT * abs(fit.amplitude)
         left = plateau.remaining_fraction < plateau.fraction
-        if not (plateau.reached or (left and small)):
+        if fit.plateau < 1.0:
+            # major ≥ minor for every hull: a plateau below 1 is no shape, only an
+            # exponential continued past the record's end
+            reason = (
+                f"the plateau AR = {fit.plateau:.3g} is below 1, which no shape has: the "
+                "decay's end is not in the record; run longer"
+            )
+        elif not (plateau.reached or (left and small)):
             reason = f"the plateau AR = {fit.plateau:.3g} is not reached ({plateau.reason})"
     if not reason:
         return fit
@@ -227,6 +237,70 @@ def excess_fall_times(
         below = np.flatnonzero(mean - 1.0 < fraction * start)
         out[name] = float(t[below[0]]) if len(below) else None
     return out
+
+
+def decay_start_time(
+    time: np.ndarray, aspect_ratio: np.ndarray, decay_start: str = "contact"
+) -> float | None:
+    """The time (τ) the fusion's exponential is fitted from, or None with no onset yet.
+
+    ``"contact"`` is 0, the paper's fit of the whole record. ``"onset"`` is the first time
+    the excess has fallen by a tenth (:func:`excess_fall_times`): a pair whose AR holds
+    while the neck forms, and only then decays, is an exponential from there. Since an
+    exponential has no memory, any start inside the decay gives the same τ_f; the onset is
+    the earliest such start that the record itself fixes.
+    """
+    if decay_start == "contact":
+        return 0.0
+    if decay_start == "onset":
+        return excess_fall_times(time, aspect_ratio)["onset"]
+    raise ValueError(f"decay_start: {decay_start!r} is not 'contact' or 'onset'")
+
+
+def fit_fusion_decay(
+    time: np.ndarray,
+    aspect_ratio: np.ndarray,
+    *,
+    decay_start: str = "contact",
+    bootstrap: int = 200,
+    seed: int = 0,
+) -> RelaxationFit:
+    """Fit AR(t) = AR_∞ + A exp(−(t − t₀)/τ_f) from :func:`decay_start_time` on, and judge
+    it (:func:`fusion_verdict`).
+
+    With ``decay_start="onset"`` and no onset in the record (its excess never falls by a
+    tenth), the fit from contact is returned, marked not converged.
+
+    Parameters
+    ----------
+    time : ndarray
+        Measurement times, increasing (τ).
+    aspect_ratio : ndarray
+        The aspect ratio at those times.
+    decay_start : {"contact", "onset"}
+        Where the exponential starts (:func:`decay_start_time`).
+    bootstrap : int
+        Block-bootstrap refits for the errors.
+    seed : int
+        Seed of the bootstrap.
+    """
+    t = np.asarray(time, dtype=float)
+    ar = np.asarray(aspect_ratio, dtype=float)
+    start = decay_start_time(t, ar, decay_start)
+    fit = fit_aspect_ratio(
+        t, ar, t0=0.0 if start is None else start, bootstrap=bootstrap, seed=seed
+    )
+    if start is None:
+        return replace(
+            fit,
+            converged=False,
+            message=(
+                f"no onset: the excess AR - 1 has not fallen to "
+                f"{EXCESS_FRACTIONS['onset']:.0%} of its start in the record; run longer"
+            ),
+        )
+    keep = t >= start
+    return fusion_verdict(fit, t[keep], ar[keep])
 
 
 def decay_summary(fit: RelaxationFit, units: SimulationUnits) -> dict[str, Any]:

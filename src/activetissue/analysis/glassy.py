@@ -26,8 +26,6 @@ import pandas as pd
 from activetissue import paper
 from activetissue.analysis.caging import cage_breaking_events
 from activetissue.analysis.dynamics import (
-    ESTIMATORS,
-    PAPER_WINDOW,
     DiffusionEstimate,
     DiffusiveWindow,
     Resolution,
@@ -41,6 +39,7 @@ from activetissue.analysis.dynamics import (
     tau_star,
     window_estimates,
 )
+from activetissue.analysis.glassy_options import GlassyOptions
 from activetissue.analysis.msd import MSDResult, mean_squared_displacement
 from activetissue.analysis.structure import (
     asphericity,
@@ -49,7 +48,6 @@ from activetissue.analysis.structure import (
     pair_correlation,
     voronoi_volumes,
 )
-from activetissue.errors import UserError
 from activetissue.io.tracks import Tracks
 from activetissue.units import diffusion_unit, quantity_dict
 
@@ -125,37 +123,18 @@ class GlassyDynamics:
 
     Parameters
     ----------
-    radius : float, optional
-        Cell radius R in the tracks' length unit (1 for simulations); needed for τ* and
-        for the diffusive window's MSD bound.
-    min_lag : float
-        Smallest lag (the tracks' time unit) at which t_c may lie (skips the short-lag α₂
-        peak of noisy data).
-    max_lag : int, optional
-        Largest lag in frames (default: all).
-    remove_drift : bool
-        Subtract the centre-of-mass drift before the MSD
-        (:func:`~activetissue.analysis.msd.mean_squared_displacement`).
-    remove_rotation : bool
-        Also subtract the rigid rotation of the droplet. Pair forces of the model are not
-        central, so droplets rotate slowly: remove it for simulations.
-    n_bootstrap : int
-        Bootstrap replicates over cells for the errors (0: no errors, fastest).
-    seed : int
-        Seed of the bootstrap.
-    estimator : {"diffusive", "paper"}
-        Which estimator gives D and α (and so τ*).
+    options : GlassyOptions, optional
+        How to measure (:class:`~activetissue.analysis.glassy_options.GlassyOptions`, each
+        field with its one default): ``radius`` (cell radius in the tracks' length unit, 1
+        for simulations; for τ* and the diffusive window's MSD bound), ``min_lag``,
+        ``max_lag``, ``remove_drift``, ``remove_rotation`` (pair forces are not central, so
+        droplets rotate slowly: remove it for simulations), ``n_bootstrap`` (replicates over
+        cells for the errors; 0: none, fastest), ``seed``, ``estimator``, ``window_ranks``,
+        ``known_t_c``, ``fft_workers``.
     diffusive_window : DiffusiveWindow, optional
         The diffusive estimator's window rule (default :class:`DiffusiveWindow()`).
-    window_ranks : (float, float)
-        Rank window of the paper's estimator of α and D (by default the MSD ranks
-        80–90 %).
-    known_t_c : float, optional
-        A crossover time known from elsewhere (the tracks' time unit), used for the
-        diffusive window and τ* in place of the measured one (which is still reported as
-        ``t_c``); for tracks too short or noisy to show their own.
-    fft_workers : int
-        Threads of the MSD's FFTs (-1: all cores).
+    **fields
+        Fields of ``options`` by name (``radius=1.0, n_bootstrap=0``), replacing its values.
 
     Attributes
     ----------
@@ -197,35 +176,21 @@ class GlassyDynamics:
 
     def __init__(
         self,
+        options: GlassyOptions | None = None,
         *,
-        radius: float | None = None,
-        min_lag: float = 0.0,
-        max_lag: int | None = None,
-        remove_drift: bool = True,
-        remove_rotation: bool = False,
-        n_bootstrap: int = 0,
-        seed: int = 0,
-        estimator: str = "diffusive",
         diffusive_window: DiffusiveWindow | None = None,
-        window_ranks: tuple[float, float] = PAPER_WINDOW,
-        known_t_c: float | None = None,
-        fft_workers: int = -1,
+        **fields: Any,
     ) -> None:
-        if estimator not in ESTIMATORS:
-            raise UserError(f"estimator: {estimator!r} is not one of {', '.join(ESTIMATORS)}")
-        self.radius = radius
-        self.min_lag = float(min_lag)
-        self.max_lag = max_lag
-        self.remove_drift = bool(remove_drift)
-        self.remove_rotation = bool(remove_rotation)
-        self.n_bootstrap = int(n_bootstrap)
-        self.seed = int(seed)
-        self.estimator = estimator
+        self.options = GlassyOptions.from_keywords(fields, options, caller="GlassyDynamics")
         self.diffusive_window = diffusive_window or DiffusiveWindow()
-        self.window_ranks = tuple(window_ranks)
-        self.known_t_c = None if known_t_c is None else float(known_t_c)
-        self.fft_workers = int(fft_workers)
         self._tracks: Tracks | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        # the options' fields read as attributes (gd.radius, gd.n_bootstrap)
+        options = self.__dict__.get("options")
+        if options is not None and name in GlassyOptions.field_names():
+            return getattr(options, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     # -- computing ----------------------------------------------------------------------
     def compute(self, tracks: Tracks) -> GlassyDynamics:
@@ -273,13 +238,8 @@ class GlassyDynamics:
                 res.per_track.sum2,
                 res.per_track.sum4,
                 dim,
-                n_boot=self.n_bootstrap,
-                seed=self.seed,
-                estimator=self.estimator,
+                self.options,
                 window=self.diffusive_window,
-                ranks=self.window_ranks,
-                min_lag=min_lag,
-                radius=radius or 1.0,
                 gyration2=rg2,
             )
             err = {k: _std(v) for k, v in reps.items()}
@@ -450,7 +410,11 @@ class GlassyDynamics:
         """
         from activetissue.plots.dynamics import plot_glassy_dynamics
 
-        return plot_glassy_dynamics(self, ax=ax, which=which)
+        fig = plot_glassy_dynamics(self, ax=ax, which=which)
+        if ax is not None:
+            return ax if which != "both" else tuple(ax)
+        # freud's way: the Axes drawn into (the figure's, in the order drawn)
+        return tuple(fig.axes) if which == "both" else fig.axes[0]
 
     def _repr_markdown_(self) -> str:
         if self._tracks is None:
@@ -494,37 +458,20 @@ class AnalysisResult:
 
 def analyze_tracks(
     tracks: Tracks,
+    options: GlassyOptions | None = None,
     *,
-    radius: float | None = None,
-    min_lag: float = 0.0,
-    max_lag: int | None = None,
-    remove_drift: bool = True,
-    remove_rotation: bool = False,
-    n_bootstrap: int = 200,
-    seed: int = 0,
-    estimator: str = "diffusive",
     diffusive_window: DiffusiveWindow | None = None,
-    window_ranks: tuple[float, float] = PAPER_WINDOW,
-    known_t_c: float | None = None,
+    **fields: Any,
 ) -> AnalysisResult:
     """Dynamics of a set of tracks (:class:`GlassyDynamics`) and cage-breaking events.
 
-    Parameters are those of :class:`GlassyDynamics`; the cage-breaking criterion (cage
-    0.5 R, jump 1 R) needs ``radius``.
+    ``options`` and ``fields`` are those of :class:`GlassyDynamics`
+    (:class:`~activetissue.analysis.glassy_options.GlassyOptions`); the cage-breaking
+    criterion (cage 0.5 R, jump 1 R) needs ``radius``.
     """
-    gd = GlassyDynamics(
-        radius=radius,
-        min_lag=min_lag,
-        max_lag=max_lag,
-        remove_drift=remove_drift,
-        remove_rotation=remove_rotation,
-        n_bootstrap=n_bootstrap,
-        seed=seed,
-        estimator=estimator,
-        diffusive_window=diffusive_window,
-        window_ranks=window_ranks,
-        known_t_c=known_t_c,
-    ).compute(tracks)
+    opts = GlassyOptions.from_keywords(fields, options, caller="analyze_tracks")
+    gd = GlassyDynamics(opts, diffusive_window=diffusive_window).compute(tracks)
+    radius = opts.radius
     L, T = tracks.length_unit, tracks.time_unit
     summary = gd.summary
     events = None

@@ -40,12 +40,6 @@ from typing import Any
 import numpy as np
 from scipy.optimize import curve_fit
 
-from activetissue.analysis.relaxation import (  # noqa: F401  (re-exported: older imports)
-    FitFailed,
-    RelaxationFit,
-    fit_relaxation,
-    integrated_autocorrelation_time,
-)
 from activetissue.errors import UserError
 from activetissue.units import power_relative_error, quantity_dict, scaled_with_error
 
@@ -541,3 +535,24 @@ def force_balance(
         "balanced": bool(abs(diff) <= tolerance * se),
         "window_start": start,
     }
+
+
+_MOVED = ("FitFailed", "RelaxationFit", "fit_relaxation", "integrated_autocorrelation_time")
+
+
+def __getattr__(name: str) -> Any:
+    # the relaxation fit's names, imported from here by older code: they warn and still work
+    if name in _MOVED:
+        import warnings
+
+        from activetissue.analysis import relaxation
+
+        warnings.warn(
+            f"activetissue.analysis.tensiometry.{name} is "
+            f"activetissue.analysis.relaxation.{name}: import it from there (this path goes "
+            "in the next minor version)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(relaxation, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -28,12 +28,14 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from activetissue import _checks
 from activetissue.analysis.structure import asphericity
+from activetissue.assays.droplet_options import INITIAL_SHAPES as INITIAL_SHAPES  # its old home
+from activetissue.assays.droplet_options import DropletOptions
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue
 from activetissue.simulation import Every, Progress, Simulation
@@ -206,9 +208,6 @@ class DropletReport:
         return asdict(self)
 
 
-INITIAL_SHAPES = ("cube", "ball")
-"""Shapes a droplet is prepared from: the paper's cube, or a ball carved from a packing."""
-
 BALL_MARGIN = 1.25
 """A carved ball is cut from a cube of this many times 6/π × N cells (the ball's volume)."""
 
@@ -232,20 +231,17 @@ def spatial_order(positions: np.ndarray, bin_size: float = 2.0) -> np.ndarray:
 def prepare_droplet(
     n_cells: int = 1000,
     seed: int = 0,
+    options: DropletOptions | None = None,
     *,
-    radius_width: float = 0.1,
-    radius_width_reading: str = "full",
     rounding: ModelParameters | None = None,
-    initial_shape: str = "ball",
-    dt: float = 0.01,
-    min_rounding_time: float = 100.0,
-    max_rounding_time: float = 300.0,
-    check_every: float = 1.0,
-    window: float = 20.0,
-    tolerance: float = 0.01,
     progress: Progress | None = None,
+    **fields: Any,
 ) -> tuple[Tissue, DropletReport]:
     """Prepare a rounded droplet of ``n_cells`` cells.
+
+    ``prepare_droplet(300, 1, initial_shape="cube", max_rounding_time=20.0)`` and
+    ``prepare_droplet(300, 1, DropletOptions(initial_shape="cube", max_rounding_time=20.0))``
+    are the same preparation.
 
     Parameters
     ----------
@@ -253,60 +249,46 @@ def prepare_droplet(
         Number of cells.
     seed : int
         Seed of the random cube and of the rounding run.
-    radius_width : float
-        Width of the triangular distribution of cell radii, in R (see
-        :func:`activetissue.model.parameters.sample_radii`).
-    radius_width_reading : {"full", "half"}
-        Whether ``radius_width`` is the distribution's full width or its half-width.
+    options : DropletOptions, optional
+        How the droplet is prepared (default: the defaults of every field): the radii
+        (``radius_width`` in R, ``radius_width_reading``), the ``initial_shape``
+        (``"ball"`` or ``"cube"``), the rounding stage's time step ``dt`` and its length
+        (``min_rounding_time``, ``max_rounding_time``, τ) and the stationarity test
+        (``check_every`` and ``window`` in τ, ``tolerance``).
     rounding : ModelParameters or None
         Parameters of the rounding stage; default: for a ball the default preset (its
         surface settles at the parameters it will run at), for a cube
         :func:`rounding_parameters` of the default reading (the paper's σ 1, p_t 0.1).
-    initial_shape : {"ball", "cube"}
-        ``"ball"`` (default): the N cells nearest the centre of a minimised periodic
-        packing of about :data:`BALL_MARGIN` × 6/π × N cells, round before the rounding
-        stage starts; ``"cube"``: the paper's random cube, rounded.
-    dt : float
-        Time step (τ) of the rounding stage.
-    min_rounding_time : float
-        Shortest rounding stage (τ). It is there because the shape creeps: a 1,000-cell
-        cube under ``per_cell`` changes its asphericity by less than 0.01 per 20 τ after
-        ~50 τ while still far from round.
-    max_rounding_time : float
-        Longest rounding stage (τ); the stage stops earlier once the droplet is stationary.
-    check_every : float
-        Interval (τ) of the stationarity check.
-    window : float
-        Length (τ) of the stationarity window.
-    tolerance : float
-        Stationary when the linear trends over the last ``window`` τ change the hull
-        volume by less than this fraction and the asphericity by less than this amount.
     progress : callable(t, total, status) or None
         Called with the time rounded so far and the longest rounding time (τ).
+    **fields
+        Fields of :class:`~activetissue.assays.droplet_options.DropletOptions`
+        (``initial_shape="cube"``, ``max_rounding_time=20.0``), applied on ``options``.
 
     Returns
     -------
     (Tissue, DropletReport)
         Centres recentred on the centre of mass and sorted spatially.
+
+    Raises
+    ------
+    TypeError
+        A keyword that is no option (as Python reports an unknown keyword argument).
+    UserError
+        A value out of range, naming it (a :class:`ValueError`).
     """
-    if initial_shape not in INITIAL_SHAPES:
-        raise ValueError(f"initial_shape: {initial_shape!r} is not one of {INITIAL_SHAPES}")
-    # The times are checked before the minimisation, which takes seconds for large droplets.
-    _checks.positive("dt", dt)
-    _checks.non_negative("min_rounding_time", min_rounding_time)
-    _checks.non_negative("max_rounding_time", max_rounding_time)
-    _checks.positive("check_every", check_every)
-    _checks.positive("window", window)
-    _checks.non_negative("tolerance", tolerance)
-    ball = initial_shape == "ball"
+    # Checked before the minimisation, which takes seconds for large droplets.
+    o = DropletOptions.from_keywords(fields, options, caller="prepare_droplet")
+    dt = o.dt
+    ball = o.initial_shape == "ball"
     n_packed = math.ceil(BALL_MARGIN * 6.0 / math.pi * n_cells) if ball else n_cells
-    cube, box = random_cube(n_packed, seed, radius_width, radius_width_reading)
+    cube, box = random_cube(n_packed, seed, o.radius_width, o.radius_width_reading)
     passive = ModelParameters(
         adhesion=0.0, active_force=0.0, persistence_time=1.0, boundary="periodic", box_length=box
     )
     sim = Simulation(cube, passive, dt=dt, seed=seed)
     fire = minimize_fire(sim)
-    report = DropletReport(n_cells, seed, box, asdict(fire), initial_shape)
+    report = DropletReport(n_cells, seed, box, asdict(fire), o.initial_shape)
     # Remove periodicity: wrap into the cube so it is one piece, then free boundaries.
     wrapped = np.mod(sim.positions, box)
     radii = cube.radii
@@ -321,18 +303,18 @@ def prepare_droplet(
     vol0, sph0 = hull_shape(free.positions)
     report.asphericity_initial = 1.0 - sph0
     history = [(0.0, vol0, 1.0 - sph0)]
-    chunk = max(1, round(check_every / dt))
-    n_window = max(2, round(window / check_every))
-    min_time = min(min_rounding_time, max_rounding_time)
+    chunk = max(1, round(o.check_every / dt))
+    n_window = max(2, round(o.window / o.check_every))
+    min_time = min(o.min_rounding_time, o.max_rounding_time)
 
     def check_shape(sim: Simulation) -> bool:
         vol, sph = hull_shape(sim.positions)
         history.append((sim.time, vol, 1.0 - sph))
         if sim.time >= min_time - 1e-9 and len(history) > n_window:
-            report.stationary = bool(_stationary(np.array(history[-n_window:]), tolerance))
+            report.stationary = bool(_stationary(np.array(history[-n_window:]), o.tolerance))
         return report.stationary
 
-    n_checks = math.ceil(max_rounding_time / dt / chunk - 1e-9)
+    n_checks = math.ceil(o.max_rounding_time / dt / chunk - 1e-9)
     free.run(
         n_checks * chunk,
         [Every(chunk, check_shape)],

@@ -29,7 +29,7 @@ import numba
 from activetissue import __version__
 from activetissue.errors import SimulationUnstable
 from activetissue.io.checkpoint import save_checkpoint
-from activetissue.io.config import RunConfig
+from activetissue.io.config import RunOptions
 from activetissue.io.jsonio import write_json
 from activetissue.io.trajectory import last_frame_step, read_frame
 from activetissue.model.state import Tissue
@@ -47,7 +47,7 @@ RECORD = "run.json"
 
 
 def _record(
-    config: RunConfig,
+    config: RunOptions,
     sim: Simulation,
     status: str,
     wall: float,
@@ -76,7 +76,7 @@ def _record(
 
 
 def run_simulation(
-    config: RunConfig,
+    config: RunOptions,
     out_dir: str | os.PathLike[str],
     *,
     resume: bool = False,
@@ -87,7 +87,7 @@ def run_simulation(
 
     Parameters
     ----------
-    config : RunConfig
+    config : RunOptions
         Validated configuration; ``config.initial`` is read unless ``tissue`` is given.
     out_dir : path-like
         Output folder (created).

@@ -1,58 +1,13 @@
-"""The slab tension's options: one frozen object from ``--set`` (or a call) to the summary.
+"""The old path of :mod:`activetissue.assays.tension.options`: it imports as that module,
+with a :class:`DeprecationWarning` (the path goes in the next minor version)."""
 
-Light on purpose (no numpy): ``activetissue tension --help`` lists these fields.
-"""
+import importlib
+import sys
+import warnings
 
-from __future__ import annotations
-
-import dataclasses
-
-from activetissue import _checks
-from activetissue.errors import UserError
-from activetissue.options import Options, option
-
-
-@dataclasses.dataclass(frozen=True)
-class TensionOptions(Options):
-    """The slab of :func:`~activetissue.assays.tension.run_tension` and how it is sampled.
-
-    The run's identity (output folder, model parameters, ``dt``, ``seed``) is not an option:
-    it is an argument of :func:`~activetissue.assays.tension.run_tension`.
-    """
-
-    cells: int = option(500, help="Number of cells in the slab.", check=_checks.whole(2))
-    tiles: int = option(
-        2,
-        help="Box side over slab thickness (>= 2): the minimised cube is tiled tiles × tiles "
-        "in x and y.",
-        check=_checks.whole(2),
-    )
-    equilibrate: float = option(
-        100.0, unit="τ", help="Time (τ) run before sampling.", check=_checks.non_negative
-    )
-    duration: float = option(
-        500.0, unit="τ", help="Time (τ) over which the virial is sampled.", check=_checks.positive
-    )
-    sample_every: float = option(
-        1.0, unit="τ", help="Time (τ) between samples.", check=_checks.positive
-    )
-    bins: int = option(
-        40, help="Bins in z across the box for the profiles.", check=_checks.whole(1)
-    )
-
-    def samples(self, dt: float) -> tuple[int, int]:
-        """Steps between samples and the number of samples at time step ``dt`` (τ).
-
-        Raises
-        ------
-        UserError
-            Fewer than 20 samples (the error comes from 10 blocks of them).
-        """
-        every = max(1, round(self.sample_every / dt))
-        n_samples = int(round(self.duration / dt)) // every
-        if n_samples < 20:
-            raise UserError(
-                f"duration: {self.duration} τ gives {n_samples} samples every "
-                f"{self.sample_every} τ (need 20)"
-            )
-        return every, n_samples
+warnings.warn(
+    "activetissue.assays.tension_options moved to activetissue.assays.tension.options",
+    DeprecationWarning,
+    stacklevel=2,
+)
+sys.modules[__name__] = importlib.import_module("activetissue.assays.tension.options")

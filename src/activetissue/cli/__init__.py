@@ -6,10 +6,10 @@ unstable exits with status 3 after keeping what it wrote; an interrupt exits wit
 (Ctrl-C) or 143 (SIGTERM), after recording what it kept.
 
 Each submodule registers its own commands (``add_parsers``) next to their handlers:
-:mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.compression` (compress,
-analyze-compression), :mod:`.fusion` (fuse, analyze-fusion), :mod:`.tension`,
-:mod:`.predict`, :mod:`.sweeps` (sweep, phase-diagram, calibrate, sensitivity),
-:mod:`.imaging` (track, render) and :mod:`.reproduce`.
+:mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.assays` (compress, fuse,
+tension: made from the assays' descriptions), :mod:`.compression` (analyze-compression),
+:mod:`.fusion` (analyze-fusion), :mod:`.predict`, :mod:`.sweeps` (sweep, phase-diagram,
+calibrate, sensitivity), :mod:`.imaging` (track, render) and :mod:`.reproduce`.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from typing import Any
 
 from activetissue.cli import (
     analyze,
+    assays,
     compression,
     fusion,
     imaging,
@@ -31,7 +32,6 @@ from activetissue.cli import (
     reproduce,
     simulate,
     sweeps,
-    tension,
 )
 from activetissue.cli._common import UNITS, Parser, interrupted_message, refuse_overwrite
 from activetissue.errors import SimulationUnstable, Terminated, UserError
@@ -43,9 +43,9 @@ EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process killed by i
 COMMAND_MODULES = (
     simulate,
     analyze,
+    assays,
     compression,
     fusion,
-    tension,
     predict,
     sweeps,
     imaging,

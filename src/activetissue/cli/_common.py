@@ -18,7 +18,7 @@ from activetissue.errors import UserError
 from activetissue.options import Options, option
 
 if TYPE_CHECKING:
-    from activetissue.model.parameters import ModelParameters
+    pass
 
 OptionsT = TypeVar("OptionsT", bound=Options)
 
@@ -261,14 +261,15 @@ def _help_text(description: str, value: str) -> str:
     return text
 
 
-def options_help(options: type[Options], *, model_keys: bool = True) -> str:
-    """Every ``--set`` key of an assay, from its options' fields: default, unit, description.
+def options_help(*options: type[Options], model_keys: bool = True) -> str:
+    """Every ``--set`` key of a command, from its options' fields (of each class given, in
+    order): default, unit, description.
 
     ``model_keys`` adds the ``model.KEY=VALUE`` block (an assay runs the model; tracking and
     calibration do not take model keys).
     """
     rows = []
-    for name, default, unit, description in options.help_rows():
+    for name, default, unit, description in (r for o in options for r in o.help_rows()):
         value = typed_default(default)
         if unit and isinstance(default, int | float) and not isinstance(default, bool):
             value += f" {unit}"
@@ -278,23 +279,17 @@ def options_help(options: type[Options], *, model_keys: bool = True) -> str:
 
 def run_config_help() -> str:
     """The keys of a run configuration (``activetissue run``), with their defaults, from
-    :class:`~activetissue.io.config.RunConfig` and its documented attributes."""
-    import inspect
+    :class:`~activetissue.io.config.RunOptions`' fields."""
+    from activetissue.io.config import RunOptions
 
-    from activetissue.io.config import RunConfig
-
-    doc = inspect.getdoc(RunConfig) or ""
-    texts = dict(re.findall(r"^(\w+) : [^\n]*\n((?:    .*\n?)+)", doc, flags=re.M))
     rows = []
-    for f in dataclasses.fields(RunConfig):
-        if f.name == "model":
+    for name, default, unit, description in RunOptions.help_rows():
+        if name == "model":
             continue
-        default = f.default if f.default is not dataclasses.MISSING else None
         value = "(required)" if default == "" else typed_default(default)
-        if f.name == "dt":
-            value += " τ"
-        text = " ".join(texts.get(f.name, "").split())
-        rows.append((f"{f.name}={value}", _help_text(text, value)))
+        if unit and isinstance(default, int | float) and not isinstance(default, bool):
+            value += f" {unit}"
+        rows.append((f"{name}={value}", _help_text(description, value)))
     title = (
         "Keys of the configuration (TOML; [model] holds the model's), also given as --set "
         "KEY=VALUE (repeatable), with their defaults:"
@@ -302,87 +297,73 @@ def run_config_help() -> str:
     return _layout_set_keys(rows, title=title)
 
 
-def assay_options(options: type[OptionsT], sets: list[str]) -> tuple[OptionsT, ModelParameters]:
-    """``--set`` overrides: ``model.KEY=...`` for the model, ``KEY=...`` for the options."""
-    from activetissue.model.parameters import ModelParameters
-    from activetissue.options import parse_override
+def read_settings(
+    keys: type[OptionsT] | tuple[type[Options], ...],
+    sets: Sequence[str],
+    flags: dict[str, Any] | None = None,
+    flag_names: dict[str, str] | None = None,
+    *,
+    model: bool = False,
+) -> tuple[Any, dict[str, Any]]:
+    """A command's settings: its own flags and its ``--set KEY=VALUE`` texts, the one way.
 
-    model: dict[str, Any] = {}
-    keys: list[tuple[str, Any]] = []
+    ``keys`` is the options class the settings fill, or a tuple of them (``(RunKeys,
+    CompressionOptions)``): each key goes to the class that has it, and each class is
+    built and checked once, so the first result is the object or the tuple of them.
+    ``flags`` maps keys to the values of the command's own options (None: not given). With
+    ``model``, ``--set model.KEY=VALUE`` goes to the model's keys, returned second (as
+    given, for :meth:`ModelParameters.from_dict` or a preset to take); without, it is an
+    unknown key. A key given twice (by its flag and by ``--set``, or twice by ``--set``)
+    is refused: which one would win is not obvious. ``flag_names`` (key -> ``--flag``)
+    names the flag in that message.
+
+    Raises
+    ------
+    UserError
+        A key given twice, an unknown key (:func:`activetissue.options.check_keys`) or a
+        value out of range, in one line naming it.
+    """
+    from activetissue.options import check_keys, parse_override
+
+    classes = keys if isinstance(keys, tuple) else (keys,)
+    owner: dict[str, int] = {}
+    for index, cls in enumerate(classes):
+        for name in cls.field_names():
+            owner.setdefault(name, index)
+    given = {key: value for key, value in (flags or {}).items() if value is not None}
+    overrides: dict[str, Any] = {}
+    model_keys: dict[str, Any] = {}
     for text in sets:
         key, value = parse_override(text)
-        if key.startswith("model."):
-            model[key[len("model.") :]] = value
-        else:
-            keys.append((key, value))
-    names = options.field_names()
-    for key, _ in keys:
-        if key not in names:
-            raise UserError(
-                f"--set {key}: unknown key (model.* or one of {', '.join(sorted(names))})"
-            )
-    return options.from_overrides(dict(keys)), ModelParameters.from_dict(model)
-
-
-def options_from_flags(
-    options: type[OptionsT],
-    flags: dict[str, Any],
-    sets: list[str],
-    flag_names: dict[str, str] | None = None,
-) -> OptionsT:
-    """Options from a command's own flags (None: not given) and its ``--set KEY=VALUE``.
-
-    A key given both ways is refused: which one would win is not obvious. ``flag_names``
-    (key -> ``--flag``) names the flag in that message.
-    """
-    from activetissue.options import parse_override
-
-    given = {key: value for key, value in flags.items() if value is not None}
-    overrides = dict(parse_override(text) for text in sets)
-    names = options.field_names()
-    for key in overrides:
-        if key not in names:
-            raise UserError(f"--set {key}: unknown key (one of {', '.join(names)})")
+        is_model = model and key.startswith("model.")
+        target, name = (model_keys, key[len("model.") :]) if is_model else (overrides, key)
+        if name in target:
+            raise UserError(f"--set {key}: given twice; give it once")
         if key in given:
             how = (
                 f"as {flag_names[key]}" if flag_names and key in flag_names else "by its own option"
             )
             raise UserError(f"--set {key}: also given {how}; give it once")
-    return options.from_overrides({**given, **overrides})
+        target[name] = value
+    check_keys(overrides, tuple(owner), given_as="--set", others="model.KEY" if model else "")
+    merged = {**given, **overrides}
+    built = tuple(
+        cls.from_overrides({k: v for k, v in merged.items() if owner[k] == index})
+        for index, cls in enumerate(classes)
+    )
+    return (built if isinstance(keys, tuple) else built[0]), model_keys
 
 
 @dataclasses.dataclass(frozen=True)
 class RunKeys(Options):
     """The ``--set`` keys of a run's identity: arguments of an assay, not its options.
 
-    A command's keys are ``class CompressKeys(CompressionOptions, RunKeys)``: ``dt`` and
-    ``seed`` first (a dataclass lists its bases' fields first), then the assay's options.
+    An assay's command reads them beside its options (``read_settings((RunKeys,
+    CompressionOptions), ...)``), and its help lists them first.
     """
 
     dt: float = option(0.01, unit="τ", help="Time step (τ).", check=_checks.positive)
     seed: int = option(1, help="Random seed of the run.", check=_checks.whole(0))
-
-
-def assay_run(
-    keys: type[RunKeys],
-    options: type[OptionsT],
-    args: argparse.Namespace,
-    flags: dict[str, Any] | None = None,
-) -> tuple[OptionsT, ModelParameters, float, int]:
-    """An assay command's options, model parameters, time step (τ) and seed.
-
-    From ``args.set`` (``model.KEY=`` to the model; ``dt``, ``seed`` and the fields of
-    ``options``), ``args.seed`` and the command's other ``flags`` (key -> the flag's value,
-    which has a default): a key given with ``--set`` wins over its flag.
-    """
-    from activetissue.options import parse_override
-
-    every, parameters = assay_options(keys, args.set)
-    named = {parse_override(text)[0] for text in args.set}
-    given = {k: v for k, v in {"seed": args.seed, **(flags or {})}.items() if k not in named}
-    every = dataclasses.replace(every, **given).validate()
-    fields = {name: getattr(every, name) for name in options.field_names()}
-    return options(**fields), parameters, every.dt, every.seed
 
 
 def _value_text(q: dict[str, Any]) -> str:

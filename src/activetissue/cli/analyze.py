@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from activetissue.cli._common import UNITS, Outputs, add_outputs, options_from_flags, options_help
+from activetissue.cli._common import UNITS, Outputs, add_outputs, options_help, read_settings
 from activetissue.errors import UserError
 
 ANALYZE_FILES = ("summary.json", "msd.csv")
@@ -43,7 +43,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "assume_pixels": args.assume_pixels or None,
     }
-    options = options_from_flags(AnalysisOptions, flags, args.set)
+    options, _ = read_settings(AnalysisOptions, args.set, flags)
     out = _out(args)
     try:
         summary = analyze_path(args.path, out, options)

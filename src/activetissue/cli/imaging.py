@@ -19,11 +19,13 @@ from activetissue.cli._common import (
     HELP_WIDTH,
     Outputs,
     add_outputs,
-    options_from_flags,
+    options_help,
+    read_settings,
     typed_default,
 )
 from activetissue.errors import UserError
 from activetissue.pipelines.render_files import beside_movie
+from activetissue.pipelines.render_options import RenderOptions
 from activetissue.pipelines.tracking_options import DEFAULT_MEMORY, REFINE_METHODS
 
 if TYPE_CHECKING:
@@ -65,7 +67,7 @@ def track_options(args: argparse.Namespace) -> TrackingOptions:
     from activetissue.pipelines.tracking_options import TrackingOptions
 
     flags = {k: getattr(args, k) for k in TRACK_FLAGS}
-    return options_from_flags(TrackingOptions, flags, args.set, TRACK_FLAGS)
+    return read_settings(TrackingOptions, args.set, flags, TRACK_FLAGS)[0]
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
@@ -85,30 +87,51 @@ def _cmd_track(args: argparse.Namespace) -> int:
     return 0
 
 
+RENDER_FLAGS = {
+    "voxel_size": "--voxel-size",
+    "radius": "--radius-um",
+    "frame_interval": "--frame-interval",
+    "tau": "--tau",
+    "frames": "--frames",
+    "shape": "--shape",
+    "margin": "--margin",
+    "snr": "--snr",
+    "nucleus_sigma": "--nucleus-sigma",
+    "psf_sigma": "--psf-sigma",
+    "background": "--background",
+    "read_noise": "--read-noise",
+    "brightness_spread": "--brightness-spread",
+    "bleaching": "--bleaching",
+    "attenuation_length": "--attenuation-length",
+}
+"""The ``render`` flag of each render option; its ``dest`` is the option's name."""
+
+
+def render_options(args: argparse.Namespace) -> RenderOptions:
+    """The render options of a ``render`` command line: its flags, then ``--set``.
+
+    Raises
+    ------
+    UserError
+        ``--set`` of a key also given by its flag, an unknown key, or a value out of range.
+    """
+    flags = {key: getattr(args, key) for key in RENDER_FLAGS}
+    return read_settings(RenderOptions, args.set, flags, RENDER_FLAGS)[0]
+
+
+def _render_default(name: str) -> str:
+    """The default of a render option as its flag is typed (``0.86,0.86,4``)."""
+    default = RenderOptions.__dataclass_fields__[name].default
+    if isinstance(default, tuple):
+        return ",".join(f"{v:g}" for v in default)
+    return f"{default:g}" if isinstance(default, float) else str(default)
+
+
 def _cmd_render(args: argparse.Namespace) -> int:
     from activetissue.pipelines.render import render_trajectory
 
-    record = render_trajectory(
-        args.trajectory,
-        args.out,
-        voxel_size=args.voxel_size,
-        radius=args.radius_um,
-        frame_interval=args.frame_interval,
-        tau=args.tau,
-        frames=args.frames,
-        shape=args.shape,
-        margin=args.margin,
-        seed=args.seed,
-        quiet=args.quiet,
-        snr=args.snr,
-        nucleus_sigma=args.nucleus_sigma,
-        psf_sigma=args.psf_sigma,
-        background=args.background,
-        read_noise=args.read_noise,
-        brightness_spread=args.brightness_spread,
-        bleaching=args.bleaching,
-        attenuation_length=args.attenuation_length,
-    )
+    options = render_options(args)
+    record = render_trajectory(args.trajectory, args.out, options, seed=args.seed, quiet=args.quiet)
     if not args.quiet:
         t, z, y, x = record["shape_tzyx"]
         out = Path(args.out)
@@ -294,19 +317,28 @@ def _add_render(sub: Any) -> None:
         "Gaussian nuclei with an anisotropic PSF, background, Poisson and read noise at a "
         "stated SNR (peak signal over the background noise), optional bleaching and depth "
         "attenuation; writes MOVIE.tif, MOVIE.truth.parquet (particle, frame, x, y, z in µm, "
-        "in the movie's coordinates) and MOVIE.render.json. " + IMAGING_UNITS,
+        "in the movie's coordinates) and MOVIE.render.json. Every option is also a --set key "
+        "(listed below, with its default). " + IMAGING_UNITS,
+        epilog_factory=lambda: options_help(RenderOptions, model_keys=False),
     )
     p.add_argument("trajectory", help="GSD trajectory (e.g. run1/trajectory.gsd)")
     p.add_argument("--out", required=True, help="the movie, MOVIE.tif")
     p.add_argument(
-        "--voxel-size", default="0.86,0.86,4", help="voxel size x,y,z in µm (default 0.86,0.86,4)"
+        "--voxel-size",
+        default=None,
+        help=f"voxel size x,y,z in µm (default {_render_default('voxel_size')})",
     )
-    p.add_argument("--radius-um", default="8", help="the length unit R in µm (default 8)")
+    p.add_argument(
+        "--radius-um",
+        dest="radius",
+        default=None,
+        help=f"the length unit R in µm (default {_render_default('radius')})",
+    )
     p.add_argument(
         "--frame-interval",
-        default="2min",
-        help="time between movie frames (default 2min); without --tau, one trajectory frame "
-        "per movie frame",
+        default=None,
+        help=f"time between movie frames (default {_render_default('frame_interval')}min); "
+        "without --tau, one trajectory frame per movie frame",
     )
     p.add_argument(
         "--tau",
@@ -325,37 +357,45 @@ def _add_render(sub: Any) -> None:
     p.add_argument(
         "--snr",
         type=float,
-        default=10.0,
-        help="peak nucleus signal over the background noise (default 10)",
+        default=None,
+        help=f"peak nucleus signal over the background noise (default {_render_default('snr')})",
     )
     p.add_argument(
         "--nucleus-sigma",
         type=float,
-        default=2.0,
-        help="standard deviation of a nucleus's Gaussian profile in µm (default 2)",
+        default=None,
+        help="standard deviation of a nucleus's Gaussian profile in µm (default "
+        f"{_render_default('nucleus_sigma')})",
     )
     p.add_argument(
         "--psf-sigma",
-        default="0.25,0.25,1.2",
-        help="PSF standard deviation x,y,z in µm (default 0.25,0.25,1.2)",
+        default=None,
+        help=f"PSF standard deviation x,y,z in µm (default {_render_default('psf_sigma')})",
     )
     p.add_argument(
-        "--background", type=float, default=100.0, help="background in photons (default 100)"
+        "--background",
+        type=float,
+        default=None,
+        help=f"background in photons (default {_render_default('background')})",
     )
     p.add_argument(
-        "--read-noise", type=float, default=5.0, help="read noise in photons (default 5)"
+        "--read-noise",
+        type=float,
+        default=None,
+        help=f"read noise in photons (default {_render_default('read_noise')})",
     )
     p.add_argument(
         "--brightness-spread",
         type=float,
-        default=0.15,
-        help="log-normal spread of nuclear brightness (default 0.15)",
+        default=None,
+        help="log-normal spread of nuclear brightness (default "
+        f"{_render_default('brightness_spread')})",
     )
     p.add_argument(
         "--bleaching",
         type=float,
-        default=0.0,
-        help="fraction of signal lost per frame (default 0)",
+        default=None,
+        help=f"fraction of signal lost per frame (default {_render_default('bleaching')})",
     )
     p.add_argument(
         "--attenuation-length",
@@ -364,6 +404,14 @@ def _add_render(sub: Any) -> None:
         help="depth in µm over which the signal falls by e (default: none)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a render option (the keys are listed below), e.g. gain=2, offset=0; repeatable; a "
+        "key may not be given by its flag as well",
+    )
     add_outputs(
         p,
         _render_outputs,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -13,8 +12,8 @@ from activetissue.cli._common import (
     ProgressBar,
     RunKeys,
     add_outputs,
-    options_from_flags,
     options_help,
+    read_settings,
 )
 from activetissue.errors import UserError
 from activetissue.pipelines.predict_options import PredictOptions
@@ -22,36 +21,23 @@ from activetissue.pipelines.predict_options import PredictOptions
 PREDICT_FILES = ("prediction.json", "prediction.txt", "runs")
 
 
-@dataclasses.dataclass(frozen=True)
-class PredictKeys(PredictOptions, RunKeys):
-    """Every ``--set`` key of ``predict``: ``dt`` and ``seed``, then the prediction's options."""
-
-
 def _cmd_predict(args: argparse.Namespace) -> int:
-    from activetissue.options import parse_override
     from activetissue.pipelines.predict import format_prediction, predict
 
-    model: dict[str, Any] = {}
-    sets = []
-    for text in args.set:
-        key, value = parse_override(text)
-        if key == "model.preset":
-            raise UserError("--set model.preset: the preset is predict's first argument")
-        if key.startswith("model."):
-            model[key[len("model.") :]] = value
-        else:
-            sets.append(text)
     flags = {"size": "full" if args.full else None, "seed": args.seed}
-    keys = options_from_flags(PredictKeys, flags, sets, {"size": "--full", "seed": "--seed"})
-    fields = {name: getattr(keys, name) for name in PredictOptions.field_names()}
+    names = {"size": "--full", "seed": "--seed"}
+    keys = (RunKeys, PredictOptions)
+    (run, options), model = read_settings(keys, args.set, flags, names, model=True)
+    if "preset" in model:
+        raise UserError("--set model.preset: the preset is predict's first argument")
     result = predict(
         args.preset,
         args.out,
-        PredictOptions(**fields),
+        options,
         experiment=args.experiment,
         model=model,
-        dt=keys.dt,
-        seed=keys.seed,
+        dt=run.dt,
+        seed=run.seed,
         resume=args.resume,
         progress=lambda name: ProgressBar(name, args.quiet),
     )
@@ -78,7 +64,7 @@ def add_parsers(sub: Any) -> None:
         "core); --full runs the paper's sizes (hours). Writes prediction.json, .txt, .png, "
         "preset.toml (the preset with the slab's γ) and runs/. An interrupted prediction "
         "goes on with --resume. Every --set key is listed below with its default. " + UNITS,
-        epilog_factory=lambda: options_help(PredictKeys),
+        epilog_factory=lambda: options_help(RunKeys, PredictOptions),
     )
     p.add_argument("preset", help="a preset's name (ectoderm) or a preset file (calib/preset.toml)")
     p.add_argument("--out", required=True, help="output folder")

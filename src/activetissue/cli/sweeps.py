@@ -11,10 +11,12 @@ from activetissue.cli._common import (
     Outputs,
     add_cluster_options,
     add_outputs,
-    options_from_flags,
     options_help,
+    read_settings,
 )
 from activetissue.errors import UserError
+from activetissue.sweep.calibration_options import CalibrationOptions
+from activetissue.sweep.sensitivity_options import SensitivityOptions
 
 # The defaults of sweep.sensitivity.DEFAULT_RUN, stated in --help without importing it (it
 # costs pandas); tests/cli/test_help.py checks that they agree.
@@ -69,10 +71,25 @@ def _cmd_phase_diagram(args: argparse.Namespace) -> int:
     return 0
 
 
-def _calibrate_epilog() -> str:
-    from activetissue.sweep.targets import CalibrationTargets
+CALIBRATE_FLAGS = {
+    "sweep_dir": "--sweep",
+    "grid": "--grid",
+    "refine": "--refine",
+    "seeds": "--seeds",
+}
+"""The ``calibrate`` flag of each calibration option (the targets' flags are their names)."""
 
-    return options_help(CalibrationTargets, model_keys=False)
+
+def _default(options: type, name: str) -> Any:
+    """The default of an option, as ``--help`` states it."""
+    return options.__dataclass_fields__[name].default
+
+
+def _calibrate_epilog() -> str:
+    """Every ``--set`` key of ``calibrate``: the targets, then how they are matched."""
+    from activetissue.sweep.targets import CalibrationTargets  # reads the paper's values
+
+    return options_help(CalibrationTargets, CalibrationOptions, model_keys=False)
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
@@ -92,16 +109,15 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         "skip": args.skip,
         "tissue": args.tissue,
         "time_unit": args.time_unit,
+        **{key: getattr(args, key) for key in CALIBRATE_FLAGS},
     }
-    targets = options_from_flags(CalibrationTargets, flags, args.set)
+    keys = (CalibrationTargets, CalibrationOptions)
+    (targets, options), _ = read_settings(keys, args.set, flags, CALIBRATE_FLAGS)
     try:
         result = calibrate(
             targets,
-            sweep_dir=args.sweep,
-            grid=args.grid,
+            options,
             out_dir=args.out,
-            refine=args.refine,
-            seeds=args.seeds,
             scheduler=args.scheduler,
             workers=args.workers,
             progress=not args.quiet,
@@ -128,6 +144,10 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+SENSITIVITY_FLAGS = {"seeds": "--seeds", "step": "--step"}
+"""The ``sensitivity`` flag of each sensitivity option."""
+
+
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from activetissue.options import parse_override
     from activetissue.sweep.sensitivity import sensitivity
@@ -148,10 +168,11 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         run["cells"] = args.cells
     if args.duration:
         run["duration"] = args.duration
+    flags = {key: getattr(args, key) for key in SENSITIVITY_FLAGS}
+    options, _ = read_settings(SensitivityOptions, args.set, flags, SENSITIVITY_FLAGS)
     result = sensitivity(
         at or None,
-        seeds=args.seeds,
-        step=args.step,
+        options,
         out_dir=args.out,
         run=run or None,
         scheduler=args.scheduler,
@@ -211,7 +232,8 @@ def add_parsers(sub: Any) -> None:
         "(--refine), and report the parameters with τ in seconds beside the paper's Table 1. "
         "Writes calibration.json, .txt, .png and preset.toml, a preset file every command "
         "takes (--set model.preset=DIR/preset.toml; activetissue predict DIR/preset.toml). "
-        "Every target is also a --set key (listed below, with its unit).",
+        "Every target, and every setting of how it is matched, is also a --set key (listed "
+        "below, with its unit).",
         epilog_factory=_calibrate_epilog,
     )
     p.add_argument("--tracks", default=None, help="track table (CSV/Parquet/TrackMate)")
@@ -239,6 +261,7 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument(
         "--sweep",
+        dest="sweep_dir",
         default=None,
         help="finished sweep folder to calibrate on (default: the calibration grid shipped "
         "with activetissue)",
@@ -258,7 +281,13 @@ def add_parsers(sub: Any) -> None:
         "run size (default: with --sweep, yes; on a grid, no: the shipped grid's runs take "
         "hours)",
     )
-    p.add_argument("--seeds", type=int, default=3, help="seeds per refinement point (default 3)")
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        help="seeds per refinement point and of the verification (default "
+        f"{_default(CalibrationOptions, 'seeds')})",
+    )
     add_outputs(
         p,
         lambda a: Outputs(Path(a.out), CALIBRATION_FILES),
@@ -270,8 +299,9 @@ def add_parsers(sub: Any) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="any target below, e.g. D_error=0.05, alpha_range=[0.8,1.2], "
-        "constraints={D_min=1e-5} (repeatable)",
+        help="any key below, e.g. D_error=0.05, alpha_range=[0.8,1.2], "
+        'constraints={D_min=1e-5}, fit=["active_force"], max_rounds=3 (repeatable); a key '
+        "may not be given by its flag as well",
     )
     add_cluster_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -283,7 +313,8 @@ def add_parsers(sub: Any) -> None:
         description="Central differences of D and φ in Γ, σ and p_t at a point, over several "
         "seeds, with error bars from the seed scatter; by default at the ectoderm preset, "
         "4 seeds, steps of ±10 %, runs of 1000 cells for 520 τ (20 τ transient included), "
-        "the paper's. " + UNITS,
+        "the paper's. Every setting of the design is also a --set key (listed below). " + UNITS,
+        epilog_factory=lambda: options_help(SensitivityOptions, model_keys=False),
     )
     p.add_argument(
         "--at",
@@ -297,9 +328,17 @@ def add_parsers(sub: Any) -> None:
         default=None,
         help="a preset (a name or a preset file) whose point and reading --at starts from",
     )
-    p.add_argument("--seeds", type=int, default=4, help="seeds per point (default 4)")
     p.add_argument(
-        "--step", type=float, default=0.1, help="relative step h: x(1 ± h) (default 0.1)"
+        "--seeds",
+        type=int,
+        default=None,
+        help=f"seeds per point (default {_default(SensitivityOptions, 'seeds')})",
+    )
+    p.add_argument(
+        "--step",
+        type=float,
+        default=None,
+        help=f"relative step h: x(1 ± h) (default {_default(SensitivityOptions, 'step'):g})",
     )
     p.add_argument(
         "--cells",
@@ -324,6 +363,14 @@ def add_parsers(sub: Any) -> None:
         lambda a: Outputs(Path(a.out or "."), SENSITIVITY_FILES if a.out else ()),
         force="write into an --out that holds sensitivities (refused without it): "
         "sensitivity.json and .txt are replaced" + REUSED,
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help='any key below, e.g. parameters=["active_force"], droplets=2 (repeatable); a key '
+        "may not be given by its flag as well",
     )
     add_cluster_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -19,73 +19,104 @@ value is read as a TOML value (numbers, strings, booleans), or as a bare string.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from activetissue import _checks
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters, check_dt
-from activetissue.options import parse_override
+from activetissue.options import Options, option, parse_override
 from activetissue.presets import relative_to
 
 
-@dataclass(frozen=True)
-class RunConfig:
-    """A run of the model from an initial GSD frame.
+def _initial(name: str, value: Any) -> str:
+    """The GSD file a run starts from: required."""
+    if not isinstance(value, str):
+        raise UserError(f"{name}: expected str, got {value!r}")
+    if not value:
+        raise UserError(f"{name}: no initial GSD file given")
+    return value
 
-    Attributes
-    ----------
-    initial : str
-        GSD file whose last frame (cell centres and diameters) is the start. Relative
-        paths are relative to the configuration file.
-    steps : int
-        Number of steps of dt.
-    dt : float
-        Time step (τ).
-    output_every : int
-        Steps between trajectory frames.
-    checkpoint_every : int
-        Steps between checkpoints, written also at the start and at the end (0: only at
-        the end).
-    seed : int
-        Seed of the run's random numbers.
-    model : ModelParameters
+
+def _dt(name: str, value: Any) -> float:
+    dt = _checks.number(name, value)
+    check_dt(dt)
+    return dt
+
+
+def _model(name: str, value: Any) -> ModelParameters:
+    """The model: its parameters, or the ``[model]`` table they are read from."""
+    if value is None:
+        return ModelParameters()
+    if isinstance(value, ModelParameters):
+        return value
+    if not isinstance(value, Mapping):
+        raise UserError(f"{name}: expected a table")
+    return ModelParameters.from_dict(value)
+
+
+@dataclass(frozen=True)
+class RunOptions(Options):
+    """A run of the model from an initial GSD frame (``activetissue run``).
+
+    Each key of a configuration file (and of ``--set KEY=VALUE``) is a field, declared once
+    with its default, unit and check; ``model`` is the ``[model]`` table
+    (:class:`~activetissue.model.parameters.ModelParameters`, which checks its own keys).
     """
 
-    initial: str = ""
-    steps: int = 50_000
-    dt: float = 0.01
-    output_every: int = 100
-    checkpoint_every: int = 10_000
-    seed: int = 1
-    model: ModelParameters = field(default_factory=ModelParameters)
+    initial: str = option(
+        "",
+        help="GSD file whose last frame (cell centres and diameters) is the start; a relative "
+        "path is taken from the configuration file's folder.",
+        check=_initial,
+    )
+    steps: int = option(50_000, help="Number of steps of dt.", check=_checks.whole(1))
+    dt: float = option(0.01, unit="τ", help="Time step (τ).", check=_dt)
+    output_every: int = option(100, help="Steps between trajectory frames.", check=_checks.whole(1))
+    checkpoint_every: int = option(
+        10_000,
+        help="Steps between checkpoints, written also at the start and at the end (0: only "
+        "at the end).",
+        check=_checks.whole(0),
+    )
+    seed: int = option(1, help="Seed of the run's random numbers.", check=_checks.whole(0))
+    model: ModelParameters = option(  # noqa: RUF009 (ModelParameters is frozen)
+        None,
+        help="The model's parameters (the [model] table); unset: the default preset's.",
+        check=_model,
+    )
 
-    def validate(self) -> None:
-        if not self.initial:
-            raise UserError("initial: no initial GSD file given")
-        for name in ("steps", "output_every", "checkpoint_every", "seed"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise UserError(f"{name}: expected an integer, got {value!r}")
-            if value < 0 or (name in ("steps", "output_every") and value == 0):
-                raise UserError(f"{name}: {value} out of range")
-        check_dt(self.dt)
+    def __post_init__(self) -> None:
+        # the default model is made when a run is, not when the module is imported
+        if self.model is None:
+            object.__setattr__(self, "model", ModelParameters())
+
+    def check_together(self) -> None:
+        """The model's parameters at this time step (:meth:`ModelParameters.validate`)."""
         self.model.validate(self.dt)
 
     def to_dict(self) -> dict[str, Any]:
+        """Every key and its value, the model's as a table."""
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "model"}
         out["model"] = self.model.to_dict()
         return out
 
 
-_TOP_TYPES = {
-    "initial": str,
-    "steps": int,
-    "dt": float,
-    "output_every": int,
-    "checkpoint_every": int,
-    "seed": int,
-}
+def __getattr__(name: str) -> Any:
+    # RunConfig is RunOptions: the old name still works, with a warning
+    if name == "RunConfig":
+        import warnings
+
+        warnings.warn(
+            "activetissue.io.config.RunConfig is activetissue.io.config.RunOptions: import it "
+            "from there (this path goes in the next minor version)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return RunOptions
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
@@ -118,33 +149,19 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise UserError(f"{p}: not a text file") from None
 
 
-def config_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> RunConfig:
-    """Build a :class:`RunConfig` from a mapping, checking keys and types."""
-    kwargs: dict[str, Any] = {}
-    for key, value in data.items():
-        if key == "model":
-            if not isinstance(value, dict):
-                raise UserError("model: expected a table")
-            kwargs["model"] = ModelParameters.from_dict(value)
-            continue
-        if key not in _TOP_TYPES:
-            known = ", ".join([*_TOP_TYPES, "model"])
-            raise UserError(f"{key}: unknown key (known: {known})")
-        want = _TOP_TYPES[key]
-        if want is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if isinstance(value, bool) or not isinstance(value, want):
-            raise UserError(f"{key}: expected {want.__name__}, got {value!r}")
-        kwargs[key] = value
-    config = RunConfig(**kwargs)
-    if base_dir is not None and config.initial and not Path(config.initial).is_absolute():
-        config = replace(config, initial=str(base_dir / config.initial))
-    return config
+def config_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> RunOptions:
+    """Build :class:`RunOptions` from a mapping (a configuration file's), checking its keys
+    and values; a relative ``initial`` is taken from ``base_dir``."""
+    if base_dir is not None:
+        initial = data.get("initial")
+        if isinstance(initial, str) and initial and not Path(initial).is_absolute():
+            data = {**data, "initial": str(base_dir / initial)}
+    return RunOptions.from_overrides(data)
 
 
 def load_run_config(
     path: str | Path, overrides: list[str] | None = None, seed: int | None = None
-) -> RunConfig:
+) -> RunOptions:
     """Read a run configuration, apply ``--set`` overrides and ``--seed``, validate."""
     data = read_toml(path)
     model = data.get("model")
@@ -155,6 +172,4 @@ def load_run_config(
     data = apply_overrides(data, overrides or [])
     if seed is not None:
         data["seed"] = seed
-    config = config_from_dict(data, Path(path).parent)
-    config.validate()
-    return config
+    return config_from_dict(data, Path(path).parent)

@@ -3,7 +3,8 @@
 Every reader returns a :class:`Tracks`: a dense array ``positions[n_tracks, n_frames, dim]``
 (float64, NaN where a track has no detection in a frame) on a regular grid of frame times.
 Simulation trajectories convert to the same representation with
-:func:`tracks_from_trajectory`, so every analysis takes one kind of input.
+:meth:`activetissue.io.trajectory.Trajectory.to_tracks`, so every analysis takes one kind of
+input.
 
 Accepted tables
 ---------------
@@ -43,7 +44,7 @@ import os
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -52,9 +53,6 @@ from activetissue import _checks
 from activetissue.errors import UserError
 from activetissue.io.trackmate import parse_trackmate_xml
 from activetissue.units import conversion_factor, normalize_unit, parse_quantity
-
-if TYPE_CHECKING:
-    from activetissue.io.trajectory import Trajectory
 
 DEFAULT_MIN_TRACK_LENGTH = 10
 """Default minimum number of detected frames for a track to be kept."""
@@ -320,9 +318,20 @@ def tracks_from_frames(positions: np.ndarray, times: np.ndarray, source: str = "
     )
 
 
-def tracks_from_trajectory(trajectory: Trajectory, source: str = "") -> Tracks:
-    """The cell centres of a simulation trajectory as :class:`Tracks` (units R and τ)."""
-    return tracks_from_frames(trajectory.positions, trajectory.times, source=source)
+def __getattr__(name: str) -> Any:
+    # ``tracks_from_trajectory(traj)`` is ``traj.to_tracks()``: the old name still works, with
+    # a warning, without this module knowing the trajectory's type.
+    if name == "tracks_from_trajectory":
+        import warnings
+
+        warnings.warn(
+            "activetissue.io.tracks.tracks_from_trajectory(traj, source) is "
+            "traj.to_tracks(source); the old name goes in the next minor version",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return lambda trajectory, source="": trajectory.to_tracks(source)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # --------------------------------------------------------------------------- entry point

@@ -69,9 +69,9 @@ count: a step is then shorter than waking the other threads is worth."""
 
 logger = logging.getLogger(__name__)
 
-COMPILE_SECONDS = {False: 15, True: 25}
+COMPILE_SECONDS = {False: 25, True: 35}
 """Seconds of one core the engine's kernels take to compile, for one block and for several
-(both ways of running them), on the reference machine (``python bench/profile.py --cold``)."""
+(both ways of running them), on the reference machine (``python -m bench.profile --cold``)."""
 _announced: set[tuple[bool, bool]] = set()
 
 
@@ -238,7 +238,7 @@ def quiet_threads(layer: str = "omp") -> str:
     numba has no OpenMP; ``"workqueue"`` selects numba's own pool, whose workers wait on a
     condition variable; ``"tbb"`` needs the ``tbb`` package. Passive OpenMP launches a
     parallel region 5–15 times faster than ``workqueue`` on the reference machine (16–20
-    against 95–244 µs, ``python bench/threads.py --launch``), and the engine launches two
+    against 95–244 µs, ``python -m bench.threads --launch``), and the engine launches two
     per step. The same can be had without code, before
     Python starts: ``OMP_WAIT_POLICY=passive``, or ``NUMBA_THREADING_LAYER=workqueue``.
     Returns the layer that will run (numba's choice is fixed at the first parallel call,
@@ -359,8 +359,32 @@ class Engine:
         self._pstate = np.zeros((0, 3), dtype=np.int64)
         self._pfstate = np.zeros((0, K.N_DRAW))
         self._threads = ThreadChoice()
+        self._rebuilds = 0
         self._announce_compile()
         self._rebuild()
+
+    @property
+    def kernel_parameters(self) -> K.Params:
+        """The parameters as the compiled kernels read them (:class:`kernels.Params`): σ as
+        ``amplitude`` (σ times the ξ normalisation's scale), p_t as ``window`` and
+        ``p_renew``, the readings as integer codes."""
+        return self._prm
+
+    @property
+    def rebuilds(self) -> int:
+        """Neighbour-list rebuilds (spatial re-sorts) since the engine was made."""
+        return self._rebuilds
+
+    @property
+    def blocks(self) -> int:
+        """Blocks of cells the step's passes are split into (one per thread and more)."""
+        return int(self._nblocks)
+
+    @property
+    def threaded(self) -> bool:
+        """Whether the blocks run on numba's threads now (the engine keeps them on the
+        calling thread where that has been faster, :data:`ADAPTIVE_THREADS`)."""
+        return bool(self._nblocks > 1 and (not ADAPTIVE_THREADS or self._threads.best))
 
     def _announce_compile(self) -> None:
         """Log, once per process and kind of run, that the kernels are being compiled."""
@@ -502,6 +526,7 @@ class Engine:
         """Re-sort the cells spatially, build the full list, carry the pair state over.
 
         ``threaded``: the list scan may run on numba's threads (when there are blocks)."""
+        self._rebuilds += 1
         p = self.parameters
         n = self.n_cells
         periodic = p.boundary == "periodic"

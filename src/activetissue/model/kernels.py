@@ -856,10 +856,9 @@ def _force_block(b, cells, nlist, renewal, step, prm):
     """All forces on block b's cells but the reactions other blocks send: the rows, and
     (``per_cell``) the pulls. A block reads positions and its own cells' state, and
     writes only its own cells and its outbox. ``b`` is an int64 in every caller, so that
-    numba compiles each block kernel once."""
-    if prm.scope == SCOPE_PER_PAIR:
-        _pair_block(b, cells, nlist, renewal, step, prm)
-        return
+    numba compiles each block kernel once. ``per_pair`` runs take :func:`_pair_block`
+    instead (their own entry points): a call to it here would compile the ``per_pair``
+    rows into every ``per_cell`` run."""
     _rows_block(b, cells, nlist, renewal, step, prm)
     if prm.scope == SCOPE_PER_CELL:
         _cell_block(b, cells, nlist, renewal, step, prm)

@@ -37,14 +37,17 @@ def unit_area_spacing(wall_radius: float) -> float:
 
 @dataclass(frozen=True)
 class Walls:
-    """Two parallel walls, bottom at ``z_bottom`` (fixed) and top at ``z_top``.
+    """Two parallel walls, bottom at ``z_bottom`` and top at ``z_top`` (their starting heights).
 
     Parameters
     ----------
     z_bottom : float
-        Height of the bottom wall plane (R); the bottom wall does not move.
+        Starting height of the bottom wall plane (R). The engine moves only the top wall
+        (``Engine.set_wall_motion``); the bottom wall moves where its caller puts it
+        (``Engine.set_bottom_wall``), as the compression assay does step by step while
+        both plates close (``closing="both"``, its default).
     z_top : float
-        Height of the top wall plane (R); must be above ``z_bottom``.
+        Starting height of the top wall plane (R); must be above ``z_bottom``.
     radius : float
         Wall particle radius R_w (R), > 0.
     spacing : float, optional

@@ -16,24 +16,15 @@ import dataclasses
 from typing import Any
 
 from activetissue import _checks
+from activetissue.analysis.glassy_options import DIFFUSIVE_WINDOW, ESTIMATORS, GlassyOptions
 from activetissue.errors import UserError
 from activetissue.options import Options, option, quantity, quantity_text, unit_name
 
 MIN_TRACK_LENGTH = 10
 """Default shortest track kept, in frames: ``activetissue.io.tracks.DEFAULT_MIN_TRACK_LENGTH``,
 stated here without importing pandas (a test checks that they agree)."""
-ESTIMATORS = ("diffusive", "paper")
-"""Estimators of D and α, as ``activetissue.analysis.dynamics.ESTIMATORS`` (a test checks)."""
-DIFFUSIVE_WINDOW = {
-    "min_lag_tc": 3.0,
-    "min_msd": 1.0,
-    "max_lag_fraction": 1.0 / 3.0,
-    "max_lag_tc": None,
-    "max_msd_rg": 0.1,
-    "min_span": 1.5,
-}
-"""The diffusive window's defaults, as ``activetissue.analysis.dynamics.DiffusiveWindow()``'s
-fields, stated here without importing numpy (a test keeps them equal)."""
+_GLASSY = GlassyOptions()
+"""The measurement's defaults, which the command line's shares."""
 DUPLICATES = ("error", "first", "mean")
 """What to do with two rows for the same track and frame (as ``read_tracks`` takes it)."""
 
@@ -100,7 +91,7 @@ class AnalysisOptions(Options):
         check=_checks.optional(quantity_text("time", allow_zero=True)),
     )
     max_lag: int | None = option(
-        None,
+        _GLASSY.max_lag,
         help="Largest lag of the MSD, in frames; unset: all.",
         check=_checks.optional(_checks.whole(1)),
     )
@@ -110,15 +101,17 @@ class AnalysisOptions(Options):
         check=_formats,
     )
     remove_rotation: bool = option(
-        False,
+        _GLASSY.remove_rotation,
         help="Remove the rigid rotation (and the drift) of the droplet or explant before the MSD.",
         check=_checks.flag,
     )
     remove_drift: bool = option(
-        True, help="Remove the centre-of-mass drift before the MSD.", check=_checks.flag
+        _GLASSY.remove_drift,
+        help="Remove the centre-of-mass drift before the MSD.",
+        check=_checks.flag,
     )
     estimator: str = option(
-        "diffusive",
+        _GLASSY.estimator,
         help="Estimator of D and α: diffusive (a line through the MSD from the later of "
         "3 t_c and MSD = R² to a third of the tracks' length, or not resolved) or paper "
         "(the paper's window of the lags whose MSD ranks 80-90 %); the other is reported "
@@ -164,11 +157,11 @@ class AnalysisOptions(Options):
         check=_checks.non_negative,
     )
     n_bootstrap: int = option(
-        200,
+        _GLASSY.n_bootstrap,
         help="Bootstrap replicates over cells for the errors (0: no errors).",
         check=_checks.whole(0),
     )
-    seed: int = option(0, help="Seed of the bootstrap.", check=_checks.whole(0))
+    seed: int = option(_GLASSY.seed, help="Seed of the bootstrap.", check=_checks.whole(0))
     duplicates: str = option(
         "error",
         help="Two rows for the same track and frame: error, keep the first, or mean.",

@@ -18,7 +18,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from activetissue.analysis.dynamics import PAPER_WINDOW
 from activetissue.analysis.glassy import (
     G_R_MAX,
     JAMMING_D,
@@ -29,11 +28,12 @@ from activetissue.analysis.glassy import (
     arrested_verdict,
     structure_summary,
 )
+from activetissue.analysis.glassy_options import PAPER_WINDOW
 from activetissue.errors import UserError
 from activetissue.io.jsonio import atomic_write, json_clean
 from activetissue.io.tracks import Tracks, read_tracks
 from activetissue.pipelines.analysis_options import AnalysisOptions
-from activetissue.plots.dynamics import (
+from activetissue.plots import (
     FORMATS,
     plot_alpha2,
     plot_msd,
@@ -235,11 +235,10 @@ def _read_source(p: Path, opts: AnalysisOptions) -> _Source:
 
 def _simulation_source(p: Path, opts: AnalysisOptions, inputs: dict[str, Any]) -> _Source:
     """A GSD trajectory: units R and τ, its own frame interval."""
-    from activetissue.io.tracks import tracks_from_trajectory
     from activetissue.io.trajectory import read_trajectory
 
     traj = read_trajectory(p)
-    tracks = tracks_from_trajectory(traj, source=str(p))
+    tracks = traj.to_tracks(source=str(p))
     inputs["kind"] = "simulation"
     if opts.frame_interval is not None:
         given = to_unit(opts.frame_interval, "tau", what="frame_interval")

@@ -242,7 +242,7 @@ def _with_bar(chain: _Chain, name: str, work: Callable[[Any], dict[str, Any]]) -
 def _run_tension(chain: _Chain) -> dict[str, Any]:
     """The slab (one run): the model's γ in K, reused when a resumed prediction has it."""
     from activetissue.assays.tension import run_tension
-    from activetissue.assays.tension_options import TensionOptions
+    from activetissue.assays.tension.options import TensionOptions
 
     s = chain.sizes
     options = TensionOptions(
@@ -318,6 +318,7 @@ def _fusion_options(chain: _Chain, k: int, gamma: dict[str, Any] | None) -> Any:
         duration=s["fusion_duration"],
         measure_every=s["measure_every"],
         plateau_stop=True,
+        decay_start=o.fusion_decay_start,
         checkpoint_every=max(s["measure_every"], min(500.0, s["fusion_duration"] / 4)),
         bootstrap=o.bootstrap,
         figures=False,
@@ -487,7 +488,10 @@ def _combined(
             "K",
         )
     tau_f = seed_mean([f.get("decay_time") or {} for f in fusions])
-    add("fusion_decay_time", "τ_f, fusion (model time)", tau_f, "decay_time", None, "tau")
+    label = "τ_f, fusion (model time)"
+    if chain.options.fusion_decay_start == "onset":
+        label = "τ_f, fusion from its onset (model time)"
+    add("fusion_decay_time", label, tau_f, "decay_time", None, "tau")
     rows["fusion_time"] = _fusion_minutes(chain, tau_f, fusions, tension, experiment)
     return rows
 
@@ -769,6 +773,7 @@ def _write(
 ) -> None:
     """``prediction.json``, ``.txt``, ``.png`` and ``preset.toml``, each written atomically."""
     from activetissue.io.jsonio import atomic_write, write_json
+    from activetissue.plots import save_figure
     from activetissue.plots.predictions import plot_predictions
     from activetissue.presets import preset_text
 
@@ -779,12 +784,12 @@ def _write(
         "compression": [_force_curve(out / c["folder"], c) for c in compressions],
         "fusion": [_ar_curve(out / f["folder"], f) for f in fusions],
     }
-    plot_predictions(
+    fig = plot_predictions(
         result["predictions"],
         curves,
-        out / "prediction.png",
         title=f"predictions at {chain.preset.name} ({chain.options.size})",
     )
+    save_figure(fig, out / "prediction.png", dpi=120)
     rows = result["predictions"]
     gamma = rows.get("slab_surface_tension")
     if gamma is not None and gamma["natural"]["value"] is not None:

@@ -113,6 +113,13 @@ class PredictOptions(Options):
         "measure_every", "τ", "Interval (τ) between a fusion's aspect-ratio measurements",
         _checks.positive,
     )  # fmt: skip
+    fusion_decay_start: str = option(
+        "contact",
+        help="Where the fusion's exponential starts: ``\"contact\"`` (the paper's fit from "
+        't = 0) or ``"onset"`` (from when the AR\'s excess has fallen by a tenth: a pair '
+        "that holds while its neck forms and only then decays); FusionOptions.decay_start.",
+        check=_checks.one_of(("contact", "onset")),
+    )
     droplet_shape: str = option(
         "ball",
         help='How the droplets start: ``"ball"`` (round, carved from a packing and settled '

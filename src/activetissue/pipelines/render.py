@@ -1,7 +1,7 @@
 """From simulations to microscopy.
 
 :func:`render_trajectory` turns a simulated trajectory (GSD, units R and τ) into a
-microscopy-like movie (:mod:`activetissue.analysis.render`) and writes beside it the true
+microscopy-like movie (:mod:`activetissue.imaging.render`) and writes beside it the true
 positions (``<movie>.truth.parquet``, the columns of :mod:`activetissue.pipelines.track`'s
 tracks, in µm) and the rendering parameters (``<movie>.render.json``).
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,10 +21,11 @@ from activetissue.errors import UserError
 from activetissue.io.jsonio import atomic_path, json_clean
 from activetissue.io.movie import parse_interval, parse_lengths
 from activetissue.pipelines.render_files import beside_movie
+from activetissue.pipelines.render_options import RENDER_SETTINGS, RenderOptions, voxel_counts
 from activetissue.pipelines.track import progress_bar, version_string
 
 if TYPE_CHECKING:
-    from activetissue.analysis.render import RenderSettings
+    from activetissue.imaging.render import RenderSettings
 
 
 def _frame_selection(text: str | None, n: int) -> list[int]:
@@ -46,35 +47,21 @@ def _frame_selection(text: str | None, n: int) -> list[int]:
     return list(range(n))[slice(vals[0], vals[1], step)]
 
 
-def _voxel_counts(shape: Sequence[int] | str) -> tuple[int, int, int]:
-    """A stack size given as (X, Y, Z) voxels (``"512,512,60"``), returned as (Z, Y, X)."""
-    items = str(shape).split(",") if isinstance(shape, str) else list(shape)
-    try:
-        xyz = [int(str(s).strip()) for s in items]
-    except ValueError:
-        raise UserError(f"shape={shape!r}: expected three whole numbers of voxels X,Y,Z") from None
-    if len(xyz) != 3 or min(xyz) < 1:
-        raise UserError(f"shape={shape!r}: expected three positive numbers of voxels X,Y,Z")
-    return xyz[2], xyz[1], xyz[0]
-
-
 def render_trajectory(
     trajectory: str | os.PathLike[str],
     out_path: str | os.PathLike[str],
+    options: RenderOptions | None = None,
     *,
-    voxel_size: str | Sequence[float] = (0.86, 0.86, 4.0),
-    radius: str | float = 8.0,
-    frame_interval: str | float | None = None,
-    tau: str | float | None = None,
-    frames: str | None = None,
-    shape: Sequence[int] | str | None = None,
-    margin: str | float | None = None,
     seed: int = 0,
     quiet: bool = True,
     progress: Callable[[int, int], None] | None = None,
-    **settings: Any,
+    **fields: Any,
 ) -> dict[str, Any]:
     """Render a simulated trajectory as a 4D movie, with the truth written beside it.
+
+    ``render_trajectory(gsd, "m.tif", snr=8.0, frames="0:6:2")`` and
+    ``render_trajectory(gsd, "m.tif", RenderOptions(snr=8.0, frames="0:6:2"))`` are the same
+    movie.
 
     Parameters
     ----------
@@ -84,56 +71,53 @@ def render_trajectory(
         The movie (``.tif``); ``<stem>.truth.parquet`` (particle, frame, x, y, z in µm, in
         the movie's coordinates: voxel (0, 0, 0) centred at the origin) and
         ``<stem>.render.json`` are written beside it.
-    voxel_size : str or (float, float, float)
-        Voxel size (x, y, z), µm.
-    radius : str or float
-        The length unit R in µm (the mean cell radius), e.g. ``"8um"``.
-    frame_interval : str or float, optional
-        Time between the movie's frames, e.g. ``"2min"``. Without ``tau``, one trajectory
-        frame is one movie frame and this fixes τ; with ``tau``, frames are taken from the
-        trajectory every ``frame_interval`` (a multiple of its output interval).
-        Default: 2 min.
-    tau : str or float, optional
-        The time unit τ, e.g. ``"78s"`` (a bare number is seconds).
-    frames : str, optional
-        A subset of the (resulting) frames, ``"START:STOP:STEP"``.
-    shape : (int, int, int) or str, optional
-        Stack size (X, Y, Z) in voxels, e.g. ``"512,512,60"``; default: the cells' extent
-        plus ``margin``, the droplet centred.
-    margin : str or float, optional
-        Space around the cells, µm (default: 1.5 × the cell radius).
+    options : RenderOptions, optional
+        How the movie is made (default: the defaults of every field): its geometry
+        (``voxel_size`` and ``margin`` in µm, ``radius`` the length unit R in µm,
+        ``frame_interval`` in min, ``tau`` in s, ``frames``, ``shape`` in voxels) and its
+        optics and noise (``snr``, ``nucleus_sigma`` and ``psf_sigma`` in µm,
+        ``background`` and ``read_noise`` in photons, ``gain``, ``offset``,
+        ``brightness_spread``, ``bleaching``, ``attenuation_length`` in µm).
     seed : int
         Seed of the noise and of the brightness spread.
     quiet : bool
         No progress bar.
     progress : callable, optional
         Called as ``progress(done, total)`` after each frame.
-    **settings
-        :class:`~activetissue.analysis.render.RenderSettings` fields: ``snr``,
-        ``nucleus_sigma``, ``psf_sigma``, ``background``, ``read_noise``, ``gain``,
-        ``offset``, ``brightness_spread``, ``bleaching``, ``attenuation_length``.
+    **fields
+        Fields of :class:`~activetissue.pipelines.render_options.RenderOptions`
+        (``snr=8.0``, ``voxel_size="0.86,0.86,4"``), applied on ``options``.
 
     Returns
     -------
     dict
         The record written to ``<stem>.render.json``.
+
+    Raises
+    ------
+    TypeError
+        A keyword that is no option (as Python reports an unknown keyword argument).
+    UserError
+        A value out of range, naming it; a movie that is not a TIFF; frames the trajectory
+        does not have.
     """
-    from activetissue.analysis.render import fit_volume
+    o = RenderOptions.from_keywords(fields, options, caller="render_trajectory")
+    from activetissue.imaging.render import fit_volume
     from activetissue.io.trajectory import read_trajectory
 
     out = Path(out_path)
     if out.suffix.lower() not in (".tif", ".tiff"):
         raise UserError(f"{out}: the movie must be a .tif or .tiff file")
-    vox = parse_lengths(voxel_size, what="voxel_size", counts=(3,))
-    r_um = parse_lengths(radius, what="radius", counts=(1,))[0]
-    rs = _render_settings(vox, settings)
+    vox = parse_lengths(o.voxel_size, what="voxel_size", counts=(3,))
+    r_um = parse_lengths(o.radius, what="radius", counts=(1,))[0]
+    rs = _render_settings(vox, o)
     traj = read_trajectory(trajectory)
-    src_frames, movie_dt, tau_s = _movie_frames(traj, trajectory, frame_interval, tau, frames)
+    src_frames, movie_dt, tau_s = _movie_frames(traj, trajectory, o.frame_interval, o.tau, o.frames)
     positions = traj.positions[src_frames] * r_um
     margin_um = (
-        1.5 * r_um if margin is None else parse_lengths(margin, what="margin", counts=(1,))[0]
+        1.5 * r_um if o.margin is None else parse_lengths(o.margin, what="margin", counts=(1,))[0]
     )
-    shape_zyx = None if shape is None else _voxel_counts(shape)
+    shape_zyx = None if o.shape is None else voxel_counts(o.shape)
     shifted, stack_shape, offset = fit_volume(positions, vox, margin_um, shape_zyx)
     n_vox = int(np.prod(stack_shape)) * len(src_frames)
     if n_vox > 2**34:
@@ -165,26 +149,19 @@ def render_trajectory(
     return record
 
 
-def _render_settings(vox: tuple[float, ...], settings: dict[str, Any]) -> RenderSettings:
-    """The :class:`RenderSettings` of ``settings`` (unset ones at their defaults)."""
-    from activetissue.analysis.render import RenderSettings
+def _render_settings(vox: tuple[float, ...], options: RenderOptions) -> RenderSettings:
+    """The :class:`RenderSettings` of the options (the PSF's widths read in µm)."""
+    from activetissue.imaging.render import RenderSettings
 
-    known = set(RenderSettings.__dataclass_fields__) - {"voxel_size"}
-    unknown = set(settings) - known
-    if unknown:
-        raise UserError(
-            f"unknown render setting {sorted(unknown)[0]!r} (known: {', '.join(sorted(known))})"
-        )
-    given = {k: v for k, v in settings.items() if v is not None}
-    if "psf_sigma" in given:
-        given["psf_sigma"] = parse_lengths(given["psf_sigma"], what="psf_sigma", counts=(3,))
+    given = {name: getattr(options, name) for name in RENDER_SETTINGS}
+    given["psf_sigma"] = parse_lengths(given["psf_sigma"], what="psf_sigma", counts=(3,))
     return RenderSettings(voxel_size=vox, **given)  # type: ignore[arg-type]
 
 
 def _movie_frames(
     traj: Any,
     trajectory: str | os.PathLike[str],
-    frame_interval: str | float | None,
+    frame_interval: str | float,
     tau: str | float | None,
     frames: str | None,
 ) -> tuple[list[int], float, float]:
@@ -199,7 +176,7 @@ def _movie_frames(
             raise UserError(f"{trajectory}: frame times are not evenly spaced")
     else:
         out_dt = 1.0
-    dt_min = 2.0 if frame_interval is None else parse_interval(frame_interval)
+    dt_min = parse_interval(frame_interval)
     if tau is not None:
         tau_s = to_unit(tau, "s", what="tau")
         if not tau_s > 0:
@@ -238,7 +215,7 @@ def _write_rendered(
     progress: Callable[[int, int], None] | None,
 ) -> None:
     """Render and write the movie, its truth (µm, movie coordinates) and its record."""
-    from activetissue.analysis.render import iter_render
+    from activetissue.imaging.render import iter_render
     from activetissue.io.movie import write_movie
 
     n_frames, n_cells = shifted.shape[:2]

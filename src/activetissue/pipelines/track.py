@@ -2,7 +2,7 @@
 
 :func:`track_movie` reads a 3D time-lapse of nuclei (:mod:`activetissue.io.movie`), finds
 the nuclei in every frame and links them into tracks
-(:mod:`activetissue.analysis.nuclei`), and writes to ``out_dir``:
+(:mod:`activetissue.imaging.nuclei`), and writes to ``out_dir``:
 
 * ``tracks.parquet`` — columns particle, frame, x, y, z (µm), mass, size (µm), signal:
   the trackpy layout that ``activetissue analyze`` reads (``--length-unit um
@@ -16,7 +16,7 @@ the nuclei in every frame and links them into tracks
 
 The steps: the options (:class:`TrackingOptions`, from an object and/or keywords), the
 movie read and the feature geometry in its voxels, detection (:func:`detect_movie`),
-linking (:func:`~activetissue.analysis.nuclei.link_nuclei`), the record and the outputs.
+linking (:func:`~activetissue.imaging.nuclei.link_nuclei`), the record and the outputs.
 
 Everything is first written to a hidden folder inside ``out_dir`` and moved into place at
 the end, ``track.json`` last: a ``track.json`` says its outputs are complete, and an
@@ -40,7 +40,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis.nuclei import (
+from activetissue.assays.common import parse_formats
+from activetissue.errors import UserError
+from activetissue.imaging.nuclei import (
     FeatureGeometry,
     MinmassChoice,
     aggregate_mask,
@@ -52,8 +54,6 @@ from activetissue.analysis.nuclei import (
     link_nuclei,
     locate_frame,
 )
-from activetissue.assays.common import parse_formats
-from activetissue.errors import UserError
 from activetissue.io.jsonio import json_clean
 from activetissue.io.movie import Movie, read_movie
 from activetissue.pipelines.tracking_options import DEFAULT_MEMORY as DEFAULT_MEMORY
@@ -150,11 +150,11 @@ def detect_movie(
     geometry : FeatureGeometry
     minmass : float, optional
         Smallest integrated brightness; default chosen from the movie's candidates
-        (:func:`~activetissue.analysis.nuclei.choose_minmass`).
+        (:func:`~activetissue.imaging.nuclei.choose_minmass`).
     threshold : float, optional
-        See :func:`~activetissue.analysis.nuclei.locate_frame`.
+        See :func:`~activetissue.imaging.nuclei.locate_frame`.
     refine : str
-        See :func:`~activetissue.analysis.nuclei.locate_frame`.
+        See :func:`~activetissue.imaging.nuclei.locate_frame`.
     aggregate : bool
         Drop features outside the aggregate.
     edges : bool
@@ -260,7 +260,7 @@ class _Staging:
 
 
 def _save_figure(fig: Any, directory: Path, stem: str, formats: Sequence[str]) -> list[str]:
-    from activetissue.plots.dynamics import save_figure
+    from activetissue.plots import save_figure
 
     return [p.name for p in save_figure(fig, directory, stem, formats)]
 
@@ -520,12 +520,12 @@ def _tracking_figures(
 
     assert mov.voxel_size is not None
     first = detections[detections["frame"] == 0]
-    fig, _ = plot_detections(projection, mov.voxel_size, first, tracks, frame=0)
+    fig = plot_detections(projection, mov.voxel_size, first, tracks, frame=0)
     out = {"projection": _save_figure(fig, directory, "projection", formats)}
     lengths = tracks.groupby("particle").size().to_numpy()
-    fig, _ = plot_track_lengths(lengths, n_frames=mov.n_frames)
+    fig = plot_track_lengths(lengths, n_frames=mov.n_frames)
     out["track_lengths"] = _save_figure(fig, directory, "track_lengths", formats)
-    fig, _ = plot_detections_per_frame(
+    fig = plot_detections_per_frame(
         counts["frame"].to_numpy(),
         counts["kept"].to_numpy(),
         candidates=counts["candidates"].to_numpy(),

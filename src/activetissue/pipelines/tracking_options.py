@@ -81,11 +81,11 @@ class TrackingOptions(Options):
         Smallest distance between nuclei, µm; unset: 0.75 × the smallest diameter.
     minmass : float, optional
         Smallest integrated brightness, band-passed counts; unset: chosen from the movie's
-        candidates (:func:`~activetissue.analysis.nuclei.choose_minmass`).
+        candidates (:func:`~activetissue.imaging.nuclei.choose_minmass`).
     threshold : float, optional
         Band-pass clip level, counts; unset: 3 noise standard deviations.
     refine : {"auto", "com", "gaussian"}
-        Sub-voxel refinement (:func:`~activetissue.analysis.nuclei.locate_frame`).
+        Sub-voxel refinement (:func:`~activetissue.imaging.nuclei.locate_frame`).
     aggregate : bool
         Keep only nuclei inside the aggregate.
     edges : bool

@@ -1,18 +1,16 @@
 """Figures of glassy dynamics and structure: MSD, non-Gaussian parameter, g(r).
 
 Figures are built with the object-oriented matplotlib API (``matplotlib.figure.Figure``),
-so nothing touches pyplot's global state or needs a display. Units are given as the
+so nothing touches pyplot's global state or needs a display; each function draws into
+``ax`` when given and returns the figure (:func:`plot_glassy_dynamics`, the Axes), and
+writes nothing (:func:`activetissue.plots.save_figure` does). Units are given as the
 canonical names of :mod:`activetissue.units` and drawn as µm, τ, R, ….
 """
 
 from __future__ import annotations
 
-import functools
 import math
-import os
 import textwrap
-from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,11 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-from activetissue import _checks
 from activetissue.errors import UserError
-from activetissue.io.jsonio import atomic_write
-
-FORMATS = _checks.FIGURE_FORMATS
 
 _PRETTY = {"um": "µm", "tau": "τ", "frame": "frames", "px": "px"}
 
@@ -254,33 +248,7 @@ def plot_pair_correlation(
     return fig
 
 
-def save_figure(
-    fig: Figure,
-    out_dir: str | os.PathLike[str],
-    stem: str,
-    formats: Iterable[str] = ("png",),
-    dpi: float | None = None,
-) -> list[Path]:
-    """Save ``fig`` as ``out_dir/stem.<format>`` for each format, atomically.
-
-    Each file is written to a temporary file in ``out_dir`` and moved into place, so a
-    reader never sees a half-written figure. ``dpi`` defaults to the figure's own. This is
-    the one figure writer of the package.
-    """
-    out = Path(out_dir)
-    written = []
-    for fmt in formats:
-        fmt = fmt.lower().lstrip(".")
-        if fmt not in FORMATS:
-            raise UserError(f"figure format {fmt!r}: expected one of {', '.join(FORMATS)}")
-        target = out / f"{stem}.{fmt}"
-        resolution = dpi if dpi is not None else "figure"
-        atomic_write(target, functools.partial(fig.savefig, format=fmt, dpi=resolution), "wb")
-        written.append(target)
-    return written
-
-
-def plot_glassy_dynamics(result: Any, *, ax: Any = None, which: str = "both") -> Any:
+def plot_glassy_dynamics(result: Any, *, ax: Any = None, which: str = "both") -> Figure:
     """Draw a computed :class:`~activetissue.analysis.glassy.GlassyDynamics`.
 
     Parameters
@@ -294,7 +262,8 @@ def plot_glassy_dynamics(result: Any, *, ax: Any = None, which: str = "both") ->
 
     Returns
     -------
-    The Axes drawn into (a tuple for ``"both"``).
+    Figure
+        The figure drawn on.
     """
     if which not in ("both", "msd", "alpha2"):
         raise UserError(f"which: {which!r} is not one of both, msd, alpha2")
@@ -340,4 +309,4 @@ def plot_glassy_dynamics(result: Any, *, ax: Any = None, which: str = "both") ->
             ),
             ax=axes[k],
         )
-    return axes if which == "both" else axes[0]
+    return axes[0].figure

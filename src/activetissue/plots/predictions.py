@@ -5,20 +5,32 @@ fusing pairs' hull aspect ratio (each seed, with its fit), and every physical pr
 as a ratio to the experiment's value, on a log scale, with both error bars (the
 prediction's includes the units' errors). Data come in as plain mappings (what
 ``prediction.json`` holds), so the figure is drawn again from the file.
+
+Each function draws into ``ax`` when given, else on a new
+:class:`matplotlib.figure.Figure`, and returns the figure; nothing is written here
+(``activetissue predict`` writes it with :func:`activetissue.plots.save_figure` at
+``dpi=120``).
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from activetissue.plots.assays import save_figure
+from activetissue.plots.figures import supplied_axes
+
+
+def _panel(ax: Any, what: str) -> tuple[Figure, Any]:
+    """The figure and Axes to draw a panel into: ``ax``'s, or a new figure's (4.5 × 3.9 in)."""
+    if ax is None:
+        fig = Figure(figsize=(4.5, 3.9), layout="constrained")
+        return fig, fig.add_subplot()
+    fig, (ax,) = supplied_axes(ax, 1, what)
+    return fig, ax
 
 
 def _series_panel(
@@ -41,19 +53,24 @@ def _series_panel(
         ax.legend(fontsize=7, frameon=False)
 
 
-def plot_force_panel(ax: Any, curves: Sequence[Mapping[str, Any]]) -> None:
+def plot_force_panel(curves: Sequence[Mapping[str, Any]], *, ax: Any = None) -> Figure:
     """Force on the top plate against time since the stop (τ), each seed and its fit."""
+    fig, ax = _panel(ax, "plot_force_panel")
     labels = ("time since the plates stopped (τ)", "force on the top plate (K·R)", "tensiometer")
     _series_panel(ax, curves, "force", labels)
+    return fig
 
 
-def plot_fusion_panel(ax: Any, curves: Sequence[Mapping[str, Any]]) -> None:
+def plot_fusion_panel(curves: Sequence[Mapping[str, Any]], *, ax: Any = None) -> Figure:
     """The pairs' hull aspect ratio against time (τ), each seed and its fit (if any)."""
+    fig, ax = _panel(ax, "plot_fusion_panel")
     _series_panel(ax, curves, "aspect_ratio", ("time (τ)", "hull aspect ratio", "fusion"))
+    return fig
 
 
-def plot_ratio_panel(ax: Any, predictions: Mapping[str, Mapping[str, Any]]) -> None:
+def plot_ratio_panel(predictions: Mapping[str, Mapping[str, Any]], *, ax: Any = None) -> Figure:
     """Each prediction with an experiment, as prediction / experiment (log scale)."""
+    fig, ax = _panel(ax, "plot_ratio_panel")
     compared = [r for r in predictions.values() if r.get("experiment")]
     # a ratio on a log scale needs both positive (a model's γ may come out negative)
     rows = [
@@ -83,21 +100,29 @@ def plot_ratio_panel(ax: Any, predictions: Mapping[str, Mapping[str, Any]]) -> N
         ax.set_yticks([])
         ax.text(0.5, 0.5, "nothing to compare", ha="center", va="center", transform=ax.transAxes)
     ax.set_ylim(-0.7, max(len(rows) - 0.3, 0.7))
+    return fig
 
 
 def plot_predictions(
     predictions: Mapping[str, Mapping[str, Any]],
     curves: Mapping[str, Sequence[Mapping[str, Any]]],
-    path: str | os.PathLike[str],
     *,
     title: str = "",
-) -> Path:
-    """Draw the prediction's figure (module notes) and write it to ``path`` (atomically)."""
-    fig = Figure(figsize=(13.0, 3.9), layout="constrained")
-    ax_f, ax_a, ax_r = fig.subplots(1, 3, width_ratios=[1.0, 1.0, 1.15])
-    plot_force_panel(ax_f, curves.get("compression", []))
-    plot_fusion_panel(ax_a, curves.get("fusion", []))
-    plot_ratio_panel(ax_r, predictions)
+    ax: Any = None,
+) -> Figure:
+    """The prediction's figure (module notes): the force, the aspect ratio, the ratios.
+
+    ``ax``: the three Axes, in that order; default a new figure with the three in a row.
+    ``title`` is the figure's (a suptitle).
+    """
+    if ax is None:
+        fig = Figure(figsize=(13.0, 3.9), layout="constrained")
+        ax_f, ax_a, ax_r = fig.subplots(1, 3, width_ratios=[1.0, 1.0, 1.15])
+    else:
+        fig, (ax_f, ax_a, ax_r) = supplied_axes(ax, 3, "plot_predictions")
+    plot_force_panel(curves.get("compression", []), ax=ax_f)
+    plot_fusion_panel(curves.get("fusion", []), ax=ax_a)
+    plot_ratio_panel(predictions, ax=ax_r)
     if title:
         fig.suptitle(title, fontsize=11)
-    return save_figure(fig, path)
+    return fig

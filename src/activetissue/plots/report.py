@@ -1,30 +1,31 @@
 """Figures of the reproduction report: the paper's Fig. 2E–F, 3A–B, 4F, 5F and g(r).
 
-Each function draws into ``ax`` (or ``axes``) when given, else on a new
-:class:`matplotlib.figure.Figure` (no pyplot state), and returns the figure. The data come
-as plain arrays (from the report's cached stage results); nothing here reads or writes
-files except :func:`png_bytes` and :func:`save_png`.
+Each function draws into ``ax`` when given (a sequence of Axes for a figure of several
+panels), else on a new :class:`matplotlib.figure.Figure` (no pyplot state), and returns the
+figure. The data come as plain arrays (from the report's cached stage results); nothing
+here reads or writes files (:func:`png_bytes` gives a figure's PNG bytes; the report's
+files are written by :func:`activetissue.plots.save_figure`, at ``dpi=90``).
 """
 
 from __future__ import annotations
 
 import io
-import os
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from activetissue.plots.dynamics import readable_log_axes, save_figure
+from activetissue.plots.dynamics import readable_log_axes
+from activetissue.plots.figures import supplied_axes
 
 
-def _axes(ax: Any, n: int = 1, figsize: tuple[float, float] = (5.0, 3.6)) -> tuple[Figure, list]:
+def _axes(
+    ax: Any, what: str, n: int = 1, figsize: tuple[float, float] = (5.0, 3.6)
+) -> tuple[Figure, list]:
     if ax is not None:
-        axes = list(ax) if isinstance(ax, Sequence | np.ndarray) else [ax]
-        return axes[0].figure, axes
+        return supplied_axes(ax, n, what)
     fig = Figure(figsize=(figsize[0] * n, figsize[1]), layout="constrained")
     return fig, list(fig.subplots(1, n, squeeze=False)[0])
 
@@ -37,13 +38,6 @@ def png_bytes(fig: Figure, dpi: int = 90) -> bytes:
     return buf.getvalue()
 
 
-def save_png(fig: Figure, path: str | os.PathLike[str], dpi: int = 90) -> Path:
-    """Write the figure as PNG at ``path`` (``DIR/NAME.png``), atomically
-    (:func:`activetissue.plots.dynamics.save_figure`)."""
-    p = Path(path)
-    return save_figure(fig, p.parent, p.stem, ["png"], dpi=dpi)[0]
-
-
 def plot_msd_alpha2(
     curves: Sequence[dict[str, Any]],
     *,
@@ -51,14 +45,14 @@ def plot_msd_alpha2(
     length_unit: str = "µm",
     experiment_D: float | None = None,
     experiment_t_c: float | None = None,
-    axes: Any = None,
+    ax: Any = None,
 ) -> Figure:
     """Fig. 2E–F: MSD(t) and α₂(t), one line per run (``lag``, ``msd``, ``alpha2``, ``label``).
 
     ``experiment_D`` (``length_unit``²/``time_unit``) draws 6Dt; ``experiment_t_c`` marks the
-    experiment's crossover time.
+    experiment's crossover time. ``ax``: two Axes (MSD, α₂); default a new figure.
     """
-    fig, (a, b) = _axes(axes, 2)
+    fig, (a, b) = _axes(ax, "plot_msd_alpha2", 2)
     for k, c in enumerate(curves):
         lag, msd, a2 = (np.asarray(c[key], float) for key in ("lag", "msd", "alpha2"))
         ok = lag > 0
@@ -79,10 +73,10 @@ def plot_msd_alpha2(
     b.set_ylabel("α₂")
     b.axhline(0, color="0.5", lw=0.7)
     b.set_title("non-Gaussian parameter (Fig. 2F)", fontsize=9)
-    for ax in (a, b):
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, frameon=False)
-        readable_log_axes(ax)
+    for panel in (a, b):
+        panel.grid(alpha=0.3)
+        panel.legend(fontsize=7, frameon=False)
+        readable_log_axes(panel)
     return fig
 
 
@@ -105,7 +99,7 @@ def plot_phase_slice(
 
     ``log_d`` and ``phi`` have shape (len(y), len(x)); NaN marks a missing point.
     """
-    fig, (a,) = _axes(ax, 1, (5.0, 4.0))
+    fig, (a,) = _axes(ax, "plot_phase_slice", 1, (5.0, 4.0))
     xv, yv = np.asarray(x, float), np.asarray(y, float)
     z = np.asarray(log_d, float)
     mesh = a.pcolormesh(xv, yv, z, shading="nearest", cmap="viridis")
@@ -160,7 +154,7 @@ def plot_force_fits(
     hold show together. ``single`` and ``double`` are fits with ``predict(t)``,
     ``plateau`` and ``converged`` (:mod:`activetissue.analysis.relaxation`), or None.
     """
-    fig, (a,) = _axes(ax, 1, (6.0, 3.8))
+    fig, (a,) = _axes(ax, "plot_force_fits", 1, (6.0, 3.8))
     t = np.asarray(time, float)
     f = np.asarray(force, float)
     after = t > t_stop
@@ -191,11 +185,15 @@ def plot_fusion_fit(
     fit_2d: Any = None,
     geometry: dict[str, Sequence[float]] | None = None,
     time_unit: str = "τ",
-    axes: Any = None,
+    ax: Any = None,
 ) -> Figure:
-    """Fig. 5F: aspect ratio against time with the exp + const fit; centres and neck beside."""
+    """Fig. 5F: aspect ratio against time with the exp + const fit; centres and neck beside.
+
+    ``ax``: one Axes, two with ``geometry`` (the aspect ratio, then the centres and neck);
+    default a new figure.
+    """
     n = 2 if geometry else 1
-    fig, axs = _axes(axes, n, (5.0, 3.6))
+    fig, axs = _axes(ax, "plot_fusion_fit", n, (5.0, 3.6))
     a = axs[0]
     t = np.asarray(time, float)
     a.plot(t, aspect_ratio, ".", ms=2, color="C3", label="3D hull")
@@ -242,7 +240,7 @@ def plot_gofr_compare(
     ax: Any = None,
 ) -> Figure:
     """g(r) at the best fit against a jammed point (higher first peak, split second)."""
-    fig, (a,) = _axes(ax, 1, (5.0, 3.6))
+    fig, (a,) = _axes(ax, "plot_gofr_compare", 1, (5.0, 3.6))
     a.plot(r, g_liquid, color="C0", lw=1.5, label=labels[0])
     a.plot(r, g_jammed, color="C3", lw=1.5, label=labels[1])
     a.axhline(1.0, color="k", lw=0.7, ls="--")
@@ -259,13 +257,14 @@ def plot_fusion_snapshots(
     snapshots: Sequence[tuple[np.ndarray, np.ndarray, float]],
     *,
     time_unit: str = "τ",
-    axes: Any = None,
+    ax: Any = None,
 ) -> Figure:
     """Start, middle and end of a fusion: centres projected on x–y, by droplet.
 
-    ``snapshots`` are (positions (N, 3), labels (N,), time).
+    ``snapshots`` are (positions (N, 3), labels (N,), time); ``ax``, one Axes for each
+    (default a new figure with them in a row).
     """
-    fig, axs = _axes(axes, len(snapshots), (3.2, 3.0))
+    fig, axs = _axes(ax, "plot_fusion_snapshots", len(snapshots), (3.2, 3.0))
     for a, (pos, lab, t) in zip(axs, snapshots, strict=True):
         p = np.asarray(pos, float)
         p = p - p.mean(axis=0)

@@ -2,8 +2,9 @@
 
 :func:`make_figures` draws what the stages that succeeded give (Fig. 2E–F, g(r), Fig. 3A–B,
 Fig. 4F, Fig. 5F and the fusion snapshots) with the functions of
-:mod:`activetissue.plots.report`, into ``DIR/figures/*.png``; a figure that cannot be drawn
-is left out with a warning. :data:`FIGURE_CAPTIONS` are the report's captions.
+:mod:`activetissue.plots.report`, and writes them with :func:`activetissue.plots.save_figure`
+(PNG, 90 dpi) into ``DIR/figures/*.png``; a figure that cannot be drawn is left out with a
+warning. :data:`FIGURE_CAPTIONS` are the report's captions.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from activetissue.paper import paper_values, value
 from activetissue.plots import report as rp
+from activetissue.plots.figures import save_figure
 
 logger = logging.getLogger(__name__)
 
@@ -65,7 +67,7 @@ def make_figures(summary: dict[str, Any], out: Path) -> dict[str, Path]:
         draws += _fusion(st["fusion"]["result"], out)
     for name, draw in draws:
         try:
-            figs[name] = rp.save_png(draw(), figdir / f"{name}.png")
+            figs[name] = save_figure(draw(), figdir / f"{name}.png", dpi=90)[0]
         except Exception as exc:  # a figure that cannot be drawn is left out, not fatal
             logger.warning("figure %s not drawn: %s", name, exc)
     return figs

@@ -1,31 +1,39 @@
-"""Figure of a slab's surface tension: density and P_N − P_T across the slab, γ(t)."""
+"""Figure of a slab's surface tension: density and P_N − P_T across the slab, γ(t).
+
+Drawn into ``ax`` when given, else on a new :class:`matplotlib.figure.Figure`; the figure is
+returned and nothing is written (the assay writes it with
+:func:`activetissue.plots.save_figure` at ``dpi=120``).
+"""
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from matplotlib.figure import Figure
 
 from activetissue.analysis.tension import SlabTension
-from activetissue.plots.assays import save_figure
+from activetissue.plots.figures import supplied_axes
 
 
 def plot_tension(
     result: SlabTension,
-    path: str | os.PathLike[str],
+    *,
     gamma: dict[str, Any] | None = None,
     times: Sequence[float] | None = None,
-) -> Path:
+    ax: Any = None,
+) -> Figure:
     """Two panels: the profiles across the slab (z in R from its middle) and γ(t).
 
     ``gamma`` is the summary's ``surface_tension`` entry, for the title; ``times`` the
-    samples' times (τ; default their index).
+    samples' times (τ; default their index). ``ax``: the two Axes (profiles, γ(t)); default
+    a new figure with the two side by side.
     """
-    fig = Figure(figsize=(9.0, 3.6), layout="constrained")
-    ax, bx = fig.subplots(1, 2)
+    if ax is None:
+        fig = Figure(figsize=(9.0, 3.6), layout="constrained")
+        ax, bx = fig.subplots(1, 2)
+    else:
+        fig, (ax, bx) = supplied_axes(ax, 2, "plot_tension")
     ax.plot(result.z, result.density, color="0.3", label="density (cells/R³)")
     ax.set_xlabel("z from the slab's middle (R)")
     ax.set_ylabel("cells per R³")
@@ -44,4 +52,4 @@ def plot_tension(
         phys = gamma["physical"]
         title += f"\n= {phys['value']:.3g} ± {phys['error']:.2g} dyn/cm"
     bx.set_title(title)
-    return save_figure(fig, path)
+    return fig

@@ -1,8 +1,8 @@
 """Figures of nuclei tracking: detections on a max projection, track lengths, counts per frame.
 
-Every function draws on ``ax`` (or on a new figure when ``ax`` is None) and returns
-``(figure, axes)``; saving is left to the caller. Figures use the object-oriented
-matplotlib API, so nothing touches pyplot's global state or needs a display.
+Every function draws on ``ax`` (or on a new figure when ``ax`` is None) and returns the
+figure; it writes nothing (:func:`activetissue.plots.save_figure` does). Figures use the
+object-oriented matplotlib API, so nothing touches pyplot's global state or needs a display.
 """
 
 from __future__ import annotations
@@ -14,10 +14,13 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from activetissue.plots.figures import supplied_axes
 
-def _axes(ax: Any, size: tuple[float, float] = (5.0, 3.8)) -> tuple[Figure, Any]:
+
+def _axes(ax: Any, what: str, size: tuple[float, float] = (5.0, 3.8)) -> tuple[Figure, Any]:
     if ax is not None:
-        return ax.figure, ax
+        fig, (ax,) = supplied_axes(ax, 1, what)
+        return fig, ax
     fig = Figure(figsize=size, layout="constrained", dpi=110)
     return fig, fig.add_subplot()
 
@@ -31,7 +34,7 @@ def plot_detections(
     n_tracks: int = 12,
     frame: int | None = None,
     ax: Any = None,
-) -> tuple[Figure, Any]:
+) -> Figure:
     """A maximum projection along z with the frame's detections and a few tracks (x, y in µm).
 
     Parameters
@@ -50,7 +53,7 @@ def plot_detections(
         Frame number, for the title.
     ax : matplotlib Axes, optional
     """
-    fig, ax = _axes(ax, (5.0, 5.0))
+    fig, ax = _axes(ax, "plot_detections", (5.0, 5.0))
     ny, nx = projection.shape
     vx, vy = float(voxel_size[0]), float(voxel_size[1])
     extent = (-0.5 * vx, (nx - 0.5) * vx, (ny - 0.5) * vy, -0.5 * vy)
@@ -83,12 +86,12 @@ def plot_detections(
     ax.set_title(title, fontsize=9)
     if detections is not None and len(detections):
         ax.legend(frameon=False, loc="upper right", fontsize=8, labelcolor="w")
-    return fig, ax
+    return fig
 
 
 def plot_track_lengths(
     lengths: np.ndarray, *, n_frames: int | None = None, ax: Any = None
-) -> tuple[Figure, Any]:
+) -> Figure:
     """Histogram of track lengths (detections per track).
 
     Parameters
@@ -99,7 +102,7 @@ def plot_track_lengths(
         Frames in the movie (the longest possible track), marked with a line.
     ax : matplotlib Axes, optional
     """
-    fig, ax = _axes(ax)
+    fig, ax = _axes(ax, "plot_track_lengths")
     lengths = np.asarray(lengths, dtype=int)
     top = int(max(lengths.max(initial=1), n_frames or 1))
     bins = np.arange(0.5, top + 1.5, max(1, top // 50))
@@ -114,7 +117,7 @@ def plot_track_lengths(
         fontsize=9,
     )
     ax.grid(True, alpha=0.3)
-    return fig, ax
+    return fig
 
 
 def plot_detections_per_frame(
@@ -124,7 +127,7 @@ def plot_detections_per_frame(
     candidates: np.ndarray | None = None,
     frame_interval: float | None = None,
     ax: Any = None,
-) -> tuple[Figure, Any]:
+) -> Figure:
     """Nuclei detected in each frame (and the candidates before the filters).
 
     Parameters
@@ -139,7 +142,7 @@ def plot_detections_per_frame(
         Minutes between frames: the x axis is then time in minutes.
     ax : matplotlib Axes, optional
     """
-    fig, ax = _axes(ax)
+    fig, ax = _axes(ax, "plot_detections_per_frame")
     x = np.asarray(frames, dtype=float)
     label = "frame"
     if frame_interval is not None:
@@ -156,4 +159,4 @@ def plot_detections_per_frame(
     ax.set_ylim(0, 1.15 * top + 1)
     ax.legend(frameon=False, loc="lower left")
     ax.grid(True, alpha=0.3)
-    return fig, ax
+    return fig

@@ -32,13 +32,14 @@ Stages
     ``DIR/sensitivity/runs-*``.
 ``compression``
     The tensiometer on ``seeds`` droplets (:func:`~activetissue.assays.compression.
-    run_compression`), or existing runs (``compression_runs``); mean ± standard deviation
-    over seeds (:func:`~activetissue.assays.compression.combine_seeds`).
+    run_compression`), or existing runs (``compression_runs``); each run's measurement is
+    the one the assay wrote to its ``summary.json``; mean ± standard deviation over seeds
+    (:func:`~activetissue.analysis.compression.combine_seeds`).
 ``fusion``
     Two droplets (:func:`~activetissue.assays.fusion.run_fusion`), or an existing run
-    (``fusion_run``, finished or not), analysed by
-    :func:`~activetissue.assays.fusion.analyze_fusion_run` with the compression stage's
-    surface tension for Young's rescaling.
+    (``fusion_run``, finished or not); the measurement is the assay's (a finished run's
+    ``summary.json``, else :func:`~activetissue.assays.fusion.analyze_fusion_run` of the
+    record so far), τ_f rescaled by Young's relation with the measured surface tension.
 ``readings`` (only when asked)
     The paper's best fit under every reading (:func:`~activetissue.reproduce.readings.
     run_readings`), a section of the report.
@@ -53,12 +54,13 @@ rate so far).
 Layout
 ------
 ``stages/<name>.py``
-    One module per stage: its ``run(ctx, options)``, its ``claims()`` and its ``rows(summary)``
-    (:mod:`activetissue.reproduce.stages`); :func:`report_rows` joins the stages' rows.
+    One module per stage: its ``run(ctx, options)``, its ``claims()`` (each with a stable id)
+    and its ``answers(result, summary)`` by claim id (:mod:`activetissue.reproduce.stages`);
+    :func:`report_rows` joins the stages' rows, one per claim.
 ``driver.py``
     :func:`reproduce`: the stages' options, each stage run or read from its cache, the report.
 ``cache.py``, ``claims.py``, ``context.py``, ``measure.py``, ``sizes.py``, ``render.py``
-    Freshness and resume; the agreement rule and the rows' pieces; what a stage is handed;
+    Freshness and resume; the claims, the agreement rule and the rows; what a stage is handed;
     run-and-measure of a droplet and the stages' sweeps; the sizes
     (``data/reproduce-sizes.toml``); Markdown and HTML.
     The figures are :mod:`activetissue.plots.reproduction`.
@@ -74,7 +76,6 @@ from importlib import import_module
 from typing import Any
 
 from activetissue.reproduce.claims import agreement, fmt
-from activetissue.reproduce.context import Progress
 from activetissue.reproduce.driver import measured_gamma, report_rows, reproduce
 from activetissue.reproduce.measure import measure_frames
 from activetissue.reproduce.render import render_html, render_markdown, table_lines
@@ -82,6 +83,7 @@ from activetissue.reproduce.sizes import DT, MODES, SIZES, load_sizes, snap, sta
 from activetissue.reproduce.stages import DEFAULT_STAGES, MODULES, STAGES
 from activetissue.reproduce.stages.sensitivity import SENSITIVITY_PARAMETERS
 from activetissue.reproduce.stages.tension import TENSION_MIN_CELLS
+from activetissue.simulation import Progress
 
 __all__ = [
     "DEFAULT_STAGES",

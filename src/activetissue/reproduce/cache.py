@@ -1,7 +1,7 @@
 """Freshness and resume: when a stage, or a run a stage made, need not be done again.
 
 * A stage's record is cached in ``DIR/<stage>/result.json`` with the options it ran under;
-  :func:`cached_result` returns it when those options are the ones asked now and the stage
+  :func:`cached_result` returns it when those options are the ones asked for and the stage
   succeeded.
 * A stage that simulates into its own run folder asks whether the run's ``summary.json``
   records the options it wants: :func:`run_matches` for a complete tensiometer run,
@@ -68,48 +68,50 @@ def save_result(out: Path, stage: str, record: dict[str, Any]) -> dict[str, Any]
     return json.loads(json.dumps(json_clean(record)))
 
 
-def run_summary(d: Path) -> dict[str, Any] | None:
+def run_summary(run_dir: Path) -> dict[str, Any] | None:
     """The ``summary.json`` of a run folder, or None when there is none yet."""
-    p = d / "summary.json"
-    return json.loads(p.read_text()) if p.is_file() else None
+    path = run_dir / "summary.json"
+    return json.loads(path.read_text()) if path.is_file() else None
 
 
-def options_match(d: Path, want: dict[str, Any]) -> bool:
-    """Whether the run in ``d`` has a summary whose ``options`` hold every value of ``want``."""
-    s = run_summary(d)
-    if s is None:
+def options_match(run_dir: Path, want: dict[str, Any]) -> bool:
+    """Whether the run in ``run_dir`` has a summary whose ``options`` hold every value of
+    ``want``."""
+    summary = run_summary(run_dir)
+    if summary is None:
         return False
-    made = s.get("options", {})
+    made = summary.get("options", {})
     return all(made.get(k) == v for k, v in want.items())
 
 
-def run_matches(d: Path, want: dict[str, Any]) -> bool:
-    """Whether ``d`` holds a complete tensiometer run with the ``seed``, ``hold_time``,
+def run_matches(run_dir: Path, want: dict[str, Any]) -> bool:
+    """Whether ``run_dir`` holds a complete tensiometer run with the ``seed``, ``hold_time``,
     ``cells`` (of the droplet) and ``closing`` (default ``"both"``) of ``want``."""
-    s = run_summary(d)
-    if s is None:
+    summary = run_summary(run_dir)
+    if summary is None:
         return False
+    options = summary.get("options", {})
     return (
-        s.get("status") == "complete"
-        and s.get("seed") == want["seed"]
-        and s.get("options", {}).get("hold_time") == want["hold_time"]
-        and s.get("droplet", {}).get("cells") == want["cells"]
-        # A run made before both plates closed is not the protocol measured now.
-        and s.get("options", {}).get("closing", "top") == want.get("closing", "both")
+        summary.get("status") == "complete"
+        and summary.get("seed") == want["seed"]
+        and options.get("hold_time") == want["hold_time"]
+        and summary.get("droplet", {}).get("cells") == want["cells"]
+        # A record without ``closing`` closed only the top plate: not the options asked.
+        and options.get("closing", "top") == want.get("closing", "both")
     )
 
 
-def resumable(d: Path) -> bool:
+def resumable(run_dir: Path) -> bool:
     """Whether a run stopped before its end (a checkpoint, no summary) can go on."""
-    return (d / "checkpoint.npz").is_file() and not (d / "summary.json").is_file()
+    return (run_dir / "checkpoint.npz").is_file() and not (run_dir / "summary.json").is_file()
 
 
-def file_stamp(path: Path) -> dict[str, Any]:
-    """Size and modification time of the files a stage analyses (a running fusion grows)."""
+def file_stamp(run_dir: Path) -> dict[str, Any]:
+    """Size and modification time of the files a stage reads (a running fusion grows)."""
     out = {}
     for name in ("aspect_ratio.csv", "force.csv", "summary.json"):
-        f = path / name
-        if f.is_file():
-            st = f.stat()
-            out[name] = [st.st_size, int(st.st_mtime)]
+        path = run_dir / name
+        if path.is_file():
+            status = path.stat()
+            out[name] = [status.st_size, int(status.st_mtime)]
     return out

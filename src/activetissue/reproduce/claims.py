@@ -1,4 +1,9 @@
-"""The pieces of the report's rows: numbers as text, the agreement rule, a row.
+"""The claims of the report and the pieces of its rows: numbers as text, the agreement rule.
+
+A stage declares each of its claims once (:class:`Claim`, with a stable ``id`` such as
+``"compression.tau_r"``) and answers them by id (:class:`Answer`); :func:`stage_rows` puts
+the two together in the order of the claims, and a stage that did not succeed gets every
+one of its claims "not run" with the reason, without code of its own for that.
 
 "Agrees" in the table means within two combined standard errors (the quoted errors of the
 two values in quadrature); where the reference is a range the paper states (φ within 10 % of
@@ -13,20 +18,43 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
-Claim = tuple[str, str, str]
-"""A claim of the table: its text, the paper's (simulation) value and the experiment's."""
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim of the table: its id, its text, the paper's (simulation) value and the
+    experiment's."""
+
+    id: str
+    text: str
+    paper: str
+    experiment: str
+
+
+@dataclass(frozen=True)
+class Answer:
+    """What activetissue measured for a claim: the table's text, whether it agrees, and the
+    numbers behind the text."""
+
+    text: str
+    agrees: str
+    values: dict[str, Any] = field(default_factory=dict)
+
+
+Answers = Callable[[dict[str, Any], dict[str, Any]], dict[str, Answer]]
+"""A stage's ``answers(result, summary)``: its claims' answers by claim id."""
 
 
 def fmt(x: float | None, err: float | None = None, digits: int = 3) -> str:
     """A number (and error) for the table; "—" for a missing value."""
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "—"
-    s = f"{x:.{digits}g}"
+    text = f"{x:.{digits}g}"
     if err is not None and math.isfinite(err) and err > 0:
-        s += f" ± {err:.2g}"
-    return s
+        text += f" ± {err:.2g}"
+    return text
 
 
 def agreement(
@@ -47,7 +75,7 @@ def agreement(
         return None, "—"
     if ours_err is not None and math.isfinite(ours_err) and ours_err >= abs(ours) > 0:
         return None, f"not decided (error {ours_err:.2g} as large as the value {ours:.2g})"
-    e = math.hypot(ours_err or 0.0, ref_err or 0.0)
+    combined_err = math.hypot(ours_err or 0.0, ref_err or 0.0)
     if ref_range is not None:
         lo, hi = ref_range
         ok = ours + k * (ours_err or 0.0) >= lo and ours - k * (ours_err or 0.0) <= hi
@@ -55,36 +83,39 @@ def agreement(
             return True, "yes"
         mid = 0.5 * (lo + hi)
         return False, f"no ({ours / mid:.2g}× the range's middle)"
-    if abs(ours - ref) <= k * e:
+    if abs(ours - ref) <= k * combined_err:
         return True, "yes"
     if ref == 0:
         return False, "no"
     return False, f"no ({ours / ref:.2g}×)"
 
 
-def row(section, claim, paper, experiment, ours, agrees, values, stage_status=None) -> dict:
-    """One row of the table (see the module notes)."""
+def row(section: str, claim: Claim, answer: Answer, stage_status: str | None = None) -> dict:
+    """One row of the table: a stage's claim and its answer (see the module notes)."""
     return {
         "section": section,
-        "claim": claim,
-        "paper": paper,
-        "experiment": experiment,
-        "activetissue": ours,
-        "agrees": agrees,
-        "values": values,
+        "claim": claim.text,
+        "paper": claim.paper,
+        "experiment": claim.experiment,
+        "activetissue": answer.text,
+        "agrees": answer.agrees,
+        "values": answer.values,
         "status": stage_status or "ok",
     }
 
 
 def agree_text(parts: list[tuple[str, tuple[bool | None, str]]]) -> tuple[str, list]:
     """The "agrees?" text of a value against each (name, :func:`agreement`) that decided."""
-    shown = [(name, r) for name, r in parts if r[0] is not None]
+    shown = [(name, result) for name, result in parts if result[0] is not None]
     if not shown:
         return "—", []
-    text = "; ".join(f"{name}: {r[1]}" for name, r in shown) if len(shown) > 1 else shown[0][1][1]
-    if len(shown) == 1:
-        text = f"{text} (vs {shown[0][0]})"
-    return text, [{"against": n, "agrees": r[0], "text": r[1]} for n, r in shown]
+    if len(shown) > 1:
+        text = "; ".join(f"{name}: {result[1]}" for name, result in shown)
+    else:
+        text = f"{shown[0][1][1]} (vs {shown[0][0]})"
+    return text, [
+        {"against": name, "agrees": result[0], "text": result[1]} for name, result in shown
+    ]
 
 
 def against(name: str, *args: Any, **kwargs: Any) -> str:
@@ -94,38 +125,37 @@ def against(name: str, *args: Any, **kwargs: Any) -> str:
 
 def not_run(summary: dict[str, Any], stage: str, claims: list[Claim]) -> list[dict[str, Any]]:
     """The rows of a stage that did not run: "not run: " and the reason, for each claim."""
-    rec = summary["stages"].get(stage, {})
-    why = rec.get("reason") or rec.get("status") or "not run"
-    return [
-        row(
-            stage,
-            claim,
-            paper,
-            experiment,
-            f"not run: {why}",
-            "—",
-            {},
-            stage_status=rec.get("status", "not run"),
-        )
-        for claim, paper, experiment in claims
-    ]
+    record = summary["stages"].get(stage, {})
+    why = record.get("reason") or record.get("status") or "not run"
+    answer = Answer(f"not run: {why}", "—", {})
+    return [row(stage, claim, answer, record.get("status", "not run")) for claim in claims]
 
 
 def stage_rows(
-    summary: dict[str, Any],
-    stage: str,
-    claims: list[Claim],
-    rows_of: Callable[[dict[str, Any], list[Claim], dict[str, Any]], list[dict[str, Any]]],
+    summary: dict[str, Any], stage: str, claims: list[Claim], answers: Answers
 ) -> list[dict[str, Any]]:
-    """A stage's rows: ``rows_of(result, claims, summary)`` when the stage succeeded, else
-    its claims "not run" (:func:`not_run`)."""
-    rec = summary["stages"].get(stage, {})
-    if rec.get("status") != "ok":
+    """A stage's rows, one per claim in the order of ``claims``.
+
+    When the stage succeeded, each claim's row is its answer in
+    ``answers(result, summary)`` (looked up by the claim's id; an answer to no claim, or a
+    claim without an answer, is an error of the stage); else every claim is "not run"
+    (:func:`not_run`).
+    """
+    record = summary["stages"].get(stage, {})
+    if record.get("status") != "ok":
         return not_run(summary, stage, claims)
-    return rows_of(rec["result"], claims, summary)
+    given = answers(record["result"], summary)
+    ids = [claim.id for claim in claims]
+    if set(given) != set(ids):
+        missing = ", ".join(i for i in ids if i not in given) or "none"
+        extra = ", ".join(i for i in given if i not in ids) or "none"
+        raise KeyError(
+            f"stage {stage}: claims not answered: {missing}; answers to no claim: {extra}"
+        )
+    return [row(stage, claim, given[claim.id]) for claim in claims]
 
 
 def stage_result(summary: dict[str, Any], stage: str) -> dict[str, Any] | None:
     """The result of a stage that succeeded, else None."""
-    rec = summary["stages"].get(stage, {})
-    return rec["result"] if rec.get("status") == "ok" else None
+    record = summary["stages"].get(stage, {})
+    return record["result"] if record.get("status") == "ok" else None

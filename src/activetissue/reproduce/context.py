@@ -56,9 +56,9 @@ class Context:
         out: Path,
         params: ModelParameters,
         preset: str,
-        sizes,
-        tracker,
-        seed,
+        sizes: dict[str, dict[str, Any]],
+        tracker: Tracker,
+        seed: int,
         *,
         scheduler: str | None = None,
         workers: int | None = None,
@@ -69,10 +69,12 @@ class Context:
         self.out, self.params, self.preset, self.sizes = out, params, preset, sizes
         self.tracker, self.seed = tracker, seed
         self.scheduler, self.workers = scheduler, workers
-        p = load_preset(preset)
-        self.preset_record = p.to_dict()
-        self.units = SimulationUnits(p.length_unit_um, p.time_unit_s, p.force_unit_dyn)
-        self.unit_errors = {k: float(v.get("error", 0.0)) for k, v in p.units.items()}
+        loaded = load_preset(preset)
+        self.preset_record = loaded.to_dict()
+        self.units = SimulationUnits(
+            loaded.length_unit_um, loaded.time_unit_s, loaded.force_unit_dyn
+        )
+        self.unit_errors = {k: float(v.get("error", 0.0)) for k, v in loaded.units.items()}
 
     def droplet(self, cells: int, seed: int, shape: str = "cube") -> Tissue:
         """A rounded droplet (cached in DIR/droplets/): the paper's rounded cube, or a ball
@@ -80,7 +82,7 @@ class Context:
         from activetissue.assays.droplet import prepare_droplet, save_droplet
         from activetissue.io.trajectory import read_frame
 
-        d = self.sizes["droplet"]
+        rounding = self.sizes["droplet"]
         path = self.droplet_path(cells, seed, shape)
         if not path.is_file():
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -89,20 +91,20 @@ class Context:
                 seed,
                 initial_shape=shape,
                 rounding=self.params if shape == "ball" else None,
-                min_rounding_time=d["min_rounding_time"],
-                max_rounding_time=d["max_rounding_time"],
+                min_rounding_time=rounding["min_rounding_time"],
+                max_rounding_time=rounding["max_rounding_time"],
             )
             save_droplet(path, tissue, report)
         # Always the stored (float32) positions: a stage's result must not depend on
         # whether its droplet was just prepared or found in the cache.
-        pos, radii, _ = read_frame(path)
-        return Tissue(pos, radii)
+        positions, radii, _ = read_frame(path)
+        return Tissue(positions, radii)
 
     def droplet_path(self, cells: int, seed: int, shape: str = "cube") -> Path:
         """Where :meth:`droplet` keeps the droplet of ``cells`` cells and ``seed``."""
-        d = self.sizes["droplet"]
+        rounding_time = self.sizes["droplet"]["max_rounding_time"]
         tag = "" if shape == "cube" else f"-{shape}"
-        return self.out / "droplets" / f"n{cells}-s{seed}-r{d['max_rounding_time']:g}{tag}.gsd"
+        return self.out / "droplets" / f"n{cells}-s{seed}-r{rounding_time:g}{tag}.gsd"
 
     def droplet_file(self, cells: int, seed: int, shape: str = "cube") -> Path:
         """The file of :meth:`droplet`, prepared first if it is not there yet.

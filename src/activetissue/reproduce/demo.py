@@ -18,7 +18,7 @@ from activetissue.analysis.contacts import contact_network
 from activetissue.analysis.glassy import SIMULATION_TRANSIENT
 from activetissue.assays.droplet import prepare_droplet, save_droplet
 from activetissue.assays.run import run_simulation
-from activetissue.io.config import RunConfig
+from activetissue.io.config import RunOptions
 from activetissue.io.trajectory import read_frame
 from activetissue.model.parameters import ModelParameters
 from activetissue.paper import experiment, value
@@ -66,10 +66,10 @@ def run_demo(
     _checks.number("time", time, minimum=SIMULATION_TRANSIENT, strict=True)
     _checks.integer("seed", seed, minimum=0)
     out = Path(out_dir)
-    p = load_preset(preset)
+    loaded = load_preset(preset)
     params = ModelParameters.from_dict({"preset": preset})
     steps = round(time / DEMO_DT)
-    config = RunConfig(
+    config = RunOptions(
         initial=str(out / "droplet.gsd"),
         steps=steps,
         dt=DEMO_DT,
@@ -96,9 +96,9 @@ def run_demo(
     record = run_simulation(config, out / "run", tissue=tissue, progress=running)
     summary = analyze_path(out / "run" / "trajectory.gsd", out / "analysis")
     positions, radii, _ = read_frame(out / "run" / "trajectory.gsd")
-    net = contact_network(positions, radii)
+    network = contact_network(positions, radii)
     return {
-        "preset": p.to_dict(),
+        "preset": loaded.to_dict(),
         "droplet": {
             "cells": cells,
             "rounding_time": report.rounding_time,
@@ -108,7 +108,7 @@ def run_demo(
         },
         "record": record,
         "summary": summary,
-        "structure": net.to_dict(),
+        "structure": network.to_dict(),
         "comparison": comparison(summary, preset),
     }
 
@@ -123,15 +123,15 @@ def comparison(summary: dict[str, Any], preset: str = "ectoderm") -> list[dict[s
     """
     from activetissue.units import power_relative_error
 
-    p = load_preset(preset)
-    tissue = p.calibration.get("tissue") or preset
+    loaded = load_preset(preset)
+    tissue = loaded.calibration.get("tissue") or preset
     tissue = tissue if tissue in ("ectoderm", "mesendoderm") else "ectoderm"
-    exp = experiment(tissue)
-    r_um, tau_min = p.length_unit_um, p.time_unit_s / 60.0
-    rel_r = p.unit_error("length_unit_um") / p.length_unit_um
-    rel_t = p.unit_error("time_unit_s") / p.time_unit_s
+    measured = experiment(tissue)
+    r_um, tau_min = loaded.length_unit_um, loaded.time_unit_s / 60.0
+    rel_r = loaded.unit_error("length_unit_um") / loaded.length_unit_um
+    rel_t = loaded.unit_error("time_unit_s") / loaded.time_unit_s
 
-    def q(key: str) -> dict[str, Any]:
+    def quantity(key: str) -> dict[str, Any]:
         return summary.get(key) or {}
 
     def scaled(field: dict[str, Any], factor: float, unit: str, rel: float) -> dict[str, Any]:
@@ -151,28 +151,30 @@ def comparison(summary: dict[str, Any], preset: str = "ectoderm") -> list[dict[s
     return [
         {
             "quantity": "D",
-            "natural": q("D"),
-            "physical": scaled(q("D"), d_factor, "um^2/min", d_rel),
-            "experiment": {**_entry(exp["D_um2_per_min"]), "unit": "um^2/min"},
+            "natural": quantity("D"),
+            "physical": scaled(quantity("D"), d_factor, "um^2/min", d_rel),
+            "experiment": {**_entry(measured["D_um2_per_min"]), "unit": "um^2/min"},
         },
-        {"quantity": "alpha", "natural": q("alpha"), "physical": None, "experiment": None},
+        {"quantity": "alpha", "natural": quantity("alpha"), "physical": None, "experiment": None},
         {
             "quantity": "t_c",
-            "natural": q("t_c"),
-            "physical": scaled(q("t_c"), tau_min, "min", rel_t),
-            "experiment": {"value": value(exp["crossover_time_min"]), "unit": "min"},
+            "natural": quantity("t_c"),
+            "physical": scaled(quantity("t_c"), tau_min, "min", rel_t),
+            "experiment": {"value": value(measured["crossover_time_min"]), "unit": "min"},
         },
         {
             "quantity": "tau_star",
-            "natural": q("tau_star"),
+            "natural": quantity("tau_star"),
             "physical": None,
-            "experiment": {"value": value(exp["tau_star"])} if "tau_star" in exp else None,
+            "experiment": (
+                {"value": value(measured["tau_star"])} if "tau_star" in measured else None
+            ),
         },
         {
             "quantity": "phi",
-            "natural": q("phi"),
+            "natural": quantity("phi"),
             "physical": None,
-            "experiment": {"value": value(exp.get("packing_fraction", 1.0))},
+            "experiment": {"value": value(measured.get("packing_fraction", 1.0))},
         },
     ]
 
@@ -188,28 +190,29 @@ def format_demo(result: dict[str, Any]) -> str:
     preset's unit errors), experiment."""
     from activetissue.analysis.glassy import format_quantity
 
-    p = result["preset"]
-    tau_s = p["units"]["time_unit_s"]["value"]
+    preset = result["preset"]
+    model, units = preset["model"], preset["units"]
+    tau_s = units["time_unit_s"]["value"]
     lines = [
-        f"preset {p['name']}: Γ {p['model']['adhesion']:g}, σ {p['model']['active_force']:g}, "
-        f"p_t {p['model']['persistence_time']:g} ({p['model'].get('active_scope', 'default')}, "
-        f"{p['model'].get('ring_point', 'default')} ring point); τ = {tau_s:g} s, "
-        f"R = {p['units']['length_unit_um']['value']:g} µm",
+        f"preset {preset['name']}: Γ {model['adhesion']:g}, σ {model['active_force']:g}, "
+        f"p_t {model['persistence_time']:g} ({model.get('active_scope', 'default')}, "
+        f"{model.get('ring_point', 'default')} ring point); τ = {tau_s:g} s, "
+        f"R = {units['length_unit_um']['value']:g} µm",
         f"{'':10}{'simulation':>44}  {'physical':>40}  {'experiment':>16}",
     ]
     for row in result["comparison"]:
         nat = format_quantity(row["natural"])
         phys = format_quantity(row["physical"]) if row["physical"] else ""
-        exp = format_quantity(row["experiment"]) if row["experiment"] else ""
-        lines.append(f"{row['quantity']:<10}{nat:>44}  {phys:>40}  {exp:>16}")
-    u = p["units"]
+        measured = format_quantity(row["experiment"]) if row["experiment"] else ""
+        lines.append(f"{row['quantity']:<10}{nat:>44}  {phys:>40}  {measured:>16}")
     lines.append(
-        f"physical errors include the units' (τ ± {u['time_unit_s'].get('error', 0):g} s, "
-        f"R ± {u['length_unit_um'].get('error', 0):g} µm) beside the run's own"
+        f"physical errors include the units' (τ ± {units['time_unit_s'].get('error', 0):g} s, "
+        f"R ± {units['length_unit_um'].get('error', 0):g} µm) beside the run's own"
     )
-    s = result["structure"]
+    structure = result["structure"]
     lines.append(
-        f"structure: {s['clusters']} cluster(s), {s['isolated']} isolated cells, "
-        f"{s['contacts_per_cell']:.1f} contacts per cell, mean overlap {s['mean_overlap']:.2f} R"
+        f"structure: {structure['clusters']} cluster(s), {structure['isolated']} isolated cells, "
+        f"{structure['contacts_per_cell']:.1f} contacts per cell, "
+        f"mean overlap {structure['mean_overlap']:.2f} R"
     )
     return "\n".join(lines)

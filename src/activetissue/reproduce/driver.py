@@ -15,44 +15,55 @@ from activetissue.errors import UserError
 from activetissue.io.jsonio import atomic_write, write_json
 from activetissue.model.parameters import ModelParameters
 from activetissue.paper import paper_values, value
-from activetissue.reproduce import cache
-from activetissue.reproduce.context import Context, Progress, Tracker
+from activetissue.reproduce.cache import (
+    cached_result,
+    file_stamp,
+    save_result,
+    settings_changed,
+)
+from activetissue.reproduce.context import Context, Tracker
+from activetissue.reproduce.options import ReproduceOptions
 from activetissue.reproduce.render import render_html, render_markdown
 from activetissue.reproduce.sizes import snap, stage_sizes
-from activetissue.reproduce.stages import DEFAULT_STAGES, MODULES, STAGES
+from activetissue.reproduce.stages import DEFAULT_STAGES, MODULES, STAGES, rows
+from activetissue.simulation import Progress
 
 logger = logging.getLogger(__name__)
 
 
 def report_rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
-    """The table's rows from the stage results (numbers in ``values``, text formatted)."""
-    return [r for name in STAGES for r in MODULES[name].rows(summary)]
+    """The table's rows from the stage results (numbers in ``values``, text formatted): each
+    stage's claims in turn (:func:`~activetissue.reproduce.stages.rows`)."""
+    return [row for name in STAGES for row in rows(name, summary)]
 
 
-def work(stage: str, s: dict[str, Any], opts: dict[str, Any]) -> float:
+def work(stage: str, sizes: dict[str, Any], opts: dict[str, Any]) -> float:
     """Estimated cost of a stage in cell-steps (for the progress and its ETA)."""
-    return MODULES[stage].work(s, opts) if stage in MODULES else 0.0
+    return MODULES[stage].work(sizes, opts) if stage in MODULES else 0.0
 
 
 def measured_gamma(
-    comp: dict[str, Any] | None, tension: dict[str, Any] | None = None
+    compression: dict[str, Any] | None, tension: dict[str, Any] | None = None
 ) -> dict[str, Any] | None:
     """The measured γ (K) for Young's rescaling: the slab's (no plates, no fit) when the
-    tension stage ran, else the compression stage's contact form, else its R3 alternative."""
+    tension stage ran, else the compression stage's contact form, else its R3 alternative.
+
+    ``compression`` and ``tension`` are the stages' records.
+    """
     if tension and tension.get("status") == "ok":
-        q = tension["result"]["surface_tension"]
-        if q.get("value") is not None and q["value"] > 0:
-            return {"value": q["value"], "error": q.get("error"), "law": "slab", "n": 1}
-    if not comp or comp.get("status") != "ok":
+        gamma = tension["result"]["surface_tension"]
+        if gamma.get("value") is not None and gamma["value"] > 0:
+            return {"value": gamma["value"], "error": gamma.get("error"), "law": "slab", "n": 1}
+    if not compression or compression.get("status") != "ok":
         return None
-    c = comp["result"]["combined"]
+    combined = compression["result"]["combined"]
     for key in ("surface_tension", "surface_tension_R3"):
-        q = c.get(key) or {}
-        if q.get("value") is not None and q["value"] > 0:
-            err = q.get("error")
-            if err is None and q.get("values"):
-                err = abs(q["value"])  # one seed: no spread, take 100 %
-            return {"value": q["value"], "error": err, "law": key, "n": q.get("n")}
+        gamma = combined.get(key) or {}
+        if gamma.get("value") is not None and gamma["value"] > 0:
+            error = gamma.get("error")
+            if error is None and gamma.get("values"):
+                error = abs(gamma["value"])  # one seed: no spread, take 100 %
+            return {"value": gamma["value"], "error": error, "law": key, "n": gamma.get("n")}
     return None
 
 
@@ -66,13 +77,10 @@ def stage_options(
     readings: bool | Sequence[tuple[str, str]],
 ) -> dict[str, dict[str, Any]]:
     """Every stage's options: what its cache is matched against."""
-    pv = paper_values()["simulation"]
-    ratio_s = value(pv["jammed_example"]["active_force"]) / value(
-        pv["best_fit"]["ectoderm"]["active_force"]
-    )
-    ratio_p = value(pv["jammed_example"]["persistence_time"]) / value(
-        pv["best_fit"]["ectoderm"]["persistence_time"]
-    )
+    simulation = paper_values()["simulation"]
+    jammed, best_fit = simulation["jammed_example"], simulation["best_fit"]["ectoderm"]
+    force_ratio = value(jammed["active_force"]) / value(best_fit["active_force"])
+    persistence_ratio = value(jammed["persistence_time"]) / value(best_fit["persistence_time"])
 
     def with_droplet(stage: str) -> dict[str, Any]:
         return {**sizes[stage], "droplet": sizes["droplet"]}
@@ -82,8 +90,8 @@ def stage_options(
             **common,
             "sizes": with_droplet("tracks"),
             "jammed": {
-                "active_force": round(params.active_force * ratio_s, 3),
-                "persistence_time": snap(params.persistence_time * ratio_p),
+                "active_force": round(params.active_force * force_ratio, 3),
+                "persistence_time": snap(params.persistence_time * persistence_ratio),
             },
         },
         "phase": {**common, "sizes": with_droplet("phase")},
@@ -93,13 +101,13 @@ def stage_options(
             **common,
             "sizes": with_droplet("compression"),
             "runs": [str(p) for p in compression_runs or []],
-            "stamps": [cache.file_stamp(Path(p)) for p in compression_runs or []],
+            "stamps": [file_stamp(Path(p)) for p in compression_runs or []],
         },
         "fusion": {
             **common,
             "sizes": with_droplet("fusion"),
             "run": None if fusion_run is None else str(fusion_run),
-            "stamp": None if fusion_run is None else cache.file_stamp(Path(fusion_run)),
+            "stamp": None if fusion_run is None else file_stamp(Path(fusion_run)),
         },
         "readings": {
             **common,
@@ -109,22 +117,22 @@ def stage_options(
     }
 
 
-def run_stage(ctx: Context, stage: str, o: dict[str, Any]) -> dict[str, Any]:
+def run_stage(ctx: Context, stage: str, options: dict[str, Any]) -> dict[str, Any]:
     """Run one stage: its record (status, options, result or the reason it failed)."""
-    t0 = time.perf_counter()
+    start = time.perf_counter()
     try:
-        res = MODULES[stage].run(ctx, o)
-        record = {"status": "ok", "options": o, "result": res}
+        result = MODULES[stage].run(ctx, options)
+        record = {"status": "ok", "options": options, "result": result}
     except Exception as exc:  # one failed stage never loses the others
         logger.warning("stage %s failed: %s", stage, exc)
         record = {
             "status": "failed",
-            "options": o,
+            "options": options,
             "reason": f"{type(exc).__name__}: {exc}",
             "traceback": traceback.format_exc(limit=6),
         }
-    record["wall_time_s"] = time.perf_counter() - t0
-    return cache.save_result(ctx.out, stage, record)
+    record["wall_time_s"] = time.perf_counter() - start
+    return save_result(ctx.out, stage, record)
 
 
 def run_stages(
@@ -134,10 +142,11 @@ def run_stages(
     tracker = ctx.tracker
     results: dict[str, Any] = {}
     for stage in STAGES:
-        o = opts[stage]
+        options = opts[stage]
         if stage == "fusion":  # Young's rescaling uses the measured tension
-            o["gamma_sim"] = measured_gamma(results.get("compression"), results.get("tension"))
-        cached = cache.cached_result(ctx.out, stage, o)
+            gamma = measured_gamma(results.get("compression"), results.get("tension"))
+            options["gamma_sim"] = gamma
+        cached = cached_result(ctx.out, stage, options)
         if stage not in chosen:
             if cached is not None:
                 results[stage] = cached
@@ -147,11 +156,11 @@ def run_stages(
             continue
         if cached is not None and not force:
             results[stage] = cached
-            tracker.add(work(stage, o["sizes"], o), message=f"{stage}: cached")
+            tracker.add(work(stage, options["sizes"], options), message=f"{stage}: cached")
             continue
         tracker.stage = stage
         tracker.report(message=f"{stage}: starting")
-        results[stage] = run_stage(ctx, stage, o)
+        results[stage] = run_stage(ctx, stage, options)
     return results
 
 
@@ -171,10 +180,10 @@ def write_report(summary: dict[str, Any], out: Path) -> None:
 
 def _refuse_other_settings(out: Path, chosen: list[str], opts: dict[str, Any]) -> None:
     """A stage's earlier result made with other settings is not replaced without ``force``."""
-    changed = {s: cache.settings_changed(out, s, opts[s]) for s in chosen}
-    changed = {s: key for s, key in changed.items() if key is not None}
+    changed = {stage: settings_changed(out, stage, opts[stage]) for stage in chosen}
+    changed = {stage: key for stage, key in changed.items() if key is not None}
     if changed:
-        which = ", ".join(f"{s} (its {key})" for s, key in changed.items())
+        which = ", ".join(f"{stage} (its {key})" for stage, key in changed.items())
         raise UserError(
             f"{out}: holds stages run with other settings: {which}",
             hint="pass force=True to run them again and replace them, or choose another folder",
@@ -184,21 +193,12 @@ def _refuse_other_settings(out: Path, chosen: list[str], opts: dict[str, Any]) -
 
 def reproduce(
     out_dir: str | os.PathLike[str],
+    options: ReproduceOptions | None = None,
     *,
-    mode: str = "quick",
-    preset: str = "ectoderm",
-    reading: str | None = None,
-    stages: Sequence[str] | None = None,
-    readings: bool | Sequence[tuple[str, str]] = False,
-    cells: int | dict[str, int] | None = None,
-    time_scale: float | None = None,
-    seed: int = 1,
-    compression_runs: Sequence[str | os.PathLike[str]] | None = None,
-    fusion_run: str | os.PathLike[str] | None = None,
-    force: bool = False,
     progress: Progress | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
+    **fields: Any,
 ) -> dict[str, Any]:
     """Run the reproduction's stages and write summary.json, report.md and report.html.
 
@@ -206,6 +206,9 @@ def reproduce(
     ----------
     out_dir : path
         Output folder (created); stage caches, figures and the report go here.
+    options : ReproduceOptions, optional
+        What to run (:class:`~activetissue.reproduce.options.ReproduceOptions`, whose fields
+        are below); ``**fields`` names them as keywords (``mode="full"``).
     mode : {"quick", "full"}
         Reduced sizes (default; about 10 minutes on 2 cores) or the paper's.
     preset : str
@@ -243,6 +246,10 @@ def reproduce(
     dict
         The content of summary.json.
     """
+    o = ReproduceOptions.from_keywords(fields, options, caller="reproduce")
+    mode, preset, reading, stages, readings = o.mode, o.preset, o.reading, o.stages, o.readings
+    cells, time_scale, seed, force = o.cells, o.time_scale, o.seed, o.force
+    compression_runs, fusion_run = o.compression_runs, o.fusion_run
     out = Path(out_dir)
     sizes = stage_sizes(mode, cells=cells, time_scale=time_scale)
     base = ModelParameters.from_dict({"preset": preset})
@@ -250,7 +257,7 @@ def reproduce(
     chosen = list(stages) if stages is not None else list(DEFAULT_STAGES)
     if readings and "readings" not in chosen:
         chosen.append("readings")
-    bad = [s for s in chosen if s not in STAGES]
+    bad = [stage for stage in chosen if stage not in STAGES]
     if bad:
         raise UserError(f"stages: unknown {', '.join(bad)} (choose from {', '.join(STAGES)})")
     # A wrong scheduler is the user's mistake, not a stage's failure: refuse it before any run.
@@ -271,7 +278,7 @@ def reproduce(
     if not force:
         _refuse_other_settings(out, chosen, opts)
     out.mkdir(parents=True, exist_ok=True)  # once every argument is known to be good
-    total = sum(work(s, opts[s]["sizes"], opts[s]) for s in chosen)
+    total = sum(work(stage, opts[stage]["sizes"], opts[stage]) for stage in chosen)
     tracker = Tracker(total, progress)
     ctx = Context(out, params, preset, sizes, tracker, seed, scheduler=scheduler, workers=workers)
     results = run_stages(ctx, opts, chosen, force)

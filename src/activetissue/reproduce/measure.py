@@ -10,6 +10,9 @@ The stages that sweep (phase, sensitivity) give their points to the sweep execut
 points (its own design points, seeds and droplets, so a point runs exactly as
 :func:`run_and_measure` runs it from the stored droplet), and :func:`run_points` runs it on
 the context's scheduler into a store that a later run resumes.
+
+:func:`fit_parameters` is what the figures draw of an assay's fit record (the compression
+and fusion stages).
 """
 
 from __future__ import annotations
@@ -75,26 +78,26 @@ def run_and_measure(
     from activetissue.analysis.structure import droplet_gofr
     from activetissue.simulation import Every, Simulation
 
-    sim = Simulation(tissue, params, dt=DT, seed=seed)
+    simulation = Simulation(tissue, params, dt=DT, seed=seed)
     n_cells = tissue.n_cells
-    steps_t = int(round(transient / DT))
-    sim.run(steps_t)
-    ctx.tracker.add(n_cells * steps_t, message=status)
-    n_frames = int(round((duration - transient) / 1.0)) + 1
+    transient_steps = int(round(transient / DT))
+    simulation.run(transient_steps)
+    ctx.tracker.add(n_cells * transient_steps, message=status)
+    n_frames = frame_count(duration, transient)
     frames = np.empty((n_frames, n_cells, 3))
-    frames[0] = sim.positions
+    frames[0] = simulation.positions
     every = int(round(1.0 / DT))
-    k_frame = [1]
+    next_frame = [1]
 
-    def record(s: Simulation) -> None:
-        k = k_frame[0]
-        frames[k] = s.positions
-        k_frame[0] += 1
+    def record(running: Simulation) -> None:
+        k = next_frame[0]
+        frames[k] = running.positions
+        next_frame[0] += 1
         if k % 20 == 0 or k == n_frames - 1:
             ctx.tracker.add(n_cells * every * (k - (k - 1) // 20 * 20), message=status)
 
-    sim.run((n_frames - 1) * every, [Every(every, record, phase=steps_t)])
-    out = measure_frames(frames, np.arange(n_frames) * 1.0, sim.radii)
+    simulation.run((n_frames - 1) * every, [Every(every, record, phase=transient_steps)])
+    out = measure_frames(frames, np.arange(n_frames) * 1.0, simulation.radii)
     if gofr_frames:
         out["gofr"] = droplet_gofr(frames[-gofr_frames:])
     return out
@@ -151,7 +154,7 @@ def stage_spec(
         "droplet": {"paths": [str(ctx.droplet_file(sizes["cells"], s)) for s in seeds]},
         "observables": dict(PAPER_OBSERVABLES),
         "output": {"curve_points": CURVE_POINTS},
-        # Run in this process (no scheduler): on its threads, as the stage's runs always were.
+        # Run in this process (no scheduler): on its threads.
         "execution": {"threads": 0},
     }
     return spec_from_dict(data, source=name)
@@ -201,7 +204,20 @@ def run_points(ctx: Context, spec: SweepSpec, label: Callable[[Task], str]) -> l
 
 def mean_sd(values: Sequence[float | None]) -> tuple[float | None, float | None, int]:
     """Mean, standard deviation (None for one value) and count of the finite values."""
-    v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
-    if not v:
+    finite = [float(x) for x in values if x is not None and math.isfinite(float(x))]
+    if not finite:
         return None, None, 0
-    return float(np.mean(v)), (float(np.std(v, ddof=1)) if len(v) > 1 else None), len(v)
+    sd = float(np.std(finite, ddof=1)) if len(finite) > 1 else None
+    return float(np.mean(finite)), sd, len(finite)
+
+
+def fit_parameters(fit: dict[str, Any]) -> dict[str, Any]:
+    """What a figure draws of a fit's record (``RelaxationFit.to_dict()``): t0, plateau,
+    amplitude, tau and whether it converged."""
+    return {
+        "t0": fit.get("t0"),
+        "plateau": fit.get("plateau"),
+        "amplitude": fit.get("amplitude"),
+        "tau": fit.get("tau"),
+        "converged": bool(fit.get("converged")),
+    }

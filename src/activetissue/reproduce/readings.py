@@ -20,10 +20,10 @@ from typing import Any
 import numpy as np
 
 from activetissue.analysis.contacts import contact_network
-from activetissue.assays.run import run_simulation, write_json
+from activetissue.assays.run import run_simulation
 from activetissue.errors import SimulationUnstable
-from activetissue.io.config import RunConfig
-from activetissue.io.jsonio import atomic_write
+from activetissue.io.config import RunOptions
+from activetissue.io.jsonio import atomic_write, write_json
 from activetissue.io.trajectory import read_frame
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
@@ -41,8 +41,8 @@ READINGS: tuple[tuple[str, str], ...] = (
 
 def structure(tissue: Tissue) -> dict[str, float]:
     """Contacts per cell and mean overlap δ (R) of a configuration."""
-    net = contact_network(tissue.positions, tissue.radii)
-    return {"contacts_per_cell": net.contacts_per_cell, "mean_overlap": net.mean_overlap}
+    network = contact_network(tissue.positions, tissue.radii)
+    return {"contacts_per_cell": network.contacts_per_cell, "mean_overlap": network.mean_overlap}
 
 
 def run_readings(
@@ -86,7 +86,7 @@ def run_readings(
     for scope, xi in readings:
         name = f"{scope}-{xi}-{renewal}"
         params = replace(base, active_scope=scope, xi_normalization=xi, renewal=renewal)
-        config = RunConfig(
+        config = RunOptions(
             initial="(in memory)",
             steps=steps,
             dt=dt,
@@ -105,25 +105,28 @@ def run_readings(
             None
             if progress is None
             else (
-                lambda t, tot, _s, n=name, dt=config.dt: progress(n, round(t / dt), round(tot / dt))
+                lambda t, total, _status, reading=name, dt=config.dt: progress(
+                    reading, round(t / dt), round(total / dt)
+                )
             )
         )
         start = droplet(params) if callable(droplet) else droplet
         try:
-            rec = run_simulation(config, out / name, tissue=start, progress=update)
+            record = run_simulation(config, out / name, tissue=start, progress=update)
         except SimulationUnstable as exc:
             row.update(stable=False, unstable_step=exc.step, reason=exc.reason)
             rows.append(row)
             continue
         summary = analyze_path(out / name / "trajectory.gsd", out / name / "analysis", skip=skip)
-        pos, radii, _ = read_frame(out / name / "trajectory.gsd")
-        row.update(stable=True, wall_time_s=rec["wall_time_s"], **structure(Tissue(pos, radii)))
+        positions, radii, _ = read_frame(out / name / "trajectory.gsd")
+        last = structure(Tissue(positions, radii))
+        row.update(stable=True, wall_time_s=record["wall_time_s"], **last)
         for key in ("D", "alpha", "t_c", "tau_star", "phi"):
-            q = summary.get(key) or {}
-            row[key] = q.get("value")
-            row[f"{key}_error"] = q.get("error")
-            if q.get("reason"):  # "not resolved": why, instead of a number
-                row[f"{key}_note"] = q["reason"]
+            measured = summary.get(key) or {}
+            row[key] = measured.get("value")
+            row[f"{key}_error"] = measured.get("error")
+            if measured.get("reason"):  # "not resolved": why, instead of a number
+                row[f"{key}_note"] = measured["reason"]
         row["fluid"] = bool(row["D"] is not None and row["D"] > 1e-4)
         rows.append(row)
     write_json(out / "readings.json", {"rows": rows, "paper": _paper_row()})
@@ -132,21 +135,21 @@ def run_readings(
 
 
 def _paper_row() -> dict[str, Any]:
-    pv = paper_values()
+    values = paper_values()
     return {
-        "D": pv["simulation"]["best_fit"]["ectoderm"]["D"],
-        "tau_star": pv["experiment"]["ectoderm"]["tau_star"],
-        "phi": pv["experiment"]["ectoderm"]["packing_fraction"],
+        "D": values["simulation"]["best_fit"]["ectoderm"]["D"],
+        "tau_star": values["experiment"]["ectoderm"]["tau_star"],
+        "phi": values["experiment"]["ectoderm"]["packing_fraction"],
     }
 
 
 def _fmt(value: Any, err: Any = None) -> str:
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "—"
-    s = f"{value:.3g}"
+    text = f"{value:.3g}"
     if err is not None and isinstance(err, float) and np.isfinite(err):
-        s += f" ± {err:.2g}"
-    return s
+        text += f" ± {err:.2g}"
+    return text
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:

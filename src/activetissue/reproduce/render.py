@@ -23,39 +23,42 @@ def table_lines(rows: list[dict[str, Any]]) -> list[str]:
         "| claim | paper (simulation) | experiment | activetissue | agrees? |",
         "|---|---|---|---|---|",
     ]
-    for r in rows:
-        cells = (r["claim"], r["paper"], r["experiment"], r["activetissue"], r["agrees"])
+    for row in rows:
+        cells = (row["claim"], row["paper"], row["experiment"], row["activetissue"], row["agrees"])
         lines.append("| " + " | ".join(_md_cell(c) for c in cells) + " |")
     return lines
 
 
 def _header_lines(summary: dict[str, Any]) -> list[str]:
-    p = summary["parameters"]
-    u = summary["units"]
-    s = summary["sizes"]
+    params = summary["parameters"]
+    units = summary["units"]
+    sizes = summary["sizes"]
+    tracks, phase, sensitivity = sizes["tracks"], sizes["phase"], sizes["sensitivity"]
+    compression, fusion = sizes["compression"], sizes["fusion"]
     lines = [
         "# Reproduction report",
         "",
         f"Preset `{summary['preset']}` under the `{summary['reading']}` reading: Γ "
-        f"{p['adhesion']:g}, "
-        f"σ {p['active_force']:g}, p_t {p['persistence_time']:g}; units R = {u['length_um']:g} µm, "
-        f"τ = {u['time_s']:g} s, K·R = {u['force_dyn']:.3g} dyn "
-        f"({u['surface_tension_dyn_per_cm']:.3g} dyn/cm per K).",
+        f"{params['adhesion']:g}, "
+        f"σ {params['active_force']:g}, p_t {params['persistence_time']:g}; units R = "
+        f"{units['length_um']:g} µm, "
+        f"τ = {units['time_s']:g} s, K·R = {units['force_dyn']:.3g} dyn "
+        f"({units['surface_tension_dyn_per_cm']:.3g} dyn/cm per K).",
         "",
     ]
     if summary["mode"] == "quick":
         lines.append(
             "**Quick mode: reduced sizes, not the paper's.** "
-            f"Tracks {s['tracks']['cells']} cells × {s['tracks']['duration']:g} τ "
-            f"({s['tracks']['seeds']} seeds); "
-            f"phase slices {s['phase']['cells']} cells × {s['phase']['duration']:g} τ; "
+            f"Tracks {tracks['cells']} cells × {tracks['duration']:g} τ "
+            f"({tracks['seeds']} seeds); "
+            f"phase slices {phase['cells']} cells × {phase['duration']:g} τ; "
             "sensitivities "
-            f"{s['sensitivity']['cells']} cells × {s['sensitivity']['duration']:g} τ "
-            f"({s['sensitivity']['seeds']} seeds); "
-            f"compression {s['compression']['cells']} cells held "
-            f"{s['compression']['hold_time']:g} τ "
-            f"({s['compression']['seeds']} seeds); fusion 2 × {s['fusion']['cells']} cells for "
-            f"{s['fusion']['duration']:g} τ. The paper: 1,000 cells, 500 τ; compression "
+            f"{sensitivity['cells']} cells × {sensitivity['duration']:g} τ "
+            f"({sensitivity['seeds']} seeds); "
+            f"compression {compression['cells']} cells held "
+            f"{compression['hold_time']:g} τ "
+            f"({compression['seeds']} seeds); fusion 2 × {fusion['cells']} cells for "
+            f"{fusion['duration']:g} τ. The paper: 1,000 cells, 500 τ; compression "
             "1,000 cells; "
             "fusion 2 × 1,000 cells over ~10⁵ τ. Run with `--full` for the paper's sizes."
         )
@@ -63,25 +66,25 @@ def _header_lines(summary: dict[str, Any]) -> list[str]:
         lines.append(
             "Full mode: the paper's sizes (1,000 cells, 500 τ; 2 × 1,000 cells for fusion)."
         )
-    ext = []
-    comp = summary["stages"].get("compression", {})
-    if comp.get("status") == "ok" and comp.get("options", {}).get("runs"):
-        runs = comp["result"]["runs"]
-        desc = ", ".join(
+    existing = []
+    compressed = summary["stages"].get("compression", {})
+    if compressed.get("status") == "ok" and compressed.get("options", {}).get("runs"):
+        runs = compressed["result"]["runs"]
+        described = ", ".join(
             f"{r.get('cells')} cells, seed {r.get('seed')}, {r.get('hold_time'):g} τ hold"
             for r in runs
         )
-        ext.append(f"compression from {len(runs)} existing runs ({desc})")
-    fu = summary["stages"].get("fusion", {})
-    if fu.get("status") == "ok" and fu.get("options", {}).get("run"):
-        r = fu["result"]
-        state = "finished" if r.get("finished") else "still running"
-        ext.append(
-            f"fusion from an existing run of {r['cells'][0]} + {r['cells'][1]} cells, "
-            f"{r['time']:g} τ so far ({state})"
+        existing.append(f"compression from {len(runs)} existing runs ({described})")
+    fused = summary["stages"].get("fusion", {})
+    if fused.get("status") == "ok" and fused.get("options", {}).get("run"):
+        result = fused["result"]
+        state = "finished" if result.get("finished") else "still running"
+        existing.append(
+            f"fusion from an existing run of {result['cells'][0]} + {result['cells'][1]} cells, "
+            f"{result['time']:g} τ so far ({state})"
         )
-    if ext:
-        lines += ["", "Analysed: " + "; ".join(ext) + "."]
+    if existing:
+        lines += ["", "Analysed: " + "; ".join(existing) + "."]
     lines += [
         "",
         "“Agrees” means within two combined standard errors (or inside the range the paper "
@@ -94,12 +97,12 @@ def _header_lines(summary: dict[str, Any]) -> list[str]:
 
 def _notes_lines(summary: dict[str, Any]) -> list[str]:
     lines = ["## Stages", "", "| stage | status | wall time | note |", "|---|---|---|---|"]
-    for name, rec in summary["stages"].items():
-        wt = rec.get("wall_time_s")
-        note = rec.get("reason", "")
+    for name, record in summary["stages"].items():
+        wall_time = record.get("wall_time_s")
+        note = record.get("reason", "")
         lines.append(
-            f"| {name} | {rec.get('status')} | {'' if wt is None else f'{wt:.0f} s'} | "
-            f"{_md_cell(note)} |"
+            f"| {name} | {record.get('status')} | "
+            f"{'' if wall_time is None else f'{wall_time:.0f} s'} | {_md_cell(note)} |"
         )
     lines += [
         "",
@@ -126,9 +129,10 @@ def _notes_lines(summary: dict[str, Any]) -> list[str]:
         "droplets), γ_sim measured by the compression stage.",
         "",
     ]
-    rd = summary["stages"].get("readings", {})
-    if rd.get("status") == "ok":
-        lines += ["## The paper's best fit under every reading", "", rd["result"]["table"], ""]
+    readings = summary["stages"].get("readings", {})
+    if readings.get("status") == "ok":
+        table = readings["result"]["table"]
+        lines += ["## The paper's best fit under every reading", "", table, ""]
     return lines
 
 
@@ -137,11 +141,11 @@ def render_markdown(summary: dict[str, Any]) -> str:
     from activetissue.plots.reproduction import FIGURE_CAPTIONS
 
     lines = _header_lines(summary) + table_lines(summary["rows"]) + [""]
-    figs = summary.get("figures", {})
-    if figs:
+    figures = summary.get("figures", {})
+    if figures:
         lines += ["## Figures", ""]
-        for name, rel in figs.items():
-            lines += [f"![{name}]({rel})", "", FIGURE_CAPTIONS.get(name, name), ""]
+        for name, relative in figures.items():
+            lines += [f"![{name}]({relative})", "", FIGURE_CAPTIONS.get(name, name), ""]
     return "\n".join(lines + _notes_lines(summary)) + "\n"
 
 
@@ -149,17 +153,16 @@ def _inline(text: str) -> str:
     """Markdown inline → HTML: escape, then **bold** and `code`."""
     import re
 
-    t = html.escape(text)
-    t = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", t)
-    return re.sub(r"`(.+?)`", r"<code>\1</code>", t)
+    escaped = html.escape(text)
+    escaped = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", escaped)
+    return re.sub(r"`(.+?)`", r"<code>\1</code>", escaped)
 
 
 def render_html(summary: dict[str, Any], out: Path) -> str:
     """report.html: the same report, self-contained (figures as base64 PNG)."""
     body: list[str] = []
     in_table = False
-    md = render_markdown(summary).splitlines()
-    for line in md:
+    for line in render_markdown(summary).splitlines():
         if line.startswith("|"):
             cells = [c.strip().replace("\\|", "|") for c in line.strip("|").split(" | ")]
             if set(line.replace("|", "").strip()) <= {"-"}:
@@ -175,9 +178,9 @@ def render_html(summary: dict[str, Any], out: Path) -> str:
             body.append("</table>")
             in_table = False
         if line.startswith("!["):
-            rel = line[line.index("(") + 1 : line.rindex(")")]
-            data = base64.b64encode((out / rel).read_bytes()).decode("ascii")
-            body.append(f'<img src="data:image/png;base64,{data}" alt="{html.escape(rel)}">')
+            relative = line[line.index("(") + 1 : line.rindex(")")]
+            data = base64.b64encode((out / relative).read_bytes()).decode("ascii")
+            body.append(f'<img src="data:image/png;base64,{data}" alt="{html.escape(relative)}">')
         elif line.startswith("## "):
             body.append(f"<h2>{_inline(line[3:])}</h2>")
         elif line.startswith("# "):

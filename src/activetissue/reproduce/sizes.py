@@ -58,8 +58,9 @@ def stage_sizes(
         raise UserError(f"mode: {mode!r} is not one of {', '.join(MODES)}")
     sizes = json.loads(json.dumps(_sizes_file()[mode]))
     if cells is not None:
-        per = cells if isinstance(cells, dict) else {k: cells for k in sizes if k != "droplet"}
-        for stage, n in per.items():
+        every_stage = {k: cells for k in sizes if k != "droplet"}
+        per_stage = cells if isinstance(cells, dict) else every_stage
+        for stage, n in per_stage.items():
             if stage not in sizes or stage == "droplet":
                 raise UserError(f"cells: unknown stage {stage!r}")
             if isinstance(n, bool) or not isinstance(n, int) or n < 20:
@@ -70,10 +71,11 @@ def stage_sizes(
             isinstance(time_scale, int | float) and 0 < time_scale and math.isfinite(time_scale)
         ):
             raise UserError(f"time_scale: {time_scale!r} must be a number > 0")
-        for s in sizes.values():
+        for values in sizes.values():
             for key in RUN_LENGTHS:
-                if key in s:
-                    s[key] = round(float(s[key]) * time_scale, 6)
-            if "transient" in s:
-                s["transient"] = min(float(s["transient"]), 0.5 * float(s["duration"]))
+                if key in values:
+                    values[key] = round(float(values[key]) * time_scale, 6)
+            if "transient" in values:
+                transient = min(float(values["transient"]), 0.5 * float(values["duration"]))
+                values["transient"] = transient
     return sizes

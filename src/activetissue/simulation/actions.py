@@ -83,7 +83,7 @@ class GSDWriter:
     every : int
         Steps between frames.
     parameters : dict, optional
-        Recorded in each frame's log (seed, model, protocol).
+        Recorded in each frame's log (seed, model, assay).
     mode : {"w", "a"}
     """
 

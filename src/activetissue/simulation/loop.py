@@ -1,6 +1,6 @@
 """The one run loop: a :class:`Simulation` advanced with actions, each on its own trigger.
 
-Every protocol (a plain run, droplet rounding, a sweep point, compression, fusion) is the
+Every assay (a plain run, droplet rounding, a sweep point, compression, fusion) is the
 engine plus a few actions: write a GSD frame, save a checkpoint, record frames in memory,
 measure something, decide to stop. The loop advances the engine straight to the next step
 at which any action is due, so the compiled kernels run in long chunks and an action costs
@@ -212,7 +212,7 @@ def resume_from_checkpoint(
     Frames of ``trajectory`` written after the checkpoint are dropped, to be written again;
     with ``every`` (its steps between frames), a trajectory that stops short of the
     checkpoint is refused (:func:`check_frames_reach`). Returns what the checkpoint holds
-    besides the engine's state (a protocol's own records).
+    besides the engine's state (an assay's own records).
 
     Raises
     ------

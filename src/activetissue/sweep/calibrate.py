@@ -51,11 +51,12 @@ import pandas as pd
 
 from activetissue import paper
 from activetissue.errors import UserError
+from activetissue.io.jsonio import write_json
 from activetissue.sweep import refine as rs
+from activetissue.sweep.calibration_options import CalibrationOptions
 from activetissue.sweep.phase import DEFAULT_CONSTRAINTS, Grid, aggregate, axis_key
-from activetissue.sweep.store import read_store, write_json
+from activetissue.sweep.store import read_store, store_observables
 from activetissue.sweep.targets import (
-    PAPER_EXPERIMENT,
     TISSUES,
     CalibrationTargets,
     experimental_targets,
@@ -69,27 +70,12 @@ PARAMETERS = ("adhesion", "active_force", "persistence_time")
 
 __all__ = [
     "MODEL_READING_KEYS",
-    "PAPER_EXPERIMENT",
     "PAPER_TABLE1",
     "PARAMETERS",
-    "CalibrationTargets",
     "calibrate",
     "effective_point",
-    "experimental_targets",
     "spec_of_store",
 ]
-
-
-def store_observables(df: Any) -> dict[str, Any]:
-    """How a store's runs were measured: its ``[observables]`` table, as recorded per row.
-
-    A store written before the diffusive estimator records none: its D is the paper's
-    window's (``estimator = "paper"``).
-    """
-    if len(df) == 0:
-        return {"estimator": "paper"}
-    obs = json.loads(df["parameters"].iloc[0]).get("observables", {})
-    return {"estimator": "paper", **obs}
 
 
 def spec_of_store(sweep_dir: Path) -> Any:
@@ -170,16 +156,9 @@ class _Problem:
 
 def calibrate(
     targets: CalibrationTargets | None = None,
+    options: CalibrationOptions | None = None,
     *,
     out_dir: str | Path,
-    sweep_dir: str | Path | None = None,
-    grid: str | Path | None = None,
-    fit: list[str] | None = None,
-    fixed: dict[str, Any] | None = None,
-    refine: bool | None = None,
-    seeds: int = 3,
-    max_rounds: int = 2,
-    verify: bool | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
     progress: bool = True,
@@ -189,38 +168,26 @@ def calibrate(
     """Find the model parameters that match a tissue (see the module notes); write them as
     a preset file.
 
+    ``calibrate(tissue="ectoderm", sweep_dir="grid", refine=False, out_dir=...)`` and
+    ``calibrate(CalibrationTargets(tissue="ectoderm"), CalibrationOptions(sweep_dir="grid",
+    refine=False), out_dir=...)`` are the same calibration.
+
     Parameters
     ----------
     targets : CalibrationTargets, optional
         What to match: tracks (and how to read them) or measured D, t_c and φ, or a
         tissue's, with the radius, a known time unit, an α range and constraint overrides.
         None: the defaults, with ``keywords`` giving the targets.
+    options : CalibrationOptions, optional
+        How to match them (default: the defaults of every field): the grid (``sweep_dir``,
+        a finished sweep's folder, or ``grid``, a calibration grid file; neither: the grid
+        shipped with activetissue), the parameters to ``fit`` and those held ``fixed``,
+        whether to ``refine`` and ``verify`` (default: with a sweep, both; with a grid,
+        neither), the ``seeds`` of each refinement point and of the verification, and the
+        refinement's ``max_rounds``.
     out_dir : path-like
         Where ``calibration.json``, ``calibration.txt``, ``calibration.png``,
         ``preset.toml`` and the refinement runs are written.
-    sweep_dir : path-like, optional
-        Out dir of a sweep over the fitted parameters (its rows, configuration, droplets).
-        None: the calibration grid shipped with activetissue, or ``grid``.
-    grid : path-like, optional
-        A calibration grid file (:func:`activetissue.sweep.calibration_grid.
-        build_calibration_grid`) in place of the shipped one; not with ``sweep_dir``.
-    fit : list of str, optional
-        Parameters to fit (model keys); None fits the sweep's varying parameters not in
-        ``fixed``. The others stay at ``fixed`` or the sweep's values.
-    fixed : dict, optional
-        Values of other varying parameters of the sweep to hold (model keys), selecting
-        the sweep's rows at those values.
-    refine : bool, optional
-        Run the response-surface refinement near the grid optimum (simulations at the
-        grid's run size). None: with a sweep, yes; with a grid, no (the grid stage takes
-        seconds; a refinement of the shipped grid hours).
-    seeds : int
-        Seeds per refinement design point and for the verification.
-    max_rounds : int
-        Refinement rounds at most (a round whose optimum is on the box edge re-centres).
-    verify : bool, optional
-        Run ``seeds`` simulations at the optimum and report their observables. None: with
-        a sweep, yes; with a grid, when refining.
     scheduler : str, optional
         Scheduler of the refinement and verification runs (as in
         :func:`activetissue.sweep.execute.run_sweep`).
@@ -232,7 +199,10 @@ def calibrate(
     evaluate : callable, optional
         Replaces the simulations: ``evaluate(points, name) -> rows`` (for tests).
     **keywords
-        Fields of :class:`~activetissue.sweep.targets.CalibrationTargets` replacing those
+        Fields of :class:`~activetissue.sweep.calibration_options.CalibrationOptions`
+        replacing those of ``options`` (``sweep_dir``, ``grid``, ``fit``, ``fixed``,
+        ``refine``, ``seeds``, ``max_rounds``, ``verify``), and fields of
+        :class:`~activetissue.sweep.targets.CalibrationTargets` replacing those
         of ``targets``: ``tracks``, ``frame_interval``, ``length_unit``, ``skip``,
         ``t_c_min_lag``, ``radius`` (µm), ``radius_error``, ``D`` (µm²/min), ``D_error``,
         ``t_c`` (min), ``t_c_error``, ``phi``, ``phi_error``, ``tissue``, ``time_unit``
@@ -256,14 +226,17 @@ def calibrate(
         A target out of range or missing (naming the field), no grid, or a grid that
         cannot fit them.
     TypeError
-        A keyword that is neither a parameter nor a field of the targets.
+        A keyword that is neither a parameter nor a field of the options or the targets.
     """
-    t = CalibrationTargets.from_keywords(keywords, targets, caller="calibrate")
-    source = _source(sweep_dir, grid)
-    refine = source.sweep is not None if refine is None else refine
-    verify = (source.sweep is not None or refine) if verify is None else verify
+    how = {k: v for k, v in keywords.items() if k in CalibrationOptions.field_names()}
+    what = {k: v for k, v in keywords.items() if k not in how}
+    o = CalibrationOptions.from_keywords(how, options, caller="calibrate")
+    t = CalibrationTargets.from_keywords(what, targets, caller="calibrate")
+    source = _source(o.sweep_dir, o.grid)
+    refine = source.sweep is not None if o.refine is None else o.refine
+    verify = (source.sweep is not None or refine) if o.verify is None else o.verify
     out = Path(out_dir)
-    problem = _problem(t, source, fit, fixed)
+    problem = _problem(t, source, o.fit, o.fixed)
     g = rs.grid_optimum(problem.grid, problem.simulated, problem.constraints, t.alpha_range)
     if not g["best"]:
         raise UserError(f"{source.name}: no point of the grid has finite tau* and phi to fit")
@@ -272,14 +245,14 @@ def calibrate(
     if (refine or verify) and evaluate is None:
         spec = source.spec()
         evaluate = _make_evaluator(
-            spec, problem.grid.fixed, source.droplets, out, seeds, scheduler, workers, progress
+            spec, problem.grid.fixed, source.droplets, out, o.seeds, scheduler, workers, progress
         )
     best, errors, predicted = dict(g["best"]), g["errors"], g["observables"]
     if refine:
         assert evaluate is not None
         ref = rs.refine(
             problem.grid, g["best"], problem.simulated, problem.constraints, t.alpha_range,
-            evaluate, max_rounds=max_rounds,
+            evaluate, max_rounds=o.max_rounds,
         )  # fmt: skip
         result["refine"] = ref
         best, errors, predicted = dict(ref["best"]), ref["errors"]["combined"], ref["observables"]
@@ -435,12 +408,27 @@ def _conclude(
     )
     known = problem.targets.time_unit
     if known is not None:  # τ was given, not fitted: the preset carries it as given
+        fitted = result["time_unit_s"]
+        given_error = problem.targets.time_unit_error
+        error, note = given_error, "given (time_unit) with its error"
+        if not given_error:
+            # A τ held without an error is still only known as well as the tracks fix it:
+            # it carries the relative error of D_sim R²/D at the optimum (D's and R's errors).
+            relative = (
+                (fitted.get("error") or 0.0) / fitted["value"] if fitted.get("value") else None
+            )
+            error = known * relative if relative is not None else 0.0
+            note = (
+                "given (time_unit) without an error: it carries the relative error of "
+                "D_sim R^2 / D at the optimum"
+            )
         result["time_unit_s"] = {
-            **result["time_unit_s"],
+            **fitted,
             "value": known,
-            "error": problem.targets.time_unit_error or 0.0,
-            "fitted": result["time_unit_s"].get("value"),
-            "note": "given (time_unit); 'fitted' is D_sim R^2 / D at the optimum",
+            "error": error,
+            "fitted": fitted.get("value"),
+            "fitted_error": fitted.get("error"),
+            "note": f"{note}; 'fitted' is D_sim R^2 / D at the optimum",
         }
     tissue = problem.targets.tissue
     paper_key = tissue if tissue in PAPER_TABLE1 else "ectoderm"
@@ -474,7 +462,7 @@ def _write(
     """Write the figure, ``preset.toml``, ``calibration.json`` and ``calibration.txt``; the
     result."""
     from activetissue.io.jsonio import atomic_write
-    from activetissue.plots.dynamics import save_figure
+    from activetissue.plots import save_figure
     from activetissue.sweep.report import calibration_figure, format_calibration
 
     fig = calibration_figure(sim_rows, measured, result)

@@ -35,7 +35,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from activetissue.errors import UserError
-from activetissue.sweep.store import ROW_SCHEMA, atomic_path, read_store
+from activetissue.io.jsonio import atomic_path
+from activetissue.sweep.store import ROW_SCHEMA, read_store, store_observables
 
 GRID_DATA = "data/calibration-grid.parquet"
 """Where the shipped grid lives in the package."""
@@ -141,7 +142,6 @@ def grid_record(rows: pd.DataFrame, sweep: dict[str, Any], source: str) -> dict[
         again wherever it runs).
     """
     from activetissue import __version__
-    from activetissue.sweep.calibrate import store_observables
     from activetissue.sweep.phase import varying_parameters
 
     what = f"{source}"
@@ -312,7 +312,6 @@ def check_calibration_grid(grid: CalibrationGrid) -> list[str]:
       fit's error).
     """
     from activetissue import __version__
-    from activetissue.sweep.calibrate import store_observables
     from activetissue.sweep.phase import DEFAULT_CONSTRAINTS
 
     r, rows = grid.record, grid.rows

@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from activetissue.errors import UserError
-from activetissue.io.jsonio import atomic_path
+from activetissue.io.jsonio import atomic_path, write_json
 from activetissue.sweep.observables import base_row, prepare_droplet_arrays, run_task
 from activetissue.sweep.spec import DropletSource, SweepSpec, Task, derive_seed, load_spec
 from activetissue.sweep.store import (
@@ -43,7 +43,6 @@ from activetissue.sweep.store import (
     finished_keys,
     row_files,
     rows_dir,
-    write_json,
     write_row,
 )
 
@@ -326,7 +325,7 @@ def _check_out_dir(spec: SweepSpec, out: Path, resume: bool) -> None:
 
 
 def _roundtrip(value: Any) -> Any:
-    from activetissue.sweep.store import json_clean
+    from activetissue.io.jsonio import json_clean
 
     return json.loads(json.dumps(json_clean(value)))
 

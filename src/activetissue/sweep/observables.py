@@ -258,6 +258,7 @@ def measure(
             estimator=str(config.get("estimator", "diffusive")),
             diffusive_window=DiffusiveWindow(**config.get("diffusive_window", {})),
             fft_workers=fft_workers,
+            n_bootstrap=0,  # a sweep's errors are its seeds' scatter
         ).compute(tracks_from_frames(frames, times))
         out.update(D_resolved=gd.resolved.D, t_c_resolved=gd.resolved.t_c)
         out.update(

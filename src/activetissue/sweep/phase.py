@@ -416,9 +416,8 @@ def phase_diagram(
     list of Path
         The figures written (and, beside them, the aggregated grid as CSV).
     """
-    from activetissue.io.jsonio import atomic_write
-    from activetissue.plots.dynamics import save_figure
-    from activetissue.sweep.store import write_json
+    from activetissue.io.jsonio import atomic_write, write_json
+    from activetissue.plots import save_figure
 
     colors = _colors(color)
     df = read_store(out_dir)

@@ -29,9 +29,9 @@ import pandas as pd
 
 from activetissue import paper
 from activetissue.errors import UserError
-from activetissue.io.jsonio import atomic_write
+from activetissue.io.jsonio import atomic_write, write_json
 from activetissue.sweep.report import PAPER_SENSITIVITY, format_sensitivity
-from activetissue.sweep.store import write_json
+from activetissue.sweep.sensitivity_options import SensitivityOptions
 
 PAPER_POINT = {k: paper.best_fit()[k] for k in ("adhesion", "active_force", "persistence_time")}
 DEFAULT_RUN = {
@@ -224,38 +224,35 @@ def _base_spec(
 
 def sensitivity(
     at: dict[str, float] | None = None,
+    options: SensitivityOptions | None = None,
     *,
-    seeds: int = 4,
-    step: float = 0.1,
     out_dir: str | Path | None = None,
-    parameters: Sequence[str] | None = None,
-    observables: Sequence[str] = ("D", "phi"),
     sweep_toml: str | Path | None = None,
     sweep_dir: str | Path | None = None,
     run: dict[str, Any] | None = None,
-    droplets: int | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
     progress: bool = True,
     evaluate: Callable[[Any, Path], pd.DataFrame] | None = None,
+    **fields: Any,
 ) -> dict[str, Any]:
     """Sensitivities (∂O/∂x)(x/O) of D and φ at a point, beside the paper's SI table.
+
+    ``sensitivity(at, seeds=8, step=0.05)`` and
+    ``sensitivity(at, SensitivityOptions(seeds=8, step=0.05))`` are the same measurement.
 
     Parameters
     ----------
     at : dict, optional
         The point (model keys); default the paper's ectoderm best fit. Other model keys
         (``active_scope``, …) may be given too.
-    seeds : int
-        Runs per point (replicate k of every point shares its seed and droplet).
-    step : float
-        Relative step h of the central differences (default 0.1, i.e. ±10 %).
+    options : SensitivityOptions, optional
+        The design (default: the defaults of every field): ``seeds`` per point, the
+        relative ``step`` h (±10 % by default), the ``parameters`` differentiated (default
+        adhesion, active_force, persistence_time), the ``observables`` (default D and φ)
+        and the ``droplets`` the replicates cycle through (default one per seed).
     out_dir : path-like, optional
         Where the runs and ``sensitivity.json`` go (default: a temporary directory).
-    parameters : sequence of str, optional
-        Parameters to differentiate (default adhesion, active_force, persistence_time).
-    observables : sequence of str
-        Observables (default D and φ).
     sweep_toml : path-like, optional
         A sweep file to take the run configuration, base model and droplets from (its
         axes and points are ignored). Give at most one of ``sweep_toml`` and
@@ -266,8 +263,6 @@ def sensitivity(
     run : dict, optional
         Overrides of the run configuration (e.g. ``{"cells": 200, "duration": 220}``;
         times in τ).
-    droplets : int, optional
-        Number of prepared droplets the replicates cycle through (default one per seed).
     scheduler : str, optional
         Scheduler of the runs (as in :func:`activetissue.sweep.execute.run_sweep`).
     workers : int, optional
@@ -277,13 +272,25 @@ def sensitivity(
         Print progress of the runs on stderr.
     evaluate : callable, optional
         Replaces the simulations: ``evaluate(spec, out_dir) -> rows`` (for tests).
+    **fields
+        Fields of :class:`~activetissue.sweep.sensitivity_options.SensitivityOptions`
+        (``seeds=8``, ``parameters=["active_force"]``), applied on ``options``.
 
     Returns
     -------
     dict
         ``sensitivity[O][x]`` with ``value``, ``error``, ``log_estimate``; ``center``; the
         points; the paper's table; the model reading and run configuration.
+
+    Raises
+    ------
+    TypeError
+        A keyword that is no option (as Python reports an unknown keyword argument).
+    UserError
+        A value out of range, naming it; a point without a parameter's value.
     """
+    o = SensitivityOptions.from_keywords(fields, options, caller="sensitivity")
+    seeds, step, observables = o.seeds, o.step, o.observables
     from activetissue.sweep.execute import execute_spec
     from activetissue.sweep.spec import MODEL_KEYS, spec_from_dict
 
@@ -296,7 +303,7 @@ def sensitivity(
     for k in at:
         if k not in MODEL_KEYS:
             raise UserError(f"at.{k}: not a model key")
-    params = list(parameters) if parameters is not None else [k for k in PAPER_POINT if k in at]
+    params = list(o.parameters) if o.parameters is not None else [k for k in PAPER_POINT if k in at]
     for x in params:
         if x not in at or isinstance(at[x], str):
             raise UserError(f"parameters: {x!r} needs a numeric value in at")
@@ -318,7 +325,7 @@ def sensitivity(
     if "path" not in drop and "paths" not in drop:
         first = int(drop.get("seed", (drop.get("seeds") or [0])[0]))
         drop.pop("seed", None)
-        drop["seeds"] = [first + i for i in range(droplets or seeds)]
+        drop["seeds"] = [first + i for i in range(o.droplets or seeds)]
     spec = spec_from_dict(data, base_dir=base_dir, source="sensitivity")
     with tempfile.TemporaryDirectory() as tmp:
         target = Path(out_dir) if out_dir is not None else Path(tmp)

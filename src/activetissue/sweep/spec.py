@@ -48,7 +48,8 @@ from typing import Any
 import numpy as np
 
 from activetissue import _checks
-from activetissue.analysis.dynamics import ESTIMATORS, DiffusiveWindow
+from activetissue.analysis.dynamics import DiffusiveWindow
+from activetissue.analysis.glassy_options import ESTIMATORS
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters
 
@@ -105,7 +106,7 @@ class PointRun:
 
     The default is the paper's protocol: a 20 τ transient, then 500 τ measured (52,000
     steps of 0.01 τ). A standalone run's configuration is
-    :class:`activetissue.io.config.RunConfig`.
+    :class:`activetissue.io.config.RunOptions`.
 
     Attributes
     ----------

@@ -36,7 +36,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from activetissue.errors import UserError
-from activetissue.io.jsonio import atomic_path, json_clean, write_json  # noqa: F401  (re-exported)
+from activetissue.io.jsonio import atomic_path
 from activetissue.model.parameters import ModelParameters
 
 STATUSES = ("ok", "unstable", "error")
@@ -236,3 +236,15 @@ def consolidate(out_dir: str | Path) -> Path:
 def row_parameters(row: pd.Series | dict[str, Any]) -> dict[str, Any]:
     """The full record (model parameters, seed, run configuration) of a stored row."""
     return json.loads(row["parameters"])
+
+
+def store_observables(df: Any) -> dict[str, Any]:
+    """How a store's runs were measured: its ``[observables]`` table, as recorded per row.
+
+    A store written before the diffusive estimator records none: its D is the paper's
+    window's (``estimator = "paper"``).
+    """
+    if len(df) == 0:
+        return {"estimator": "paper"}
+    obs = json.loads(df["parameters"].iloc[0]).get("observables", {})
+    return {"estimator": "paper", **obs}

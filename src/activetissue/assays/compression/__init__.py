@@ -10,7 +10,7 @@ measured again from its files by :mod:`.reanalyze`; an experimental curve by :mo
 Every name is loaded on first use, so that reading the options (``activetissue compress
 --help`` builds its key list from them) imports nothing numerical.
 
-Simulated protocol (the walls: docs/model.md, "Tensiometer walls")
+The simulated assay (the walls: docs/model.md, "Tensiometer walls")
 ------------------------------------------------------------------
 1. The droplet is centred at the origin. Its initial z-radius r_z is half the distance
    between the top and bottom of its surface, each measured robustly as the azimuthal
@@ -81,7 +81,7 @@ _EXPORTS = {
     "CompressionSetup": f"{_HOME}.setup",
     "place_droplet": f"{_HOME}.setup",
     "plate_setup": f"{_HOME}.setup",
-    "CompressionRecord": f"{_HOME}.run",
+    "CompressionRecord": f"{_HOME}.record",
     "compress": f"{_HOME}.run",
     "run_compression": f"{_HOME}.run",
     "PAPER_COMPRESSION": f"{_HOME}.measure",
@@ -96,18 +96,21 @@ _EXPORTS = {
     "compression_geometry_from_trajectory": f"{_HOME}.reanalyze",
     "recorded_options": f"{_HOME}.reanalyze",
     "analyze_compression_curve": f"{_HOME}.curve",
-    "SEED_KEYS": "activetissue.analysis.compression",
-    "combine_seeds": "activetissue.analysis.compression",
-    "compression_measurements": "activetissue.analysis.compression",
-    "hertz_from_loading": "activetissue.analysis.compression",
-    "r1_r2_fitted": "activetissue.analysis.compression",
 }
-# Names this module used to import from elsewhere, still importable from here.
-_IMPORTED = {
+# Names defined elsewhere that older code imported from here: they still import, with a
+# DeprecationWarning that names their home.
+_DEPRECATED = {
     "positive_number": ("activetissue._checks", "positive"),
     **{
         name: (module, name)
         for module, names in {
+            "activetissue.analysis.compression": (
+                "SEED_KEYS",
+                "combine_seeds",
+                "compression_measurements",
+                "hertz_from_loading",
+                "r1_r2_fitted",
+            ),
             "activetissue.analysis.relaxation": ("analyze_relaxation", "fit_relaxation"),
             "activetissue.analysis.shape": (
                 "CompressionGeometry",
@@ -144,4 +147,4 @@ _IMPORTED = {
 __all__ = sorted(_EXPORTS)
 
 
-__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS, _IMPORTED)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS, _DEPRECATED)

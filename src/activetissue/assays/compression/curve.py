@@ -3,7 +3,8 @@
 :func:`analyze_compression_curve` applies the simulated compression's relaxation fit
 (:func:`~activetissue.analysis.relaxation.fit_relaxation`) to a measured force curve (a
 CSV of time and force, optionally the plate displacement), with the equatorial
-("modified") form of Laplace's law and a Hertz fit of the loading.
+("modified") form of Laplace's law and a Hertz fit of the loading. Its settings are a
+:class:`~activetissue.assays.compression.curve_options.CompressionCurveOptions`.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from activetissue import _checks
 from activetissue.analysis.relaxation import RelaxationFit, fit_relaxation
 from activetissue.analysis.tensiometry import (
     fit_hertz,
@@ -24,6 +24,7 @@ from activetissue.analysis.tensiometry import (
     propagate_error,
     surface_tension_equatorial,
 )
+from activetissue.assays.compression.curve_options import CompressionCurveOptions
 from activetissue.errors import UserError
 from activetissue.io.jsonio import write_json
 from activetissue.units import conversion_factor, convert, parse_quantity, quantity_dict
@@ -133,9 +134,7 @@ def _displacement(
         return pd.to_numeric(table[column]).to_numpy(float) * conversion_factor(length_unit, "um")
     if plate_speed is None:
         return None
-    speed_um_s = (
-        _checks.positive("plate_speed", plate_speed) * conversion_factor(length_unit, "um") / sec
-    )
+    speed_um_s = plate_speed * conversion_factor(length_unit, "um") / sec
     return speed_um_s * (t_s - t_s[0])
 
 
@@ -179,25 +178,14 @@ def _hertz_modulus(
 def analyze_compression_curve(
     csv_path: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
-    *,
-    R1: str | float | None = None,
-    R2: str | float | None = None,
-    length_unit: str = "um",
-    time_unit: str = "s",
-    force_unit: str = "dyn",
-    time_column: str | None = None,
-    force_column: str | None = None,
-    displacement_column: str | None = None,
-    plate_speed: float | None = None,
-    stop_time: float | None = None,
-    fit_delay: float = 0.0,
-    aggregate_radius: str | float | None = None,
-    poisson_ratio: float = 0.5,
-    hertz_geometry: str = "two_plates",
-    bootstrap: int = 200,
-    seed: int = 0,
+    options: CompressionCurveOptions | None = None,
+    **fields: Any,
 ) -> dict[str, Any]:
     """Analyse an experimental tensiometer curve: relaxation, γ (modified law), Hertz E.
+
+    ``analyze_compression_curve(csv, out, R1="150um", R2="120um")`` and
+    ``analyze_compression_curve(csv, out, CompressionCurveOptions(R1="150um", R2="120um"))``
+    are the same analysis.
 
     Parameters
     ----------
@@ -206,67 +194,52 @@ def analyze_compression_curve(
         ``force``/``f`` — or the first two columns), optionally a plate displacement.
     out_dir : path
         Receives summary.json and force.png.
-    R1 : str or float, optional
-        Equatorial radius (e.g. "180um"; a bare number in ``length_unit``).
-    R2 : str or float, optional
-        Radius of curvature at the equator (likewise); with both R1 and R2,
-        γ = F_eq / (π R1² (1/R2 − 1/R1)).
-    length_unit : str
-        Unit of bare lengths and of the displacement column.
-    time_unit : str
-        Unit of the time column.
-    force_unit : str
-        Unit of the force column: dyn, N, mN, uN, nN or mg of balance reading.
-    time_column : str, optional
-        Name of the time column when not found automatically.
-    force_column : str, optional
-        Name of the force column when not found automatically.
-    displacement_column : str, optional
-        Name of the plate-displacement column when not found automatically.
-    plate_speed : float, optional
-        Plate speed (``length_unit`` per ``time_unit``) to build the displacement from the
-        start of the record when there is no displacement column.
-    stop_time : float, optional
-        When the plate stopped (``time_unit``); default the time of the force peak.
-    fit_delay : float
-        Start the relaxation fit this long (``time_unit``) after the stop.
-    aggregate_radius : str or float, optional
-        Undeformed radius for the Hertz fit (default R1).
-    poisson_ratio : float
-        Poisson ratio ν of the Hertz fit: F = (4/3) E* √R δ³ᐟ², E = E* (1 − ν²).
-    hertz_geometry : {"two_plates", "sphere_on_plate"}
-        δ = d/2 between two plates, δ = d for a sphere on a plate (d the plate travel).
-    bootstrap : int
-        Block-bootstrap refits of the relaxation fit (0: covariance errors only).
-    seed : int
-        Seed of the bootstrap.
+    options : CompressionCurveOptions, optional
+        How the curve is read and fitted (default: the defaults of every field): the radii
+        R1, R2 and ``aggregate_radius`` (a text with a unit, or a number in
+        ``length_unit``), the units of the columns (``length_unit``, ``time_unit``,
+        ``force_unit``), the columns, ``plate_speed`` (``length_unit`` per ``time_unit``),
+        ``stop_time`` and ``fit_delay`` (``time_unit``), the Hertz fit's ``poisson_ratio``
+        and ``hertz_geometry``, and the relaxation fit's ``bootstrap`` and ``seed``.
+    **fields
+        Fields of :class:`CompressionCurveOptions` (``R1="150um"``), applied on
+        ``options``.
 
     Returns
     -------
     dict
-        The summary written to ``summary.json``.
+        The summary written to ``summary.json``; its ``options`` are
+        :meth:`CompressionCurveOptions.to_dict` of the analysis.
+
+    Raises
+    ------
+    TypeError
+        A keyword that is no option (as Python reports an unknown keyword argument).
+    UserError
+        A value out of range, naming it; a missing or unreadable CSV.
     """
-    arguments = dict(locals())  # first: only the call's arguments
+    o = CompressionCurveOptions.from_keywords(fields, options, caller="analyze_compression_curve")
+    from activetissue.plots import save_figure
     from activetissue.plots.assays import plot_force_curve
 
     path = Path(csv_path)
     table, (tcol, fcol, dcol), t, force = _read_curve(
-        path, force_unit, time_column, force_column, displacement_column
+        path, o.force_unit, o.time_column, o.force_column, o.displacement_column
     )
-    sec = conversion_factor(time_unit, "s")
+    sec = conversion_factor(o.time_unit, "s")
     t_s = t * sec
     inverted = bool(force[np.nanargmax(np.abs(force))] < 0)  # balances read compression < 0
     if inverted:
         force = -force
     i_stop = (
         int(np.nanargmax(force))
-        if stop_time is None
-        else int(np.searchsorted(t_s, stop_time * sec))
+        if o.stop_time is None
+        else int(np.searchsorted(t_s, o.stop_time * sec))
     )
     if not 0 <= i_stop < len(t) - 6:
-        raise UserError(f"stop_time: {stop_time} leaves too few points after it")
-    t0 = float(t_s[i_stop]) + _checks.positive("fit_delay", fit_delay, allow_zero=True) * sec
-    fit = fit_relaxation(t_s, force, t0=t0, bootstrap=bootstrap, seed=seed)
+        raise UserError(f"stop_time: {o.stop_time} leaves too few points after it")
+    t0 = float(t_s[i_stop]) + o.fit_delay * sec
+    fit = fit_relaxation(t_s, force, t0=t0, bootstrap=o.bootstrap, seed=o.seed)
     ok = fit.converged
     summary: dict[str, Any] = {
         "protocol": "compression_curve",
@@ -285,27 +258,27 @@ def analyze_compression_curve(
         "F_eq": quantity_dict(
             fit.plateau if ok else None, fit.plateau_error if ok else None, "dyn"
         ),
-        "options": {k: v for k, v in arguments.items() if k not in ("csv_path", "out_dir")},
+        "options": o.to_dict(),
     }
-    summary["surface_tension"] = _equatorial_tension(fit, R1, R2, length_unit)
-    disp = _displacement(table, dcol, plate_speed, t_s, length_unit, sec)
-    radius = aggregate_radius if aggregate_radius is not None else R1
+    summary["surface_tension"] = _equatorial_tension(fit, o.R1, o.R2, o.length_unit)
+    disp = _displacement(table, dcol, o.plate_speed, t_s, o.length_unit, sec)
+    radius = o.aggregate_radius if o.aggregate_radius is not None else o.R1
     summary["young_modulus"] = _hertz_modulus(
-        force, disp, i_stop, radius, length_unit, poisson_ratio, hertz_geometry
+        force, disp, i_stop, radius, o.length_unit, o.poisson_ratio, o.hertz_geometry
     )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scale = 1 / 60 if t_s[-1] > 600 else 1.0  # long records are plotted in minutes
     tfit = replace(fit, t0=fit.t0 * scale, window=fit.window * scale, tau=fit.tau * scale)
-    plot_force_curve(
+    fig = plot_force_curve(
         t_s * scale,
         force,
-        out / "force.png",
         fit=tfit,
         stop_time=float(t_s[i_stop] * scale),
         time_unit="min" if scale != 1 else "s",
         force_unit="dyn",
         title=path.name,
     )
+    save_figure(fig, out / "force.png", dpi=120)
     write_json(out / "summary.json", summary)
     return summary

@@ -2,7 +2,7 @@
 
 The computations themselves are pure functions of the force curve and the plateau
 geometry (:mod:`activetissue.analysis.compression`); here they are applied to a run's
-:class:`~activetissue.assays.compression.run.CompressionRecord`, and what a reader should
+:class:`~activetissue.assays.compression.record.CompressionRecord`, and what a reader should
 know (unbalanced plates, a fit that did not converge) is logged.
 """
 
@@ -20,7 +20,7 @@ from activetissue.assays.compression.options import CompressionOptions
 from activetissue.paper import compression_values
 
 if TYPE_CHECKING:
-    from activetissue.assays.compression.run import CompressionRecord
+    from activetissue.assays.compression.record import CompressionRecord
     from activetissue.assays.compression.setup import CompressionSetup
 
 logger = logging.getLogger(__name__)
@@ -61,7 +61,7 @@ def measure_compression(
     setup : CompressionSetup
         Its walls' targets and the droplet's initial z-radius.
     options : CompressionOptions
-        The protocol (hold, window, profile margin, fit delay, bootstrap).
+        The assay's options (hold, window, profile margin, fit delay, bootstrap).
     units : SimulationUnits
         For the physical values.
     t_stop : float or None
@@ -74,7 +74,7 @@ def measure_compression(
     if t_stop is None or record.failure is not None:
         return {}, None
     time, log = record.time, record.log
-    plateau_start = t_stop + (1.0 - options.geometry_window) * options.hold_time
+    plateau_start = options.plateau_start(t_stop)
     balance = force_balance(time, log[:, 1], log[:, 2], plateau_start)
     geo = record.geometry.result(options.profile_margin)
     fields: dict[str, Any] = {
@@ -98,7 +98,7 @@ def measure_compression(
             d["value"],
             d["error"],
         )
-    res = compression_measurements(
+    measured = compression_measurements(
         time,
         log[:, 1],
         log[:, 0],
@@ -110,8 +110,8 @@ def measure_compression(
         bootstrap=options.bootstrap,
         seed=seed,
     )
-    fit = res.pop("_fit")
-    fields.update(res)
+    fit = measured.fit
+    fields.update(measured.fields)
     if not fit.converged and not quiet:
         logger.warning("compression fit not converged: %s", fit.message)
     return fields, fit

@@ -12,6 +12,7 @@ import dataclasses
 from typing import Any
 
 from activetissue import _checks
+from activetissue.assays.registry import Assay, Input
 from activetissue.errors import UserError
 from activetissue.options import Options, model_unit, option
 
@@ -47,7 +48,7 @@ def _profile_mode(name: str, value: Any) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class CompressionOptions(Options):
-    """The protocol of a simulated tensiometer compression and how it is measured.
+    """A simulated tensiometer compression and how it is measured.
 
     Every field has its unit, a description and a validator
     (:meth:`~activetissue.options.Options.help_rows`, ``activetissue compress --help``).
@@ -164,6 +165,11 @@ class CompressionOptions(Options):
     time_unit_s: float | None = model_unit("s")
     force_unit_dyn: float | None = model_unit("dyn")
 
+    def plateau_start(self, stop_time: float) -> float:
+        """When the plateau's window opens (τ): the last ``geometry_window`` of the hold
+        that starts at ``stop_time``. R1–R3 and the force balance are read from there on."""
+        return float(stop_time) + (1.0 - self.geometry_window) * self.hold_time
+
     def check_together(self) -> None:
         """The hold's measuring window must hold at least one output frame."""
         if self.output_every > self.geometry_window * self.hold_time:
@@ -172,3 +178,23 @@ class CompressionOptions(Options):
                 f"{self.geometry_window:g} of the hold to measure R1-R3 (must be <= "
                 f"{self.geometry_window * self.hold_time:g})"
             )
+
+
+ASSAY = Assay(
+    name="compression",
+    command="compress",
+    options="activetissue.assays.compression.options:CompressionOptions",
+    run="activetissue.assays.compression:run_compression",
+    help="tissue surface tensiometer: compress a droplet between plates, fit the relaxation",
+    description="Two lattice walls close on the droplet, the gap between them shrinking at "
+    "wall_speed (R/τ): by default both walls move, each at half that speed, towards the "
+    "droplet's middle (closing=both; closing=top is the paper's protocol, the top wall "
+    "alone moving down onto a fixed bottom wall), until the droplet's z-extent is reduced "
+    "by strain × its z-radius; they then hold for hold_time (τ). Writes force.csv (force "
+    "in K·R), trajectory.gsd, summary.json (τ_r, F_eq, R1, R2, R3, surface tension, also "
+    "in min, µm and dyn/cm) and force.png.",
+    files=("summary.json", "force.csv", "trajectory.gsd", "force.png"),
+    summary=("relaxation_time", "F_eq", "R1", "R2", "R3", "surface_tension"),
+    stage="compression",
+    inputs=(Input("--droplet", "droplet GSD file", required=True),),
+)

@@ -51,7 +51,7 @@ def compression_geometry_from_trajectory(
     """
     opts, setup = recorded_options(summary), summary["setup"]
     t_stop = float(setup["stop_time"])
-    t_from = t_stop + (1.0 - opts.geometry_window) * opts.hold_time
+    t_from = opts.plateau_start(t_stop)
     traj = read_trajectory(Path(run_dir) / "trajectory.gsd")
     z_bottom = float(setup.get("z_bottom_target", setup["z_bottom"]))  # the hold's
     walls = Walls(
@@ -103,8 +103,7 @@ def analyze_compression_run(
     dict
         The measurements of
         :func:`~activetissue.analysis.compression.compression_measurements` beside the
-        run's record (seed, cells, parameters, hold, strain, closing, stop time), and the
-        single fit under ``_fit``.
+        run's record (seed, cells, parameters, hold, strain, closing, stop time).
     """
     d = Path(run_dir)
     summary_path = d / "summary.json"
@@ -126,7 +125,7 @@ def analyze_compression_run(
     )
     if not geometry:
         geo.update(summary["geometry"], errors={"R1": None, "R2": None, "R3": None})
-    res = compression_measurements(
+    measured = compression_measurements(
         table["time"].to_numpy(float),
         table["force_top"].to_numpy(float),
         table["top_wall_z"].to_numpy(float),
@@ -138,8 +137,7 @@ def analyze_compression_run(
         bootstrap=bootstrap,
         seed=int(summary.get("seed", 0)),
     )
-    fit = res.pop("_fit")
-    plateau_start = float(t_stop) + (1.0 - opts.geometry_window) * opts.hold_time
+    plateau_start = opts.plateau_start(t_stop)
     balance = force_balance(
         table["time"].to_numpy(float),
         table["force_top"].to_numpy(float),
@@ -159,6 +157,5 @@ def analyze_compression_run(
         "duration": float(table["time"].iloc[-1]),
         "units": units.to_dict(),
         "status": summary.get("status"),
-        **res,
-        "_fit": fit,
+        **measured.fields,
     }

@@ -23,6 +23,7 @@ from activetissue.analysis.tensiometry import preset_units
 from activetissue.assays.common import load_droplet
 from activetissue.assays.compression.measure import measure_compression, stop_time
 from activetissue.assays.compression.options import CompressionOptions
+from activetissue.assays.compression.record import CompressionRecord
 from activetissue.assays.compression.setup import CompressionSetup, place_droplet
 from activetissue.assays.compression.write import (
     compression_summary,
@@ -40,51 +41,6 @@ from activetissue.model.walls import Walls, cell_wall_forces
 from activetissue.simulation import Every, Progress, Simulation
 
 logger = logging.getLogger(__name__)
-
-
-@dataclasses.dataclass(frozen=True)
-class CompressionRecord:
-    """What the run loop of a compression leaves: its force log, frames, geometry, failure.
-
-    Attributes
-    ----------
-    log : numpy.ndarray
-        One row per step done, the initial state first: the top wall's height (R), the
-        net z-force of the cells on the top wall (K·R, >= 0) and on the bottom wall
-        (K·R, <= 0).
-    bottom_z : numpy.ndarray
-        The bottom wall's height (R) at each of those steps.
-    dt : float
-        Time step (τ).
-    frames : int
-        Frames written to the trajectory.
-    geometry : CompressionGeometry
-        The profile and contact samples of the hold's last ``geometry_window``.
-    failure : SimulationUnstable or None
-        Why the run stopped early, if it did.
-    """
-
-    log: np.ndarray
-    bottom_z: np.ndarray
-    dt: float
-    frames: int
-    geometry: CompressionGeometry
-    failure: SimulationUnstable | None = None
-
-    @property
-    def steps(self) -> int:
-        """Steps done, the initial state counted."""
-        return len(self.log)
-
-    @property
-    def time(self) -> np.ndarray:
-        """Time (τ) of each row of the log."""
-        return np.arange(self.steps) * self.dt
-
-    @property
-    def status(self) -> str:
-        """``"complete"``, or ``"unstable: ..."`` with the failure."""
-        return "complete" if self.failure is None else f"unstable: {self.failure}"
 
 
 def _wall_frame(sim: Simulation, walls: Walls, header: dict[str, Any]):
@@ -120,7 +76,7 @@ def compress(
     Parameters
     ----------
     setup : CompressionSetup
-        The droplet and walls in place, and the protocol's steps.
+        The droplet and walls in place, and the assay's steps.
     options : CompressionOptions
         Output and geometry sampling (``output_every``, ``geometry_window``, the profile).
     parameters : ModelParameters
@@ -237,7 +193,7 @@ def run_compression(
     out_dir : path
         Created if needed; receives summary.json, force.csv, trajectory.gsd, force.png.
     options : CompressionOptions, optional
-        The protocol and its measurement (default: the defaults of every field).
+        The assay and its measurement (default: the defaults of every field).
     parameters : ModelParameters, optional
         Model parameters (default: the paper's ectoderm best fit).
     dt : float

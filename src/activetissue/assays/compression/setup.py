@@ -1,6 +1,6 @@
 """Set-up of a compression: the droplet centred and turned, the walls, the plates' targets.
 
-See :mod:`activetissue.assays.compression` for the protocol. :func:`plate_setup` places the
+See :mod:`activetissue.assays.compression` for the assay. :func:`plate_setup` places the
 walls and their targets around a droplet; :func:`place_droplet` does the whole set-up of a
 run and returns it as a :class:`CompressionSetup`.
 """
@@ -63,7 +63,7 @@ def plate_setup(
 
 @dataclasses.dataclass(frozen=True)
 class CompressionSetup:
-    """A droplet in place between two walls, and the steps of the protocol.
+    """A droplet in place between two walls, and the steps of the assay.
 
     Attributes
     ----------
@@ -111,14 +111,14 @@ class CompressionSetup:
 
 
 def place_droplet(tissue: Tissue, options: CompressionOptions, dt: float) -> CompressionSetup:
-    """Centre (and turn) the droplet, place the walls and count the protocol's steps.
+    """Centre (and turn) the droplet, place the walls and count the assay's steps.
 
     Parameters
     ----------
     tissue : Tissue
         The droplet as prepared.
     options : CompressionOptions
-        The protocol (strain, walls, gaps, closing, speed, hold).
+        The assay's options (strain, walls, gaps, closing, speed, hold).
     dt : float
         Time step (τ).
     """

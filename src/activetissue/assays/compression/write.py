@@ -21,7 +21,7 @@ from activetissue.assays.compression.options import CompressionOptions
 from activetissue.model.parameters import ModelParameters
 
 if TYPE_CHECKING:
-    from activetissue.assays.compression.run import CompressionRecord
+    from activetissue.assays.compression.record import CompressionRecord
     from activetissue.assays.compression.setup import CompressionSetup
 
 FORCE_COLUMNS = ("time", "top_wall_z", "force_top", "force_bottom", "bottom_wall_z")
@@ -109,14 +109,15 @@ def write_force_figure(
     title: str,
 ) -> None:
     """``force.png``: the force on the top wall, the wall's height and the relaxation fit."""
+    from activetissue.plots import save_figure
     from activetissue.plots.assays import plot_force_curve
 
-    plot_force_curve(
+    fig = plot_force_curve(
         record.time,
         record.log[:, 1],
-        path,
         fit=fit,
         stop_time=t_stop,
         wall_z=record.log[:, 0],
         title=title,
     )
+    save_figure(fig, path, dpi=120)

@@ -1,6 +1,6 @@
 """Aggregate fusion: two droplets fuse; the aspect ratio of the pair decays.
 
-Simulated protocol (the model: docs/model.md)
+The simulated assay (the model: docs/model.md)
 ---------------------------------------------
 1. Two droplets (files, tissues, or prepared on the fly with different seeds) are centred
    on the x axis, their centres of mass a distance R_a + R_b − ``overlap`` apart, R the
@@ -43,31 +43,33 @@ _EXPORTS = {
     "FusionSetup": "activetissue.assays.fusion.setup",
     "place_droplets": "activetissue.assays.fusion.setup",
     "set_up_fusion": "activetissue.assays.fusion.setup",
-    "FusionRecord": "activetissue.assays.fusion.run",
+    "FusionRecord": "activetissue.assays.fusion.record",
     "RunningPair": "activetissue.assays.fusion.run",
     "evolve": "activetissue.assays.fusion.run",
-    "logger": "activetissue.assays.fusion.run",
     "run_fusion": "activetissue.assays.fusion.run",
-    "FusionMeasurement": "activetissue.assays.fusion.measurement",
-    "analyze_fusion_run": "activetissue.assays.fusion.measurement",
-    "fusion_geometry_series": "activetissue.assays.fusion.measurement",
-    "measure_fusion": "activetissue.assays.fusion.measurement",
+    "FusionMeasurement": "activetissue.assays.fusion.measure",
+    "analyze_fusion_run": "activetissue.assays.fusion.measure",
+    "fusion_geometry_series": "activetissue.assays.fusion.measure",
+    "measure_fusion": "activetissue.assays.fusion.measure",
     "PAPER_FUSION": "activetissue.assays.fusion.write",
     "write_fusion": "activetissue.assays.fusion.write",
     "analyze_fusion_movie": "activetissue.assays.fusion.movie",
-    "COLUMNS": "activetissue.analysis.fusion",
-    "PLATEAU_BOOTSTRAP": "activetissue.analysis.fusion",
-    "PLATEAU_PRECISION": "activetissue.analysis.fusion",
-    "young_rescaling": "activetissue.analysis.fusion",
 }
 
-# Earlier names: ``measure`` is now ``aspect_ratio_row``; the others are what the single
-# module this package replaces had imported, still importable from here.
-_ALIASES = {
-    "measure": ("activetissue.analysis.fusion", "aspect_ratio_row"),
+# Names defined elsewhere that older code imported from here: they still import, with a
+# DeprecationWarning that names their home. (The old ``measure``, aspect_ratio_row, is the
+# package's ``measure`` module now.)
+_DEPRECATED = {
+    "logger": ("activetissue.assays.fusion.run", "logger"),
     **{
         name: (home, name)
         for home, names in {
+            "activetissue.analysis.fusion": (
+                "COLUMNS",
+                "PLATEAU_BOOTSTRAP",
+                "PLATEAU_PRECISION",
+                "young_rescaling",
+            ),
             "activetissue.analysis.relaxation": ("plateau_check",),
             "activetissue.analysis.shape": (
                 "classify_fusion",
@@ -108,4 +110,4 @@ _ALIASES = {
 __all__ = sorted(_EXPORTS)
 
 
-__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS, _ALIASES)
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS, _DEPRECATED)

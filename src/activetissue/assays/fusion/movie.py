@@ -112,24 +112,25 @@ def analyze_fusion_movie(
     write_csv_atomic(out / "aspect_ratio.csv", table)
     t, ar = table["time_min"].to_numpy(), table["aspect_ratio"].to_numpy()
     fit = fusion_verdict(fit_aspect_ratio(t, ar, t0=0.0, bootstrap=bootstrap, seed=seed), t, ar)
+    from activetissue.plots import save_figure
     from activetissue.plots.assays import plot_aspect_ratio, plot_image_overlay
 
-    plot_aspect_ratio(
+    fig = plot_aspect_ratio(
         table["time_min"],
         table["aspect_ratio"],
-        out / "aspect_ratio.png",
         fit=fit,
         time_unit="min",
         label="2D hull (image)",
         title=path.name,
     )
-    plot_image_overlay(
+    save_figure(fig, out / "aspect_ratio.png", dpi=120)
+    fig = plot_image_overlay(
         [stack[first_frame], stack[-1]],
         [hulls[0], hulls[-1]],
-        out / "overlay.png",
         pixel_size=px,
         titles=[f"frame {first_frame}", f"frame {len(stack) - 1}"],
     )
+    save_figure(fig, out / "overlay.png", dpi=120)
     ok = fit.converged
     summary = {
         "protocol": "fusion_movie",

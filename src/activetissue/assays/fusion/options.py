@@ -10,11 +10,16 @@ import dataclasses
 from typing import Any
 
 from activetissue import _checks
+from activetissue.assays.registry import Assay, Input
 from activetissue.errors import UserError
 from activetissue.options import Options, model_unit, option
 
 DROPLET_SHAPES = ("ball", "cube")
 """How droplets prepared on the fly start (:func:`activetissue.assays.droplet.prepare_droplet`)."""
+
+DECAY_STARTS = ("contact", "onset")
+"""Where the fusion's fitted exponential starts
+(:func:`activetissue.analysis.fusion.decay_start_time`)."""
 
 VIEW_AXES = (0, 1, 2)
 """Axes the 2D projection may look along (x, y, z)."""
@@ -40,6 +45,12 @@ def _unset_or_interval(name: str, value: Any) -> float | None:
 def _droplet_shape(name: str, value: Any) -> str:
     if value not in DROPLET_SHAPES:
         raise UserError(f"{name}: {value!r} must be 'ball' or 'cube'")
+    return str(value)
+
+
+def _decay_start(name: str, value: Any) -> str:
+    if value not in DECAY_STARTS:
+        raise UserError(f"{name}: {value!r} must be 'contact' or 'onset'")
     return str(value)
 
 
@@ -120,6 +131,14 @@ class FusionOptions(Options):
         "``setup.roundness`` says how round both droplets were.",
         check=_droplet_shape,
     )
+    decay_start: str = option(
+        "contact",
+        help="Where the fitted exponential AR(t) = AR_∞ + A exp(−(t − t₀)/τ_f) starts: "
+        '``"contact"`` (t₀ = 0, the paper\'s fit) or ``"onset"`` (t₀ when the excess AR − 1, '
+        "smoothed over 1,000 τ, has fallen by a tenth: a pair whose AR holds while the neck "
+        "forms and only then decays). Used by the final fit and by ``plateau_stop``.",
+        check=_decay_start,
+    )
     view_axis: int = option(
         2, help="Axis (0, 1, 2) the 2D projection looks along.", check=_view_axis
     )
@@ -172,3 +191,29 @@ class FusionOptions(Options):
         o = m * max(1, int(round((self.output_every or 10 * self.measure_every) / (m * dt))))
         c = m * max(1, int(round(self.checkpoint_every / (m * dt))))
         return m, o, c, int(round(self.duration / dt))
+
+
+ASSAY = Assay(
+    name="fusion",
+    command="fuse",
+    options="activetissue.assays.fusion.options:FusionOptions",
+    run="activetissue.assays.fusion:run_fusion",
+    help="fusion of two droplets: aspect ratio over time and its decay time",
+    description="Place two droplets so their outer radii overlap by `overlap` (R), run, "
+    "and measure the aspect ratio of the 3D convex hull of the centres (and its 2D "
+    "projection) every measure_every τ; fit AR(t) = AR_∞ + A exp(−(t − t₀)/τ_f) from "
+    "decay_start and rescale τ_f to minutes by Young's relation. Long runs checkpoint; "
+    "--resume continues.",
+    files=("summary.json", "aspect_ratio.csv", "trajectory.gsd", "checkpoint.npz"),
+    summary=("decay_time", "rescaled_decay_time"),
+    stage="fusion",
+    inputs=(
+        Input(
+            "--droplets",
+            "two droplet files (default: prepared on the fly)",
+            counts=(0, 2),
+            slots=2,
+        ),
+    ),
+    resume=True,
+)

@@ -3,7 +3,7 @@
 :func:`run_fusion` is the assay: :func:`~activetissue.assays.fusion.setup.set_up_fusion`
 places the pair, :func:`evolve` runs it (measurements, frames, checkpoints, the plateau
 stop) and returns a :class:`FusionRecord`,
-:func:`~activetissue.assays.fusion.measurement.measure_fusion` fits it and
+:func:`~activetissue.assays.fusion.measure.measure_fusion` fits it and
 :func:`~activetissue.assays.fusion.write.write_fusion` writes the summary and figures.
 """
 
@@ -20,8 +20,9 @@ import numpy as np
 
 from activetissue.analysis.fusion import PLATEAU_BOOTSTRAP, aspect_ratio_row, plateau_reached
 from activetissue.analysis.tensiometry import preset_units
-from activetissue.assays.fusion.measurement import measure_fusion
+from activetissue.assays.fusion.measure import measure_fusion
 from activetissue.assays.fusion.options import FusionOptions
+from activetissue.assays.fusion.record import FusionRecord
 from activetissue.assays.fusion.setup import (
     Droplet,
     check_droplet_files,
@@ -36,51 +37,6 @@ from activetissue.simulation import Every, GSDWriter, Progress, Simulation, load
 
 # Every module of the assay logs as the assay (one name to configure or silence).
 logger = logging.getLogger("activetissue.assays.fusion")
-
-
-@dataclass
-class FusionRecord:
-    """What a fusion run leaves to be measured and written.
-
-    Attributes
-    ----------
-    rows : list of rows
-        ``aspect_ratio.csv`` so far (:data:`~activetissue.analysis.fusion.COLUMNS`).
-    labels : (N,) int array
-        0 for a cell of droplet A, 1 for one of B.
-    setup : dict
-        The summary's ``setup`` (:class:`~activetissue.assays.fusion.setup.FusionSetup`).
-    positions : (N, 3) array
-        The centres at the end (R).
-    time : float
-        Time reached (τ).
-    steps : int
-        Steps done.
-    stopped : {"duration", "plateau"}
-        Why the run ended.
-    seed : int
-        Seed of the dynamics.
-    dt : float
-        Time step (τ).
-    trajectory : Path
-        The run's trajectory.gsd.
-    """
-
-    rows: list[list[float]]
-    labels: np.ndarray
-    setup: dict[str, Any]
-    positions: np.ndarray
-    time: float
-    steps: int
-    stopped: str
-    seed: int
-    dt: float
-    trajectory: Path
-
-    @property
-    def data(self) -> np.ndarray:
-        """The rows as an (n, 7) float array."""
-        return np.asarray(self.rows, dtype=float)
 
 
 def run_identity(
@@ -189,6 +145,7 @@ def evolve(
             options.plateau_factor,
             bootstrap=max(options.bootstrap, PLATEAU_BOOTSTRAP),
             seed=seed,
+            decay_start=options.decay_start,
         ):
             stopped = "plateau"
             return True
@@ -250,7 +207,7 @@ def run_fusion(
 ) -> dict[str, Any]:
     """Simulate the fusion of two droplets and fit the decay of their aspect ratio.
 
-    The protocol is described in :mod:`activetissue.assays.fusion`.
+    The assay is described in :mod:`activetissue.assays.fusion`.
 
     Parameters
     ----------

@@ -23,8 +23,8 @@ from activetissue.paper import fusion_values
 
 if TYPE_CHECKING:
     from activetissue.analysis.tensiometry import RelaxationFit, SimulationUnits
-    from activetissue.assays.fusion.measurement import FusionMeasurement
-    from activetissue.assays.fusion.run import FusionRecord
+    from activetissue.assays.fusion.measure import FusionMeasurement
+    from activetissue.assays.fusion.record import FusionRecord
     from activetissue.model.parameters import ModelParameters
 
 PAPER_FUSION = fusion_values()
@@ -49,20 +49,24 @@ def write_table(out: Path, rows: list[list[float]]) -> None:
 
 def draw_snapshot(path: Path, positions: np.ndarray, labels: np.ndarray, time: float) -> None:
     """The pair's centres, coloured by droplet, with their hull and its axes (R)."""
+    from activetissue.plots import save_figure
     from activetissue.plots.assays import plot_hull_snapshot
 
-    plot_hull_snapshot(positions, path, hull=hull_aspect_ratio(positions), labels=labels,
-                       title=f"fusion, t = {time:g} τ")  # fmt: skip
+    fig = plot_hull_snapshot(positions, hull=hull_aspect_ratio(positions), labels=labels,
+                             title=f"fusion, t = {time:g} τ")  # fmt: skip
+    save_figure(fig, path, dpi=120)
 
 
 def draw_aspect_ratio(
     path: Path, data: np.ndarray, fit3: RelaxationFit, fit2: RelaxationFit, title: str
 ) -> None:
     """The hull's AR and its projection's against time, with their fits."""
+    from activetissue.plots import save_figure
     from activetissue.plots.assays import plot_aspect_ratio
 
-    plot_aspect_ratio(data[:, 0], data[:, 1], path, fit=fit3, aspect_ratio_2d=data[:, 4],
-                      fit_2d=fit2, title=title)  # fmt: skip
+    fig = plot_aspect_ratio(data[:, 0], data[:, 1], fit=fit3, aspect_ratio_2d=data[:, 4],
+                            fit_2d=fit2, title=title)  # fmt: skip
+    save_figure(fig, path, dpi=120)
 
 
 def recorded_options(options: FusionOptions, *, resume: bool, quiet: bool) -> dict[str, Any]:

@@ -2,9 +2,11 @@
 
 :func:`~activetissue.assays.compression.run_compression` on balls carved from a packing
 (round from the start) under :func:`stage_options`, or the runs in ``compression_runs``; a
-run already made under the same protocol is kept (:func:`reusable`). Each is analysed by
-:func:`~activetissue.assays.compression.analyze_compression_run`, then mean ± standard
-deviation over seeds (:func:`~activetissue.assays.compression.combine_seeds`).
+run already made under the same options is kept (:func:`reusable`). Each run's measurement
+is the assay's own, read back from the ``summary.json`` it wrote (:func:`measured_run`: its
+physical values in the run's units, their errors included); ``force.csv`` is read only for
+the figure's force curve. Then mean ± standard deviation over seeds
+(:func:`~activetissue.analysis.compression.combine_seeds`).
 """
 
 from __future__ import annotations
@@ -15,98 +17,110 @@ from typing import Any
 import numpy as np
 
 from activetissue.assays.compression.options import CompressionOptions
+from activetissue.errors import UserError
 from activetissue.paper import paper_values
-from activetissue.reproduce import cache
-from activetissue.reproduce.claims import (
-    Claim,
-    against,
-    agree_text,
-    agreement,
-    fmt,
-    row,
-    stage_rows,
-)
+from activetissue.reproduce.cache import run_matches, run_summary
+from activetissue.reproduce.claims import Answer, Claim, against, agree_text, agreement, fmt
 from activetissue.reproduce.context import Context
+from activetissue.reproduce.measure import fit_parameters
 from activetissue.reproduce.sizes import DT
 
 NAME = "compression"
+BOOTSTRAP = 30
+"""Block-bootstrap refits of each run's relaxation fit (the errors of a single run)."""
+RECORD_KEYS = frozenset(
+    {
+        "protocol",
+        "status",
+        "seed",
+        "dt",
+        "parameters",
+        "reading",
+        "preset",
+        "options",
+        "droplet",
+        "units",
+        "setup",
+        "paper",
+        "files",
+        "force_balance",
+        "plates",
+        "geometry",
+    }
+)
+"""The keys of a run's ``summary.json`` that record the run rather than measure it; the
+others are the assay's measurements (τ_r, F_eq, R1–R3, γ, E, the fits)."""
 
 
-def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
+def work(sizes: dict[str, Any], opts: dict[str, Any]) -> float:
     """Estimated cost in cell-steps (none for existing runs)."""
-    return 0.0 if opts.get("runs") else s["seeds"] * s["cells"] * (s["hold_time"] + 5) / DT
+    if opts.get("runs"):
+        return 0.0
+    return sizes["seeds"] * sizes["cells"] * (sizes["hold_time"] + 5) / DT
 
 
-def stage_options(s: dict[str, Any]) -> CompressionOptions:
-    """The stage's protocol from its sizes: the hold, the output interval, no bootstrap."""
+def stage_options(sizes: dict[str, Any]) -> CompressionOptions:
+    """The assay's options from the stage's sizes: the hold, the output interval, and the
+    relaxation fit's bootstrap (:data:`BOOTSTRAP`)."""
     return CompressionOptions.from_overrides(
-        {"hold_time": s["hold_time"], "output_every": s["output_every"], "bootstrap": 0}
+        {
+            "hold_time": sizes["hold_time"],
+            "output_every": sizes["output_every"],
+            "bootstrap": BOOTSTRAP,
+        }
     )
 
 
-def reusable(d: Path, options: CompressionOptions, seed: int, cells: int) -> bool:
-    """Whether ``d`` holds a complete run of this protocol, seed and droplet size (also one
-    an older version wrote: :func:`~activetissue.reproduce.cache.run_matches`)."""
+def reusable(run_dir: Path, options: CompressionOptions, seed: int, cells: int) -> bool:
+    """Whether ``run_dir`` holds a complete run of these options, seed and droplet size
+    (also one an older version wrote: :func:`~activetissue.reproduce.cache.run_matches`)."""
     want = {"hold_time": options.hold_time, "closing": options.closing}
-    return cache.run_matches(d, {**want, "seed": seed, "cells": cells})
+    return run_matches(run_dir, {**want, "seed": seed, "cells": cells})
 
 
-def _simulate(ctx: Context, s: dict[str, Any]) -> list[Path]:
+def _simulate(ctx: Context, sizes: dict[str, Any]) -> list[Path]:
     """One tensiometer run per seed in DIR/compression/seed<k>/ (kept when it matches)."""
     from activetissue.assays.compression import run_compression
 
-    options = stage_options(s)
+    options = stage_options(sizes)
+    cells = sizes["cells"]
     dirs = []
-    for k in range(s["seeds"]):
+    for k in range(sizes["seeds"]):
         seed = ctx.seed + k
-        d = ctx.out / "compression" / f"seed{seed}"
-        if not reusable(d, options, seed, s["cells"]):
-            drop = ctx.droplet(s["cells"], seed, shape="ball")  # round from the start
+        run_dir = ctx.out / "compression" / f"seed{seed}"
+        if not reusable(run_dir, options, seed, cells):
+            droplet = ctx.droplet(cells, seed, shape="ball")  # round from the start
             last = {"t": 0.0}
 
-            def prog(t: float, _n: float, _s: dict[str, Any], last=last, seed=seed) -> None:
-                ctx.tracker.add(
-                    s["cells"] * (t - last["t"]) / DT, message=f"compression seed {seed}"
-                )
+            def progress(
+                t: float, _total: float, _status: dict[str, Any], last=last, seed=seed
+            ) -> None:
+                ctx.tracker.add(cells * (t - last["t"]) / DT, message=f"compression seed {seed}")
                 last["t"] = t
 
             run_compression(
-                drop, d, options, parameters=ctx.params, seed=seed, progress=prog, quiet=True
+                droplet,
+                run_dir,
+                options,
+                parameters=ctx.params,
+                seed=seed,
+                progress=progress,
+                quiet=True,
             )
         else:
-            ctx.tracker.add(s["cells"] * (s["hold_time"] + 5) / DT)
-        dirs.append(d)
+            ctx.tracker.add(cells * (sizes["hold_time"] + 5) / DT)
+        dirs.append(run_dir)
     return dirs
 
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
-    """Each run analysed (with its force curve for the figure), and the seeds combined."""
-    from activetissue.assays.compression import analyze_compression_run, combine_seeds
+    """Each run's measurement (with its force curve for the figure), and the seeds combined."""
+    from activetissue.analysis.compression import combine_seeds
 
     dirs = [Path(d) for d in opts.get("runs") or []]
     if not dirs:
         dirs = _simulate(ctx, opts["sizes"])
-    runs = []
-    for d in dirs:
-        r = analyze_compression_run(d, units=ctx.units, bootstrap=30)
-        fit = r.pop("_fit")
-        r["curve"] = force_curve(d, r["stop_time"])
-        r["single_fit"] = {
-            "t0": fit.t0,
-            "plateau": fit.plateau,
-            "amplitude": fit.amplitude,
-            "tau": fit.tau,
-            "converged": fit.converged,
-        }
-        geo = r.pop("geometry", None) or {}
-        r["contacts"] = {
-            "top_mean": geo.get("contacts_top_mean"),
-            "lost": geo.get("contact_layer_fallback", []),
-            "profile_z": geo.get("profile_z"),
-            "profile_r": geo.get("profile_r"),
-            "bottom_mean": geo.get("contacts_bottom_mean"),
-        }
-        runs.append(r)
+    runs = [measured_run(run_dir) for run_dir in dirs]
     combined = combine_seeds(runs)
     combined["contacts_top_mean"] = [r["contacts"]["top_mean"] for r in runs]
     combined["contacts_bottom_mean"] = [r["contacts"]["bottom_mean"] for r in runs]
@@ -116,228 +130,336 @@ def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     return {"runs": runs, "combined": combined, "sources": [str(d) for d in dirs]}
 
 
-def force_curve(d: Path, t_stop: float, points: int = 600) -> dict[str, list[float]]:
-    """The force curve for the figure: means over log-spaced bins of the time since the stop."""
+def measured_run(run_dir: Path) -> dict[str, Any]:
+    """The assay's measurement of the run in ``run_dir``, as its ``summary.json`` records it.
+
+    Beside the measurements (:data:`RECORD_KEYS` are the record's other keys): the run's
+    record (seed, cells, parameters, hold, strain, closing, stop time, units, status), the
+    single fit's parameters and the contacts of the plateau geometry, and the force curve
+    for the figure (:func:`force_curve`, from ``force.csv``).
+    """
     import pandas as pd
 
-    tab = pd.read_csv(d / "force.csv")
-    t, f = tab["time"].to_numpy(float), tab["force_top"].to_numpy(float)
-    x = t - t_stop
-    keep = x > 0
-    x, f = x[keep], f[keep]
-    if len(x) == 0:
-        return {"time": [], "force": [], "stop_time": t_stop}
-    edges = np.unique(np.geomspace(x.min(), x.max() * (1 + 1e-9), points))
-    idx = np.digitize(x, edges)
-    counts = np.bincount(idx, minlength=len(edges) + 1)
-    sums_t = np.bincount(idx, weights=x, minlength=len(edges) + 1)
-    sums_f = np.bincount(idx, weights=f, minlength=len(edges) + 1)
-    ok = counts > 0
+    from activetissue.assays.compression import recorded_options
+
+    summary = run_summary(run_dir)
+    if summary is None:
+        raise UserError(f"{run_dir}: no summary.json (not a finished compression run)")
+    if "relaxation_time" not in summary:
+        raise UserError(
+            f"{run_dir}: its summary.json holds no measurement (status {summary.get('status')})"
+        )
+    options = recorded_options(summary)
+    setup = summary.get("setup") or {}
+    geometry = summary.get("geometry") or {}
+    fit = summary.get("fit") or {}
+    table = pd.read_csv(run_dir / "force.csv")
+    stop = setup.get("stop_time")
     return {
-        "time": (sums_t[ok] / counts[ok] + t_stop).tolist(),
-        "force": (sums_f[ok] / counts[ok]).tolist(),
+        "source": str(run_dir),
+        "closing": options.closing,
+        "force_balance": summary.get("force_balance") or {},
+        "seed": summary.get("seed"),
+        "cells": (summary.get("droplet") or {}).get("cells"),
+        "parameters": summary.get("parameters"),
+        "hold_time": options.hold_time,
+        "strain": options.strain,
+        "stop_time": stop,
+        "duration": float(table["time"].iloc[-1]),
+        "units": summary.get("units"),
+        "status": summary.get("status"),
+        **{key: value for key, value in summary.items() if key not in RECORD_KEYS},
+        "curve": force_curve(table, stop),
+        "single_fit": fit_parameters(fit),
+        "contacts": {
+            "top_mean": geometry.get("contacts_top_mean"),
+            "lost": geometry.get("contact_layer_fallback", []),
+            "profile_z": geometry.get("profile_z"),
+            "profile_r": geometry.get("profile_r"),
+            "bottom_mean": geometry.get("contacts_bottom_mean"),
+        },
+    }
+
+
+def force_curve(table: Any, t_stop: float, points: int = 600) -> dict[str, list[float]]:
+    """The force curve for the figure: means over log-spaced bins of the time since the stop.
+
+    ``table`` is the run's ``force.csv`` (a DataFrame with ``time`` and ``force_top``).
+    """
+    t, force = table["time"].to_numpy(float), table["force_top"].to_numpy(float)
+    since = t - t_stop
+    keep = since > 0
+    since, force = since[keep], force[keep]
+    if len(since) == 0:
+        return {"time": [], "force": [], "stop_time": t_stop}
+    edges = np.unique(np.geomspace(since.min(), since.max() * (1 + 1e-9), points))
+    bins = np.digitize(since, edges)
+    counts = np.bincount(bins, minlength=len(edges) + 1)
+    sums_t = np.bincount(bins, weights=since, minlength=len(edges) + 1)
+    sums_f = np.bincount(bins, weights=force, minlength=len(edges) + 1)
+    filled = counts > 0
+    return {
+        "time": (sums_t[filled] / counts[filled] + t_stop).tolist(),
+        "force": (sums_f[filled] / counts[filled]).tolist(),
         "stop_time": t_stop,
     }
 
 
-# -- rows ---------------------------------------------------------------------------------
+# -- claims and answers -------------------------------------------------------------------
 def _paper() -> dict[str, Any]:
-    pv = paper_values()
-    exp = pv["experiment"]["ectoderm"]
-    cs = pv["simulation"]["compression"]
-    bf = pv["simulation"]["best_fit"]["ectoderm"]
-    tr = cs["relaxation_time"]
+    values = paper_values()
+    experiment = values["experiment"]["ectoderm"]
+    simulation = values["simulation"]["compression"]
+    best_fit = values["simulation"]["best_fit"]["ectoderm"]
+    relaxation = simulation["relaxation_time"]
+    minute = best_fit["time_unit_s"] / 60
     return {
-        "cs": cs,
-        "tmin": (tr["value"] * bf["time_unit_s"] / 60, tr["error"] * bf["time_unit_s"] / 60),
-        "tst": exp["tst_relaxation_min"],
-        "gamma": exp["surface_tension_dyn_per_cm"],
-        "young": exp["young_modulus_Pa"],
+        "simulation": simulation,
+        "tau_r_min": (relaxation["value"] * minute, relaxation["error"] * minute),
+        "tst": experiment["tst_relaxation_min"],
+        "gamma": experiment["surface_tension_dyn_per_cm"],
+        "young": experiment["young_modulus_Pa"],
     }
 
 
+GAMMA_FORMS = {
+    "compression.gamma_simulation_form": "surface_tension",
+    "compression.gamma_experimental_form": "surface_tension_equatorial",
+    "compression.gamma_R3_alternative": "surface_tension_R3",
+}
+"""The claims of γ by the forms of Laplace's law, and the measurement of each."""
+
+
 def claims() -> list[Claim]:
-    """The stage's claims: τ_r, one or two exponentials, plateau, F_eq, R1–R3, γ, E."""
-    p = _paper()
-    cs, tr, tmin = p["cs"], p["cs"]["relaxation_time"], p["tmin"]
-    g = fmt(p["gamma"]["value"], p["gamma"]["error"])
+    """The stage's claims: τ_r, one or two exponentials, plateau, F_eq, R1–R3, γ in three
+    forms, the plates' balance, the plates' γ against the slab's, E."""
+    paper = _paper()
+    simulation, relaxation = paper["simulation"], paper["simulation"]["relaxation_time"]
+    tau_min = paper["tau_r_min"]
+    gamma = fmt(paper["gamma"]["value"], paper["gamma"]["error"])
     return [
-        (
+        Claim(
+            "compression.tau_r",
             "τ_r, exp + const (min)",
-            f"{tr['value']:g} ± {tr['error']:g} τ = {tmin[0]:.2g} ± {tmin[1]:.2g}",
-            fmt(p["tst"]["value"], p["tst"]["error"]),
+            f"{relaxation['value']:g} ± {relaxation['error']:g} τ = "
+            f"{tau_min[0]:.2g} ± {tau_min[1]:.2g}",
+            fmt(paper["tst"]["value"], paper["tst"]["error"]),
         ),
-        (
+        Claim(
+            "compression.two_exponentials",
             "two exponentials (if ΔAIC > 10): τ_fast, τ_slow (τ)",
             "single exponential",
             "single exponential",
         ),
-        ("force plateau reached (criterion in notes)", f"yes ({cs['hold_time']:g} τ hold)", "yes"),
-        ("F_eq (K·R)", f"{cs['F_eq']:g}", "—"),
-        ("R1, R2, R3 (R)", f"{cs['R1']:g}, {cs['R2']:g}, {cs['R3']:g}", "—"),
-        (
-            "γ, simulation form F/(πR3²) = γ(1/R1+1/R2) (dyn/cm)",
-            f"{cs['surface_tension_dyn_per_cm']:g}",
-            g,
+        Claim(
+            "compression.plateau",
+            "force plateau reached (criterion in notes)",
+            f"yes ({simulation['hold_time']:g} τ hold)",
+            "yes",
         ),
-        (
+        Claim("compression.F_eq", "F_eq (K·R)", f"{simulation['F_eq']:g}", "—"),
+        Claim(
+            "compression.R1_R2_R3",
+            "R1, R2, R3 (R)",
+            f"{simulation['R1']:g}, {simulation['R2']:g}, {simulation['R3']:g}",
+            "—",
+        ),
+        Claim(
+            "compression.gamma_simulation_form",
+            "γ, simulation form F/(πR3²) = γ(1/R1+1/R2) (dyn/cm)",
+            f"{simulation['surface_tension_dyn_per_cm']:g}",
+            gamma,
+        ),
+        Claim(
+            "compression.gamma_experimental_form",
             "γ, experimental form F/(πR1²) = γ(1/R2−1/R1) (dyn/cm)",
             "— (R2 > R1: undefined)",
-            g,
+            gamma,
         ),
-        ("γ, R3 alternative R1 = R2 = R_max (dyn/cm)", "—", g),
-        (
+        Claim(
+            "compression.gamma_R3_alternative",
+            "γ, R3 alternative R1 = R2 = R_max (dyn/cm)",
+            "—",
+            gamma,
+        ),
+        Claim(
+            "compression.plates_balance",
+            "the plates' forces balance on the plateau (K·R)",
+            "— (not reported)",
+            "—",
+        ),
+        Claim("compression.gamma_plates_slab", "γ from the plates = γ of the slab (K)", "—", "—"),
+        Claim(
+            "compression.gamma_cap_slab",
+            "γ from the plates, R3 from the squeeze's cap, = γ of the slab (K)",
+            "—",
+            "—",
+        ),
+        Claim(
+            "compression.young_modulus",
             "Young's modulus, Hertz at 10 % strain (Pa)",
             "—",
-            fmt(p["young"]["value"], p["young"]["error"]),
+            fmt(paper["young"]["value"], paper["young"]["error"]),
         ),
     ]
 
 
-def rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
-    """The stage's rows of the table (the plates' rows need the tension stage too)."""
-    return stage_rows(summary, NAME, claims(), _rows)
-
-
-def _rows(res: dict[str, Any], cl: list[Claim], summary: dict[str, Any]) -> list[dict[str, Any]]:
-    p = _paper()
-    c = res["combined"]
-    out = _relaxation_rows(c, cl, p)
-    out += _gamma_rows(c, cl[5:8], p)
-    out += plate_rows(c, summary["stages"].get("tension", {}))
-    q = c["young_modulus"]
-    qp = q.get("physical") or {}
-    ag = against("experiment", qp.get("value"), qp.get("error"), *_ve(p["young"]))
-    text = (
-        f"{fmt(q['value'], q['error'])} K/R = {fmt(qp.get('value'), qp.get('error'))}"
-        if q["value"] is not None
-        else "not computed"
+def answers(result: dict[str, Any], summary: dict[str, Any]) -> dict[str, Answer]:
+    """The seeds' combined measurements for each claim (the plates' γ against the slab's
+    needs the tension stage too)."""
+    paper = _paper()
+    combined = result["combined"]
+    out = _relaxation_answers(combined, paper)
+    out |= _gamma_answers(combined, paper)
+    out |= plate_answers(combined, summary["stages"].get("tension", {}))
+    modulus = combined["young_modulus"]
+    physical = modulus.get("physical") or {}
+    agrees = against(
+        "experiment", physical.get("value"), physical.get("error"), *_value_error(paper["young"])
     )
-    out.append(row(NAME, *cl[8], text, ag, {"activetissue": qp, "sim": q}))
+    if modulus["value"] is not None:
+        text = (
+            f"{fmt(modulus['value'], modulus['error'])} K/R = "
+            f"{fmt(physical.get('value'), physical.get('error'))}"
+        )
+    else:
+        text = "not computed"
+    values = {"activetissue": physical, "sim": modulus}
+    out["compression.young_modulus"] = Answer(text, agrees, values)
     return out
 
 
-def _ve(q: dict[str, Any]) -> tuple[Any, Any]:
-    return q["value"], q["error"]
+def _value_error(quantity: dict[str, Any]) -> tuple[Any, Any]:
+    return quantity["value"], quantity["error"]
 
 
-def _relaxation_rows(c: dict[str, Any], cl: list[Claim], p: dict[str, Any]) -> list[dict]:
+def _relaxation_answers(combined: dict[str, Any], paper: dict[str, Any]) -> dict[str, Answer]:
     """τ_r, one or two exponentials, the plateau, F_eq and R1–R3."""
-    cs = p["cs"]
-    n = c["runs"]
-    q = c["relaxation_time"]
-    qp = q.get("physical") or {}
-    ag, _ = agree_text(
+    simulation = paper["simulation"]
+    runs = combined["runs"]
+    tau = combined["relaxation_time"]
+    physical = tau.get("physical") or {}
+    value, error = physical.get("value"), physical.get("error")
+    agrees, _ = agree_text(
         [
-            ("experiment", agreement(qp.get("value"), qp.get("error"), *_ve(p["tst"]))),
-            ("paper", agreement(qp.get("value"), qp.get("error"), *p["tmin"])),
+            ("experiment", agreement(value, error, *_value_error(paper["tst"]))),
+            ("paper", agreement(value, error, *paper["tau_r_min"])),
         ]
     )
-    text = f"{fmt(q['value'], q['error'])} τ = {fmt(qp.get('value'), qp.get('error'))} "
-    out = [row(NAME, *cl[0], text + f"(n = {q['n']})", ag, {"activetissue": qp, "sim": q})]
-    pref = c["preferred_model"]
-    nd = sum(m == "double" for m in pref)
-    qf, qs = c["relaxation_time_fast"], c["relaxation_time_slow"]
+    text = f"{fmt(tau['value'], tau['error'])} τ = {fmt(value, error)} (n = {tau['n']})"
+    out = {
+        "compression.tau_r": Answer(text, agrees, {"activetissue": physical, "sim": tau}),
+    }
+    preferred = combined["preferred_model"]
+    doubles = sum(model == "double" for model in preferred)
+    fast, slow = combined["relaxation_time_fast"], combined["relaxation_time_slow"]
     text = (
-        f"double preferred in {nd}/{n}: τ_fast {fmt(qf['value'], qf['error'])}, "
-        f"τ_slow {fmt(qs['value'], qs['error'])}"
+        f"double preferred in {doubles}/{runs}: τ_fast {fmt(fast['value'], fast['error'])}, "
+        f"τ_slow {fmt(slow['value'], slow['error'])}"
     )
-    ag = "yes" if nd == 0 else f"no ({nd}/{n} double)"
-    out.append(row(NAME, *cl[1], text, ag, {"fast": qf, "slow": qs, "preferred": pref}))
-    reached = c["plateau_reached"]
-    ag = "yes" if reached == n else f"no ({reached}/{n})"
-    out.append(row(NAME, *cl[2], f"{reached}/{n} runs", ag, {"reached": reached, "runs": n}))
-    q = c["F_eq"]
-    ag = against("paper", q["value"], q["error"], cs["F_eq"])
-    tops = [x for x in c["contacts_top_mean"] if x is not None]
-    lost = sum(bool(x) for x in c["contact_lost"])
+    agrees = "yes" if doubles == 0 else f"no ({doubles}/{runs} double)"
+    values = {"fast": fast, "slow": slow, "preferred": preferred}
+    out["compression.two_exponentials"] = Answer(text, agrees, values)
+    reached = combined["plateau_reached"]
+    agrees = "yes" if reached == runs else f"no ({reached}/{runs})"
+    out["compression.plateau"] = Answer(
+        f"{reached}/{runs} runs", agrees, {"reached": reached, "runs": runs}
+    )
+    force = combined["F_eq"]
+    agrees = against("paper", force["value"], force["error"], simulation["F_eq"])
+    tops = [x for x in combined["contacts_top_mean"] if x is not None]
+    lost = sum(bool(x) for x in combined["contact_lost"])
     contact = f"; {np.mean(tops):.2g} cells touch the upper plate on average" if tops else ""
     if lost:
-        contact += f", a plate untouched in the hold's second half in {lost}/{n} runs"
-    values = {"activetissue": q, "contacts_top_mean": tops, "contact_lost": lost}
-    out.append(row(NAME, *cl[3], fmt(q["value"], q["error"]) + contact, ag, values))
-    r1, r2, r3 = c["R1"], c["R2"], c["R3"]
-    fitted = c["r1_r2_fitted"]
+        contact += f", a plate untouched in the hold's second half in {lost}/{runs} runs"
+    values = {"activetissue": force, "contacts_top_mean": tops, "contact_lost": lost}
+    out["compression.F_eq"] = Answer(fmt(force["value"], force["error"]) + contact, agrees, values)
+    r1, r2, r3 = combined["R1"], combined["R2"], combined["R3"]
+    fitted = combined["r1_r2_fitted"]
     text = (
         f"{fmt(r1['value'], r1['error'])}, {fmt(r2['value'], r2['error'])}, "
         f"{fmt(r3['value'], r3['error'])}"
     )
-    if fitted < n:
-        text += f" (R1, R2 fitted in {fitted}/{n})"
-    ag = against("paper R3", r3["value"], r3["error"], cs["R3"])
-    out.append(row(NAME, *cl[4], text, ag, {"R1": r1, "R2": r2, "R3": r3}))
+    if fitted < runs:
+        text += f" (R1, R2 fitted in {fitted}/{runs})"
+    agrees = against("paper R3", r3["value"], r3["error"], simulation["R3"])
+    out["compression.R1_R2_R3"] = Answer(text, agrees, {"R1": r1, "R2": r2, "R3": r3})
     return out
 
 
-def _gamma_rows(c: dict[str, Any], cl: list[Claim], p: dict[str, Any]) -> list[dict]:
+def _gamma_answers(combined: dict[str, Any], paper: dict[str, Any]) -> dict[str, Answer]:
     """γ in the simulation's form, the experiment's and the R3 alternative."""
-    n = c["runs"]
-    out = []
-    keys = ("surface_tension", "surface_tension_equatorial", "surface_tension_R3")
-    for (claim, paper, experiment), key in zip(cl, keys, strict=True):
-        q = c[key]
-        qp = q.get("physical") or {}
-        parts = [("experiment", agreement(qp.get("value"), qp.get("error"), *_ve(p["gamma"])))]
+    runs = combined["runs"]
+    out = {}
+    for claim_id, key in GAMMA_FORMS.items():
+        gamma = combined[key]
+        physical = gamma.get("physical") or {}
+        value, error = physical.get("value"), physical.get("error")
+        parts = [("experiment", agreement(value, error, *_value_error(paper["gamma"])))]
         if key == "surface_tension":
-            ref = p["cs"]["surface_tension_dyn_per_cm"]
-            parts.append(("paper", agreement(qp.get("value"), qp.get("error"), ref)))
-        ag, _ = agree_text(parts)
-        if q["value"] is None:
-            notes = [x.removeprefix("not computed: ") for x in q.get("notes") or []]
-            note = f"in {n}/{n} runs; " + "; ".join(notes) if notes else "in every run"
-            text = f"not computed: {note}"
-            out.append(row(NAME, claim, paper, experiment, text, "—", {"activetissue": q}))
+            reference = paper["simulation"]["surface_tension_dyn_per_cm"]
+            parts.append(("paper", agreement(value, error, reference)))
+        agrees, _ = agree_text(parts)
+        if gamma["value"] is None:
+            notes = [x.removeprefix("not computed: ") for x in gamma.get("notes") or []]
+            note = f"in {runs}/{runs} runs; " + "; ".join(notes) if notes else "in every run"
+            out[claim_id] = Answer(f"not computed: {note}", "—", {"activetissue": gamma})
         else:
             text = (
-                f"{fmt(q['value'], q['error'])} K = "
-                f"{fmt(qp.get('value'), qp.get('error'))} (n = {q['n']})"
+                f"{fmt(gamma['value'], gamma['error'])} K = {fmt(value, error)} (n = {gamma['n']})"
             )
-            values = {"activetissue": qp, "sim": q}
-            out.append(row(NAME, claim, paper, experiment, text, ag, values))
+            out[claim_id] = Answer(text, agrees, {"activetissue": physical, "sim": gamma})
     return out
 
 
-def plate_rows(c: dict[str, Any], te: dict[str, Any]) -> list[dict[str, Any]]:
-    """Rows of the plates' force balance and of γ from the plates against the slab's."""
-    rows = []
-    balances = [b for b in c.get("force_balance") or [] if b.get("balanced") is not None]
-    n = len(balances)
-    closing = ", ".join(c.get("closing") or ["top"])
-    claim = ("the plates' forces balance on the plateau (K·R)", "— (not reported)", "—")
-    if n:
-        ok = sum(bool(b["balanced"]) for b in balances)
+def _against_slab(plates: dict[str, Any], slab: dict[str, Any]) -> Answer:
+    """The plates' γ against the slab's: both, their ratio, and whether they agree."""
+    agrees = agreement(plates["value"], plates.get("error"), slab["value"], slab.get("error"))
+    plates_text = fmt(plates["value"], plates.get("error"))
+    slab_text = fmt(slab["value"], slab.get("error"))
+    text = f"plates {plates_text}, slab {slab_text}: ratio {plates['value'] / slab['value']:.2g}"
+    return Answer(text, agrees[1], {"plates": plates, "slab": slab})
+
+
+def plate_answers(combined: dict[str, Any], tension: dict[str, Any]) -> dict[str, Answer]:
+    """The plates' force balance, and γ from the plates against the slab's (``tension`` is
+    the tension stage's record)."""
+    out = {}
+    balances = [
+        b for b in combined.get("force_balance") or [] if b and b.get("balanced") is not None
+    ]
+    runs = len(balances)
+    closing = ", ".join(combined.get("closing") or ["top"])
+    if runs:
+        balanced = sum(bool(b["balanced"]) for b in balances)
         top = np.mean([b["top"]["value"] for b in balances])
         bottom = np.mean([b["bottom"]["value"] for b in balances])
-        bots = [x for x in c.get("contacts_bottom_mean") or [] if x is not None]
-        cells = f"; {np.mean(bots):.2g} cells touch the lower plate" if bots else ""
+        bottoms = [x for x in combined.get("contacts_bottom_mean") or [] if x is not None]
+        cells = f"; {np.mean(bottoms):.2g} cells touch the lower plate" if bottoms else ""
         text = (
-            f"{ok}/{n} runs within 3 SE; top {top:.3g}, bottom {bottom:.3g} "
+            f"{balanced}/{runs} runs within 3 SE; top {top:.3g}, bottom {bottom:.3g} "
             f"(closing: {closing}){cells}"
         )
-        rows.append(row(NAME, *claim, text, "yes" if ok == n else "no", {}))
+        agrees = "yes" if balanced == runs else "no"
+        out["compression.plates_balance"] = Answer(text, agrees, {})
     else:
-        rows.append(row(NAME, *claim, "not measured", "—", {}))
-    claim = ("γ from the plates = γ of the slab (K)", "—", "—")
-    q = c.get("surface_tension") or {}
-    slab = (te.get("result") or {}).get("surface_tension") if te.get("status") == "ok" else None
-    if q.get("value") is not None and slab and slab.get("value") is not None:
-        ag = agreement(q["value"], q.get("error"), slab["value"], slab.get("error"))
-        plates, slab_text = fmt(q["value"], q.get("error")), fmt(slab["value"], slab.get("error"))
-        text = f"plates {plates}, slab {slab_text}: ratio {q['value'] / slab['value']:.2g}"
-        rows.append(row(NAME, *claim, text, ag[1], {"plates": q, "slab": slab}))
+        out["compression.plates_balance"] = Answer("not measured", "—", {})
+    tension_result = tension.get("result") or {}
+    slab = tension_result.get("surface_tension") if tension.get("status") == "ok" else None
+    has_slab = bool(slab) and slab.get("value") is not None
+    plates = combined.get("surface_tension") or {}
+    if plates.get("value") is not None and has_slab:
+        out["compression.gamma_plates_slab"] = _against_slab(plates, slab)
     else:
         text = "needs both the tension and compression stages"
-        rows.append(row(NAME, *claim, text, "—", {}))
-    claim = ("γ from the plates, R3 from the squeeze's cap, = γ of the slab (K)", "—", "—")
-    q = c.get("surface_tension_cap") or {}
-    if q.get("value") is not None and slab and slab.get("value") is not None:
-        ag = agreement(q["value"], q.get("error"), slab["value"], slab.get("error"))
-        plates, slab_text = fmt(q["value"], q.get("error")), fmt(slab["value"], slab.get("error"))
-        text = f"plates {plates}, slab {slab_text}: ratio {q['value'] / slab['value']:.2g}"
-        rows.append(row(NAME, *claim, text, ag[1], {"plates": q, "slab": slab}))
-    elif "surface_tension_cap" not in c:
-        rows.append(row(NAME, *claim, "not in this run's record (made before it)", "—", {}))
+        out["compression.gamma_plates_slab"] = Answer(text, "—", {})
+    cap = combined.get("surface_tension_cap") or {}
+    if cap.get("value") is not None and has_slab:
+        out["compression.gamma_cap_slab"] = _against_slab(cap, slab)
+    elif "surface_tension_cap" not in combined:
+        text = "not in this run's record (made before it)"
+        out["compression.gamma_cap_slab"] = Answer(text, "—", {})
     else:
         text = "needs both the tension and compression stages, and a fitted R1"
-        rows.append(row(NAME, *claim, text, "—", {}))
-    return rows
+        out["compression.gamma_cap_slab"] = Answer(text, "—", {})
+    return out

@@ -6,8 +6,8 @@ droplet and seed). A point that blows up is a result of the slice (its D and φ 
 The points run on the sweep executor (:func:`activetissue.reproduce.measure.run_points`:
 in this process by default, on a dask cluster when the reproduction is given a scheduler)
 into ``DIR/phase/runs-*/``, so a run stopped midway resumes from its finished points. Each
-point runs as it always did: the stage's seed, the stored droplet of that seed and the
-slices' own values (p_t snapped to whole steps), not the sweeps' derived seeds.
+point runs on the stage's seed, from the stored droplet of that seed, at the slices' own
+values (p_t snapped to whole steps), not on the sweeps' derived seeds.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from activetissue.paper import paper_values
-from activetissue.reproduce.claims import Claim, fmt, row, stage_rows
+from activetissue.reproduce.claims import Answer, Claim, fmt
 from activetissue.reproduce.context import Context
 from activetissue.reproduce.measure import run_points, stage_spec
 from activetissue.reproduce.sizes import DT, snap
@@ -31,28 +31,30 @@ Point = tuple[float, float, float]
 """(Γ, σ, p_t) of a point, p_t snapped."""
 
 
-def work(s: dict[str, Any], opts: dict[str, Any]) -> float:
+def work(sizes: dict[str, Any], opts: dict[str, Any]) -> float:
     """Estimated cost in cell-steps."""
-    steps = s.get("duration", 0.0) / DT
-    n = len(s["active_force"]) * (len(s["persistence_time"]) + len(s["adhesion"]) - 1)
-    return n * s["cells"] * steps
+    steps = sizes.get("duration", 0.0) / DT
+    points = len(sizes["active_force"]) * (
+        len(sizes["persistence_time"]) + len(sizes["adhesion"]) - 1
+    )
+    return points * sizes["cells"] * steps
 
 
-def slices(ctx: Context, s: dict[str, Any]) -> dict[str, dict[str, Any]]:
+def slices(ctx: Context, sizes: dict[str, Any]) -> dict[str, dict[str, Any]]:
     """Each slice's σ values (x), its other axis (y, ``y_key``) and the value held fixed."""
     base = ctx.params
-    pts = [snap(p) for p in s["persistence_time"]]
+    persistence_times = [snap(p_t) for p_t in sizes["persistence_time"]]
     return {
         "sigma_pt": {
-            "x": list(s["active_force"]),
-            "y": pts,
+            "x": list(sizes["active_force"]),
+            "y": persistence_times,
             "x_key": "active_force",
             "y_key": "persistence_time",
             "fixed": {"adhesion": base.adhesion},
         },
         "sigma_gamma": {
-            "x": list(s["active_force"]),
-            "y": list(s["adhesion"]),
+            "x": list(sizes["active_force"]),
+            "y": list(sizes["adhesion"]),
             "x_key": "active_force",
             "y_key": "adhesion",
             "fixed": {"persistence_time": snap(base.persistence_time)},
@@ -60,80 +62,87 @@ def slices(ctx: Context, s: dict[str, Any]) -> dict[str, dict[str, Any]]:
     }
 
 
-def slice_point(sl: dict[str, Any], x: float, y: float) -> Point:
-    """The (Γ, σ, p_t) of the slice ``sl`` at σ = ``x`` and its other axis at ``y``."""
-    kw = {**sl["fixed"], sl["y_key"]: y}
-    return (kw["adhesion"], x, snap(kw["persistence_time"]))
+def slice_point(plane: dict[str, Any], x: float, y: float) -> Point:
+    """The (Γ, σ, p_t) of the slice ``plane`` at σ = ``x`` and its other axis at ``y``."""
+    values = {**plane["fixed"], plane["y_key"]: y}
+    return (values["adhesion"], x, snap(values["persistence_time"]))
 
 
-def design(ctx: Context, s: dict[str, Any]) -> list[Point]:
+def design(ctx: Context, sizes: dict[str, Any]) -> list[Point]:
     """Every distinct point of both slices (row by row), then the preset's."""
     base = ctx.params
     out = [
-        slice_point(sl, x, y) for sl in slices(ctx, s).values() for y in sl["y"] for x in sl["x"]
+        slice_point(plane, x, y)
+        for plane in slices(ctx, sizes).values()
+        for y in plane["y"]
+        for x in plane["x"]
     ]
     out.append((base.adhesion, base.active_force, snap(base.persistence_time)))
     return list(dict.fromkeys(out))
 
 
-def _result(r: dict[str, Any]) -> dict[str, Any]:
+def _result(row: dict[str, Any]) -> dict[str, Any]:
     """A point's D, φ and α (None when missing), or why it has none."""
-    if r["status"] != "ok":  # an unstable point is a result of the slice
-        return {"D": None, "phi": None, "status": f"{r['status']}: {r['reason']}"}
+    if row["status"] != "ok":  # an unstable point is a result of the slice
+        return {"D": None, "phi": None, "status": f"{row['status']}: {row['reason']}"}
 
-    def num(key: str) -> float | None:
-        v = r.get(key)
-        return None if v is None or not math.isfinite(v) else float(v)
+    def number(key: str) -> float | None:
+        value = row.get(key)
+        return None if value is None or not math.isfinite(value) else float(value)
 
     return {
-        "D": num("D"),
-        "D_upper_bound": num("D_upper_bound"),
-        "phi": num("phi"),
-        "alpha": num("alpha"),
+        "D": number("D"),
+        "D_upper_bound": number("D_upper_bound"),
+        "phi": number("phi"),
+        "alpha": number("alpha"),
         "status": "ok",
     }
 
 
 def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
     """D and φ over both slices (each point run once), the best fit and the arrested points."""
-    s = opts["sizes"]
+    sizes = opts["sizes"]
     base = ctx.params
-    keys = design(ctx, s)
+    keys = design(ctx, sizes)
     names = ("adhesion", "active_force", "persistence_time")
-    spec = stage_spec(ctx, NAME, [dict(zip(names, k, strict=True)) for k in keys], s, [ctx.seed])
+    points = [dict(zip(names, key, strict=True)) for key in keys]
+    spec = stage_spec(ctx, NAME, points, sizes, [ctx.seed])
 
     def label(task: Task) -> str:
-        g, x, p = keys[task.point]
-        return f"phase Γ {g:g} σ {x:g} p_t {p:g}"
+        adhesion, active_force, persistence_time = keys[task.point]
+        return f"phase Γ {adhesion:g} σ {active_force:g} p_t {persistence_time:g}"
 
-    done = {k: _result(r) for k, r in zip(keys, run_points(ctx, spec, label), strict=True)}
-    out = slices(ctx, s)
-    for sl in out.values():
-        grid = {o: np.full((len(sl["y"]), len(sl["x"])), np.nan) for o in ("D", "phi")}
-        for i, y in enumerate(sl["y"]):
-            for j, x in enumerate(sl["x"]):
-                r = done[slice_point(sl, x, y)]
-                for o, g in grid.items():
-                    g[i, j] = r[o] if r[o] is not None else np.nan
-        sl.update(D=grid["D"].tolist(), phi=grid["phi"].tolist())
+    done = {key: _result(row) for key, row in zip(keys, run_points(ctx, spec, label), strict=True)}
+    out = slices(ctx, sizes)
+    for plane in out.values():
+        grids = {o: np.full((len(plane["y"]), len(plane["x"])), np.nan) for o in ("D", "phi")}
+        for i, y in enumerate(plane["y"]):
+            for j, x in enumerate(plane["x"]):
+                point = done[slice_point(plane, x, y)]
+                for observable, grid in grids.items():
+                    value = point[observable]
+                    grid[i, j] = value if value is not None else np.nan
+        plane.update(D=grids["D"].tolist(), phi=grids["phi"].tolist())
     best = done[(base.adhesion, base.active_force, snap(base.persistence_time))]
-    jam = paper_values()["simulation"]["constraints"]["jamming_D"]
-    sp = out["sigma_pt"]
+    jamming_d = paper_values()["simulation"]["constraints"]["jamming_D"]
+    sigma_pt = out["sigma_pt"]
     arrested = []
-    for y in sp["y"]:
-        for x in sp["x"]:
-            r = done[slice_point(sp, x, y)]
+    for y in sigma_pt["y"]:
+        for x in sigma_pt["x"]:
+            point = done[slice_point(sigma_pt, x, y)]
             # D below the line, or not resolved with a bound below it (the cells stayed in
             # their cages): arrested either way.
-            d, bound = r.get("D"), r.get("D_upper_bound")
-            if (d is not None and d < jam) or (d is None and bound is not None and bound < jam):
+            d, bound = point.get("D"), point.get("D_upper_bound")
+            below = d is not None and d < jamming_d
+            caged = d is None and bound is not None and bound < jamming_d
+            if below or caged:
                 arrested.append(
                     {"active_force": x, "persistence_time": y, "D": d, "D_bound": bound}
                 )
     return {
         "slices": out,
         "best_fit": best,
-        "jamming_D": jam,
+        "jamming_D": jamming_d,
         "arrested": arrested,
         "points": len(done),
     }
@@ -141,46 +150,54 @@ def run(ctx: Context, opts: dict[str, Any]) -> dict[str, Any]:
 
 def claims() -> list[Claim]:
     """The stage's claims: the best fit is fluid, the jamming line lies below it."""
-    bf = paper_values()["simulation"]["best_fit"]["ectoderm"]
+    best_fit = paper_values()["simulation"]["best_fit"]["ectoderm"]
     return [
-        ("best fit in the fluid phase (D > 1e-4 R²/τ)", f"D = {bf['D']:g}", "—"),
-        ("jamming line (D = 1e-4) at lower σ or p_t than the best fit", "yes (Fig. 3B)", "—"),
+        Claim(
+            "phase.best_fit_fluid",
+            "best fit in the fluid phase (D > 1e-4 R²/τ)",
+            f"D = {best_fit['D']:g}",
+            "—",
+        ),
+        Claim(
+            "phase.jamming_line",
+            "jamming line (D = 1e-4) at lower σ or p_t than the best fit",
+            "yes (Fig. 3B)",
+            "—",
+        ),
     ]
 
 
-def rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
-    """The stage's rows of the table."""
-    return stage_rows(summary, NAME, claims(), _rows)
-
-
-def _rows(r: dict[str, Any], c: list[Claim], summary: dict[str, Any]) -> list[dict[str, Any]]:
-    d0 = r["best_fit"].get("D")
-    jam = r["jamming_D"]
-    if d0 is not None:
-        text, fluid = fmt(d0), "yes" if d0 > jam else "no"
+def answers(result: dict[str, Any], summary: dict[str, Any]) -> dict[str, Answer]:
+    """The best fit's D against the jamming line, and the arrested points of the slice."""
+    d_best = result["best_fit"].get("D")
+    jamming_d = result["jamming_D"]
+    if d_best is not None:
+        text, fluid = fmt(d_best), "yes" if d_best > jamming_d else "no"
     else:
-        bound = r["best_fit"].get("D_upper_bound")
+        bound = result["best_fit"].get("D_upper_bound")
         text = "not resolved" + (f" (D < {fmt(bound)})" if bound is not None else "")
-        fluid = "no (arrested)" if bound is not None and bound < jam else "not decided"
-    out = [row(NAME, *c[0], text, fluid, {"activetissue": d0})]
-    arr = r["arrested"]
-    p = summary["parameters"]
+        fluid = "no (arrested)" if bound is not None and bound < jamming_d else "not decided"
+    out = {"phase.best_fit_fluid": Answer(text, fluid, {"activetissue": d_best})}
+    arrested = result["arrested"]
+    preset = summary["parameters"]
     below = [
-        a
-        for a in arr
-        if a["active_force"] < p["active_force"] or a["persistence_time"] < p["persistence_time"]
+        point
+        for point in arrested
+        if point["active_force"] < preset["active_force"]
+        or point["persistence_time"] < preset["persistence_time"]
     ]
-    if arr:
+    if arrested:
         text = "arrested at " + ", ".join(
-            f"(σ {a['active_force']:g}, p_t {a['persistence_time']:g})" for a in arr[:4]
+            f"(σ {point['active_force']:g}, p_t {point['persistence_time']:g})"
+            for point in arrested[:4]
         )
-        text += " …" if len(arr) > 4 else ""
+        text += " …" if len(arrested) > 4 else ""
     else:
-        sl = r["slices"]["sigma_pt"]
+        plane = result["slices"]["sigma_pt"]
         text = (
-            f"no point of the slice arrested (σ {min(sl['x']):g}–{max(sl['x']):g}, "
-            f"p_t {min(sl['y']):g}–{max(sl['y']):g})"
+            f"no point of the slice arrested (σ {min(plane['x']):g}–{max(plane['x']):g}, "
+            f"p_t {min(plane['y']):g}–{max(plane['y']):g})"
         )
-    ok = "yes" if below and (d0 or 0) > jam else "no"
-    out.append(row(NAME, *c[1], text, ok, {"arrested": arr}))
+    ok = "yes" if below and (d_best or 0) > jamming_d else "no"
+    out["phase.jamming_line"] = Answer(text, ok, {"arrested": arrested})
     return out

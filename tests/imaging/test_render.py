@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from activetissue.analysis.render import (
+from activetissue.errors import UserError
+from activetissue.imaging.render import (
     RenderSettings,
     fit_volume,
     iter_render,
     render_signal,
     render_stack,
 )
-from activetissue.errors import UserError
 
 VOXEL = (0.86, 0.86, 4.0)
 

@@ -79,6 +79,22 @@ def test_toy_stages_ran_and_give_units(toy):
     assert comb["relaxation_time"]["physical"]["unit"] == "min"
 
 
+def test_the_stages_take_the_assays_measurements(toy):
+    out, summary, _ = toy
+    st = summary["stages"]
+    for run in st["compression"]["result"]["runs"]:
+        recorded = json.loads(
+            (out / "compression" / f"seed{run['seed']}" / "summary.json").read_text()
+        )
+        for key in ("relaxation_time", "F_eq", "R3", "surface_tension", "fit"):
+            assert run[key] == recorded[key], key
+    fusion = st["fusion"]["result"]
+    recorded = json.loads((out / "fusion" / "run" / "summary.json").read_text())
+    assert fusion["finished"] and fusion["hull"]["fit"] == recorded["fit"]
+    assert fusion["decay_time"] == recorded["decay_time"]
+    assert fusion["projected"]["fit"] == recorded["projected"]["fit"]
+
+
 def test_report_rows_match_summary_json(toy):
     out, _, _ = toy
     on_disk = json.loads((out / "summary.json").read_text())

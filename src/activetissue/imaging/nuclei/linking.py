@@ -7,8 +7,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis.nuclei.detection import POS, trackpy_quiet
 from activetissue.errors import UserError
+from activetissue.imaging.nuclei.detection import POS, trackpy_quiet
 
 
 @dataclass(frozen=True)

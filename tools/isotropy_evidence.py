@@ -1,6 +1,6 @@
 """Evidence that every ring-point reading but ``lab_frame`` is rotation-covariant.
 
-    PYTHONPATH=. python examples/isotropy_evidence.py --out out/ring/isotropy.json
+    PYTHONPATH=. python tools/isotropy_evidence.py --out out/ring/isotropy.json
 
 (from the repository's root: it uses the tests' helpers)
 

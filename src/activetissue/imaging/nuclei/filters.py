@@ -17,8 +17,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis.nuclei.detection import POS, FeatureGeometry
 from activetissue.errors import UserError
+from activetissue.imaging.nuclei.detection import POS, FeatureGeometry
 
 
 def edge_filter(

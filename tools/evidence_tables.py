@@ -1,6 +1,6 @@
 """Markdown tables of the evidence sweeps (seed means), for docs/reproduction.md.
 
-    python examples/evidence_tables.py out/evidence/per_cell_sigma_pt [more stores ...]
+    python tools/evidence_tables.py out/evidence/per_cell_sigma_pt [more stores ...]
 
 One row per point: the swept parameters, then D (R²/τ), α, t_c (τ), τ*, φ, contacts per
 cell, mean overlap (R), clusters and cells that left (no contact for 10 τ or more), each the

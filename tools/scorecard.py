@@ -25,7 +25,7 @@ The centres, neck radius and crossed fraction are
 :func:`activetissue.analysis.structure.gofr_peaks`. ``activetissue reproduce`` runs the
 same claims end to end and tabulates them.
 
-    python examples/scorecard.py --reading per_cell --sigma 0.7 --pt 0.04 --out out/score-pc
+    python tools/scorecard.py --reading per_cell --sigma 0.7 --pt 0.04 --out out/score-pc
 
 Writes ``OUT/scorecard.json`` (every number, the seed and the parameters) and figures; the
 numbers are tabulated in docs/reproduction.md.

@@ -1,7 +1,7 @@
 """The tables of docs/reproduction.md, generated from the evidence's files.
 
-    python examples/ring_point_report.py out/ring                       # print the tables
-    python examples/ring_point_report.py out/ring --update docs/reproduction.md
+    python tools/ring_point_report.py out/ring                       # print the tables
+    python tools/ring_point_report.py out/ring --update docs/reproduction.md
 
 ``--update`` replaces each block between ``<!-- BEGIN name -->`` and ``<!-- END name -->``
 in the page with the table of that name (``isotropy``, ``scorecard``, ``sweep:<folder>``,
@@ -10,11 +10,11 @@ so the page's numbers are regenerated from the files.
 
 Reads, under the folder given (each part is optional; a missing one reads "not run"):
 
-* ``isotropy.json`` (``examples/isotropy_evidence.py``);
+* ``isotropy.json`` (``tools/isotropy_evidence.py``);
 * the sweeps ``per_cell_per_step``, ``per_cell_persistent``, ``per_pair``
-  (``examples/sweeps/ring_point/*.toml``), tabulated by ``examples/evidence_tables.py``;
+  (``examples/sweeps/ring_point/*.toml``), tabulated by ``tools/evidence_tables.py``;
 * ``calib-<reading>/calibration.json`` (``activetissue calibrate``);
-* ``score-<reading>/scorecard.json`` (``examples/scorecard.py``);
+* ``score-<reading>/scorecard.json`` (``tools/scorecard.py``);
 * ``tension-<reading>/summary.json`` (``activetissue tension``);
 * ``plates/<run>/summary.json`` (``activetissue compress`` of a 1,000-cell ball droplet);
 * ``fusion-paper/summary.json`` (``activetissue fuse`` of 2 × 1,000 cells, up to 50,000 τ);

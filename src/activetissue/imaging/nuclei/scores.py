@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
-from activetissue.analysis.nuclei.detection import POS
+from activetissue.imaging.nuclei.detection import POS
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from activetissue.analysis import nuclei as nu
-from activetissue.analysis.render import RenderSettings, render_stack
 from activetissue.errors import UserError
+from activetissue.imaging import nuclei as nu
+from activetissue.imaging.render import RenderSettings, render_stack
 
 VOXEL = (0.86, 0.86, 4.0)
 DIAMETER = (8.0, 8.0, 12.0)
