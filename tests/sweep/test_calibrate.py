@@ -384,3 +384,13 @@ def test_the_calibration_options_import_no_numerics():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_a_prediction_without_a_d_error_still_gives_the_time_unit_its_error():
+    # the grid's interpolated D carries no error (NaN): τ's error is D_exp's and R's
+    import math
+
+    targets = {"radius": 8.0, "radius_error": 1.0, "D": 0.22, "D_error": 0.05}
+    tau = time_unit(2.5e-4, {"D": {"value": 2.5e-4, "error": float("nan")}}, targets)
+    rel = math.hypot(0.05 / 0.22, 2 * 1.0 / 8.0)
+    assert tau["error"] == pytest.approx(tau["value"] * rel)

@@ -433,6 +433,8 @@ def time_unit(d_sim: float | None, obs: dict[str, Any], targets: dict[str, Any])
         }
     d = obs.get("D") or {}
     d_err = d.get("error") if isinstance(d, dict) else None
+    if d_err is not None and not math.isfinite(d_err):
+        d_err = None  # a prediction without an error (one run per point): D's and R's remain
     tau_min = d_sim * targets["radius"] ** 2 / targets["D"]
     rel = math.sqrt(
         (targets["D_error"] / targets["D"]) ** 2
