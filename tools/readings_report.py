@@ -571,7 +571,7 @@ def block_fusion_full() -> str:
         ar = d["aspect_ratio"].rolling(10, center=True, min_periods=1).mean().to_numpy()
         marks = ", ".join(
             f"{int(m / 1000)}k: {ar[min(np.searchsorted(t, m), len(t) - 1)]:.2f}"
-            for m in (0, 10000, 20000, 30000, 40000, t[-1])
+            for m in (*range(0, int(t[-1]), 10000 if t[-1] <= 50000 else 20000), t[-1])
         )
         falls = excess_fall_times(t, d["aspect_ratio"].to_numpy())
 
@@ -602,7 +602,9 @@ def block_fusion_full() -> str:
     ]
     return table(header, rows) + (
         "\n\nThe paper's τ_f: 33,500 τ. 2 × 1,000-cell balls at the `ectoderm` preset "
-        "(`activetissue predict ectoderm --full`), measured every 10 τ; the times are read "
+        "(`activetissue predict ectoderm --full`, 50,000 τ, then continued from its checkpoint "
+        'with `decay_start="onset"` to its plateau or 100,000 τ), measured every 10 τ; the '
+        "times are read "
         "from the record smoothed over 1,000 τ, not fitted. The last column fits "
         'AR_∞ + A exp(−(t − t₀)/τ_f) from the onset t₀ (`decay_start="onset"`, 50 '
         "bootstrap refits) and gives its verdict."
