@@ -442,6 +442,7 @@ CALIBRATIONS = (
     ("ectoderm", "ectoderm, τ held at the paper's 4 s (the `ectoderm` preset)"),
     ("ectoderm-free", "ectoderm, τ fitted from D (τ* and φ alone)"),
     ("mesendoderm", "mesendoderm, the ectoderm's τ held, as the paper does"),
+    ("ectoderm-shipped", "ectoderm on the shipped grid, τ held at 4 s, grid stage only"),
 )
 """The calibrations of docs/data/evidence/calibration-<name>.json, in the table's order."""
 
@@ -463,7 +464,8 @@ def block_calibration() -> str:
             rows.append([label, *["not run"] * 8])
             continue
         c = json.loads(path.read_text(encoding="utf-8"))
-        prm, ver, tau = c["parameters"], c["verification"] or {}, c["time_unit_s"]
+        # without verification runs (the grid stage alone): the grid's interpolation there
+        prm, ver, tau = c["parameters"], c["verification"] or c["predicted"], c["time_unit_s"]
         t = c["targets"]
         rows.append(
             [
@@ -496,7 +498,8 @@ def block_calibration() -> str:
     return table(header, rows) + (
         "\n\nThe paper's Table 1 (ectoderm): σ 0.88, p_t 0.07, τ 4 s, D 2.1e-4 R²/τ. Fits on "
         "the grid above; D, τ*, φ and α at the fit are means ± standard errors of 3 "
-        "verification runs there (3 droplets and seeds, the grid's run size)."
+        "verification runs there (3 droplets and seeds, the grid's run size), or, for the grid "
+        "stage alone, the grid's interpolation at the fit."
     )
 
 
@@ -562,6 +565,8 @@ def block_fusion_full() -> str:
     """The paper-size fusion's aspect ratio (``fusion-full-<seed>.csv``, every 100 τ): marks,
     and the times at which the excess AR − 1 falls to 1/2 and 1/e of its start
     (:func:`activetissue.analysis.fusion.excess_fall_times`)."""
+    import json
+
     from activetissue.analysis.fusion import excess_fall_times, fit_fusion_decay
 
     rows = []
@@ -579,6 +584,17 @@ def block_fusion_full() -> str:
             return f"{falls[key]:,.0f} τ" if falls[key] is not None else "not reached"
 
         fit = fit_fusion_decay(t, d["aspect_ratio"].to_numpy(), decay_start="onset", bootstrap=50)
+        run = path.with_suffix(".json")  # the run's own summary: its fit, in minutes
+        minutes = "—"
+        if run.is_file():
+            r = json.loads(run.read_text(encoding="utf-8"))
+            model, rescaled = r["decay_time"].get("physical") or {}, r["rescaled_decay_time"]
+            if model.get("value") is not None:
+                young = fmt(rescaled["value"], rescaled["error"])
+                minutes = (
+                    f"{fmt(model['value'], model['error'])} ({young} by Young, "
+                    f"γ_exp/γ_sim = {rescaled['tension_ratio']:.0f})"
+                )
         rows.append(
             [
                 path.stem.removeprefix("fusion-full-"),
@@ -589,6 +605,7 @@ def block_fusion_full() -> str:
                 when("one_over_e"),
                 f"{fmt(fit.tau, fit.tau_error)} τ (AR_∞ {fit.plateau:.2f}): "
                 + ("τ_f" if fit.converged else f"no τ_f, {_fusion_reason(fit.message)}"),
+                minutes,
             ]
         )
     header = [
@@ -599,15 +616,17 @@ def block_fusion_full() -> str:
         "at 1/2",
         "at 1/e",
         "exponential fitted from the onset",
+        "the run's τ_f in min (the experiment's 207 ± 23)",
     ]
     return table(header, rows) + (
         "\n\nThe paper's τ_f: 33,500 τ. 2 × 1,000-cell balls at the `ectoderm` preset "
         "(`activetissue predict ectoderm --full`, 50,000 τ, then continued from its checkpoint "
         'with `decay_start="onset"` to its plateau or 100,000 τ), measured every 10 τ; the '
         "times are read "
-        "from the record smoothed over 1,000 τ, not fitted. The last column fits "
+        "from the record smoothed over 1,000 τ, not fitted. The onset column fits "
         'AR_∞ + A exp(−(t − t₀)/τ_f) from the onset t₀ (`decay_start="onset"`, 50 '
-        "bootstrap refits) and gives its verdict."
+        "bootstrap refits) and gives its verdict; the last is the run's own fit (every 10 τ), "
+        "in the model's minutes (τ = 5.8 s) and rescaled to the experiment's aggregates."
     )
 
 

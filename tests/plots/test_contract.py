@@ -14,7 +14,6 @@ import inspect
 import pkgutil
 
 import pytest
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 import activetissue.plots
@@ -35,9 +34,6 @@ HELPERS = {
     "supplied_axes": "checks the Axes given to a plot function",
 }
 """Public functions of ``activetissue.plots`` that do not draw a figure of their own."""
-
-RETURNS_AXES: dict[str, str] = {}
-"""Drawing functions that return their Axes (on the figure drawn into) instead of it."""
 
 
 def _public_functions():
@@ -70,27 +66,15 @@ def test_takes_ax_none_as_keyword(key):
 
 @pytest.mark.parametrize("key", sorted(PLOTS))
 def test_is_annotated_to_return_the_figure(key):
-    f = PLOTS[key]
-    expected = "Any" if f.__name__ in RETURNS_AXES else "Figure"
-    assert inspect.signature(f).return_annotation in (expected, Figure), key
-
-
-def _returned_figure(name, result):
-    if name in RETURNS_AXES:
-        axes = result if isinstance(result, Axes) else result[0]
-        return axes.figure
-    return result
+    assert inspect.signature(PLOTS[key]).return_annotation in ("Figure", Figure), key
 
 
 @pytest.mark.parametrize("key", sorted(PLOTS))
 def test_new_figure_when_no_ax(key):
     name = PLOTS[key].__name__
     result = first_case(name).draw()
-    fig = _returned_figure(name, result)
-    assert isinstance(fig, Figure), f"{key} returned {type(result).__name__}"
-    assert fig.canvas.manager is None  # not a pyplot figure
-    if name not in RETURNS_AXES:
-        assert type(result) is Figure
+    assert type(result) is Figure, f"{key} returned {type(result).__name__}"
+    assert result.canvas.manager is None  # not a pyplot figure
 
 
 @pytest.mark.parametrize("key", sorted(PLOTS))
@@ -101,10 +85,7 @@ def test_draws_into_the_given_axes_and_returns_their_figure(key):
     given = case.panels(fig)
     before = len(fig.axes)
     result = case.draw(ax=given)
-    if name in RETURNS_AXES:
-        assert _returned_figure(name, result) is fig
-    else:
-        assert result is fig, f"{key} returned {result!r}, not the figure of the given Axes"
+    assert result is fig, f"{key} returned {result!r}, not the figure of the given Axes"
     panels = given if isinstance(given, list) else [given]
     for k, ax in enumerate(panels):
         assert ax.has_data() or ax.texts, f"{key}: nothing drawn in panel {k}"

@@ -8,7 +8,6 @@ cases that went wrong before: log axes spanning less than two decades (minor tic
 from __future__ import annotations
 
 import pytest
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from tests.plots.cases import CASES
@@ -16,10 +15,8 @@ from tests.plots.layout import layout_problems
 
 
 def _figure(result) -> Figure:
-    if isinstance(result, Figure):
-        return result
-    axes = result if isinstance(result, Axes) else result[0]  # plot_glassy_dynamics
-    return axes.figure
+    assert isinstance(result, Figure)
+    return result
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

@@ -178,7 +178,8 @@ class CalibrationTargets(Options):
     time_unit_error: float | None = option(
         None,
         unit="s",
-        help="Error of a given time_unit, s (e.g. 1.3s); unset: 0. The preset written carries it.",
+        help="Error of a given time_unit, s (e.g. 1.3s), which the preset written carries; "
+        "unset: the relative error of D_sim R²/D at the optimum.",
         check=_checks.optional(quantity("s", allow_zero=True)),
     )
     young_modulus: float | None = option(
