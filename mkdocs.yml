@@ -138,10 +138,21 @@ extra:
     Run loop and assays:
       - activetissue.simulation
       - activetissue.simulation.actions
-      - activetissue.assays.run
       - activetissue.assays.registry
       - activetissue.assays.droplet
-      - activetissue.assays.droplet_options
+      - activetissue.assays.droplet.options
+      - activetissue.assays.droplet.setup
+      - activetissue.assays.droplet.record
+      - activetissue.assays.droplet.run
+      - activetissue.assays.droplet.measure
+      - activetissue.assays.droplet.write
+      - activetissue.assays.run
+      - activetissue.assays.run.options
+      - activetissue.assays.run.setup
+      - activetissue.assays.run.record
+      - activetissue.assays.run.run
+      - activetissue.assays.run.measure
+      - activetissue.assays.run.write
       - activetissue.assays.compression
       - activetissue.assays.compression.options
       - activetissue.assays.compression.setup

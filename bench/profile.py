@@ -84,14 +84,17 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
     scope = prm.scope
     next_renewal = sim._cstate[:, 2].copy()
 
-    def pairs(renew: bool):
-        rows = K._pair_block if scope == K.SCOPE_PER_PAIR else K._rows_block
+    choices = K.compiled_choices(prm)
+    rows_kernel = K._pair_block if scope == K.SCOPE_PER_PAIR else K._rows_block
+    rows = K.compiled_copy(rows_kernel, (ZERO, cells, nlist, renewal, step0, prm), choices)
+    pulls = K.compiled_copy(K._cell_block, (ZERO, cells, nlist, renewal, step0, prm), choices[1:])
 
+    def pairs(renew: bool):
         def run() -> None:
             for k in range(reps):
                 # every cell renews at this call, or none does
                 sim._cstate[:, 2] = 0 if renew else 2**62
-                rows(ZERO, cells, nlist, renewal, step0 + k, prm)
+                rows(ZERO, cells, nlist, renewal, step0 + k, prm, *choices)
 
         return run
 
@@ -101,7 +104,7 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
 
     def cell() -> None:
         for k in range(reps):
-            K._cell_block(ZERO, cells, nlist, renewal, step0 + k, prm)
+            pulls(ZERO, cells, nlist, renewal, step0 + k, prm, choices[1])
 
     saved = [np.array(a, copy=True) for a in cells]
 

@@ -12,7 +12,7 @@ from activetissue.model.state import Tissue
 
 @pytest.fixture(scope="session")
 def small_droplet() -> Tissue:
-    from activetissue.assays.droplet import prepare_droplet
+    from activetissue.assays.droplet.run import prepare_droplet
 
     tissue, _ = prepare_droplet(150, seed=3, initial_shape="cube", max_rounding_time=10.0)
     return tissue
@@ -20,7 +20,8 @@ def small_droplet() -> Tissue:
 
 @pytest.fixture(scope="session")
 def small_droplet_file(tmp_path_factory, small_droplet):
-    from activetissue.assays.droplet import DropletReport, save_droplet
+    from activetissue.assays.droplet.record import DropletReport
+    from activetissue.assays.droplet.write import save_droplet
 
     path = tmp_path_factory.mktemp("droplet") / "droplet.gsd"
     save_droplet(path, small_droplet, DropletReport(cells=150, seed=3, box_length=0.0))

@@ -197,6 +197,8 @@ def test_a_record_that_todays_checks_refuse_still_reads(caplog) -> None:
         "activetissue.analysis.glassy_options",
         "activetissue.pipelines.analysis_options",
         "activetissue.assays.registry",
+        "activetissue.assays.droplet.options",
+        "activetissue.assays.run.options",
         "activetissue.assays.tension.options",
     ],
 )

@@ -47,7 +47,7 @@ def test_unknown_preset_is_a_one_line_error():
 
 
 def test_run_config_takes_a_preset(tmp_path):
-    from activetissue.io.config import load_run_config
+    from activetissue.assays.run.options import load_run_config
 
     toml = tmp_path / "run.toml"
     toml.write_text(
@@ -119,7 +119,7 @@ def test_preset_text_round_trips(tmp_path):
 
 
 def test_a_config_takes_a_preset_file_beside_it(tmp_path, monkeypatch):
-    from activetissue.io.config import load_run_config
+    from activetissue.assays.run.options import load_run_config
 
     (tmp_path / "cfg").mkdir()
     (tmp_path / "cfg" / "mine.toml").write_text(PRESET_FILE)
@@ -137,8 +137,8 @@ def test_a_config_takes_a_preset_file_beside_it(tmp_path, monkeypatch):
     "text, message",
     [
         ("[a]\n[a.units]\n", "units.time_unit_s: missing"),
-        ("[a]\nmodle = 1\n", "unknown key 'modle'"),
-        (PRESET_FILE.replace("active_force = 0.8", "sigma = 0.8"), "unknown model key 'sigma'"),
+        ("[a]\nmodle = 1\n", "modle: unknown key"),
+        (PRESET_FILE.replace("active_force = 0.8", "sigma = 0.8"), "model.sigma: unknown key"),
         ("[a]\n[a.units]\ntime_unit_s = { value = -1 }\n", "time_unit_s.value: -1.0 must be > 0"),
         ("[a\n", "not a TOML preset file"),
         ("[a]\n[b]\n", "expected one preset table"),

@@ -48,7 +48,8 @@ def _done(folder: Path) -> bool:
 
 
 def _droplet(folder: Path, cells: int, seed: int, params: Any) -> Path:
-    from activetissue.assays.droplet import prepare_droplet, save_droplet
+    from activetissue.assays.droplet.run import prepare_droplet
+    from activetissue.assays.droplet.write import save_droplet
 
     path = folder / f"droplet-{cells}-s{seed}.gsd"
     if not path.is_file():

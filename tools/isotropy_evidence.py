@@ -22,7 +22,7 @@ import numpy as np
 from tests.model.isotropy import droplet_runs, traceless_components
 from tests.model.test_isotropy import DROPLET_STEPS, RUNS, params
 
-from activetissue.assays.droplet import prepare_droplet
+from activetissue.assays.droplet.run import prepare_droplet
 from activetissue.io.jsonio import json_clean, write_json
 
 

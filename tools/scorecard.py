@@ -46,7 +46,9 @@ from activetissue.analysis.shape import fusion_geometry, hull_aspect_ratio
 from activetissue.analysis.structure import asphericity, gofr_peaks, pair_correlation
 from activetissue.analysis.tension import block_error
 from activetissue.assays.compression import run_compression
-from activetissue.assays.droplet import hull_shape, prepare_droplet, rounding_parameters
+from activetissue.assays.droplet.measure import hull_shape
+from activetissue.assays.droplet.run import prepare_droplet
+from activetissue.assays.droplet.setup import rounding_parameters
 from activetissue.assays.fusion import place_droplets
 from activetissue.io.jsonio import json_clean, write_json
 from activetissue.model.parameters import RING_POINTS, ModelParameters

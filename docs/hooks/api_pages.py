@@ -114,7 +114,8 @@ def options_tables(module: str) -> str:
         rows = [
             f"## The fields of `{name}`",
             "",
-            "Each is a keyword of the call and a `--set KEY=VALUE` key of its command.",
+            f"Each is a keyword of the call and a `--set {cls.key_prefix}KEY=VALUE` key of "
+            "its command.",
             "",
             "| key | default | unit | what it does |",
             "|---|---|---|---|",

@@ -51,9 +51,9 @@ _EXPORTS = {
     "pair_correlation": "activetissue.analysis.structure",
     "packing_fraction": "activetissue.analysis.structure",
     # protocols
-    "prepare_droplet": "activetissue.assays.droplet",
-    "save_droplet": "activetissue.assays.droplet",
-    "run_simulation": "activetissue.assays.run",
+    "prepare_droplet": "activetissue.assays.droplet.run",
+    "save_droplet": "activetissue.assays.droplet.write",
+    "run_simulation": "activetissue.assays.run.run",
     "analyze_path": "activetissue.pipelines.analyze",
     "AnalysisOptions": "activetissue.pipelines.analysis_options",
     "run_compression": "activetissue.assays.compression.run",

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from activetissue.errors import UserError
@@ -66,15 +66,6 @@ def choice(name: str, value: Any, allowed: Iterable[str]) -> str:
     if value not in allowed:
         raise UserError(f"{name}: {value!r} is not one of {', '.join(allowed)}")
     return str(value)
-
-
-def known_keys(table: Mapping[str, Any], allowed: Iterable[str], where: str = "") -> None:
-    """Every key of ``table`` is in ``allowed``; the message lists the known ones."""
-    allowed = set(allowed)
-    for key in table:
-        if key not in allowed:
-            prefix = f"{where}." if where else ""
-            raise UserError(f"{prefix}{key}: unknown key (known: {', '.join(sorted(allowed))})")
 
 
 # Field validators of the options objects (activetissue.options): ``check(name, value)``

@@ -23,7 +23,7 @@ import dataclasses
 import os
 import tomllib
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import Any, Self
+from typing import Any, ClassVar, Self
 
 from activetissue import _checks
 from activetissue.errors import UserError
@@ -36,8 +36,9 @@ to a float, or None for "unset") or raises :class:`~activetissue.errors.UserErro
 
 
 def option(
-    default: Any,
+    default: Any = dataclasses.MISSING,
     *,
+    default_factory: Callable[[], Any] | None = None,
     unit: str = "",
     help: str = "",
     check: Check | None = None,
@@ -48,6 +49,9 @@ def option(
     ----------
     default
         The default value (a tuple for a sequence: the object is frozen).
+    default_factory : callable, optional
+        Makes the default, in place of ``default``, when the object is made (a value read
+        from a data file, not at import).
     unit : str
         The unit of a number (``"τ"``, ``"R"``, ``"R/τ"``, ``"K·R"``, ``"µm"``, ``"s"``);
         empty for a count, a fraction or a word.
@@ -56,7 +60,10 @@ def option(
     check : callable(name, value), optional
         Validator run by :meth:`Options.validate`.
     """
-    return dataclasses.field(default=default, metadata={"unit": unit, "help": help, "check": check})
+    metadata = {"unit": unit, "help": help, "check": check}
+    if default_factory is not None:
+        return dataclasses.field(default_factory=default_factory, metadata=metadata)
+    return dataclasses.field(default=default, metadata=metadata)
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -76,11 +83,17 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def check_keys(
-    keys: Iterable[str], names: Sequence[str], *, given_as: str | None = None, others: str = ""
+    keys: Iterable[str],
+    names: Sequence[str],
+    *,
+    given_as: str | None = None,
+    others: str = "",
+    prefix: str = "",
 ) -> None:
     """Refuse a key that is not one of ``names``: the one check of unknown keys.
 
-    The message is ``--set KEY: unknown key (one of ...)`` with ``given_as="--set"``, else
+    The message is ``--set KEY: unknown key (one of ...)`` with ``given_as="--set"``,
+    ``PREFIXKEY: unknown key (one of ...)`` with a ``prefix`` (``"model."``), else
     ``KEY: unknown option (one of ...)``; ``others`` names what else is accepted
     (``"model.KEY"``).
 
@@ -91,7 +104,10 @@ def check_keys(
     """
     for key in keys:
         if key not in names:
-            what = f"{given_as} {key}: unknown key" if given_as else f"{key}: unknown option"
+            if given_as:
+                what = f"{given_as} {prefix}{key}: unknown key"
+            else:
+                what = f"{prefix}{key}: unknown key" if prefix else f"{key}: unknown option"
             also = f"{others} or " if others else ""
             raise UserError(f"{what} ({also}one of {', '.join(names)})")
 
@@ -132,7 +148,11 @@ def _frozen(value: Any) -> Any:
 
 @dataclasses.dataclass(frozen=True)
 class Options:
-    """Base class of an assay's options: typed fields declared with :func:`option`."""
+    """Base class of an assay's options (and of the model's parameters): typed fields declared
+    with :func:`option`."""
+
+    key_prefix: ClassVar[str] = ""
+    """What the messages put before a field's name (``"model."`` for the model's keys)."""
 
     def validate(self) -> Self:
         """Check every field (and :meth:`check_together`); return the options, normalised.
@@ -146,7 +166,7 @@ class Options:
         for f in dataclasses.fields(self):
             check = f.metadata.get("check")
             if check is not None:
-                value = check(f.name, getattr(self, f.name))
+                value = check(self.key_prefix + f.name, getattr(self, f.name))
                 if value is not getattr(self, f.name):
                     changes[f.name] = value
         out = dataclasses.replace(self, **changes) if changes else self
@@ -176,9 +196,8 @@ class Options:
         without, it is ignored (a record written by a later version).
         """
         names = cls.field_names()
-        unknown = sorted(k for k in data if k not in names)
-        if strict and unknown:
-            raise UserError(f"{unknown[0]}: unknown option (one of {', '.join(names)})")
+        if strict:
+            check_keys(sorted(data), names, prefix=cls.key_prefix)
         return cls(**{k: _frozen(v) for k, v in data.items() if k in names}).validate()
 
     @classmethod
@@ -204,7 +223,7 @@ class Options:
                 continue
             value, check = _frozen(data[f.name]), f.metadata.get("check")
             try:
-                checked = check(f.name, value) if check is not None else value
+                checked = check(cls.key_prefix + f.name, value) if check is not None else value
             except UserError as exc:
                 logging.getLogger(__name__).warning(
                     "%s: the record's %s = %r is read as the default %r (%s)",
@@ -233,7 +252,7 @@ class Options:
         UserError
             The first key that is no field.
         """
-        check_keys(keys, cls.field_names(), given_as=given_as, others=others)
+        check_keys(keys, cls.field_names(), given_as=given_as, others=others, prefix=cls.key_prefix)
 
     @classmethod
     def from_overrides(
@@ -291,9 +310,16 @@ class Options:
     def help_rows(cls) -> list[tuple[str, Any, str, str]]:
         """``(name, default, unit, description)`` of every field, for ``--help``."""
         return [
-            (f.name, f.default, f.metadata.get("unit", ""), f.metadata.get("help", ""))
+            (f.name, _default(f), f.metadata.get("unit", ""), f.metadata.get("help", ""))
             for f in dataclasses.fields(cls)
         ]
+
+
+def _default(f: dataclasses.Field) -> Any:
+    """A field's default, made by its factory where it has one."""
+    if f.default is dataclasses.MISSING and f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return f.default
 
 
 # Field checks for quantities with units (they need activetissue.units).

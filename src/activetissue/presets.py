@@ -53,6 +53,7 @@ from pathlib import Path
 from typing import Any
 
 from activetissue.errors import UserError
+from activetissue.options import check_keys
 
 DEFAULT_PRESET = "ectoderm"
 UNIT_KEYS = ("time_unit_s", "length_unit_um", "force_unit_dyn")
@@ -269,9 +270,7 @@ def _preset(name: str, t: Mapping[str, Any], *, where: str, path: str | None = N
     """A preset from its table, checked (``where`` names it in messages)."""
     if not isinstance(t, Mapping):
         raise UserError(f"{where}: expected a table")
-    for key in t:
-        if key not in PRESET_KEYS:
-            raise UserError(f"{where}: unknown key {key!r} (known: {', '.join(PRESET_KEYS)})")
+    check_keys(t, PRESET_KEYS, prefix=f"{where}: ")
     model = t.get("model", {})
     if not isinstance(model, Mapping):
         raise UserError(f"{where}: model: expected a table of model keys")

@@ -322,7 +322,7 @@ def test_paper_size_compression(tmp_path):
     # 1 R/τ, 500 τ hold (~1e3 s on 2 cores). Paper: τ_r = 98 ± 14 τ, F = 1.45,
     # R1 = 8.9, R2 = 10.1, R3 = 5.3, γ ≈ 0.034 dyn/cm. Checks the physics that must hold
     # whatever the model reading gives, and prints the measurements for the record.
-    from activetissue.assays.droplet import prepare_droplet
+    from activetissue.assays.droplet.run import prepare_droplet
 
     tissue, _ = prepare_droplet(1000, seed=1)
     s = run_compression(tissue, tmp_path, parameters=PARAMS, quiet=True)

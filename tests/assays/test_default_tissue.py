@@ -5,7 +5,7 @@ import pytest
 
 from activetissue.analysis.contacts import contact_network, detached_cells
 from activetissue.analysis.msd import mean_squared_displacement
-from activetissue.assays.droplet import prepare_droplet
+from activetissue.assays.droplet.run import prepare_droplet
 from activetissue.model.parameters import ModelParameters
 from activetissue.simulation import Simulation
 

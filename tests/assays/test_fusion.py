@@ -270,7 +270,7 @@ def test_long_fusion_under_the_model(tmp_path):
     # Two prepared 300-cell droplets, 1,000 τ under the default reading, with checkpoints
     # and the plateau stop armed. Checks that the run completes, the series is complete,
     # and the summary either fits τ_f or says why not; prints the AR trend.
-    from activetissue.assays.droplet import prepare_droplet
+    from activetissue.assays.droplet.run import prepare_droplet
 
     a, _ = prepare_droplet(300, seed=1)
     b, _ = prepare_droplet(300, seed=2)

@@ -41,7 +41,7 @@ def test_the_toy_fusion_of_the_tutorial_is_not_converged(tmp_path):
     # fused with itself for 40 τ, measured every 2 τ. Its AR drops in the first 2 τ (the
     # pair settles where it was placed) and is noise after: the fit alone "converges" at
     # τ_f ≈ 3 τ with a plateau of 2.45, which is no fusion.
-    from activetissue.assays.droplet import prepare_droplet
+    from activetissue.assays.droplet.run import prepare_droplet
 
     # the preset of that tutorial (σ 0.69, p_t 0.04 under unit-variance ξ)
     params = ModelParameters(

@@ -187,3 +187,26 @@ def test_sensitivity_takes_its_design_from_flags_and_set(tmp_path, monkeypatch, 
     assert kwargs["run"] is None and kwargs["progress"] is False
     assert main(["sensitivity", "--step", "0.2", "--set", "step=0.3"]) == 2
     assert "--set step: also given as --step" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["droplet", "run", "compress", "fuse", "tension"])
+def test_every_assay_command_is_made_from_its_description(command, capsys):
+    import argparse
+
+    from activetissue.assays.registry import assays
+    from activetissue.cli import build_parser
+
+    described = {assay.command: assay for assay in assays()}
+    assert command in described, f"{command}: no assay describes it"
+    assay = described[command]
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    parser = sub.choices[command]
+    # the command runs the descriptor (one path for every assay), and says what it says
+    assert parser.get_default("func").args == (assay,)
+    assert main([command, "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert " ".join(assay.description.split()) in text
+    flags = {s for action in parser._actions for s in action.option_strings}
+    assert {"--out", "--seed", "--set", "--force", "--quiet"} <= flags
+    assert {flag.flag for flag in assay.flags} <= flags
+    assert ("--resume" in flags) == assay.resume

@@ -18,13 +18,13 @@ def test_command_list_starts_with_demo(capsys):
     assert commands[1] == "demo" and commands[2] == "start"  # first, and "start here"
 
 
-@pytest.mark.parametrize("command", ["compress", "fuse", "tension"])
+@pytest.mark.parametrize("command", ["droplet", "compress", "fuse", "tension"])
 def test_every_set_key_is_listed_with_its_default(capsys, command):
     from activetissue.assays.registry import assays
     from activetissue.cli._common import RunKeys
 
     (assay,) = [a for a in assays() if a.command == command]
-    classes = (RunKeys, assay.options_class())
+    classes = (assay.keys_class() or RunKeys, assay.options_class())
     text = help_text(capsys, [command])
     assert "…" not in text and "..." not in text.split("--set keys")[1]
     listed = {}
@@ -47,7 +47,10 @@ def test_every_set_key_is_listed_with_its_default(capsys, command):
             built, _ = read_settings(classes, [f"{key}={shown}"], model=True)
             (obj,) = [b for b in built if key in b.field_names()]
             assert getattr(obj, key) == getattr(type(obj)().validate(), key), key
-    assert "dt=0.01 τ" in text and "seed=1" in text  # the run's keys, before the options
+    if command == "droplet":  # its identity: cells and seed, before the options
+        assert text.index("cells=1000") < text.index("seed=0") < text.index("radius_width=")
+    else:  # the run's keys, before the options
+        assert "dt=0.01 τ" in text and "seed=1" in text
     assert "hold_time=500 τ" in text or command != "compress"
     assert "duration=1000 τ" in text or command != "fuse"
     assert "duration=500 τ" in text or command != "tension"
@@ -124,7 +127,7 @@ def test_measured_curves_state_their_units_and_defaults(capsys):
 
 
 def test_run_lists_the_configuration_keys(capsys):
-    from activetissue.io.config import RunOptions
+    from activetissue.assays.run.options import RunOptions
 
     text = help_text(capsys, ["run"])
     keys = text.split("Keys of the configuration", 1)[1]

@@ -300,7 +300,7 @@ def test_a_stop_at_the_first_frame_under_force_leaves_no_finished_record(
 def test_a_second_sigterm_does_not_cut_short_the_record_of_the_first(
     tmp_path, config, capsys, monkeypatch
 ):
-    from activetissue.assays import run as run_module
+    import activetissue.assays.run.run as run_module
 
     out = tmp_path / "run1"
     before = signal.getsignal(signal.SIGTERM)
@@ -332,7 +332,8 @@ def test_sigterm_during_the_kernel_leaves_a_fusion_that_resumes_bit_for_bit(tmp_
     import numpy as np
     import pandas as pd
 
-    from activetissue.assays.droplet import DropletReport, save_droplet
+    from activetissue.assays.droplet.record import DropletReport
+    from activetissue.assays.droplet.write import save_droplet
     from activetissue.io.checkpoint import load_checkpoint
     from activetissue.io.trajectory import read_trajectory
     from tests.assays.helpers import ball_droplet

@@ -179,7 +179,7 @@ def test_droplet_from_a_ball(tmp_path, capsys):
     out = tmp_path / "ball"
     argv = ["droplet", "--cells", "150", "--shape", "ball", "--max-rounding-time", "5"]
     assert main([*argv, "--seed", "2", "--out", str(out), "--quiet"]) == 0
-    from activetissue.assays.droplet import roundness
+    from activetissue.assays.droplet.measure import roundness
     from activetissue.io.trajectory import read_frame
 
     pos, _, log = read_frame(out / "droplet.gsd", 0)
@@ -199,7 +199,7 @@ def test_droplet_from_a_ball(tmp_path, capsys):
     ],
 )
 def test_options_are_checked_before_any_work(tmp_path, capsys, monkeypatch, argv, needle):
-    import activetissue.assays.droplet as droplet
+    import activetissue.assays.droplet.setup as droplet
 
     def no_work(*args, **kwargs):
         raise AssertionError("a droplet was prepared before the options were checked")
@@ -209,3 +209,38 @@ def test_options_are_checked_before_any_work(tmp_path, capsys, monkeypatch, argv
     line = one_line_error(capsys, [*argv, "--out", str(out)])
     assert needle in line
     assert not out.exists()
+
+
+def test_the_file_is_what_flags_and_set_change(tmp_path, config_file, capsys):
+    out = tmp_path / "o"
+    argv = ["run", str(config_file), "--out", str(out), "--quiet"]
+    # the file's seed and model keys, changed once each: no key given twice
+    assert main([*argv, "--set", "seed=4", "--set", "model.adhesion=0.05"]) == 0
+    rec = json.loads((out / "run.json").read_text())
+    model = rec["parameters"]["model"]
+    assert rec["seed"] == 4 and (model["adhesion"], model["active_force"]) == (0.05, 0.88)
+    for extra, needle in (
+        (["--seed", "3", "--set", "seed=4"], "--set seed: also given as --seed"),
+        (["--set", "dt=0.1", "--set", "dt=0.2"], "--set dt: given twice"),
+        (["--set", "bogus=1"], "--set bogus: unknown key (model.KEY or one of initial"),
+    ):
+        line = one_line_error(capsys, [*argv, "--force", *extra])
+        assert needle in line, line
+
+
+def test_the_droplet_takes_model_keys_for_a_ball_only(tmp_path, capsys):
+    from activetissue.io.trajectory import read_frame
+
+    out = tmp_path / "d"
+    argv = ["droplet", "--cells", "60", "--max-rounding-time", "2", "--quiet"]
+    assert main([*argv, "--out", str(out), "--set", "model.adhesion=0.05", "--seed", "4"]) == 0
+    log = read_frame(out / "droplet.gsd")[2]
+    assert log["rounding"]["adhesion"] == 0.05 and log["seed"] == 4
+    line = one_line_error(
+        capsys, [*argv, "--out", str(tmp_path / "c"), "--shape", "cube", "--preset", "paper"]
+    )
+    assert "a cube is rounded under the paper's rounding parameters" in line
+    twice = ["--preset", "paper", "--set", "model.preset=x"]
+    line = one_line_error(capsys, [*argv, "--out", str(tmp_path / "p"), *twice])
+    assert "--set model.preset: also given as --preset" in line
+    assert not (tmp_path / "c").exists() and not (tmp_path / "p").exists()

@@ -119,3 +119,27 @@ def test_cold_start_message(tmp_path):
     ).stdout.splitlines()
     assert out[0].startswith("compiling the engine (numba)")
     assert "per_pair" in out[1] and "several threads" in out[1]
+
+
+def test_each_law_and_ring_point_is_a_compiled_copy_looked_up_once(small_droplet, monkeypatch):
+    # A call through the dispatcher retypes the literal arguments (milliseconds a call, a
+    # minimiser's thousands of force calls): the engine looks its copy up once per kind.
+    looked_up = []
+    compiled_copy = K.compiled_copy
+
+    def counting(kernel, args, choices):
+        looked_up.append((kernel, choices))
+        return compiled_copy(kernel, args, choices)
+
+    monkeypatch.setattr(K, "compiled_copy", counting)
+    sim = Engine(small_droplet, BEST_FIT, seed=1)
+    for _ in range(3):
+        sim.advance(5)
+        sim.compute_forces()
+    assert len(looked_up) == 2  # run_steps and compute_forces, once each
+    assert {choices for _, choices in looked_up} == {(K.LAW_HARMONIC, K.RING_PER_STEP)}
+    # the copy of each choice is its own compiled function, with the choices as constants
+    args = (np.int64(0), sim._cell_order_arrays(), sim._nlist, sim._renewal_arrays(), 0, sim._prm)
+    sigs = {K.signature(K._rows_block, args, (law, K.RING_PER_STEP)) for law in (0, 1)}
+    assert len(sigs) == 2
+    assert all(str(sig[-2]).startswith("Literal[int]") for sig in sigs)

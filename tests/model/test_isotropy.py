@@ -13,12 +13,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from activetissue.assays.droplet import (
-    minimize_fire,
-    prepare_droplet,
-    random_cube,
-    rounding_parameters,
-)
+from activetissue.assays.droplet.run import prepare_droplet
+from activetissue.assays.droplet.setup import minimize_fire, random_cube, rounding_parameters
 from activetissue.model.integrator import Engine
 from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue

@@ -35,8 +35,14 @@ def signal_after_kernel_call(monkeypatch, call: int, signum: int = signal.SIGINT
 
         return run
 
-    steppers = {key: (wrap(fns[0]), *fns[1:]) for key, fns in kernels.STEPPERS.items()}
-    monkeypatch.setattr(kernels, "STEPPERS", steppers)
+    runners = {fns[0] for fns in kernels.STEPPERS.values()}
+    compiled_copy = kernels.compiled_copy
+
+    def copy(kernel, args, choices):
+        found = compiled_copy(kernel, args, choices)
+        return wrap(found) if kernel in runners else found
+
+    monkeypatch.setattr(kernels, "compiled_copy", copy)
 
 
 def reference(tissue, steps: int) -> np.ndarray:

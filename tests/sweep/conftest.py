@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from activetissue.assays.droplet import DropletReport, save_droplet
+from activetissue.assays.droplet.record import DropletReport
+from activetissue.assays.droplet.write import save_droplet
 from activetissue.model.state import Tissue
 
 

@@ -61,7 +61,7 @@ def test_constraint_masks_known_answer(store):
     assert (m["all"] == (m["phi"] & m["D"] & m["tau_star"])).all()
     m2 = constraint_masks(grid, {"D_min": 1e-5})
     assert m2["D"][:, 0].all()
-    with pytest.raises(UserError, match="constraints: unknown key 'D_max'"):
+    with pytest.raises(UserError, match=r"constraints\.D_max: unknown key"):
         constraint_masks(grid, {"D_max": 1.0})
 
 

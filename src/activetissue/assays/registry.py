@@ -13,7 +13,7 @@ from collections.abc import Callable
 from importlib import import_module
 from typing import Any
 
-ASSAY_PACKAGES = ("compression", "fusion", "tension")
+ASSAY_PACKAGES = ("droplet", "run", "compression", "fusion", "tension")
 """The packages under :mod:`activetissue.assays` whose ``options.ASSAY`` is a command."""
 
 
@@ -22,8 +22,12 @@ class Input:
     """A file an assay starts from, given on the command line.
 
     ``flag`` (``--droplet``) takes one path, or with ``counts`` any of those numbers of
-    paths (``(0, 2)``: none, or two); ``slots`` is how many positional arguments of the run
-    function it fills (a missing path is None).
+    paths (``(0, 2)``: none, or two); a name without dashes (``config``) is a positional
+    argument. ``slots`` is how many positional arguments of the run function it fills (a
+    missing path is None). A configuration file names in ``settings`` the
+    ``module:function`` that reads it, ``read(path) -> dict``: its keys are the settings
+    the command's flags and ``--set`` then change (the model's under ``model``), and its
+    path is no argument of the run function.
     """
 
     flag: str
@@ -31,17 +35,24 @@ class Input:
     required: bool = False
     counts: tuple[int, ...] = (1,)
     slots: int = 1
+    settings: str = ""
+
+    def read_settings(self, path: str) -> dict[str, Any]:
+        """The settings of the configuration file at ``path`` (``settings``' function)."""
+        return _load(self.settings)(path)
 
 
 @dataclasses.dataclass(frozen=True)
 class Flag:
-    """A command-line flag that sets one of the assay's options (``--cells`` for ``cells``):
-    given with ``--set`` too, it is refused as a key given twice."""
+    """A command-line flag that sets one of the assay's keys (``--cells`` for ``cells``, or
+    ``--preset`` for the model's ``model.preset``): given with ``--set`` too, it is refused
+    as a key given twice. ``choices`` are the values it takes, where they are few."""
 
     flag: str
     key: str
     type: Callable[[str], Any]
     help: str
+    choices: tuple[str, ...] = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,25 +69,36 @@ class Assay:
         ``module:Class`` of its :class:`~activetissue.options.Options`.
     run : str
         ``module:function`` that runs it:
-        ``run(*inputs, out, options, parameters=, dt=, seed=, progress=, quiet=)`` (and
-        ``resume=`` where ``resume``), returning the summary it writes.
+        ``run(*inputs, out, options, parameters=, progress=, quiet=, **keys)`` (and
+        ``resume=`` where ``resume``), returning the summary it writes; ``keys`` are those
+        of ``keys`` by name (``dt=``, ``seed=``), and ``parameters`` is None where no model
+        key is given.
     help : str
         The command's one-line help.
     description : str
         The command's description.
     files : tuple of str
-        What it writes into its folder, ``summary.json`` first (an earlier run's are
-        refused without ``--force``).
+        What it writes into its folder, its record first (``summary.json``; an earlier
+        run's files are refused without ``--force``).
     summary : tuple of str
         The summary's quantities the command prints.
     stage : str
-        The stage of ``activetissue reproduce`` that reports it.
+        The stage of ``activetissue reproduce`` that reports it (empty: every stage starts
+        from it, none reports it alone).
     inputs : tuple of Input
         The files it starts from.
     flags : tuple of Flag
-        Flags that set options.
+        Flags that set its keys: options, the run's identity or the model's.
     resume : bool
         Whether it checkpoints, so that ``--resume`` continues it (from ``files``' last).
+    keys : str
+        ``module:Class`` of the :class:`~activetissue.options.Options` read beside the
+        options and passed to the run function by name: the run's identity (empty: ``dt``
+        and ``seed``, the command line's ``RunKeys``).
+    report : str
+        ``module:function`` of the text the command prints after a run,
+        ``report(summary, out) -> str`` (empty: the files written and ``summary``'s
+        quantities).
     """
 
     name: str
@@ -87,14 +109,24 @@ class Assay:
     description: str
     files: tuple[str, ...]
     summary: tuple[str, ...]
-    stage: str
+    stage: str = ""
     inputs: tuple[Input, ...] = ()
     flags: tuple[Flag, ...] = ()
     resume: bool = False
+    keys: str = ""
+    report: str = ""
 
     def options_class(self) -> type:
         """The options class (imports its light module)."""
         return _load(self.options)
+
+    def keys_class(self) -> type | None:
+        """The class of the keys read beside the options (None: the command line's)."""
+        return _load(self.keys) if self.keys else None
+
+    def report_function(self) -> Callable[[dict[str, Any], Any], str] | None:
+        """The function that writes the text printed after a run (None: the default)."""
+        return _load(self.report) if self.report else None
 
     def run_function(self) -> Callable[..., dict[str, Any]]:
         """The run function (imports the assay)."""

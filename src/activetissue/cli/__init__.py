@@ -6,8 +6,8 @@ unstable exits with status 3 after keeping what it wrote; an interrupt exits wit
 (Ctrl-C) or 143 (SIGTERM), after recording what it kept.
 
 Each submodule registers its own commands (``add_parsers``) next to their handlers:
-:mod:`.simulate` (droplet, run, demo), :mod:`.analyze`, :mod:`.assays` (compress, fuse,
-tension: made from the assays' descriptions), :mod:`.compression` (analyze-compression),
+:mod:`.simulate` (demo), :mod:`.assays` (droplet, run, compress, fuse, tension: made from the
+assays' descriptions), :mod:`.analyze`, :mod:`.compression` (analyze-compression),
 :mod:`.fusion` (analyze-fusion), :mod:`.predict`, :mod:`.sweeps` (sweep, phase-diagram,
 calibrate, sensitivity), :mod:`.imaging` (track, render) and :mod:`.reproduce`.
 """
@@ -42,8 +42,8 @@ EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process killed by it
 COMMAND_MODULES = (
     simulate,
-    analyze,
     assays,
+    analyze,
     compression,
     fusion,
     predict,

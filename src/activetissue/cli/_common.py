@@ -9,7 +9,7 @@ import re
 import sys
 import textwrap
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
@@ -261,40 +261,32 @@ def _help_text(description: str, value: str) -> str:
     return text
 
 
-def options_help(*options: type[Options], model_keys: bool = True) -> str:
+def options_help(
+    *options: type[Options], model_keys: bool = True, title: str = SET_KEYS_TITLE
+) -> str:
     """Every ``--set`` key of a command, from its options' fields (of each class given, in
     order): default, unit, description.
 
     ``model_keys`` adds the ``model.KEY=VALUE`` block (an assay runs the model; tracking and
-    calibration do not take model keys).
+    calibration do not take model keys), which stands for a field ``model`` (a run
+    configuration's ``[model]`` table); a key whose default is empty is ``(required)``.
     """
     rows = []
     for name, default, unit, description in (r for o in options for r in o.help_rows()):
-        value = typed_default(default)
-        if unit and isinstance(default, int | float) and not isinstance(default, bool):
-            value += f" {unit}"
-        rows.append((f"{name}={value}", _help_text(description, value)))
-    return _layout_set_keys(rows, model_keys)
-
-
-def run_config_help() -> str:
-    """The keys of a run configuration (``activetissue run``), with their defaults, from
-    :class:`~activetissue.io.config.RunOptions`' fields."""
-    from activetissue.io.config import RunOptions
-
-    rows = []
-    for name, default, unit, description in RunOptions.help_rows():
-        if name == "model":
+        if model_keys and name == "model":
             continue
         value = "(required)" if default == "" else typed_default(default)
         if unit and isinstance(default, int | float) and not isinstance(default, bool):
             value += f" {unit}"
         rows.append((f"{name}={value}", _help_text(description, value)))
-    title = (
-        "Keys of the configuration (TOML; [model] holds the model's), also given as --set "
-        "KEY=VALUE (repeatable), with their defaults:"
-    )
-    return _layout_set_keys(rows, title=title)
+    return _layout_set_keys(rows, model_keys, title)
+
+
+CONFIG_KEYS_TITLE = (
+    "Keys of the configuration (TOML; [model] holds the model's), also given as --set "
+    "KEY=VALUE (repeatable), with their defaults:"
+)
+"""The title of the keys of a command that reads a configuration file (``activetissue run``)."""
 
 
 def read_settings(
@@ -304,6 +296,7 @@ def read_settings(
     flag_names: dict[str, str] | None = None,
     *,
     model: bool = False,
+    base: Mapping[str, Any] | None = None,
 ) -> tuple[Any, dict[str, Any]]:
     """A command's settings: its own flags and its ``--set KEY=VALUE`` texts, the one way.
 
@@ -311,11 +304,16 @@ def read_settings(
     CompressionOptions)``): each key goes to the class that has it, and each class is
     built and checked once, so the first result is the object or the tuple of them.
     ``flags`` maps keys to the values of the command's own options (None: not given). With
-    ``model``, ``--set model.KEY=VALUE`` goes to the model's keys, returned second (as
-    given, for :meth:`ModelParameters.from_dict` or a preset to take); without, it is an
-    unknown key. A key given twice (by its flag and by ``--set``, or twice by ``--set``)
-    is refused: which one would win is not obvious. ``flag_names`` (key -> ``--flag``)
-    names the flag in that message.
+    ``model``, ``--set model.KEY=VALUE`` (and a flag for ``model.KEY``) goes to the model's
+    keys, returned second (as given, for :meth:`ModelParameters.from_dict` or a preset to
+    take); without, it is an unknown key. A key given twice (by its flag and by ``--set``,
+    or twice by ``--set``) is refused: which one would win is not obvious. ``flag_names``
+    (key -> ``--flag``) names the flag in that message.
+
+    ``base`` holds the settings of a configuration file (``model``: its table of the
+    model's keys), which the flags and ``--set`` change: a key of the file given again is
+    no key given twice. A class with a field ``model`` (a run configuration) takes the
+    model's keys there, and none are returned.
 
     Raises
     ------
@@ -346,7 +344,16 @@ def read_settings(
             raise UserError(f"--set {key}: also given {how}; give it once")
         target[name] = value
     check_keys(overrides, tuple(owner), given_as="--set", others="model.KEY" if model else "")
-    merged = {**given, **overrides}
+    for key in [k for k in given if model and k.startswith("model.")]:
+        model_keys[key[len("model.") :]] = given.pop(key)
+    start = dict(base or {})
+    check_keys(start, tuple(owner))
+    merged = {**start, **given, **overrides}
+    if model and "model" in owner:
+        table = merged.get("model")
+        if model_keys and (table is None or isinstance(table, Mapping)):
+            merged["model"] = {**(table or {}), **model_keys}
+        model_keys = {}
     built = tuple(
         cls.from_overrides({k: v for k, v in merged.items() if owner[k] == index})
         for index, cls in enumerate(classes)
@@ -387,15 +394,6 @@ def print_summary(summary: dict[str, Any], keys: Sequence[str]) -> None:
                 if phys.get("units_relative_error"):
                     line += " (the units' errors in)"
             print(line)
-
-
-def print_run(record: dict[str, Any], out: Path) -> None:
-    print(
-        f"run: {record['cells']} cells, {record['steps_done']} steps ({record['time']:g} τ), "
-        f"seed {record['seed']}, {record['wall_time_s']:.1f} s "
-        f"({record['particle_steps_per_s'] or 0:.3g} particle-steps/s); "
-        f"wrote {out / 'trajectory.gsd'}"
-    )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -69,13 +69,17 @@ count: a step is then shorter than waking the other threads is worth."""
 
 logger = logging.getLogger(__name__)
 
-COMPILE_SECONDS = {False: 25, True: 35}
+COMPILE_SECONDS = {False: 20, True: 30}
 """Seconds of one core the engine's kernels take to compile, for one block and for several
 (both ways of running them), on the reference machine (``python -m bench.profile --cold``)."""
-_announced: set[tuple[bool, bool]] = set()
+_announced: set[tuple[bool, bool, tuple[int, int]]] = set()
 
 
-def kernels_cached(per_pair: bool = False, threaded: bool = False) -> bool:
+def kernels_cached(
+    per_pair: bool = False,
+    threaded: bool = False,
+    choices: tuple[int, int] | None = None,
+) -> bool:
     """Whether the step kernels a run needs are compiled in this process or in numba's cache.
 
     Parameters
@@ -85,6 +89,9 @@ def kernels_cached(per_pair: bool = False, threaded: bool = False) -> bool:
     threaded : bool
         The run has several blocks: it needs both ways of running them
         (:class:`ThreadChoice`).
+    choices : tuple of int, optional
+        The run's :func:`kernels.compiled_choices` (each is a compiled copy of its own);
+        None: any copy.
 
     Returns
     -------
@@ -92,21 +99,28 @@ def kernels_cached(per_pair: bool = False, threaded: bool = False) -> bool:
         True also when it cannot be told (numba's caching internals changed, or caching
         is off).
     """
-    return all(_cached(K.STEPPERS[per_pair, way][0]) for way in {False, threaded})
+    return all(_cached(K.STEPPERS[per_pair, way][0], choices) for way in {False, threaded})
 
 
-def _cached(dispatcher: Any) -> bool:
-    if dispatcher.signatures:
+def _cached(dispatcher: Any, choices: tuple[int, int] | None) -> bool:
+    def fits(sig: tuple) -> bool:
+        return choices is None or tuple(sig[-3:]) == tuple(map(numba.types.literal, choices))
+
+    if any(fits(sig) for sig in dispatcher.signatures):
         return True
     try:
         cache = dispatcher._cache
         want = cache._index_key(None, dispatcher.targetctx.codegen())[1:]
-        return any(key[1:] == want for key in cache._cache_file._load_index())
+        return any(fits(key[0]) and key[1:] == want for key in cache._cache_file._load_index())
     except Exception:  # private numba API: not knowing is no reason to speak
         return True
 
 
-def cold_start_message(per_pair: bool = False, threaded: bool = False) -> str | None:
+def cold_start_message(
+    per_pair: bool = False,
+    threaded: bool = False,
+    choices: tuple[int, int] | None = None,
+) -> str | None:
     """What to tell the user before a run whose kernels must first be compiled, or None.
 
     numba compiles the engine on its first run after an install or an upgrade and keeps
@@ -119,6 +133,8 @@ def cold_start_message(per_pair: bool = False, threaded: bool = False) -> str | 
         The run's active scope is ``per_pair``.
     threaded : bool
         The run has several blocks (several numba threads, at least ``SERIAL_BELOW`` cells).
+    choices : tuple of int, optional
+        The run's :func:`kernels.compiled_choices`; None: any.
 
     Returns
     -------
@@ -126,7 +142,7 @@ def cold_start_message(per_pair: bool = False, threaded: bool = False) -> str | 
         One line naming what is compiled and about how long it takes (seconds of one core
         on the reference machine), or None when the kernels are compiled or cached.
     """
-    if kernels_cached(per_pair, threaded):
+    if kernels_cached(per_pair, threaded, choices):
         return None
     what = "the per_pair engine" if per_pair else "the engine"
     where = " for several threads" if threaded else ""
@@ -337,6 +353,7 @@ class Engine:
                 float(walls.z_top if wall_target is None else wall_target),
             )
         self._prm = self._kernel_params()
+        self._steppers: dict[tuple, Any] = {}  # compiled copies of the step, by kind
         self.force = np.zeros((n, 3))
         self._reorder = bool(reorder)
         # Internal state, in the engine's memory order: internal cell k is cell ids[k].
@@ -388,7 +405,11 @@ class Engine:
 
     def _announce_compile(self) -> None:
         """Log, once per process and kind of run, that the kernels are being compiled."""
-        kind = (self._prm.scope == K.SCOPE_PER_PAIR, self._block_count() > 1)
+        kind = (
+            self._prm.scope == K.SCOPE_PER_PAIR,
+            self._block_count() > 1,
+            K.compiled_choices(self._prm),
+        )
         if kind in _announced:
             return
         _announced.add(kind)
@@ -629,8 +650,7 @@ class Engine:
                 # The steps stop short of nsteps only when the list must be rebuilt.
                 expired = True
                 view = log[done:] if self.walls is not None else log
-                run = K.STEPPERS[per_pair, threaded][0]
-                k, code, cell = run(
+                args = (
                     self._cell_order_arrays(),
                     self._nlist,
                     self._renewal_arrays(),
@@ -640,6 +660,7 @@ class Engine:
                     self._wall,
                     view,
                 )
+                k, code, cell = self._call_step(0, per_pair, threaded, args)
                 if self._nblocks > 1 and ADAPTIVE_THREADS:
                     self._threads.record(
                         threaded, time.perf_counter() - start, int(k) * self.n_cells
@@ -653,6 +674,18 @@ class Engine:
         finally:
             self._push_public()
         return log if self.walls is not None else None
+
+    def _call_step(self, which: int, per_pair: bool, threaded: bool, args: tuple) -> Any:
+        """Call ``STEPPERS[per_pair, threaded][which]`` on ``args``, in its compiled copy for
+        this run's :func:`kernels.compiled_choices`, looked up once: the engine's arrays
+        keep their types for its life, so the copy fits every later call."""
+        choices = K.compiled_choices(self._prm)
+        key = (which, per_pair, threaded, choices)
+        found = self._steppers.get(key)
+        if found is None:
+            found = K.compiled_copy(K.STEPPERS[per_pair, threaded][which], args, choices)
+            self._steppers[key] = found
+        return found(*args, *choices)
 
     def move(self, delta: np.ndarray) -> None:
         """Displace cells by ``delta`` (N, 3) outside the dynamics (used by minimisers)."""
@@ -673,7 +706,7 @@ class Engine:
         if self._list_expired():  # the last step may have left the list stale
             self._rebuild()
         threaded = self._nblocks > 1 and (not ADAPTIVE_THREADS or self._threads.best)
-        K.STEPPERS[self._prm.scope == K.SCOPE_PER_PAIR, threaded][1](
+        args = (
             self._cell_order_arrays(),
             self._nlist,
             self._renewal_arrays(),
@@ -682,6 +715,8 @@ class Engine:
             self._wall,
             0.0,
         )
+        per_pair = self._prm.scope == K.SCOPE_PER_PAIR
+        self._call_step(1, per_pair, threaded, args)
         self._status[:] = 0
         self._push_public()
         return self.force.copy()

@@ -60,7 +60,8 @@ more than the arithmetic and keeps the loop from being vectorised.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -248,7 +249,8 @@ def _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, adhesion, max_ov
     Branch-free, so that it vectorises: a slot out of contact is masked out of the integer
     sums, and the loop pays the square root and the division of every slot, which costs
     less than branching on half of them. ``law`` and ``periodic`` are constants in
-    each caller's copy (:func:`_contact_sums`), so each copy is one straight loop. Returns
+    each copy (:func:`_contact_sums`, :func:`compiled_choices`), so each copy is one
+    straight loop. Returns
     the three sums and the number of slots whose overlap exceeds ``max_overlap`` or whose
     centres coincide.
     """
@@ -282,8 +284,9 @@ def _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, adhesion, max_ov
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _contact_sums(i, pos, radii, offsets, neighbors, prm):
-    """:func:`_contact_row` of cell i's whole row, in the copy for the run's law and box."""
+def _contact_sums(i, pos, radii, offsets, neighbors, prm, law):
+    """:func:`_contact_row` of cell i's whole row, in its copy for the run's box (``law``
+    is the compiled copy's constant, :func:`compiled_choices`)."""
     xi = pos[0, i]
     yi = pos[1, i]
     zi = pos[2, i]
@@ -292,19 +295,11 @@ def _contact_sums(i, pos, radii, offsets, neighbors, prm):
     k1 = offsets[i + 1]
     g = prm.adhesion
     mo = prm.max_overlap
-    box = prm.box
-    ib = prm.inv_box
     if prm.periodic == 1:
-        if prm.contact_law == LAW_HERTZ:
-            return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
-                                LAW_HERTZ, True, box, ib)  # fmt: skip
-        return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
-                            LAW_HARMONIC, True, box, ib)  # fmt: skip
-    if prm.contact_law == LAW_HERTZ:
-        return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
-                            LAW_HERTZ, False, box, ib)  # fmt: skip
-    return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo,
-                        LAW_HARMONIC, False, box, ib)  # fmt: skip
+        return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo, law, True,
+                            prm.box, prm.inv_box)  # fmt: skip
+    return _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, g, mo, law, False,
+                        prm.box, prm.inv_box)  # fmt: skip
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -575,7 +570,7 @@ def _choice_hash(base, j_id):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _renew(i, cells, nlist, renewal, near, step, prm):
+def _renew(i, cells, nlist, renewal, near, step, prm, ring):
     """Renew cell i's pull (``per_cell``): the next epoch's key, window, partner and draw.
 
     The partner is the contact j of i's row with the smallest hash of (seed, i, epoch, j),
@@ -606,7 +601,7 @@ def _renew(i, cells, nlist, renewal, near, step, prm):
         better = h < best_h
         p = j if better else p
         best_h = h if better else best_h
-    amp, f1, f2, f3 = _draw(key, prm.amplitude, False, prm.ring)
+    amp, f1, f2, f3 = _draw(key, prm.amplitude, False, ring)
     cfstate[i, 0] = amp
     cfstate[i, 1] = f1
     cfstate[i, 2] = f2
@@ -615,9 +610,11 @@ def _renew(i, cells, nlist, renewal, near, step, prm):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _rows_block(b, cells, nlist, renewal, step, prm):
+def _rows_block(b, cells, nlist, renewal, step, prm, law, ring):
     """The rows of block b (passive and ``per_cell``): each cell's contact forces into
     ``facc[i]`` (fixed point), its instability flag, and its renewal when due."""
+    nb.literally(law)
+    nb.literally(ring)
     pos, radii, status, facc = cells[0], cells[2], cells[7], cells[11]
     offsets, neighbors, blocks = nlist[0], nlist[1], nlist[2]
     cstate = renewal[2]
@@ -629,14 +626,14 @@ def _rows_block(b, cells, nlist, renewal, step, prm):
         longest = max(longest, np.int64(offsets[i + 1] - offsets[i]))
     near = np.empty(longest + 1, dtype=np.int64)
     for i in range(first, last):
-        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm)
+        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm, law)
         facc[i, 0] = sx
         facc[i, 1] = sy
         facc[i, 2] = sz
         if bad > 0:
             status[i] = OVERLAP
         if renews and step >= cstate[i, 2]:
-            _renew(i, cells, nlist, renewal, near, step, prm)
+            _renew(i, cells, nlist, renewal, near, step, prm, ring)
 
 
 PULL_CHUNK = 256  # cells whose pulls are computed together (their buffers stay in L1)
@@ -647,7 +644,7 @@ N_GATHER = 17
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _cell_block(b, cells, nlist, renewal, step, prm):
+def _cell_block(b, cells, nlist, renewal, step, prm, ring):
     """The ``per_cell`` pulls of block b's cells: who pulls on whom.
 
     Every cell i with a partner p pulls itself towards their contact ring
@@ -660,7 +657,9 @@ def _cell_block(b, cells, nlist, renewal, step, prm):
     The cells go in chunks, each in three loops, so that the pull's arithmetic runs as
     one branch-free loop over contiguous buffers (which the compiler vectorises): the
     partners' data are gathered, the pulls computed, and the pulls and reactions added.
+    ``ring`` (the ring-point reading) is the compiled copy's constant.
     """
+    nb.literally(ring)
     pos, radii, inv_r, ids, status, pull, keys, facc = (
         cells[0],
         cells[2],
@@ -673,7 +672,6 @@ def _cell_block(b, cells, nlist, renewal, step, prm):
     )
     blocks, outbox, outcount = nlist[2], nlist[3], nlist[4]
     cstate, cfstate = renewal[2], renewal[3]
-    ring = prm.ring
     step_word = np.uint64(step) + _STEP
     first = blocks[b]
     last = blocks[b + 1]
@@ -704,12 +702,7 @@ def _cell_block(b, cells, nlist, renewal, step, prm):
                 # uniform(step_key_of(seed_h, ids[i], -1, step)), from the cell's fixed words
                 g[_G_U, q] = uniform(mix64(keys[i, 1] ^ step_word), STREAM_ANGLE)
         # the pulls
-        if ring == RING_PER_STEP:
-            _pulls(g, m, RING_PER_STEP)
-        elif ring == RING_PERSISTENT:
-            _pulls(g, m, RING_PERSISTENT)
-        else:
-            _pulls(g, m, RING_LAB_FRAME)
+        _pulls(g, m, ring)
         # the pull on i and its reaction on p; a contact that has broken ends the pull
         for q in range(m):
             i = c0 + q
@@ -769,7 +762,7 @@ def _pulls(g, m, ring):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _pair_block(b, cells, nlist, renewal, step, prm):
+def _pair_block(b, cells, nlist, renewal, step, prm, law, ring):
     """The rows of block b under ``per_pair``: contact forces and every contact's pull.
 
     Each pair's state is kept in both its cells' rows, and both rows renew it the same
@@ -779,6 +772,8 @@ def _pair_block(b, cells, nlist, renewal, step, prm):
     pfstate[k] = (±σξ, ring-point draw ×3), the sign saying whether the lower or the
     higher original index pulls.
     """
+    nb.literally(law)
+    nb.literally(ring)
     pos, radii, inv_r, ids, status, facc = (
         cells[0],
         cells[2],
@@ -791,9 +786,8 @@ def _pair_block(b, cells, nlist, renewal, step, prm):
     pstate, pfstate = renewal[0], renewal[1]
     seed = prm.seed
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
-    ring = prm.ring
     for i in range(blocks[b], blocks[b + 1]):
-        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm)
+        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm, law)
         if bad > 0:
             status[i] = OVERLAP
         ri = radii[i]
@@ -852,16 +846,18 @@ def _pair_block(b, cells, nlist, renewal, step, prm):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _force_block(b, cells, nlist, renewal, step, prm):
+def _force_block(b, cells, nlist, renewal, step, prm, law, ring):
     """All forces on block b's cells but the reactions other blocks send: the rows, and
     (``per_cell``) the pulls. A block reads positions and its own cells' state, and
     writes only its own cells and its outbox. ``b`` is an int64 in every caller, so that
     numba compiles each block kernel once. ``per_pair`` runs take :func:`_pair_block`
     instead (their own entry points): a call to it here would compile the ``per_pair``
     rows into every ``per_cell`` run."""
-    _rows_block(b, cells, nlist, renewal, step, prm)
+    nb.literally(law)
+    nb.literally(ring)
+    _rows_block(b, cells, nlist, renewal, step, prm, law, ring)
     if prm.scope == SCOPE_PER_CELL:
-        _cell_block(b, cells, nlist, renewal, step, prm)
+        _cell_block(b, cells, nlist, renewal, step, prm, ring)
     else:
         nlist[4][b] = 0
 
@@ -1029,62 +1025,101 @@ def _after_step(t, cells, nlist, prm, wall, wall_log):
     return np.int64(-1), np.int64(-1)
 
 
+def compiled_choices(prm: Params) -> tuple[int, int]:
+    """The parameters each compiled copy of the step fixes: (contact law, ring point).
+
+    The step's entry points take them as their last two arguments and compile one copy
+    per value (``numba.literally``), the law and the ring-point reading constants in it:
+    a run compiles only the contact rows and the pulls it runs. The box stays a run-time
+    choice between two copies of the rows, so that a droplet and its periodic packing
+    share one compiled step.
+    """
+    return prm.contact_law, prm.ring
+
+
+def compiled_copy(kernel: Any, args: tuple, choices: tuple[int, ...]) -> Callable:
+    """The compiled copy of ``kernel`` (an entry point of the step, or a block kernel) for
+    ``args`` and ``choices`` (:func:`compiled_choices`, or those of them a block kernel
+    takes), compiled or loaded from numba's cache on first use; call it with
+    ``(*args, *choices)``.
+
+    The copy is called directly: a call through the dispatcher types each of the three
+    literal arguments again, a few milliseconds a call."""
+    return kernel.compile(signature(kernel, args, choices))
+
+
+def signature(kernel: Any, args: tuple, choices: tuple[int, ...]) -> tuple:
+    """The numba signature :func:`compiled_copy` compiles (for the cache check)."""
+    return tuple(kernel.typeof_pyval(a) for a in args) + tuple(types.literal(c) for c in choices)
+
+
 # The step's entry points, one per (scope family, threads): each compiles only what it
 # runs, so that a run on one block never compiles the parallel passes and a ``per_cell``
-# run never compiles the ``per_pair`` rows. ``compute_forces*``: one step's passes, forces
-# into ``force`` and positions advanced by dt·F; ``run_steps*``: up to ``nsteps`` steps,
-# stopping early when the list must be rebuilt (returns (steps done, status code, index of
-# the offending cell or -1); with walls, ``wall_log[t]`` gets (top-wall height, force of
-# the cells on the top wall, on the bottom wall), z components, for each step t done). The
-# blocks of the one-thread versions run one after the other: the result does not depend on
-# how many there are, nor on the version.
+# run never compiles the ``per_pair`` rows; and one copy per :func:`compiled_choices`.
+# ``compute_forces*``: one step's passes, forces into ``force`` and positions advanced by
+# dt·F; ``run_steps*``: up to ``nsteps`` steps, stopping early when the list must be
+# rebuilt (returns (steps done, status code, index of the offending cell or -1); with
+# walls, ``wall_log[t]`` gets (top-wall height, force of the cells on the top wall, on the
+# bottom wall), z components, for each step t done). The blocks of the one-thread versions
+# run one after the other: the result does not depend on how many there are, nor on the
+# version.
 
 
 @nb.njit(cache=True, error_model="numpy")
-def compute_forces(cells, nlist, renewal, step, prm, wall, dt):
+def compute_forces(cells, nlist, renewal, step, prm, wall, dt, law, ring):
     """One step on the calling thread, passive and ``per_cell`` scopes."""
+    nb.literally(law)
+    nb.literally(ring)
     nblocks = nlist[2].shape[0] - 1
     for b in range(nblocks):
-        _force_block(np.int64(b), cells, nlist, renewal, step, prm)
+        _force_block(np.int64(b), cells, nlist, renewal, step, prm, law, ring)
     for b in range(nblocks):
         _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def compute_forces_pairs(cells, nlist, renewal, step, prm, wall, dt):
+def compute_forces_pairs(cells, nlist, renewal, step, prm, wall, dt, law, ring):
     """One step on the calling thread, ``per_pair``."""
+    nb.literally(law)
+    nb.literally(ring)
     nblocks = nlist[2].shape[0] - 1
     for b in range(nblocks):
-        _pair_block(np.int64(b), cells, nlist, renewal, step, prm)
+        _pair_block(np.int64(b), cells, nlist, renewal, step, prm, law, ring)
     for b in range(nblocks):
         _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
-def compute_forces_threaded(cells, nlist, renewal, step, prm, wall, dt):
+def compute_forces_threaded(cells, nlist, renewal, step, prm, wall, dt, law, ring):
     """One step with the blocks on numba's threads (two launches), passive and ``per_cell``."""
+    nb.literally(law)
+    nb.literally(ring)
     nblocks = nlist[2].shape[0] - 1
     for b in nb.prange(nblocks):
-        _force_block(np.int64(b), cells, nlist, renewal, step, prm)
+        _force_block(np.int64(b), cells, nlist, renewal, step, prm, law, ring)
     for b in nb.prange(nblocks):
         _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
-def compute_forces_pairs_threaded(cells, nlist, renewal, step, prm, wall, dt):
+def compute_forces_pairs_threaded(cells, nlist, renewal, step, prm, wall, dt, law, ring):
     """One step with the blocks on numba's threads (two launches), ``per_pair``."""
+    nb.literally(law)
+    nb.literally(ring)
     nblocks = nlist[2].shape[0] - 1
     for b in nb.prange(nblocks):
-        _pair_block(np.int64(b), cells, nlist, renewal, step, prm)
+        _pair_block(np.int64(b), cells, nlist, renewal, step, prm, law, ring)
     for b in nb.prange(nblocks):
         _move_block(np.int64(b), cells, nlist, prm, wall, dt)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def run_steps(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
+def run_steps(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log, law, ring):
     """Advance up to ``nsteps`` steps on the calling thread (passive and ``per_cell``)."""
+    nb.literally(law)
+    nb.literally(ring)
     for t in range(nsteps):
-        compute_forces(cells, nlist, renewal, step0 + t, prm, wall, prm.dt)
+        compute_forces(cells, nlist, renewal, step0 + t, prm, wall, prm.dt, law, ring)
         code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)
         if code >= OK:
             return t + (code == OK), code, cell
@@ -1092,10 +1127,12 @@ def run_steps(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def run_steps_pairs(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
+def run_steps_pairs(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log, law, ring):
     """:func:`run_steps` under ``per_pair``."""
+    nb.literally(law)
+    nb.literally(ring)
     for t in range(nsteps):
-        compute_forces_pairs(cells, nlist, renewal, step0 + t, prm, wall, prm.dt)
+        compute_forces_pairs(cells, nlist, renewal, step0 + t, prm, wall, prm.dt, law, ring)
         code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)
         if code >= OK:
             return t + (code == OK), code, cell
@@ -1103,12 +1140,14 @@ def run_steps_pairs(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_steps_threaded(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
+def run_steps_threaded(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log, law, ring):
     """:func:`run_steps` with each step's blocks on numba's threads (two launches a step)."""
+    nb.literally(law)
+    nb.literally(ring)
     nblocks = nlist[2].shape[0] - 1
     for t in range(nsteps):
         for b in nb.prange(nblocks):
-            _force_block(np.int64(b), cells, nlist, renewal, step0 + t, prm)
+            _force_block(np.int64(b), cells, nlist, renewal, step0 + t, prm, law, ring)
         for b in nb.prange(nblocks):
             _move_block(np.int64(b), cells, nlist, prm, wall, prm.dt)
         code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)
@@ -1118,12 +1157,15 @@ def run_steps_threaded(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_steps_pairs_threaded(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log):
+def run_steps_pairs_threaded(cells, nlist, renewal, step0, nsteps, prm, wall, wall_log, law,
+                             ring):  # fmt: skip
     """:func:`run_steps_pairs` with each step's blocks on numba's threads."""
+    nb.literally(law)
+    nb.literally(ring)
     nblocks = nlist[2].shape[0] - 1
     for t in range(nsteps):
         for b in nb.prange(nblocks):
-            _pair_block(np.int64(b), cells, nlist, renewal, step0 + t, prm)
+            _pair_block(np.int64(b), cells, nlist, renewal, step0 + t, prm, law, ring)
         for b in nb.prange(nblocks):
             _move_block(np.int64(b), cells, nlist, prm, wall, prm.dt)
         code, cell = _after_step(t, cells, nlist, prm, wall, wall_log)

@@ -7,16 +7,18 @@ parameters: ``adhesion`` Γ, ``active_force`` σ and ``persistence_time`` p_t.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, fields
-from typing import Any
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar, Self
 
 import numpy as np
 
 from activetissue import _checks
 from activetissue.errors import UserError
+from activetissue.options import Options, check_keys, option
 from activetissue.presets import DEFAULT_PRESET, known_presets, load_preset, preset_model
 
 ACTIVE_SCOPES = ("per_pair", "per_cell")
@@ -66,7 +68,7 @@ def xi_scale(normalization: str) -> float:
 
 
 @dataclass(frozen=True)
-class ModelParameters:
+class ModelParameters(Options):
     """Parameters of the active adhesive sphere model (natural units).
 
     The defaults of Γ, σ and p_t are the ``ectoderm`` preset (:mod:`activetissue.presets`),
@@ -129,48 +131,109 @@ class ModelParameters:
         Verlet-list skin (R); a performance knob, results do not depend on it.
     """
 
-    adhesion: float = field(default_factory=_from_default_preset("adhesion"))
-    active_force: float = field(default_factory=_from_default_preset("active_force"))
-    persistence_time: float = field(default_factory=_from_default_preset("persistence_time"))
-    active_scope: str = DEFAULT_SCOPE
-    ring_point: str = DEFAULT_RING_POINT
-    contact_law: str = "harmonic"
-    xi_normalization: str = "chi"
-    renewal: str = "deterministic"
-    boundary: str = "free"
-    box_length: float | None = None
-    max_overlap: float | None = None
-    max_step_displacement: float = 2.0
-    skin: float = 0.8
+    key_prefix: ClassVar[str] = "model."
 
-    def validate(self, dt: float) -> None:
-        """Refuse out-of-range values with a one-line :class:`UserError`."""
-        check_dt(dt)
-        _checks.number("model.adhesion", self.adhesion, minimum=0.0)
-        _checks.number("model.active_force", self.active_force, minimum=0.0)
-        _checks.number("model.persistence_time", self.persistence_time, minimum=0.0)
-        if self.persistence_time < dt:
-            raise UserError(
-                f"model.persistence_time: {self.persistence_time} is shorter than dt = {dt}"
-            )
-        _checks.choice("model.active_scope", self.active_scope, ACTIVE_SCOPES)
-        _checks.choice("model.ring_point", self.ring_point, RING_POINTS)
-        _checks.choice("model.contact_law", self.contact_law, CONTACT_LAWS)
-        _checks.choice("model.xi_normalization", self.xi_normalization, XI_NORMALIZATIONS)
-        _checks.choice("model.renewal", self.renewal, RENEWAL_RULES)
-        _checks.choice("model.boundary", self.boundary, BOUNDARIES)
-        if self.renewal == "deterministic":
-            self._warn_if_rounded(dt)
+    adhesion: float = option(
+        default_factory=_from_default_preset("adhesion"),
+        unit="R",
+        help="Γ, adhesion relative to cortical tension (length R); default: the default preset's.",
+        check=functools.partial(_checks.number, minimum=0.0),
+    )
+    active_force: float = option(
+        default_factory=_from_default_preset("active_force"),
+        unit="K·R",
+        help="σ, magnitude of the active contractile force (K·R); default: the default preset's.",
+        check=functools.partial(_checks.number, minimum=0.0),
+    )
+    persistence_time: float = option(
+        default_factory=_from_default_preset("persistence_time"),
+        unit="τ",
+        help="p_t, time (τ) a contact keeps its active force before renewing, at least dt; "
+        "default: the default preset's.",
+        check=functools.partial(_checks.number, minimum=0.0),
+    )
+    active_scope: str = option(
+        DEFAULT_SCOPE,
+        help="Which contacts are active: one per cell (``per_cell``) or every pair (``per_pair``).",
+        check=_checks.one_of(ACTIVE_SCOPES),
+    )
+    ring_point: str = option(
+        DEFAULT_RING_POINT,
+        help="Where on the contact ring an active force acts (``per_step``, ``persistent``, "
+        "``lab_frame``).",
+        check=_checks.one_of(RING_POINTS),
+    )
+    contact_law: str = option(
+        "harmonic",
+        help="Repulsion of the contact force: δ − Γ (``harmonic``) or δ^{3/2} − Γ (``hertz``).",
+        check=_checks.one_of(CONTACT_LAWS),
+    )
+    xi_normalization: str = option(
+        "chi",
+        help="Normalisation of the magnitude ξ (``chi``, ``unit_variance``, ``unit_mean``).",
+        check=_checks.one_of(XI_NORMALIZATIONS),
+    )
+    renewal: str = option(
+        "deterministic",
+        help="Renewal every round(p_t/dt) steps (``deterministic``) or with probability "
+        "dt/p_t per step (``poisson``).",
+        check=_checks.one_of(RENEWAL_RULES),
+    )
+    boundary: str = option(
+        "free",
+        help="A free droplet (``free``) or a periodic cube of side ``box_length`` (``periodic``).",
+        check=_checks.one_of(BOUNDARIES),
+    )
+    box_length: float | None = option(
+        None, unit="R", help="Side of the periodic cube (R); required for a periodic boundary."
+    )
+    max_overlap: float | None = option(
+        None,
+        unit="R",
+        help="An overlap beyond this (R) stops the run as unstable; unset: no bound.",
+        check=_checks.optional(functools.partial(_checks.number, minimum=0.0, strict=True)),
+    )
+    max_step_displacement: float = option(
+        2.0,
+        unit="R",
+        help="A cell moving more than this (R) in one step stops the run as unstable.",
+        check=functools.partial(_checks.number, minimum=0.0, strict=True),
+    )
+    skin: float = option(
+        0.8,
+        unit="R",
+        help="Verlet-list skin (R); a performance knob, results do not depend on it.",
+        check=functools.partial(_checks.number, minimum=0.0, strict=True),
+    )
+
+    def validate(self, dt: float | None = None) -> Self:
+        """Refuse out-of-range values with a one-line :class:`UserError` naming the key.
+
+        Every field's check (:meth:`Options.validate <activetissue.options.Options.validate>`)
+        and, with ``dt``, the time step and the persistence time at it (p_t >= dt; a window
+        that deterministic renewal rounds to whole steps is warned about once). Returns the
+        parameters, normalised (an integer value as a float).
+        """
+        if dt is not None:
+            check_dt(dt)
+        out = super().validate()
+        if out is not self and "_preset" in self.__dict__:
+            object.__setattr__(out, "_preset", self.__dict__["_preset"])
+        if dt is not None:
+            if self.persistence_time < dt:
+                raise UserError(
+                    f"model.persistence_time: {self.persistence_time} is shorter than dt = {dt}"
+                )
+            if self.renewal == "deterministic":
+                self._warn_if_rounded(dt)
+        return out
+
+    def check_together(self) -> None:
+        """A periodic boundary needs its box: ``box_length`` > 0."""
         if self.boundary == "periodic":
             if self.box_length is None:
                 raise UserError("model.box_length: required for a periodic boundary")
             _checks.number("model.box_length", self.box_length, minimum=0.0, strict=True)
-        if self.max_overlap is not None:
-            _checks.number("model.max_overlap", self.max_overlap, minimum=0.0, strict=True)
-        _checks.number(
-            "model.max_step_displacement", self.max_step_displacement, minimum=0.0, strict=True
-        )
-        _checks.number("model.skin", self.skin, minimum=0.0, strict=True)
 
     def renewal_steps(self, dt: float) -> int:
         """Steps per persistence window for the deterministic rule, round(p_t/dt) >= 1."""
@@ -192,9 +255,6 @@ class ModelParameters:
             steps,
             round(steps * dt, 12),
         )
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
     @property
     def reading(self) -> str:
@@ -223,31 +283,27 @@ class ModelParameters:
         return {"reading": self.reading, "preset": self.preset()}
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ModelParameters:
+    def from_dict(cls, data: Mapping[str, Any], *, strict: bool = True) -> Self:
         """Build from a mapping (e.g. the ``[model]`` table of a TOML file).
 
         ``preset = "name"`` starts from that preset (:mod:`activetissue.presets`); every
-        other key given overrides it.
+        other key given overrides it. Each value is read as its field's type (a number as a
+        float); its range is checked by :meth:`validate`. With ``strict`` an unknown key is
+        an error (:func:`activetissue.options.check_keys`); without, it is ignored.
         """
         known = {f.name: f for f in fields(cls)}
         data = dict(data)
         kwargs: dict[str, Any] = {}
-        name = None
-        if "preset" in data:
-            name = data.pop("preset")
-            if name is not None:
-                preset = load_preset(name).model
-                for key in preset:
-                    if key not in known:
-                        raise UserError(f"model.preset: {name}: unknown model key {key!r}")
-                kwargs.update(preset)
+        name = data.pop("preset", None)
+        if name is not None:
+            preset = load_preset(name).model
+            check_keys(preset, tuple(known), prefix=f"model.preset: {name}: model.")
+            kwargs.update(preset)
+        if strict:
+            check_keys(data, tuple(known), prefix="model.", others="preset")
         for key, value in data.items():
-            if key not in known:
-                raise UserError(
-                    f"model.{key}: unknown key (known: preset, {', '.join(sorted(known))})"
-                )
-            default = getattr(cls(), key)
-            kwargs[key] = _coerce(f"model.{key}", value, default, key)
+            if key in known:
+                kwargs[key] = _coerce(f"model.{key}", value, known[key].type)
         params = cls(**kwargs)
         if kwargs and name is not None:
             # Which preset was named (two presets may hold the same values: a file written
@@ -256,12 +312,13 @@ class ModelParameters:
         return params
 
 
-def _coerce(name: str, value: Any, default: Any, key: str) -> Any:
-    if isinstance(default, str):
+def _coerce(name: str, value: Any, kind: str) -> Any:
+    """A value of the ``[model]`` table as its field's type (``kind``, as annotated)."""
+    if kind == "str":
         if not isinstance(value, str):
             raise UserError(f"{name}: expected a string, got {value!r}")
         return value
-    if key in ("box_length", "max_overlap") and value is None:
+    if value is None and kind.endswith("| None"):
         return None
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise UserError(f"{name}: expected a number, got {value!r}")

@@ -262,7 +262,8 @@ def _run_tension(chain: _Chain) -> dict[str, Any]:
 
 def _droplet(chain: _Chain, cells: int, seed: int) -> Path:
     """A droplet file in ``out/droplets`` (prepared once: ball or cube, as the options say)."""
-    from activetissue.assays.droplet import prepare_droplet, save_droplet
+    from activetissue.assays.droplet.run import prepare_droplet
+    from activetissue.assays.droplet.write import save_droplet
 
     shape = chain.options.droplet_shape
     path = chain.out / "droplets" / f"n{cells}-s{seed}-{shape}.gsd"

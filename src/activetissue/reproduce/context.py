@@ -79,7 +79,8 @@ class Context:
     def droplet(self, cells: int, seed: int, shape: str = "cube") -> Tissue:
         """A rounded droplet (cached in DIR/droplets/): the paper's rounded cube, or a ball
         carved from a packing and settled under the preset (``shape="ball"``)."""
-        from activetissue.assays.droplet import prepare_droplet, save_droplet
+        from activetissue.assays.droplet.run import prepare_droplet
+        from activetissue.assays.droplet.write import save_droplet
         from activetissue.io.trajectory import read_frame
 
         rounding = self.sizes["droplet"]

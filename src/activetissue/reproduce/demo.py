@@ -16,9 +16,10 @@ from typing import Any
 from activetissue import _checks
 from activetissue.analysis.contacts import contact_network
 from activetissue.analysis.glassy import SIMULATION_TRANSIENT
-from activetissue.assays.droplet import prepare_droplet, save_droplet
-from activetissue.assays.run import run_simulation
-from activetissue.io.config import RunOptions
+from activetissue.assays.droplet.run import prepare_droplet
+from activetissue.assays.droplet.write import save_droplet
+from activetissue.assays.run.options import RunOptions
+from activetissue.assays.run.run import run_simulation
 from activetissue.io.trajectory import read_frame
 from activetissue.model.parameters import ModelParameters
 from activetissue.paper import experiment, value

@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 
 from activetissue.analysis.contacts import contact_network
-from activetissue.assays.run import run_simulation
+from activetissue.assays.run.options import RunOptions
+from activetissue.assays.run.run import run_simulation
 from activetissue.errors import SimulationUnstable
-from activetissue.io.config import RunOptions
 from activetissue.io.jsonio import atomic_write, write_json
 from activetissue.io.trajectory import read_frame
 from activetissue.model.parameters import ModelParameters

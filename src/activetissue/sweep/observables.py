@@ -79,7 +79,8 @@ def prepare_droplet_arrays(
     dict
         ``positions`` (N, 3) and ``radii`` (N,) in R, ``info`` (the preparation report).
     """
-    from activetissue.assays.droplet import prepare_droplet, save_droplet
+    from activetissue.assays.droplet.run import prepare_droplet
+    from activetissue.assays.droplet.write import save_droplet
     from activetissue.io.trajectory import read_frame
 
     src = DropletSource(**source)

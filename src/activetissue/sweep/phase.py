@@ -28,6 +28,7 @@ import pandas as pd
 
 from activetissue import paper
 from activetissue.errors import UserError
+from activetissue.options import check_keys
 from activetissue.sweep.store import read_store
 
 ALIASES = {
@@ -221,12 +222,7 @@ def constraint_masks(
 ) -> dict[str, np.ndarray]:
     """Boolean grid masks: ``phi``, ``D``, ``tau_star`` (met), ``all`` (all three), ``unstable``."""
     c = {**DEFAULT_CONSTRAINTS, **(constraints or {})}
-    unknown = set(c) - set(DEFAULT_CONSTRAINTS)
-    if unknown:
-        raise UserError(
-            f"constraints: unknown key {sorted(unknown)[0]!r} "
-            f"(known: {', '.join(DEFAULT_CONSTRAINTS)})"
-        )
+    check_keys(sorted(c), list(DEFAULT_CONSTRAINTS), prefix="constraints.")
     lo, hi = c["tau_star_range"]
     with np.errstate(invalid="ignore"):
         phi = np.abs(grid.mean["phi"] - c["phi_target"]) <= c["phi_tolerance"] * c["phi_target"]

@@ -52,6 +52,7 @@ from activetissue.analysis.dynamics import DiffusiveWindow
 from activetissue.analysis.glassy_options import ESTIMATORS
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters
+from activetissue.options import check_keys
 
 OBSERVABLES = ("D", "alpha", "t_c", "tau_star", "phi", "max_overlap", "clusters", "detached")
 """Observables a sweep can measure (the dynamics ones come from one MSD)."""
@@ -106,7 +107,7 @@ class PointRun:
 
     The default is the paper's protocol: a 20 τ transient, then 500 τ measured (52,000
     steps of 0.01 τ). A standalone run's configuration is
-    :class:`activetissue.io.config.RunOptions`.
+    :class:`activetissue.assays.run.options.RunOptions`.
 
     Attributes
     ----------
@@ -383,7 +384,7 @@ def axis_values(value: Any, name: str) -> tuple[Any, ...]:
         return tuple(_clean(v) if isinstance(v, float) else v for v in value)
     if not isinstance(value, dict):
         raise UserError(f"{name}: expected a list or a {{start, stop, num}} table, got {value!r}")
-    _checks.known_keys(value, _RANGE_KEYS, name)
+    check_keys(value, sorted(_RANGE_KEYS), prefix=f"{name}.")
     if "stop" not in value:
         raise UserError(f"{name}.stop: required for a range")
     start = _checks.number(f"{name}.start", value["start"])
@@ -411,7 +412,7 @@ def axis_values(value: Any, name: str) -> tuple[Any, ...]:
 
 
 def _run_config(run: dict[str, Any]) -> PointRun:
-    _checks.known_keys(run, _RUN_KEYS, "run")
+    check_keys(run, sorted(_RUN_KEYS), prefix="run.")
     dt = _number(run.get("dt", 0.01), "run.dt", positive=True)
     if "steps" in run and "duration" in run:
         raise UserError("run: give either steps or duration, not both")
@@ -440,14 +441,12 @@ def _run_config(run: dict[str, Any]) -> PointRun:
 
 def _rounding(table: Any, model: dict[str, Any]) -> dict[str, Any]:
     """Rounding-stage parameters: the reading's (:func:`rounding_parameters`), overridden."""
-    from activetissue.assays.droplet import rounding_parameters
+    from activetissue.assays.droplet.setup import rounding_parameters
 
     if not isinstance(table, dict):
         raise UserError("droplet.rounding: expected a table of model keys")
     base = rounding_parameters(model.get("active_scope"), model.get("ring_point")).to_dict()
-    for key in table:
-        if key not in base:
-            raise UserError(f"droplet.rounding.{key}: unknown key")
+    check_keys(table, list(base), prefix="droplet.rounding.")
     merged = {**base, **table}
     ModelParameters.from_dict(merged).validate(0.01)
     return merged
@@ -456,7 +455,7 @@ def _rounding(table: Any, model: dict[str, Any]) -> dict[str, Any]:
 def _droplets(
     table: dict[str, Any], run: PointRun, base_dir: Path, model: dict[str, Any] | None = None
 ) -> tuple[DropletSource, ...]:
-    _checks.known_keys(table, _DROPLET_KEYS, "droplet")
+    check_keys(table, sorted(_DROPLET_KEYS), prefix="droplet.")
     rounding = _number(
         table.get("max_rounding_time", 300.0), "droplet.max_rounding_time", positive=True
     )
@@ -498,7 +497,7 @@ def _droplets(
 
 
 def _observables(table: dict[str, Any]) -> dict[str, Any]:
-    _checks.known_keys(table, _OBS_KEYS, "observables")
+    check_keys(table, sorted(_OBS_KEYS), prefix="observables.")
     measure = table.get("measure", list(OBSERVABLES))
     if isinstance(measure, str):
         measure = [measure]
@@ -517,7 +516,7 @@ def _observables(table: dict[str, Any]) -> dict[str, Any]:
     if not isinstance(rule, dict):
         raise UserError("observables.diffusive_window: expected a table")
     known = set(DiffusiveWindow().to_dict())
-    _checks.known_keys(rule, known, "observables.diffusive_window")
+    check_keys(rule, sorted(known), prefix="observables.diffusive_window.")
     try:
         window = DiffusiveWindow(**rule).to_dict()
     except UserError as exc:
@@ -559,7 +558,7 @@ def spec_from_dict(
         file's (``"coarse"`` if it has none).
     """
     where = source or "sweep"
-    _checks.known_keys(data, _TOP_KEYS, "")
+    check_keys(data, sorted(_TOP_KEYS), prefix=f"{where}: ")
     res = resolution or data.get("resolution", "coarse")
     if res not in ("coarse", "full"):
         raise UserError(f"{where}: resolution {res!r} is not one of coarse, full")
@@ -597,7 +596,7 @@ def spec_from_dict(
             {_axis_key(k, "points"): v for k, v in _flatten_axes(p).items()} for p in raw_points
         )
     output = dict(data.get("output", {}))
-    _checks.known_keys(output, _OUTPUT_KEYS, "output")
+    check_keys(output, sorted(_OUTPUT_KEYS), prefix="output.")
     output = {
         "trajectories": bool(output.get("trajectories", False)),
         "curve_points": int(
@@ -607,7 +606,7 @@ def spec_from_dict(
         ),
     }
     execution = dict(data.get("execution", {}))
-    _checks.known_keys(execution, _EXEC_KEYS, "execution")
+    check_keys(execution, sorted(_EXEC_KEYS), prefix="execution.")
     spec = SweepSpec(
         name=str(data.get("name", Path(source).stem if source else "sweep")),
         seed=seed,

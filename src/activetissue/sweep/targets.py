@@ -24,6 +24,7 @@ from activetissue import _checks, paper
 from activetissue.errors import UserError
 from activetissue.options import (
     Options,
+    check_keys,
     option,
     path_text,
     quantity,
@@ -53,7 +54,7 @@ def _constraints(name: str, value: Any) -> dict[str, Any]:
 
     if not isinstance(value, Mapping):
         raise UserError(f"{name}: expected a table, e.g. {{D_min = 1e-4}}, got {value!r}")
-    _checks.known_keys(value, DEFAULT_CONSTRAINTS, where=name)
+    check_keys(value, sorted(DEFAULT_CONSTRAINTS), prefix=f"{name}.")
     out: dict[str, Any] = {}
     for key, v in value.items():
         if key == "tau_star_range":

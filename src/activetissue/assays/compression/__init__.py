@@ -129,7 +129,7 @@ _DEPRECATED = {
                 "surface_tension_equatorial",
             ),
             "activetissue.assays.common": ("load_droplet", "write_csv_atomic"),
-            "activetissue.assays.droplet": ("roundness",),
+            "activetissue.assays.droplet.measure": ("roundness",),
             "activetissue.errors": ("SimulationUnstable", "UserError"),
             "activetissue.io.jsonio": ("write_json",),
             "activetissue.io.trajectory": ("TrajectoryWriter", "make_frame", "read_trajectory"),

@@ -31,7 +31,7 @@ from activetissue.assays.compression.write import (
     write_force_figure,
     write_force_table,
 )
-from activetissue.assays.droplet import roundness
+from activetissue.assays.droplet.measure import roundness
 from activetissue.errors import SimulationUnstable
 from activetissue.io.jsonio import write_json
 from activetissue.io.trajectory import TrajectoryWriter, make_frame

@@ -15,7 +15,8 @@ from activetissue.errors import UserError
 from activetissue.options import Options, model_unit, option
 
 DROPLET_SHAPES = ("ball", "cube")
-"""How droplets prepared on the fly start (:func:`activetissue.assays.droplet.prepare_droplet`)."""
+"""How droplets prepared on the fly start
+(:func:`activetissue.assays.droplet.run.prepare_droplet`)."""
 
 DECAY_STARTS = ("contact", "onset")
 """Where the fusion's fitted exponential starts

@@ -84,10 +84,11 @@ def droplet_of(
 
     None prepares one of ``cells`` cells with ``seed``: a carved ball settles under the
     fusion's own ``parameters``; a cube is rounded under the paper's rounding parameters
-    of the reading (:func:`activetissue.assays.droplet.rounding_parameters`).
+    of the reading (:func:`activetissue.assays.droplet.setup.rounding_parameters`).
     """
     if source is None:
-        from activetissue.assays.droplet import prepare_droplet, rounding_parameters
+        from activetissue.assays.droplet.run import prepare_droplet
+        from activetissue.assays.droplet.setup import rounding_parameters
 
         rounding = (
             parameters
@@ -112,7 +113,7 @@ def set_up_fusion(
 
     Logs a warning (unless ``quiet``) when either droplet is not round.
     """
-    from activetissue.assays.droplet import roundness
+    from activetissue.assays.droplet.measure import roundness
 
     seed_a, seed_b = options.droplet_seeds
     shape = options.droplet_shape

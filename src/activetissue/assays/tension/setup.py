@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from activetissue import _checks
-from activetissue.assays.droplet import minimize_fire
+from activetissue.assays.droplet.setup import minimize_fire
 from activetissue.errors import UserError
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.model.state import Tissue

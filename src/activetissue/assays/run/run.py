@@ -1,4 +1,8 @@
-"""Running the model from an initial GSD frame, with trajectory, checkpoints and record.
+"""A plain run: :func:`run_simulation` runs a configuration from its initial frame
+(:func:`~activetissue.assays.run.setup.start_simulation`) with its trajectory, checkpoints
+and record (:func:`~activetissue.assays.run.measure.measure_run`,
+:func:`~activetissue.assays.run.write.write_record`); :func:`run_plain` is the same as
+``activetissue run`` calls it.
 
 Outputs in the run's folder:
 
@@ -17,21 +21,23 @@ resumed with this run's frames.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
-import platform
 import time
 from pathlib import Path
 from typing import Any
 
-import numba
-
 from activetissue import __version__
+from activetissue.assays.run.measure import measure_run
+from activetissue.assays.run.options import RunOptions
+from activetissue.assays.run.record import CHECKPOINT, RECORD, TRAJECTORY, RunRecord
+from activetissue.assays.run.setup import start_simulation
+from activetissue.assays.run.write import write_record
 from activetissue.errors import SimulationUnstable
 from activetissue.io.checkpoint import save_checkpoint
-from activetissue.io.config import RunOptions
-from activetissue.io.jsonio import write_json
-from activetissue.io.trajectory import last_frame_step, read_frame
+from activetissue.io.trajectory import last_frame_step
+from activetissue.model.parameters import ModelParameters
 from activetissue.model.state import Tissue
 from activetissue.simulation import (
     Checkpointer,
@@ -40,10 +46,6 @@ from activetissue.simulation import (
     Simulation,
     resume_from_checkpoint,
 )
-
-TRAJECTORY = "trajectory.gsd"
-CHECKPOINT = "checkpoint.npz"
-RECORD = "run.json"
 
 
 def _record(
@@ -54,25 +56,9 @@ def _record(
     steps_run: int,
     extra: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    rec = {
-        "package": "activetissue",
-        "version": __version__,
-        "status": status,
-        "seed": config.seed,
-        **config.model.describe(),
-        "parameters": config.to_dict(),
-        "cells": sim.n_cells,
-        "steps_done": sim.step,
-        "time": sim.time,
-        "wall_time_s": wall,
-        "particle_steps_per_s": (steps_run * sim.n_cells / wall) if wall > 0 else None,
-        "threads": numba.get_num_threads(),
-        "python": platform.python_version(),
-        "numba": numba.__version__,
-    }
-    if extra:
-        rec.update(extra)
-    return rec
+    """The record of ``sim``'s run as it stands, measured."""
+    record = RunRecord(config, status, sim.n_cells, sim.step, sim.time, wall, steps_run)
+    return measure_run(dataclasses.replace(record, extra=dict(extra or {})))
 
 
 def run_simulation(
@@ -115,10 +101,7 @@ def run_simulation(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     params_record = {**config.to_dict(), **config.model.describe(), "version": __version__}
-    if tissue is None:
-        positions, radii, _ = read_frame(config.initial)
-        tissue = Tissue(positions, radii)
-    sim = Simulation(tissue, config.model, dt=config.dt, seed=config.seed)
+    sim = start_simulation(config, tissue)
     traj_path = out / TRAJECTORY
     ckpt_path = out / CHECKPOINT
     record_path = out / RECORD
@@ -142,7 +125,7 @@ def run_simulation(
     t0 = time.perf_counter()
     # The record says "running" before any frame or checkpoint of this run is written, so an
     # earlier run's "finished" never stands beside them.
-    write_json(record_path, _record(config, sim, "running", 0.0, 0))
+    write_record(out, _record(config, sim, "running", 0.0, 0))
     writer = GSDWriter(traj_path, config.output_every, params_record, mode="a" if resume else "w")
     actions: list[Any] = [writer]
     if config.checkpoint_every:
@@ -160,12 +143,12 @@ def run_simulation(
             wall = time.perf_counter() - t0
             extra = {"unstable_step": exc.step, "reason": exc.reason}
             rec = _record(config, sim, "unstable", wall, sim.step - start_step, extra)
-            write_json(record_path, rec)
+            write_record(out, rec)
             raise
         except KeyboardInterrupt:
             wall = time.perf_counter() - t0
             rec = _record(config, sim, "interrupted", wall, sim.step - start_step)
-            write_json(record_path, rec)
+            write_record(out, rec)
             raise
         # The last frame, when the run does not end on an output step and the trajectory
         # does not hold it yet (a resumed run with no step left may).
@@ -176,7 +159,7 @@ def run_simulation(
     save_checkpoint(ckpt_path, sim.get_state(), config.to_dict())
     wall = time.perf_counter() - t0
     rec = _record(config, sim, "finished", wall, sim.step - start_step)
-    write_json(record_path, rec)
+    write_record(out, rec)
     return rec
 
 
@@ -187,3 +170,50 @@ def _read_record(path: Path) -> dict[str, Any]:
     except (OSError, ValueError):
         return {}
     return record if isinstance(record, dict) else {}
+
+
+def run_plain(
+    out: str | os.PathLike[str],
+    options: RunOptions | None = None,
+    *,
+    parameters: ModelParameters | None = None,
+    progress: Progress | None = None,
+    quiet: bool = False,
+    resume: bool = False,
+    **keywords: Any,
+) -> dict[str, Any]:
+    """A plain run of ``options`` (:func:`run_simulation`) into ``out``, as every assay's run
+    is called.
+
+    Parameters
+    ----------
+    out : path-like
+        Output folder (created).
+    options : RunOptions or None
+        The configuration (its ``initial`` is required).
+    parameters : ModelParameters or None
+        The model, in place of ``options.model`` (None: that one).
+    progress : callable(t, total, status) or None
+        Called after every chunk, times in τ.
+    quiet : bool
+        Accepted as every assay's run takes it; a run writes no figure.
+    resume : bool
+        Continue from ``out/checkpoint.npz`` (:func:`run_simulation`).
+    **keywords
+        Fields of ``options`` by name (``steps=200``), replacing its values.
+
+    Returns
+    -------
+    dict
+        The run record (``run.json``).
+
+    Raises
+    ------
+    TypeError
+        A keyword that is no field.
+    UserError
+        A value out of range, naming it; a ``resume`` that cannot (:func:`run_simulation`).
+    """
+    changes = {**keywords, **({"model": parameters} if parameters is not None else {})}
+    config = RunOptions.from_keywords(changes, options, caller="run_plain")
+    return run_simulation(config, out, resume=resume, progress=progress)

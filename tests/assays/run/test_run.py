@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from activetissue.assays.run import run_simulation
+from activetissue.assays.run.options import RunOptions
+from activetissue.assays.run.run import run_simulation
 from activetissue.errors import SimulationUnstable, UserError
-from activetissue.io.config import RunOptions
 from activetissue.io.trajectory import read_trajectory
 from activetissue.model.parameters import ModelParameters
 

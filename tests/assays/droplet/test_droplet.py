@@ -1,15 +1,13 @@
 """Droplet preparation: minimisation and rounding."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from activetissue.assays.droplet import (
-    hull_shape,
-    minimize_fire,
-    prepare_droplet,
-    random_cube,
-    roundness,
-)
+from activetissue.assays.droplet.measure import hull_shape, roundness
+from activetissue.assays.droplet.run import prepare_droplet
+from activetissue.assays.droplet.setup import minimize_fire, random_cube
 from activetissue.model.parameters import ModelParameters, sample_radii
 from activetissue.simulation import Simulation
 
@@ -79,14 +77,14 @@ def test_a_stuck_cube_is_stationary_but_not_rounded():
 
 
 def test_ball_asphericity_falls_with_the_number_of_points():
-    from activetissue.assays.droplet import ball_asphericity
+    from activetissue.assays.droplet.measure import ball_asphericity
 
     small, large = ball_asphericity(100), ball_asphericity(2000)
     assert 0 < large < small < 1 - (np.pi / 6) ** (1 / 3)  # rounder than a cube
 
 
 def test_roundness_of_a_ball_and_of_a_rod():
-    from activetissue.assays.droplet import roundness
+    from activetissue.assays.droplet.measure import roundness
 
     rng = np.random.default_rng(0)
     pts = rng.normal(size=(500, 3))
@@ -135,7 +133,7 @@ def test_the_droplet_command_makes_a_ball_unless_told(tmp_path):
 
 
 def test_the_options_object_and_the_keywords_are_the_same_preparation():
-    from activetissue.assays.droplet_options import DropletOptions
+    from activetissue.assays.droplet.options import DropletOptions
 
     given = {"initial_shape": "cube", "min_rounding_time": 1.0, "max_rounding_time": 2}
     by_name, report = prepare_droplet(80, 5, **given)
@@ -173,8 +171,50 @@ def test_the_droplet_options_import_no_numerics():
     import sys
 
     code = (
-        "import sys, activetissue.assays.droplet_options as o; o.DropletOptions(); "
+        "import sys, activetissue.assays.droplet.options as o; o.DropletOptions(); "
         "print(sorted(m for m in ('numpy', 'pandas', 'scipy', 'numba') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_the_command_s_run_writes_the_droplet_and_returns_its_record(tmp_path):
+    from activetissue.assays.droplet.run import run_droplet
+    from activetissue.errors import UserError
+    from activetissue.io.trajectory import read_frame
+
+    out = tmp_path / "d"
+    summary = run_droplet(out, cells=60, seed=3, max_rounding_time=2.0)
+    _, _, log = read_frame(out / "droplet.gsd")
+    assert summary == {k: log[k] for k in summary} and summary["protocol"] == "droplet"
+    assert (summary["cells"], summary["seed"], summary["initial_shape"]) == (60, 3, "ball")
+    with pytest.raises(UserError, match="a cube is rounded under the paper's"):
+        run_droplet(None, initial_shape="cube", parameters=ModelParameters())
+    with pytest.raises(UserError, match="cells: 1 out of range"):
+        run_droplet(None, cells=1)
+
+
+def test_the_verdict_is_the_measurement_s():
+    from activetissue.assays.droplet.measure import ROUND_FACTOR, measure_droplet
+    from activetissue.assays.droplet.record import DropletReport
+
+    report = DropletReport(200, 1, 0.0, initial_shape="ball", stationary=True)
+    judged = measure_droplet(dataclasses.replace(report, asphericity_final=0.0))
+    assert judged.rounded and judged.asphericity_ball > 0 and not report.rounded
+    too_rough = ROUND_FACTOR * judged.asphericity_ball * 1.01
+    assert not measure_droplet(dataclasses.replace(report, asphericity_final=too_rough)).rounded
+
+
+def test_the_old_paths_warn():
+    import importlib
+    import sys
+
+    from activetissue.assays.droplet import options
+
+    sys.modules.pop("activetissue.assays.droplet_options", None)
+    with pytest.warns(DeprecationWarning, match="activetissue.assays.droplet.options"):
+        assert importlib.import_module("activetissue.assays.droplet_options") is options
+    import activetissue.assays.droplet as droplet
+
+    with pytest.warns(DeprecationWarning, match="activetissue.model.parameters"):
+        assert droplet.ModelParameters is ModelParameters
