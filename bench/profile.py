@@ -139,13 +139,12 @@ def profile(params: ModelParameters, cells: int, steps: int) -> dict[str, float]
 
 
 @numba.njit
-def _renewal_pieces(pos, radii, ids, offsets, neighbors, t_off, t_src, seed_h, epoch, what):
-    """One piece of a renewal for every cell (the engine's inline functions): 0 the cell
-    key, 1 the contact test over the transposed row (the earlier cells; the pair pass has
-    found the contacts of the cell's own row), 2 that test and the choice hashes of the
-    transposed row and of the own row's contacts, 3 the χ₃ draw."""
+def _renewal_pieces(pos, radii, ids, offsets, neighbors, seed_h, epoch, what):
+    """One piece of a renewal for every cell, as the engine's renewal does it: 0 the cell
+    key, 1 the key and the contact scan of the cell's row, 2 those and the choice hashes
+    of the contacts, 3 the key and the χ₃ draw."""
     acc = 0.0
-    own = np.empty(neighbors.shape[0] + 1, dtype=np.int64)
+    near = np.empty(neighbors.shape[0] + 1, dtype=np.int64)
     for i in range(ids.shape[0]):
         key = K.cell_key(seed_h, ids[i], epoch)
         if what == 0:
@@ -154,23 +153,21 @@ def _renewal_pieces(pos, radii, ids, offsets, neighbors, t_off, t_src, seed_h, e
             acc += chi3(key)
         else:
             c = 0
-            for k in range(offsets[i], offsets[i + 1]):  # as the pair pass leaves them
+            for k in range(offsets[i], offsets[i + 1]):
                 j = np.int64(neighbors[k])
-                own[c] = j
-                c += np.int64(K._in_contact(pos, radii, i, j, False, 0.0))
-            base = K.mix64(key ^ K._CHOICE)
-            best = K._NONE
-            for t in range(t_off[i], t_off[i + 1]):
-                j = np.int64(t_src[t])
-                touch = K._in_contact(pos, radii, i, j, False, 0.0)
-                h = K._choice_hash(base, ids[j]) if what == 2 else np.uint64(0)
-                h = h if touch else K._NONE
-                best = h if h < best else best
+                dx = pos[0, j] - pos[0, i]
+                dy = pos[1, j] - pos[1, i]
+                dz = pos[2, j] - pos[2, i]
+                rs = radii[i] + radii[j]
+                near[c] = j
+                c += np.int64(dx * dx + dy * dy + dz * dz < rs * rs)
+            best_h = K._NONE
             if what == 2:
+                base = K.mix64(key ^ K._CHOICE)
                 for m in range(c):
-                    h = K._choice_hash(base, ids[own[m]])
-                    best = h if h < best else best
-            acc += float(best >> np.uint64(60))
+                    h = K._choice_hash(base, ids[near[m]])
+                    best_h = h if h < best_h else best_h
+            acc += float(best_h >> np.uint64(60)) + c
     return acc
 
 
@@ -191,39 +188,34 @@ def parts(cells: int) -> None:
 
         return best(many, 5) / reps * 1e6
 
-    order, skeys, dims, start = N.spatial_order(sim._pos, cutoff, False, 0.0)
+    order, grid = N.spatial_order(sim._pos, cutoff, False, 0.0)
     inv = np.empty(n, dtype=np.int64)
     inv[order] = np.arange(n)
-    offsets, neighbors, t_off, t_src = sim._nlist[:4]
-    blocks = np.array([0, n])
+    offsets, neighbors = sim._nlist[:2]
     rows = {
         "whole rebuild": us(sim._rebuild),
         "domain check": us(lambda: N.check_extent(sim._pos, cutoff, False, 0.0)),
-        "bin keys": us(lambda: N.bin_keys(sim._pos, cutoff / N.BIN_REACH, False, 0.0)),
         "bin keys and counting sort": us(lambda: N.spatial_order(sim._pos, cutoff, False, 0.0)),
         "permutation of the cells": us(
             lambda: K.permute_cells(
                 order, inv, sim._pos, sim._rad, sim._ids, sim._cstate, sim._cfstate, sim._force
             )
         ),
-        "half list (scan, compaction)": us(
-            lambda: N.build_half_list(
-                sim._pos, sim._rad, p.skin, False, 0.0, (skeys, dims, start), capacity=48
-            )
+        "full list (half scan, mirror)": us(
+            lambda: N.build_full_list(sim._pos, sim._rad, p.skin, False, 0.0, grid, capacity=48)
         ),
-        "transposed list": us(lambda: K.transpose(offsets, neighbors, n)),
-        "block layout": us(lambda: K.block_layout(offsets, neighbors, t_off, t_src, blocks)),
+        "cell keys": us(lambda: K.cell_keys(sim.seed, sim._ids)),
         "advance(0): the public arrays in and out": us(lambda: sim.advance(0)),
     }
     print(f"one rebuild of {n} cells, in pieces (µs; the cells are already in bin order):")
     for k, v in rows.items():
         print(f"  {k:<44} {v:9.1f}")
     seed_h = K.mix64(np.uint64(sim.seed) + K._GOLDEN)
-    args = (sim._pos, sim._rad, sim._ids, offsets, neighbors, t_off, t_src, seed_h)
-    names = ["cell key", "contact test over the transposed row", "test and choice hashes", "χ₃"]
+    args = (sim._pos, sim._rad, sim._ids, offsets, neighbors, seed_h)
+    names = ["cell key", "contact scan of the row", "choice hashes", "χ₃"]
     print(
-        f"a renewal in pieces (ns per cell; {(neighbors.size * 2 + 0.0) / n:.1f} list "
-        f"neighbours and {2 * len(sim.contacts()[0]) / n:.1f} contacts per cell):"
+        f"a renewal in pieces (ns per cell; {neighbors.size / n:.1f} list neighbours and "
+        f"{2 * len(sim.contacts()[0]) / n:.1f} contacts per cell):"
     )
     raw = []
     for what in range(len(names)):
@@ -231,8 +223,8 @@ def parts(cells: int) -> None:
         raw.append(us(lambda w=what: _renewal_pieces(*args, 2, w), 20) * 1e3 / n)
     pieces = {
         f"{names[0]} (and the call)": raw[0],
-        f"{names[1]} (and the own row's contacts, as the pair pass finds them)": raw[1] - raw[0],
-        "the choice hashes": raw[2] - raw[1],
+        names[1]: raw[1] - raw[0],
+        names[2]: raw[2] - raw[1],
         names[3]: raw[3] - raw[0],
     }
     for name, t in pieces.items():

@@ -283,19 +283,17 @@ def _mirror(buf, counts):
     return offsets, neighbors
 
 
-@nb.njit(cache=True, error_model="numpy", parallel=True)
-def _scan_periodic(pos, radii, skin, box, grid, buf):
-    """Full rows in a periodic box (the 27 bins around a cell, wrapped; rows sorted);
-    ``grid`` as for :func:`_scan_free_rows`. The box holds at least three bins a side
-    (:func:`check_extent`), so no bin is visited twice."""
+@nb.njit(cache=True, error_model="numpy")
+def _scan_periodic_rows(pos, radii, skin, box, grid, buf, counts, i0, i1):
+    """Full rows of cells i0 <= i < i1 in a periodic box (the 27 bins around a cell,
+    wrapped; rows sorted); ``grid`` as for :func:`_scan_free_rows`. The box holds at
+    least three bins a side (:func:`check_extent`), so no bin is visited twice."""
     skeys, dims, start, dense = grid
-    n = pos.shape[1]
     cap = buf.shape[1] - 1
-    counts = np.zeros(n, dtype=np.int64)
     nz = dims[2]
     ny = dims[1]
     nx = dims[0]
-    for i in nb.prange(n):
+    for i in range(i0, i1):
         key = skeys[i]
         cz = key % nz
         cy = (key // nz) % ny
@@ -317,7 +315,17 @@ def _scan_periodic(pos, radii, skin, box, grid, buf):
         counts[i] = c
         if c <= cap:
             _insertion_sort(buf[i], 0, c)
-    return counts
+
+
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def _scan_periodic(pos, radii, skin, box, grid, buf, counts, nblocks):
+    """:func:`_scan_periodic_rows` over ``nblocks`` blocks of cells in parallel."""
+    n = pos.shape[1]
+    per = (n + nblocks - 1) // nblocks
+    for b in nb.prange(nblocks):
+        i0 = min(n, b * per)
+        i1 = min(n, (b + 1) * per)
+        _scan_periodic_rows(pos, radii, skin, box, grid, buf, counts, i0, i1)
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
@@ -361,8 +369,9 @@ def build_full_list(
 
     ``pos`` is (3, N). ``grid`` is the second item of :func:`spatial_order` for the same
     positions, or None for the all-pairs search (periodic boxes too small for bins).
-    In a free domain each pair is tested once, in the half stencil (``nblocks`` > 1: on
-    numba's threads), and the half rows are mirrored into full ones.
+    In a free domain each pair is tested once, in the half stencil, and the half rows are
+    mirrored into full ones; in a periodic box each row is searched whole. ``nblocks`` > 1:
+    on numba's threads.
     """
     n = pos.shape[1]
     cap = max(int(capacity), 8)
@@ -385,9 +394,12 @@ def build_full_list(
             counts = _scan_all(pos, radii, skin, periodic, box, buf)
         else:
             skeys, dims, start = grid
-            counts = _scan_periodic(
-                pos, radii, skin, box, (skeys, dims, start, start.shape[0] > 0), buf
-            )
+            g = (skeys, dims, start, start.shape[0] > 0)
+            counts = np.zeros(n, dtype=np.int64)
+            if nblocks == 1:  # no thread-pool launch
+                _scan_periodic_rows(pos, radii, skin, box, g, buf, counts, 0, n)
+            else:
+                _scan_periodic(pos, radii, skin, box, g, buf, counts, nblocks)
         longest = int(counts.max()) if n else 0
         if longest <= cap:
             break
