@@ -56,6 +56,17 @@ def test_neighbour_list_skin_does_not_change_trajectory(small_droplet):
     assert np.array_equal(a, b)
 
 
+def test_a_renewal_in_a_row_of_over_64_slots_chooses_as_in_a_short_row(small_droplet):
+    # A renewal reads its contacts from the contact row's 64-bit mask; a longer row (here
+    # a skin of 2.5 R: about 90 slots) tests its row again. The partner, and so the
+    # trajectory, must not depend on which way it went.
+    a = run(small_droplet, BEST_FIT).positions
+    wide = run(small_droplet, ModelParameters(**{**BEST_FIT.to_dict(), "skin": 2.5}))
+    assert np.diff(wide._offsets.astype(np.int64)).max() > 64
+    assert int(np.diff(run(small_droplet, BEST_FIT)._offsets.astype(np.int64)).max()) <= 64
+    assert np.array_equal(a, wide.positions)
+
+
 @pytest.mark.parametrize(
     ("renewal", "ring"),
     [("deterministic", "per_step"), ("poisson", "per_step"), ("deterministic", "persistent")],

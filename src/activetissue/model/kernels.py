@@ -69,6 +69,7 @@ from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
+from activetissue.model.neighbors import trailing_zeros
 from activetissue.model.random import (
     STREAM_ANGLE,
     STREAM_AZIMUTH,
@@ -250,15 +251,17 @@ def _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, adhesion, max_ov
     sums, and the loop pays the square root and the division of every slot, which costs
     less than branching on half of them. ``law`` and ``periodic`` are constants in
     each copy (:func:`_contact_sums`, :func:`compiled_choices`), so each copy is one
-    straight loop. Returns
-    the three sums and the number of slots whose overlap exceeds ``max_overlap`` or whose
-    centres coincide.
+    straight loop. Returns the three sums, the number of slots whose overlap exceeds
+    ``max_overlap`` or whose centres coincide, and the row's contacts as a bit mask (bit
+    k − k0 for slot k; meaningful for rows of at most 64 slots), which a renewal reads
+    instead of testing the row again (where nothing reads it, the compiler drops it).
     """
     sx = np.int64(0)
     sy = np.int64(0)
     sz = np.int64(0)
     bad = np.int64(0)
     touching = np.int64(0)
+    bits = np.uint64(0)
     for k in range(k0, k1):
         j = neighbors[k]
         dx = min_image(pos[0, j] - xi, periodic, box, inv_box)
@@ -279,8 +282,9 @@ def _contact_row(xi, yi, zi, ri, pos, radii, neighbors, k0, k1, adhesion, max_ov
         sz += _float_bits(fma(dz, fcs, _MAGIC)) & mask
         touching += touch
         bad += (touch & np.int64(delta > max_overlap)) | np.int64(d2 == 0.0)
+        bits |= np.uint64(touch) << ((k - k0) & np.uint64(63))
     m = touching * _MAGIC_BITS
-    return sx - m, sy - m, sz - m, bad
+    return sx - m, sy - m, sz - m, bad, bits
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -570,13 +574,14 @@ def _choice_hash(base, j_id):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _renew(i, cells, nlist, renewal, near, step, prm, ring):
+def _renew(i, cells, nlist, renewal, near, contacts, step, prm, ring):
     """Renew cell i's pull (``per_cell``): the next epoch's key, window, partner and draw.
 
     The partner is the contact j of i's row with the smallest hash of (seed, i, epoch, j),
     original indices: the choice depends on the set of contacts, not on the row's order.
-    The row's contacts are first collected into ``near`` (branch-free), so that only they
-    are hashed.
+    Only the contacts are hashed: those of ``contacts``, the contact row's bit mask, in a
+    row of at most 64 slots; in a longer one, the row is tested again and its contacts
+    collected into ``near`` (branch-free).
     """
     pos, radii, ids, keys = cells[0], cells[2], cells[4], cells[10]
     offsets, neighbors = nlist[0], nlist[1]
@@ -585,22 +590,33 @@ def _renew(i, cells, nlist, renewal, near, step, prm, ring):
     key = mix64(keys[i, 0] ^ (np.uint64(e) + _GOLDEN))  # cell_key(seed_h, ids[i], e)
     cstate[i, 1] = e
     cstate[i, 2] = step + window_steps(key, step, prm)
-    c = 0
-    for k in range(offsets[i], offsets[i + 1]):
-        j = np.int64(neighbors[k])
-        _dx, _dy, _dz, d2 = _difference(pos, i, j, prm)
-        rs = radii[i] + radii[j]
-        near[c] = j
-        c += np.int64(d2 < rs * rs)
     base = mix64(key ^ _CHOICE)
     p = np.int64(-1)
     best_h = _NONE
-    for m in range(c):
-        j = near[m]
-        h = _choice_hash(base, ids[j])
-        better = h < best_h
-        p = j if better else p
-        best_h = h if better else best_h
+    k0 = offsets[i]
+    k1 = offsets[i + 1]
+    if k1 - k0 <= np.uint64(64):
+        while contacts:
+            j = np.int64(neighbors[k0 + trailing_zeros(contacts)])
+            h = _choice_hash(base, ids[j])
+            better = h < best_h
+            p = j if better else p
+            best_h = h if better else best_h
+            contacts &= contacts - np.uint64(1)
+    else:
+        c = 0
+        for k in range(k0, k1):
+            j = np.int64(neighbors[k])
+            _dx, _dy, _dz, d2 = _difference(pos, i, j, prm)
+            rs = radii[i] + radii[j]
+            near[c] = j
+            c += np.int64(d2 < rs * rs)
+        for m in range(c):
+            j = near[m]
+            h = _choice_hash(base, ids[j])
+            better = h < best_h
+            p = j if better else p
+            best_h = h if better else best_h
     amp, f1, f2, f3 = _draw(key, prm.amplitude, False, ring)
     cfstate[i, 0] = amp
     cfstate[i, 1] = f1
@@ -626,14 +642,14 @@ def _rows_block(b, cells, nlist, renewal, step, prm, law, ring):
         longest = max(longest, np.int64(offsets[i + 1] - offsets[i]))
     near = np.empty(longest + 1, dtype=np.int64)
     for i in range(first, last):
-        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm, law)
+        sx, sy, sz, bad, contacts = _contact_sums(i, pos, radii, offsets, neighbors, prm, law)
         facc[i, 0] = sx
         facc[i, 1] = sy
         facc[i, 2] = sz
         if bad > 0:
             status[i] = OVERLAP
         if renews and step >= cstate[i, 2]:
-            _renew(i, cells, nlist, renewal, near, step, prm, ring)
+            _renew(i, cells, nlist, renewal, near, contacts, step, prm, ring)
 
 
 PULL_CHUNK = 256  # cells whose pulls are computed together (their buffers stay in L1)
@@ -787,7 +803,7 @@ def _pair_block(b, cells, nlist, renewal, step, prm, law, ring):
     seed = prm.seed
     seed_h = mix64(np.uint64(seed) + _GOLDEN)
     for i in range(blocks[b], blocks[b + 1]):
-        sx, sy, sz, bad = _contact_sums(i, pos, radii, offsets, neighbors, prm, law)
+        sx, sy, sz, bad, _ = _contact_sums(i, pos, radii, offsets, neighbors, prm, law)
         if bad > 0:
             status[i] = OVERLAP
         ri = radii[i]

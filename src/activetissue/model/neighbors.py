@@ -142,7 +142,7 @@ def _bin_range(skeys, start, dense, k_lo, k_hi):
 
 
 @intrinsic
-def _trailing_zeros(typingctx, x):
+def trailing_zeros(typingctx, x):
     """The index of the lowest set bit of a non-zero uint64 (one instruction)."""
     sig = types.uint64(types.uint64)
 
@@ -178,7 +178,7 @@ def _scan_run(pos, radii, xi, yi, zi, ri, buf, i, lo, hi, c):
             bits |= np.uint64(ex * ex + ey * ey + ez * ez < rc * rc) << (j - start)
         while bits:
             if c < cap:
-                buf[i, c] = start + _trailing_zeros(bits)
+                buf[i, c] = start + trailing_zeros(bits)
             c += 1
             bits &= bits - np.uint64(1)
         start = stop
