@@ -21,14 +21,24 @@ One-thread rates are also given by CPU time ("on-CPU"), which other jobs disturb
 ``--profile`` adds the engine's phases on one thread (``bench/profile.py``), in ns per
 particle-step. numba's threads are made to sleep while they wait
 (:func:`activetissue.model.integrator.quiet_threads`, passive OpenMP).
+
+The engine is also held to its own record: ``bench/engine_record.json`` keeps the engine /
+peer ratio (one thread, on-CPU) last recorded at each size, with its commit, date and
+load, and the table prints the recorded ratio and the change since; ``--record`` writes
+today's. The peer, timed beside the engine in the same run, makes the ratio a figure of
+the code rather than of the machine's load.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
+import json
 import math
 import os
+import subprocess
 import time
+from pathlib import Path
 
 import numba as nb
 import numpy as np
@@ -249,13 +259,33 @@ def peer_rate(tissue, steps: int, repeats: int = 3) -> tuple[float, float, float
     return max(rates), max(cpu), *info
 
 
+RECORD = Path(__file__).with_name("engine_record.json")
+
+
+def _commit() -> str:
+    """The repository's commit (short), or "unknown" outside a git checkout."""
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=Path(__file__).parent,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return out.stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cells", type=int, nargs="+", default=[8000])
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--threads", type=int, nargs="+", default=[1], help="engine thread counts")
     ap.add_argument("--profile", action="store_true", help="add the engine's phase profile")
+    ap.add_argument("--record", action="store_true", help=f"write the ratios to {RECORD.name}")
     args = ap.parse_args()
+    record = json.loads(RECORD.read_text()) if RECORD.exists() else {}
     layer = quiet_threads()
     p = ModelParameters()
     window = p.renewal_steps(0.01)
@@ -291,8 +321,9 @@ def main() -> None:
     cols = [t for t in args.threads for t in ((t, -t) if t > 1 else (t,))]
     head = " | ".join(name(t) for t in cols)
     print(f"\n| cells | load average | peer, 1 thread | {head} | engine / peer (1 thread) | "
-          "steps per rebuild, engine / peer | contacts per cell |")  # fmt: skip
-    print("|---" * (6 + len(cols)) + "|")
+          "recorded engine / peer | change | steps per rebuild, engine / peer | "
+          "contacts per cell |")  # fmt: skip
+    print("|---" * (8 + len(cols)) + "|")
     for n, load, peer, peer_cpu, peer_spr, contacts, eng in rows:
 
         def cell(t: int, eng: dict = eng) -> str:
@@ -307,9 +338,31 @@ def main() -> None:
         e_cols = " | ".join(cell(t) for t in cols)
         one = eng[args.threads[0]]
         ratio = f"{one[0] / peer:.2f} ({one[1]['cpu'] / peer_cpu:.2f} on-CPU)"
+        now = one[1]["cpu"] / peer_cpu
+        before = record.get(str(n))
+        if before:
+            kept = f"{before['engine_per_peer_cpu']:.2f} ({before['commit']}, {before['date']})"
+            change = f"{100 * (now / before['engine_per_peer_cpu'] - 1):+.0f} %"
+        else:
+            kept, change = "—", "—"
         print(f"| {n:,} | {load:.2f} | {peer / 1e6:.2f} M ({peer_cpu / 1e6:.2f} M on-CPU) | "
-              f"{e_cols} | {ratio} | {one[1]['steps_per_rebuild']:.1f} / {peer_spr:.1f} | "
-              f"{contacts:.1f} |")  # fmt: skip
+              f"{e_cols} | {ratio} | {kept} | {change} | "
+              f"{one[1]['steps_per_rebuild']:.1f} / {peer_spr:.1f} | {contacts:.1f} |")  # fmt: skip
+        if args.record and args.threads[0] == 1:
+            record[str(n)] = {
+                "engine_per_peer": round(one[0] / peer, 3),
+                "engine_per_peer_cpu": round(now, 3),
+                "engine_M": round(one[0] / 1e6, 3),
+                "peer_M": round(peer / 1e6, 3),
+                "load": round(load, 2),
+                "date": datetime.date.today().isoformat(),
+                "commit": _commit(),
+            }
+    if args.record:
+        tmp = RECORD.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+        tmp.replace(RECORD)
+        print(f"recorded in {RECORD.name}")
     print("(on-CPU: particle-steps per second of the process's CPU time, which the other jobs")
     print(" of a loaded machine disturb much less than the wall-clock rate)")
     if phases:
