@@ -48,9 +48,11 @@ top of each block (a tuple of arrays costs a numba call nothing over separate ar
 
 The model's parameters travel as one :class:`Params` named tuple (σ is
 ``params.amplitude``: σ times the ξ normalisation), the walls' heights in a small array
-the step updates. Every pair force is computed in an orientation that depends only on the
-cells' original indices, and every random number is keyed on original indices, so
-reordering cells in memory changes no bit of the result.
+the step updates; the contact law and the ring-point reading also travel as the step's
+last two arguments, constants of each compiled copy (:func:`compiled_choices`). Every
+pair force is computed in an orientation that depends only on the cells' original
+indices, and every random number is keyed on original indices, so reordering cells in
+memory changes no bit of the result.
 
 Indices read from the list are unsigned (``uint32`` neighbours, ``uint64`` offsets): numba
 adds a test for negative indices to every signed array index, which in a row loop costs
