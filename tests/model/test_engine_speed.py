@@ -143,3 +143,11 @@ def test_each_law_and_ring_point_is_a_compiled_copy_looked_up_once(small_droplet
     sigs = {K.signature(K._rows_block, args, (law, K.RING_PER_STEP)) for law in (0, 1)}
     assert len(sigs) == 2
     assert all(str(sig[-2]).startswith("Literal[int]") for sig in sigs)
+
+
+def test_cold_start_message_knows_the_compiled_copy_of_a_run(small_droplet):
+    # The check compares a compiled signature's last arguments with the run's choices.
+    sim = Engine(small_droplet, BEST_FIT, seed=1)
+    sim.advance(2)
+    assert integrator.kernels_cached(choices=K.compiled_choices(sim.kernel_parameters))
+    assert integrator.cold_start_message(choices=K.compiled_choices(sim.kernel_parameters)) is None

@@ -103,8 +103,10 @@ def kernels_cached(
 
 
 def _cached(dispatcher: Any, choices: tuple[int, int] | None) -> bool:
-    def fits(sig: tuple) -> bool:
-        return choices is None or tuple(sig[-3:]) == tuple(map(numba.types.literal, choices))
+    literal = tuple(numba.types.literal(c) for c in choices or ())
+
+    def fits(sig: tuple) -> bool:  # a signature's last arguments are the choices
+        return not literal or tuple(sig[-len(literal) :]) == literal
 
     if any(fits(sig) for sig in dispatcher.signatures):
         return True
@@ -705,7 +707,7 @@ class Engine:
         self._pull_public()
         if self._list_expired():  # the last step may have left the list stale
             self._rebuild()
-        threaded = self._nblocks > 1 and (not ADAPTIVE_THREADS or self._threads.best)
+        threaded = self.threaded
         args = (
             self._cell_order_arrays(),
             self._nlist,

@@ -581,9 +581,9 @@ def _renew(i, cells, nlist, renewal, near, contacts, step, prm, ring):
 
     The partner is the contact j of i's row with the smallest hash of (seed, i, epoch, j),
     original indices: the choice depends on the set of contacts, not on the row's order.
-    Only the contacts are hashed: those of ``contacts``, the contact row's bit mask, in a
-    row of at most 64 slots; in a longer one, the row is tested again and its contacts
-    collected into ``near`` (branch-free).
+    Only the contacts are hashed, collected into ``near``: from ``contacts``, the contact
+    row's bit mask, in a row of at most 64 slots; in a longer one, by testing the row
+    again (branch-free).
     """
     pos, radii, ids, keys = cells[0], cells[2], cells[4], cells[10]
     offsets, neighbors = nlist[0], nlist[1]
@@ -597,28 +597,25 @@ def _renew(i, cells, nlist, renewal, near, contacts, step, prm, ring):
     best_h = _NONE
     k0 = offsets[i]
     k1 = offsets[i + 1]
+    c = 0
     if k1 - k0 <= np.uint64(64):
         while contacts:
-            j = np.int64(neighbors[k0 + trailing_zeros(contacts)])
-            h = _choice_hash(base, ids[j])
-            better = h < best_h
-            p = j if better else p
-            best_h = h if better else best_h
+            near[c] = np.int64(neighbors[k0 + trailing_zeros(contacts)])
+            c += 1
             contacts &= contacts - np.uint64(1)
     else:
-        c = 0
         for k in range(k0, k1):
             j = np.int64(neighbors[k])
             _dx, _dy, _dz, d2 = _difference(pos, i, j, prm)
             rs = radii[i] + radii[j]
             near[c] = j
             c += np.int64(d2 < rs * rs)
-        for m in range(c):
-            j = near[m]
-            h = _choice_hash(base, ids[j])
-            better = h < best_h
-            p = j if better else p
-            best_h = h if better else best_h
+    for m in range(c):
+        j = near[m]
+        h = _choice_hash(base, ids[j])
+        better = h < best_h
+        p = j if better else p
+        best_h = h if better else best_h
     amp, f1, f2, f3 = _draw(key, prm.amplitude, False, ring)
     cfstate[i, 0] = amp
     cfstate[i, 1] = f1
@@ -1061,8 +1058,8 @@ def compiled_copy(kernel: Any, args: tuple, choices: tuple[int, ...]) -> Callabl
     takes), compiled or loaded from numba's cache on first use; call it with
     ``(*args, *choices)``.
 
-    The copy is called directly: a call through the dispatcher types each of the three
-    literal arguments again, a few milliseconds a call."""
+    The copy is called directly: a call through the dispatcher types the literal arguments
+    again, a few milliseconds a call."""
     return kernel.compile(signature(kernel, args, choices))
 
 
